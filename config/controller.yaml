@@ -1,0 +1,48 @@
+# Parameters of fara_controller. proposed.*: Table 2 (epsilon: our singularity guard).
+# smc.* and nftsmc.*: the paper gives none; see README "Baseline gains".
+# Use: ros2 run fara_controller fara_controller --ros-args --params-file config/controller.yaml
+/**:
+  ros__parameters:
+    # control law in use; may be changed at run time (one of: proposed, smc, nftsmc)
+    controller: proposed
+    # saturation of the torque command per joint (> 0) [N m]
+    torque_limits_nm: [300.0, 300.0, 150.0]
+    # reference of eq 28: A in q_d = A (cos(w t) - 1) [rad]
+    reference_amplitude_rad: [0.5, 0.3, 0.2]
+    # reference of eq 28: w in q_d = A (cos(w t) - 1) [rad/s]
+    reference_omega_rad_s: [0.5, 1.0, 1.0]
+    proposed:
+      # FxSTSS gain psi1 of eq 13 (> 0) [rad^(1-mu1)/s]
+      psi1: 0.2
+      # FxSTSS gain kappa1 of eq 13 (> 0) [rad^(1-rho1)/s]
+      kappa1: 3.0
+      # FxSTSS exponent mu1 of eq 13 (> 1)
+      mu1: 1.4
+      # FxSTSS exponent rho1 of eq 13 (1/2 < rho1 < 1)
+      rho1: 0.6
+      # FxPRRL gain psi2 of eq 17 (> 0) [rad^(rho2-1)]
+      psi2: 10.0
+      # FxPRRL gain kappa2 of eq 17 (> 0) [rad^(1-rho2)/s^2]
+      kappa2: 40.0
+      # FxPRRL exponent rho2 of eq 17 (0 < rho2 < 1)
+      rho2: 0.6
+      # singularity guard of tau_eq: |Y| is replaced by max(|Y|, epsilon) (> 0) [rad/s]
+      epsilon: 0.0002
+    smc:
+      # SMC surface slope psi3 of eq 29 (> 0) [1/s]
+      psi3: 10.0
+      # SMC proportional reaching gain kappa3 of eq 29 (> 0) [1/s]
+      kappa3: 10.0
+      # SMC switching gain kappa4 of eq 29 (> 0; same as nftsmc.kappa6) [rad/s^2]
+      kappa4: 10.0
+    nftsmc:
+      # NFTSMC surface gain psi4 (> 0) [s^(q/p) rad^(1-q/p)]
+      psi4: 0.1
+      # NFTSMC proportional reaching gain kappa5 (> 0) [1/s^2]
+      kappa5: 10.0
+      # NFTSMC switching gain kappa6 (> 0; same as smc.kappa4) [rad/s^2]
+      kappa6: 10.0
+      # NFTSMC exponent numerator q (odd, 1 < q/p < 2)
+      q: 5
+      # NFTSMC exponent denominator p (odd, 1 < q/p < 2)
+      p: 3

@@ -1,0 +1,24 @@
+# Parameters of fara_plant (fara_sim). Section 4.1 of the paper; initial state chosen here.
+# Use: ros2 run fara_sim fara_plant --ros-args --params-file config/plant.yaml
+/**:
+  ros__parameters:
+    # initial joint positions (the reference starts at 0) [rad]
+    q0_rad: [0.1, 0.1, 0.1]
+    # initial joint velocities [rad/s]
+    qd0_rad_s: [0.0, 0.0, 0.0]
+    # control period: plant step, zero-order-hold interval, 1/publish rate [s]
+    dt_s: 0.001
+    # RK4 sub-steps per control period (>= 1)
+    substeps: 1
+    # Coulomb friction level f_c of Section 4.1 (>= 0) [N m]
+    coulomb_nm: [0.1, 0.1, 0.1]
+    # viscous friction coefficient f_v of Section 4.1 (>= 0) [N m s/rad]
+    viscous_nms: [2.0, 2.0, 2.0]
+    # external disturbance amplitude a in a sin(w t), Section 4.1 [N m]
+    disturbance_amplitude_nm: [4.0, 5.0, 6.0]
+    # external disturbance frequency w in a sin(w t) [rad/s]
+    disturbance_omega_rad_s: 1.0
+    # relative mass/inertia error of each true link against the nominal model (> -1)
+    mass_error: [0.0, 0.0, 0.0]
+    # actuator torque limit per joint (> 0) [N m]
+    torque_limits_nm: [300.0, 300.0, 150.0]

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Create .venv/ in the repository root and install the pinned dependencies and the four
+# packages (editable). Idempotent: a second run with unchanged requirements does nothing.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+python="${PYTHON:-python3}"
+stamp=".venv/.fara-setup-stamp"
+want="$(cat requirements.txt requirements.lock src/*/setup.py | sha256sum | cut -d' ' -f1)"
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+  exit 0
+fi
+echo "fara: setting up .venv (pinned dependencies, editable packages)..." >&2
+[ -x .venv/bin/python ] || "$python" -m venv .venv
+.venv/bin/python -m pip install --quiet --upgrade pip
+.venv/bin/python -m pip install --quiet -r requirements.txt -c requirements.lock
+for pkg in fara_sim fara_observer fara_controller fara_bringup; do
+  .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e "src/$pkg"
+done
+echo "$want" > "$stamp"
+echo "fara: .venv ready ($(.venv/bin/fara --version 2>/dev/null || echo 'fara CLI installed'))" >&2

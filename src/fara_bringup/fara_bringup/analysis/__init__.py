@@ -1,0 +1,1 @@
+"""Metrics of a run (eq 31 and the chattering, observer and timing figures), bags and plots."""

@@ -1,0 +1,88 @@
+"""Run metrics as plain NumPy functions; shared by the offline loop and the bag analysis.
+
+Every array is shaped ``(K, 3)`` (samples x joints) with times ``t`` in s, shape ``(K,)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fara_sim.errors import DomainError
+from fara_sim.mathutil import FloatArray
+
+PAPER_TABLE3_RMSE_RAD: dict[str, tuple[float, float, float]] = {
+    'smc': (6e-4, 1.8e-3, 4.5e-3),
+    'nftsmc': (2.34e-5, 1.473e-4, 7.561e-4),
+    'proposed': (2.74e-6, 7.78e-6, 1.991e-5),
+}
+"""Table 3 of the paper: RMSE (rad) per joint over t in [2, 30] s."""
+
+
+def window_mask(t: FloatArray, t0: float, t1: float | None = None) -> FloatArray:
+    """Boolean mask of the samples with ``t0 <= t <= t1`` (``t1 = None``: to the end)."""
+    t = np.asarray(t, dtype=float)
+    mask = t >= t0 - 1e-12
+    if t1 is not None:
+        mask &= t <= t1 + 1e-12
+    if not mask.any():
+        raise DomainError(f'no samples in the window [{t0}, {t1 if t1 is not None else "end"}] s')
+    return mask
+
+
+def rmse(t: FloatArray, err: FloatArray, t0: float = 2.0, t1: float | None = None) -> FloatArray:
+    """Eq 31: ``E_j = sqrt(1/K sum_i e_ij^2)`` over the K samples with t in [t0, t1]."""
+    e = np.asarray(err, dtype=float)[window_mask(t, t0, t1)]
+    return np.sqrt(np.mean(e**2, axis=0))
+
+
+def max_abs_after(t: FloatArray, err: FloatArray, t0: float = 2.0, t1: float | None = None) -> FloatArray:
+    """Largest ``|e|`` per joint over t in [t0, t1]."""
+    return np.max(np.abs(np.asarray(err, dtype=float)[window_mask(t, t0, t1)]), axis=0)
+
+
+def settling_time(t: FloatArray, err: FloatArray, tol: float) -> FloatArray:
+    """First time (s) after which ``|e| <= tol`` for good, per joint; NaN if never."""
+    t = np.asarray(t, dtype=float)
+    outside = np.abs(np.asarray(err, dtype=float)) > tol
+    out = np.full(outside.shape[1], np.nan)
+    for j in range(outside.shape[1]):
+        idx = np.flatnonzero(outside[:, j])
+        if idx.size == 0:
+            out[j] = t[0]
+        elif idx[-1] + 1 < t.size:
+            out[j] = t[idx[-1] + 1]
+    return out
+
+
+def mean_abs_dtau(tau: FloatArray) -> FloatArray:
+    """Chattering measure: mean ``|tau_k - tau_(k-1)|`` per joint (N m per step)."""
+    tau = np.asarray(tau, dtype=float)
+    if tau.shape[0] < 2:
+        raise DomainError('need at least two torque samples')
+    return np.mean(np.abs(np.diff(tau, axis=0)), axis=0)
+
+
+def max_abs(x: FloatArray) -> FloatArray:
+    """Largest ``|x|`` per joint."""
+    return np.max(np.abs(np.asarray(x, dtype=float)), axis=0)
+
+
+def moving_average(x: FloatArray, n: int) -> FloatArray:
+    """Trailing moving average over ``n`` samples (the first ``n-1`` use what exists)."""
+    x = np.asarray(x, dtype=float)
+    c = np.cumsum(np.vstack([np.zeros((1, x.shape[1])), x]), axis=0)
+    k = np.arange(1, x.shape[0] + 1)
+    lo = np.maximum(k - n, 0)
+    return (c[k] - c[lo]) / (k - lo)[:, None]
+
+
+def rms_error(
+    t: FloatArray, estimate: FloatArray, truth: FloatArray, t0: float = 1.0, smooth_n: int = 1
+) -> FloatArray:
+    """RMS of ``estimate - truth`` per joint over t >= t0; ``smooth_n > 1`` first averages the
+    estimate over that many samples (the observer's sign term chatters by ~xi2 h / 2)."""
+    est = np.asarray(estimate, dtype=float)
+    if smooth_n > 1:
+        est = moving_average(est, smooth_n)
+    m = window_mask(t, t0)
+    return np.sqrt(np.mean((est[m] - np.asarray(truth, dtype=float)[m]) ** 2, axis=0))

@@ -1,0 +1,61 @@
+"""``fara``: the command-line entry point of the suite.
+
+Each sub-command lives in its own module under :mod:`fara_bringup.commands` with
+``add_parser(subparsers)`` and ``run(args) -> int``. Errors a user can fix (a bad path, a bad
+value) end with one line on stderr and exit status 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from fara_sim import __version__
+from fara_sim.errors import FaraError
+
+COMMANDS = ('offline', 'run', 'compare', 'analyze')
+"""Sub-command modules, in the order ``fara --help`` lists them."""
+
+
+class CliError(FaraError):
+    """A usage error: reported as one line on stderr, exit status 2."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available sub-command."""
+    parser = argparse.ArgumentParser(
+        prog='fara',
+        description='Fixed-time sliding-mode control with active disturbance rejection for the '
+        'FARA-AT2 arm: offline loop, ROS 2 runs, bag analysis and the paper comparison.',
+    )
+    parser.add_argument('--version', action='version', version=f'fara {__version__}')
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f'fara_bringup.commands.{name}')
+        except ModuleNotFoundError as exc:
+            if exc.name != f'fara_bringup.commands.{name}':
+                raise
+            continue
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``fara``; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except FaraError as exc:
+        print(f'fara {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f'fara {args.command}: interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

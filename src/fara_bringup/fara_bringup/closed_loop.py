@@ -1,0 +1,112 @@
+"""The offline closed loop: plant, observer and controller stepped at the control period.
+
+Step order (the ROS nodes follow it message by message, so a lockstep ROS run reproduces this
+loop exactly). For k = 0, 1, ..., N-1, with t_k = k h:
+
+1. the plant provides the state (q_k, qd_k) and the torque tau_(k-1) it applied over
+   [t_(k-1), t_k]                                               (ROS: /joint_states, stamp t_k)
+2. the observer takes sample k and gives y3_hat_k                (ROS: /disturbance_estimate)
+3. the controller samples the reference at t_k and computes tau_k (ROS: /effort_controller/commands)
+4. the plant holds tau_k over [t_k, t_(k+1)] and integrates.
+
+No ROS import here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+import time
+
+import numpy as np
+
+from fara_sim.mathutil import FloatArray
+from fara_sim.model.robot import N_JOINTS, RobotModel
+from fara_sim.plant.config import PlantConfig
+from fara_observer.observer import ObserverGains, Usosmdo
+from fara_controller.config import ControllerSetup
+
+
+@dataclass
+class RunRecord:
+    """Everything a run produced, one row per control step k (times t_k)."""
+
+    controller: str
+    t_s: FloatArray
+    q_rad: FloatArray
+    qd_rad_s: FloatArray
+    q_ref_rad: FloatArray
+    qd_ref_rad_s: FloatArray
+    tau_nm: FloatArray
+    """Torque command tau_k (saturated), N m."""
+    y3_hat_rad_s2: FloatArray
+    """Observer estimate y3_hat_k (rad/s^2)."""
+    guard_active: FloatArray
+    saturated: FloatArray
+    non_finite_steps: int
+    wall_time_s: float
+
+
+class ClosedLoop:
+    """Plant + USOSMDO + tracking controller, stepped in the documented order."""
+
+    def __init__(
+        self, plant: PlantConfig, observer: ObserverGains, controller: ControllerSetup
+    ) -> None:
+        self.nominal = RobotModel()
+        self.plant_config = plant
+        self.plant = plant.build(self.nominal)
+        self.observer = Usosmdo(self.nominal, observer)
+        self.controller = controller.make_controller(self.nominal)
+        self.reference = controller.config.reference()
+
+    def run(
+        self, duration_s: float, progress: Callable[[float], None] | None = None
+    ) -> RunRecord:
+        """Run ``round(duration_s / h)`` control steps; ``progress(t_s)`` is called every 0.1 s."""
+        plant, obs, ctl, ref = self.plant, self.observer, self.controller, self.reference
+        n = int(round(duration_s / plant.dt_s))
+        rec = {k: np.empty((n, N_JOINTS)) for k in ('q', 'qd', 'qr', 'qdr', 'tau', 'y3')}
+        guard = np.zeros((n, N_JOINTS), dtype=bool)
+        sat = np.zeros((n, N_JOINTS), dtype=bool)
+        t = np.empty(n)
+        every = max(1, int(round(0.1 / plant.dt_s)))
+        start = time.perf_counter()
+        for k in range(n):
+            tk = plant.time_s
+            q, qd = plant.q, plant.qd
+            y3_hat = obs.update(q, qd, plant.applied_torque_nm, plant.dt_s)
+            r = ref.sample(tk)
+            step = ctl.step(q, qd, r, y3_hat)
+            plant.step(step.tau_nm)
+            t[k] = tk
+            rec['q'][k], rec['qd'][k], rec['qr'][k], rec['qdr'][k] = q, qd, r.q, r.qd
+            rec['tau'][k], rec['y3'][k] = step.tau_nm, y3_hat
+            guard[k], sat[k] = step.guard_active, step.saturated
+            if progress is not None and k % every == 0:
+                progress(tk)
+        wall = time.perf_counter() - start
+        return RunRecord(
+            ctl.law.name, t, rec['q'], rec['qd'], rec['qr'], rec['qdr'], rec['tau'], rec['y3'],
+            guard, sat, ctl.counters.non_finite, wall,
+        )
+
+    def disturbance_torques(self, record: RunRecord) -> tuple[FloatArray, FloatArray]:
+        """``(psi_true, psi_hat)`` per step (N m), as the plant and observer nodes publish them.
+
+        ``psi_true_k`` is eq 3's lumped uncertainty at (q_k, qd_k, t_k) under the torque applied
+        before t_k; ``psi_hat_k = -M_c(q_k) y3_hat_k``. Computed after the run (not timed).
+        """
+        cfg = self.plant_config
+        probe = cfg.build(self.nominal)
+        n = record.t_s.size
+        truth, est = np.empty((n, N_JOINTS)), np.empty((n, N_JOINTS))
+        tau_prev = np.zeros(N_JOINTS)
+        for k in range(n):
+            q, qd = record.q_rad[k], record.qd_rad_s[k]
+            probe.q, probe.qd, probe.step_count = q, qd, k
+            probe.applied_torque_nm = tau_prev
+            truth[k] = probe.lumped_disturbance_nm()
+            est[k] = -self.nominal.mass_matrix(q) @ record.y3_hat_rad_s2[k]
+            tau_prev = record.tau_nm[k]
+        return truth, est

@@ -1,0 +1,139 @@
+"""``fara offline``: the closed loop without ROS (1 ms period, same step order as the nodes)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+import sys
+from typing import Any
+
+import numpy as np
+
+from fara_sim.errors import DomainError
+from fara_controller.laws import LAWS
+from fara_bringup.analysis import metrics
+from fara_bringup.closed_loop import ClosedLoop, RunRecord
+from fara_bringup.runs import load_run_config
+
+RMSE_WINDOW_START_S = 2.0
+OBSERVER_WINDOW_START_S = 1.0
+
+
+def parse_triple(text: str) -> list[float]:
+    """``'0.1,0.1,0.1'`` -> three floats (argparse type)."""
+    parts = text.split(',')
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected three numbers like 0.1,0.1,0.1, got {text!r}')
+    if len(values) != 3 or not all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f'expected three finite numbers, got {text!r}')
+    return values
+
+
+def positive_float(text: str) -> float:
+    """A float > 0 (argparse type)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}')
+    if not np.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
+    return v
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        'offline',
+        help='run the closed loop without ROS and print Table-3 style metrics',
+        description='Run plant, USOSMDO and one control law without ROS, at the 1 ms control '
+        'period of config/plant.yaml, in the step order the ROS nodes use. Prints RMSE (eq 31, '
+        f'over [{RMSE_WINDOW_START_S:g} s, end]) beside Table 3, chattering, saturation and '
+        'observer figures.',
+    )
+    p.add_argument('--controller', choices=sorted(LAWS), default='proposed', help='control law')
+    p.add_argument('--duration', type=positive_float, default=30.0, metavar='SECONDS',
+                   help='simulated time (default 30 s, as in the paper)')
+    p.add_argument('--q0', type=parse_triple, metavar='Q1,Q2,Q3',
+                   help='initial joint positions in rad (default: q0_rad of config/plant.yaml)')
+    p.add_argument('--config-dir', metavar='DIR', help='directory with plant.yaml, observer.yaml, '
+                   'controller.yaml (default: the suite\'s config/)')
+    p.add_argument('--json', metavar='PATH', help='also write the metrics as JSON to PATH')
+    p.set_defaults(func=run)
+
+
+def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[str, Any]:
+    """The metrics of one offline run (keys as documented in the README)."""
+    t = record.t_s
+    if t[-1] < RMSE_WINDOW_START_S:
+        raise DomainError(
+            f'--duration must exceed the RMSE window start ({RMSE_WINDOW_START_S:g} s)'
+        )
+    err = record.q_rad - record.q_ref_rad
+    psi_true, psi_hat = loop.disturbance_torques(record)
+    guard_frac = record.guard_active.mean(axis=0)
+    sat_frac = record.saturated.mean(axis=0)
+    return {
+        'controller': record.controller,
+        'duration_s': duration_s,
+        'steps': int(t.size),
+        'dt_s': loop.plant.dt_s,
+        'q0_rad': list(loop.plant_config.q0_rad),
+        'rmse_window_s': [RMSE_WINDOW_START_S, float(t[-1])],
+        'rmse_rad': metrics.rmse(t, err, RMSE_WINDOW_START_S).tolist(),
+        'paper_rmse_rad': list(metrics.PAPER_TABLE3_RMSE_RAD[record.controller]),
+        'max_abs_error_rad': metrics.max_abs_after(t, err, RMSE_WINDOW_START_S).tolist(),
+        'mean_abs_dtau_nm': metrics.mean_abs_dtau(record.tau_nm).tolist(),
+        'max_abs_tau_nm': metrics.max_abs(record.tau_nm).tolist(),
+        'observer_rms_error': metrics.rms_error(t, psi_hat, psi_true, OBSERVER_WINDOW_START_S).tolist(),
+        'observer_rms_error_smoothed': metrics.rms_error(
+            t, psi_hat, psi_true, OBSERVER_WINDOW_START_S, smooth_n=10).tolist(),
+        'observer_rms_error_unit': 'N m (psi_hat - psi over t >= 1 s; smoothed: 10 ms mean)',
+        'guard_active_fraction': guard_frac.tolist(),
+        'saturated_fraction': sat_frac.tolist(),
+        'non_finite_steps': record.non_finite_steps,
+        'wall_time_s': record.wall_time_s,
+        'us_per_step': record.wall_time_s / t.size * 1e6,
+    }
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """Readable multi-line summary of :func:`summarise`'s result."""
+    def row(label: str, values: list[float], fmt: str = '{:>12.3e}') -> str:
+        return f'  {label:<34}' + ''.join(fmt.format(v) for v in values)
+
+    lines = [
+        f"fara offline: {s['controller']}, {s['duration_s']:g} s simulated, {s['steps']} steps "
+        f"of {s['dt_s'] * 1e3:g} ms, q0 = {s['q0_rad']} rad",
+        f"  {'':<34}{'joint1':>12}{'joint2':>12}{'joint3':>12}",
+        row(f"RMSE eq 31 [{s['rmse_window_s'][0]:g} s, end] (rad)", s['rmse_rad']),
+        row('paper Table 3 (rad)', s['paper_rmse_rad']),
+        row('ours / paper', [a / b for a, b in zip(s['rmse_rad'], s['paper_rmse_rad'])], '{:>12.3g}'),
+        row('max |e| after 2 s (rad)', s['max_abs_error_rad']),
+        row('mean |dtau| per step (N m)', s['mean_abs_dtau_nm']),
+        row('max |tau| (N m)', s['max_abs_tau_nm']),
+        row('observer RMS error (N m)', s['observer_rms_error']),
+        row('  same, 10 ms mean (N m)', s['observer_rms_error_smoothed']),
+        row('guard active (fraction)', s['guard_active_fraction'], '{:>12.4f}'),
+        row('saturated (fraction)', s['saturated_fraction'], '{:>12.4f}'),
+        f"  wall time {s['wall_time_s']:.2f} s ({s['us_per_step']:.1f} us per step)",
+    ]
+    return '\n'.join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = load_run_config(args.controller, args.q0, args.config_dir)
+    loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
+    record = loop.run(args.duration)
+    summary = summarise(loop, record, args.duration)
+    print(format_summary(summary))
+    if args.json:
+        path = Path(args.json)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(summary, indent=2) + '\n', encoding='utf-8')
+        except OSError as exc:
+            raise DomainError(f'cannot write {path}: {exc}') from exc
+        print(f'  metrics written to {path}', file=sys.stderr)
+    return 0

@@ -1,0 +1,32 @@
+"""ament_python package fara_bringup: Bringup, recorder, offline loop, bag analysis and the fara CLI."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'fara_bringup'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    package_data={package_name: ['py.typed']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/fara_bringup']),
+        ('share/fara_bringup', ['package.xml']),
+        ('share/fara_bringup/launch', glob('launch/*.launch.py')),
+        ('share/fara_bringup/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=False,
+    maintainer='fara-fxsmc maintainers',
+    maintainer_email='maintainers@fara-fxsmc.invalid',
+    description='Bringup, recorder, offline loop, bag analysis and the fara CLI',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'fara_recorder = fara_bringup.nodes.recorder_node:main',
+            'fara = fara_bringup.cli:main',
+        ],
+    },
+)

@@ -1,0 +1,92 @@
+"""Declared configuration of the controller: which law, its gains, limits and the reference.
+
+Parameter names: ``controller``, ``torque_limits_nm``, ``reference_amplitude_rad``,
+``reference_omega_rad_s`` and one group per law, ``proposed.*``, ``smc.*``, ``nftsmc.*``
+(fields of :class:`ProposedGains`, :class:`SmcGains`, :class:`NftsmcGains`). Every gain of every
+law is declared, so a law can be swapped in at run time with its own gains.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from fara_sim.errors import DomainError
+from fara_sim.mathutil import as_vector
+from fara_sim.model.robot import N_JOINTS, RobotModel
+from fara_sim.parameters import ParamSpec, build, param, specs
+from fara_sim.plant.config import DEFAULT_TORQUE_LIMITS_NM
+from fara_sim.plant.trajectory import CosineReference
+from fara_controller.laws import LAWS, ControlLaw, NftsmcGains, ProposedGains, SmcGains
+from fara_controller.laws import TrackingController
+
+GAIN_GROUPS: dict[str, type] = {'proposed': ProposedGains, 'smc': SmcGains, 'nftsmc': NftsmcGains}
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Law selection, torque saturation and the reference of eq 28."""
+
+    controller: str = param(
+        'proposed', 'control law in use; may be changed at run time', choices=tuple(LAWS)
+    )
+    torque_limits_nm: list[float] = param(
+        DEFAULT_TORQUE_LIMITS_NM, 'saturation of the torque command per joint (> 0)',
+        unit='N m', low=0.0,
+    )
+    reference_amplitude_rad: list[float] = param(
+        [0.5, 0.3, 0.2], 'reference of eq 28: A in q_d = A (cos(w t) - 1)', unit='rad'
+    )
+    reference_omega_rad_s: list[float] = param(
+        [0.5, 1.0, 1.0], 'reference of eq 28: w in q_d = A (cos(w t) - 1)', unit='rad/s'
+    )
+
+    def __post_init__(self) -> None:
+        if self.controller not in LAWS:
+            raise DomainError(f'controller must be one of {", ".join(LAWS)}, got {self.controller!r}')
+        lim = as_vector(self.torque_limits_nm, N_JOINTS, 'torque_limits_nm')
+        if min(lim) <= 0:
+            raise DomainError('torque_limits_nm must be > 0 for every joint')
+        as_vector(self.reference_amplitude_rad, N_JOINTS, 'reference_amplitude_rad')
+        as_vector(self.reference_omega_rad_s, N_JOINTS, 'reference_omega_rad_s')
+
+    def reference(self) -> CosineReference:
+        """The reference trajectory generator."""
+        return CosineReference(self.reference_amplitude_rad, self.reference_omega_rad_s)
+
+
+def controller_specs() -> list[ParamSpec]:
+    """Every parameter of the controller, in declaration order."""
+    out = specs(ControllerConfig)
+    for group, cls in GAIN_GROUPS.items():
+        out += specs(cls, group + '.')
+    return out
+
+
+@dataclass(frozen=True)
+class ControllerSetup:
+    """A validated set of controller parameters."""
+
+    config: ControllerConfig
+    gains: dict[str, Any]
+
+    def make_law(self, name: str | None = None) -> ControlLaw:
+        """The law ``name`` (default: the configured one) with its configured gains."""
+        name = name or self.config.controller
+        return LAWS[name](self.gains[name])
+
+    def make_controller(self, model: RobotModel) -> TrackingController:
+        """A tracking controller on ``model`` running the configured law."""
+        return TrackingController(model, self.make_law(), self.config.torque_limits_nm)
+
+
+def controller_setup(values: Mapping[str, Any]) -> ControllerSetup:
+    """Validate flat parameter ``values`` (missing ones take defaults); raises DomainError."""
+    known = {s.name for s in controller_specs()}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise DomainError(f'unknown controller parameter(s): {", ".join(unknown)}')
+    config = build(ControllerConfig, values)
+    gains = {group: build(cls, values, group + '.') for group, cls in GAIN_GROUPS.items()}
+    return ControllerSetup(config, gains)

@@ -1,0 +1,71 @@
+"""Nonsingular fast terminal sliding-mode control: the baseline of eq 30 (no observer).
+
+Eq 30 is garbled in print: its surface ``e + psi4 (1 + e^2)^(q/p) arctan(e) e_dot^(q/p)`` and
+its tau_eq (with ``e_dot^((2-q)/p)``) do not belong together, the surface makes s = 0 hold for
+e = 0 whatever e_dot is, and ref [40] could not be found. This module implements the standard
+nonsingular terminal sliding surface with the printed parameters (q, p odd, 1 < q/p < 2) and
+the printed reaching law:
+
+    s   = e + psi4 sig(e_dot)^(q/p)                                          (rad)
+    v   = qdd_d - (p / (q psi4)) sig(e_dot)^(2 - q/p) - (kappa5 s + kappa6 sign(s))
+    tau = V^-1 (v - H) = M_c v + C_c qd + G_c
+
+Substituting: ``s_dot = psi4 (q/p) |e_dot|^(q/p - 1) (-(kappa5 s + kappa6 sign(s)) - y3_tilde)``;
+``2 - q/p`` in (0, 1) keeps v finite at ``e_dot = 0`` (nonsingular), and on s = 0,
+``e_dot = -sig(e / psi4)^(p/q)`` converges in finite time. The gains are not given in the
+paper either; kappa6 equals SMC's kappa4 ("the same switching gain").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from fara_sim.errors import DomainError
+from fara_sim.mathutil import FloatArray, require_positive, sig
+from fara_sim.parameters import param
+from fara_controller.laws.base import LawOutput
+
+
+@dataclass(frozen=True)
+class NftsmcGains:
+    """psi4 (s^(q/p) rad^(1-q/p)), kappa5 (1/s^2), kappa6 (switching gain, rad/s^2), odd q, p."""
+
+    psi4: float = param(0.1, 'NFTSMC surface gain psi4 (> 0)', unit='s^(q/p) rad^(1-q/p)', low=0.0)
+    kappa5: float = param(10.0, 'NFTSMC proportional reaching gain kappa5 (> 0)', unit='1/s^2', low=0.0)
+    kappa6: float = param(
+        10.0, 'NFTSMC switching gain kappa6 (> 0; same as smc.kappa4)', unit='rad/s^2', low=0.0
+    )
+    q: int = param(5, 'NFTSMC exponent numerator q (odd, 1 < q/p < 2)', low=1)
+    p: int = param(3, 'NFTSMC exponent denominator p (odd, 1 < q/p < 2)', low=1)
+
+    def __post_init__(self) -> None:
+        for name in ('psi4', 'kappa5', 'kappa6'):
+            require_positive(name, getattr(self, name))
+        q, p = self.q, self.p
+        if int(q) != q or int(p) != p or q <= 0 or p <= 0 or q % 2 == 0 or p % 2 == 0:
+            raise DomainError(f'q and p must be positive odd integers, got q={q}, p={p}')
+        if not 1.0 < q / p < 2.0:
+            raise DomainError(f'q/p must satisfy 1 < q/p < 2, got {q}/{p}')
+
+
+class NftsmcLaw:
+    """The NFTSMC baseline (standard reading of eq 30)."""
+
+    name: ClassVar[str] = 'nftsmc'
+    uses_observer: ClassVar[bool] = False
+
+    def __init__(self, gains: NftsmcGains | None = None) -> None:
+        self.gains = g = gains or NftsmcGains()
+        self._r = g.q / g.p
+
+    def command(
+        self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray, y3_hat: FloatArray
+    ) -> LawOutput:
+        """Acceleration command (rad/s^2); ``y3_hat`` is ignored."""
+        g, r = self.gains, self._r
+        s = e + g.psi4 * sig(e_dot, r)
+        v = qdd_ref - sig(e_dot, 2.0 - r) / (g.psi4 * r) - (g.kappa5 * s + g.kappa6 * np.sign(s))
+        return LawOutput(v, s, np.zeros_like(s, dtype=bool))

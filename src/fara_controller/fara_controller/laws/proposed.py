@@ -1,0 +1,112 @@
+"""The proposed law (HTCA): FxSTSS (eq 13) + FxPRRL + observer term (eq 17).
+
+As implemented, per joint, with ``e = q - q_d``, ``e_dot = qd - qd_d``:
+
+    Y      = psi1 sig(e)^mu1 + e_dot                                         (rad/s)
+    s      = e + kappa1^(-1/rho1) sig(Y)^(1/rho1)                            (eq 13, rad)
+    v      = qdd_d - psi1 mu1 |e|^(mu1-1) e_dot                              (tau_eq, part 1)
+                   - rho1 kappa1^(1/rho1) max(|Y|, eps)^(1-1/rho1) e_dot     (tau_eq, part 2)
+                   - y3_hat                                                  (tau_ob)
+                   - kappa2 (1 + psi2^2 |s|^(2(1-rho2))) sig(s)^rho2         (tau_r, FxPRRL)
+    tau    = M_c v + C_c qd + G_c                                            (eq 17, V^+ = M_c)
+
+On ``s = 0``: ``sig(Y)^(1/rho1) = -kappa1^(1/rho1) e``, so ``Y = -kappa1 sig(e)^rho1`` and
+``e_dot = -psi1 sig(e)^mu1 - kappa1 sig(e)^rho1``, which is eq 14 with signed powers (fixed-time
+by Lemma 2, ``T < 1/(psi1 (mu1-1)) + 1/(kappa1 (1-rho1))``).
+
+Deviations from the printed paper, and why:
+
+1. Eq 13 prints ``1/kappa1^rho1``; eq 15-17 use ``kappa1^(1/rho1)``. Only ``kappa1^(-1/rho1)``
+   makes s = 0 equivalent to eq 14, so that is used.
+2. Eq 13-14 write ``|e|^mu1`` and ``|e|^rho1``. Unsigned powers make eq 14 drive negative errors
+   away from zero; signed powers ``sig(.)`` are used where the sign matters.
+3. Eq 16-17 write ``[e]^(mu1-1)``. The time derivative of ``sig(e)^mu1`` is
+   ``mu1 |e|^(mu1-1) e_dot`` (unsigned), which is used.
+4. Singularity guard. The factor ``|Y|^(1-1/rho1) e_dot`` of tau_eq is singular when ``Y -> 0``
+   with ``e_dot != 0`` (Remark 1 covers only ``e = 0``). ``|Y|`` is replaced by
+   ``max(|Y|, epsilon)``; each step where that changes the value is counted (``guard_active``).
+   At 1 kHz this factor is a velocity gain ``rho1 kappa1^(1/rho1) eps^(1-1/rho1)`` on e_dot, and
+   explicit sampling is stable only while that gain is below about ``2/h``: epsilon is a
+   parameter and its default sits with margin on the stable side.
+5. FxPRRL scaling. Substituting eq 17 into eq 16 gives
+   ``s_dot = |Y|^(1/rho1-1) / (rho1 kappa1^(1/rho1)) (-kappa2 (...) sig(s)^rho2 - y3_tilde)``, not
+   eq 18: the printed tau_r lacks the inverse of that factor. The factor is >= 0, so
+   ``s s_dot <= 0`` still holds (up to the observer error) and s stays attracted to 0, but the
+   reaching-time bound of eq 27 is not exact. Multiplying tau_r by the inverse factor (to make
+   eq 18 exact) makes the gain unbounded as ``Y -> 0`` and diverges within milliseconds at
+   1 kHz. The printed tau_r is kept.
+6. ``V^+ = M_c`` (the nominal inertia matrix), as V is square and invertible.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from fara_sim.mathutil import FloatArray, require_open_interval, require_positive, sig
+from fara_sim.errors import DomainError
+from fara_sim.parameters import param
+from fara_controller.laws.base import LawOutput
+
+
+@dataclass(frozen=True)
+class ProposedGains:
+    """Gains of the FxSTSS (psi1, kappa1, mu1, rho1), the FxPRRL (psi2, kappa2, rho2) and the
+    singularity guard epsilon (rad/s). Defaults: Table 2."""
+
+    psi1: float = param(0.2, 'FxSTSS gain psi1 of eq 13 (> 0)', unit='rad^(1-mu1)/s', low=0.0)
+    kappa1: float = param(3.0, 'FxSTSS gain kappa1 of eq 13 (> 0)', unit='rad^(1-rho1)/s', low=0.0)
+    mu1: float = param(1.4, 'FxSTSS exponent mu1 of eq 13 (> 1)', low=1.0)
+    rho1: float = param(0.6, 'FxSTSS exponent rho1 of eq 13 (1/2 < rho1 < 1)', low=0.5, high=1.0)
+    psi2: float = param(10.0, 'FxPRRL gain psi2 of eq 17 (> 0)', unit='rad^(rho2-1)', low=0.0)
+    kappa2: float = param(40.0, 'FxPRRL gain kappa2 of eq 17 (> 0)', unit='rad^(1-rho2)/s^2', low=0.0)
+    rho2: float = param(0.6, 'FxPRRL exponent rho2 of eq 17 (0 < rho2 < 1)', low=0.0, high=1.0)
+    epsilon: float = param(
+        2e-4,
+        'singularity guard of tau_eq: |Y| is replaced by max(|Y|, epsilon) (> 0)',
+        unit='rad/s',
+        low=0.0,
+    )
+
+    def __post_init__(self) -> None:
+        for name in ('psi1', 'kappa1', 'psi2', 'kappa2', 'epsilon'):
+            require_positive(name, getattr(self, name))
+        if not self.mu1 > 1.0:
+            raise DomainError(f'mu1 must be > 1, got {self.mu1}')
+        require_open_interval('rho1', self.rho1, 0.5, 1.0)
+        require_open_interval('rho2', self.rho2, 0.0, 1.0)
+
+
+class ProposedLaw:
+    """The proposed fixed-time law of eq 17 (uses the observer)."""
+
+    name: ClassVar[str] = 'proposed'
+    uses_observer: ClassVar[bool] = True
+
+    def __init__(self, gains: ProposedGains | None = None) -> None:
+        self.gains = g = gains or ProposedGains()
+        self._k1_pow = g.kappa1 ** (1.0 / g.rho1)
+        self._k1_inv_pow = g.kappa1 ** (-1.0 / g.rho1)
+
+    def surface(self, e: FloatArray, e_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(Y, s)`` of eq 13 (rad/s, rad)."""
+        g = self.gains
+        y = g.psi1 * sig(e, g.mu1) + e_dot
+        return y, e + self._k1_inv_pow * sig(y, 1.0 / g.rho1)
+
+    def command(
+        self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray, y3_hat: FloatArray
+    ) -> LawOutput:
+        """Acceleration command (rad/s^2) of eq 17; see the module docstring."""
+        g = self.gains
+        y, s = self.surface(e, e_dot)
+        abs_y = np.abs(y)
+        guard = abs_y < g.epsilon
+        abs_y_g = np.maximum(abs_y, g.epsilon)
+        a = g.psi1 * g.mu1 * np.abs(e) ** (g.mu1 - 1.0) * e_dot
+        b = g.rho1 * self._k1_pow * abs_y_g ** (1.0 - 1.0 / g.rho1) * e_dot
+        abs_s = np.abs(s)
+        r = g.kappa2 * (1.0 + g.psi2**2 * abs_s ** (2.0 * (1.0 - g.rho2))) * sig(s, g.rho2)
+        return LawOutput(qdd_ref - a - b - y3_hat - r, s, guard)

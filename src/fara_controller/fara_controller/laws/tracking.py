@@ -1,0 +1,87 @@
+"""One control step, common to every law: error, acceleration command, torque, saturation.
+
+    e = q - q_d,  e_dot = qd - qd_d                          (Section 3.3)
+    v = law(e, e_dot, qdd_d, y3_hat)                         (rad/s^2)
+    tau_raw = M_c(q) v + C_c(q, qd) qd + G_c(q)              (RNEA on the nominal model)
+    tau = clip(tau_raw, -tau_max, tau_max)                   (actuator saturation, counted)
+
+If the law produces a non-finite value (it should not; this is the last line of defence so that
+no NaN ever reaches an actuator) the step returns the previous torque and counts it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from fara_sim.mathutil import FloatArray, as_vector
+from fara_sim.model.robot import N_JOINTS, RobotModel
+from fara_sim.plant.trajectory import ReferenceSample
+from fara_controller.laws.base import ControlLaw
+
+
+class ControlStep(NamedTuple):
+    """Result of one control step (per joint)."""
+
+    tau_nm: FloatArray
+    """Torque command after saturation (N m)."""
+    tau_raw_nm: FloatArray
+    """Torque before saturation (N m)."""
+    s: FloatArray
+    """The law's sliding variable."""
+    guard_active: FloatArray
+    """Boolean: the law's singularity guard changed the value this step."""
+    saturated: FloatArray
+    """Boolean: the torque was clipped this step."""
+
+
+@dataclass
+class StepCounters:
+    """How often each joint was guarded or saturated, over ``steps`` control steps."""
+
+    steps: int = 0
+    guard_active: FloatArray = field(default_factory=lambda: np.zeros(N_JOINTS, dtype=np.int64))
+    saturated: FloatArray = field(default_factory=lambda: np.zeros(N_JOINTS, dtype=np.int64))
+    non_finite: int = 0
+
+    def fractions(self) -> tuple[list[float], list[float]]:
+        """``(guard_active_fraction, saturated_fraction)`` per joint."""
+        n = max(self.steps, 1)
+        return (self.guard_active / n).tolist(), (self.saturated / n).tolist()
+
+
+class TrackingController:
+    """Applies a :class:`ControlLaw` on the nominal model with torque saturation.
+
+    The law can be replaced between two steps (``controller.law = other``); the torque stays
+    within the limits whatever the law, so a swap never commands beyond them.
+    """
+
+    def __init__(self, model: RobotModel, law: ControlLaw, torque_limits_nm: FloatArray) -> None:
+        self.model = model
+        self.law = law
+        self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
+        self.counters = StepCounters()
+        self._last_tau = np.zeros(N_JOINTS)
+
+    def step(
+        self, q: FloatArray, qd: FloatArray, ref: ReferenceSample, y3_hat: FloatArray
+    ) -> ControlStep:
+        """Torque command (N m) for measured ``q`` (rad), ``qd`` (rad/s), reference ``ref`` and
+        observer estimate ``y3_hat`` (rad/s^2; laws without observer ignore it)."""
+        out = self.law.command(q - ref.q, qd - ref.qd, ref.qdd, y3_hat)
+        tau_raw = self.model.inverse_dynamics(q, qd, out.v)
+        c = self.counters
+        c.steps += 1
+        if not np.all(np.isfinite(tau_raw)):
+            c.non_finite += 1
+            tau_raw = self._last_tau.copy()
+        lim = self.torque_limits_nm
+        saturated = np.abs(tau_raw) > lim
+        tau = np.clip(tau_raw, -lim, lim)
+        c.guard_active += out.guard_active
+        c.saturated += saturated
+        self._last_tau = tau
+        return ControlStep(tau, tau_raw, out.s, out.guard_active, saturated)

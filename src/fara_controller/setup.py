@@ -1,0 +1,29 @@
+"""ament_python package fara_controller: Proposed fixed-time law, SMC and NFTSMC, and the controller node."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'fara_controller'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    package_data={package_name: ['py.typed']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/fara_controller']),
+        ('share/fara_controller', ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=False,
+    maintainer='fara-fxsmc maintainers',
+    maintainer_email='maintainers@fara-fxsmc.invalid',
+    description='Proposed fixed-time law, SMC and NFTSMC, and the controller node',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'fara_controller = fara_controller.nodes.controller_node:main',
+        ],
+    },
+)

@@ -1,0 +1,49 @@
+"""Element-wise helpers shared by the observer and the control laws."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fara_sim.errors import DomainError
+
+FloatArray = NDArray[np.float64]
+
+
+def sig(x: ArrayLike, a: float) -> FloatArray:
+    """Signed power ``sig(x)^a = |x|^a sign(x)``, the paper's ``[x]^a``, element-wise.
+
+    ``sig(x)^0`` is ``sign(x)`` (with ``sign(0) = 0``), as in Psi2 of eq 9.
+    """
+    x = np.asarray(x, dtype=float)
+    if a == 0.0:
+        return np.sign(x)
+    return np.abs(x) ** a * np.sign(x)
+
+
+def as_vector(value: ArrayLike, n: int, name: str) -> FloatArray:
+    """Return ``value`` as a finite float vector of length ``n`` (a scalar is broadcast)."""
+    arr = np.array(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise DomainError(f'{name} must have {n} values, got shape {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        raise DomainError(f'{name} must be finite, got {arr.tolist()}')
+    return arr
+
+
+def require_positive(name: str, value: float) -> float:
+    """Return ``value`` as float, or raise :class:`DomainError` unless it is finite and > 0."""
+    v = float(value)
+    if not np.isfinite(v) or v <= 0.0:
+        raise DomainError(f'{name} must be > 0, got {value}')
+    return v
+
+
+def require_open_interval(name: str, value: float, low: float, high: float) -> float:
+    """Return ``value`` as float, or raise :class:`DomainError` unless ``low < value < high``."""
+    v = float(value)
+    if not (low < v < high):
+        raise DomainError(f'{name} must satisfy {low} < {name} < {high}, got {value}')
+    return v

@@ -1,0 +1,132 @@
+"""The simulated "true" arm: eq 2 integrated with fixed-step RK4 and zero-order-hold torque.
+
+    (M_c + M_Delta) qdd + (C_c + C_Delta) qd + (G_c + G_Delta) + F_f(qd) + delta(t) = tau  (eq 2)
+
+Reading of the paper's "Euler ... ODE5 0.001 s": the controller runs at a fixed period h (1 ms),
+the torque is held constant over each period (zero-order hold), and the continuous plant is
+integrated across the period by classical RK4 with ``substeps`` equal sub-steps (RK4 or finer).
+Torque is clipped to the actuator limits before it is applied; the clipped value is what the
+plant reports as applied (``JointState.effort``).
+
+Time is kept as an integer step count so that ``t_k = t0 + k h`` is exact and matches the
+nanosecond stamps of the ROS nodes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from fara_sim.errors import DomainError
+from fara_sim.mathutil import FloatArray, as_vector, require_positive
+from fara_sim.model.robot import N_JOINTS, RobotModel
+from fara_sim.plant.uncertainty import Disturbance, Friction
+
+NS_PER_S = 1_000_000_000
+
+
+class Plant:
+    """Fixed-step simulation of the true arm with friction and disturbance.
+
+    Args:
+        true_model: rigid-body model of the real arm (may carry a mass/inertia error).
+        nominal_model: the model the controller and observer use; only used to report the
+            ground-truth lumped uncertainty psi of eq 3.
+        friction, disturbance: the unknown torques of Section 4.1.
+        q0_rad, qd0_rad_s: initial state.
+        dt_s: control period h (s); the zero-order-hold interval.
+        substeps: RK4 steps per period (>= 1).
+        torque_limits_nm: per-joint actuator limit (N m); defaults to the URDF effort limits.
+    """
+
+    def __init__(
+        self,
+        true_model: RobotModel,
+        nominal_model: RobotModel,
+        friction: Friction,
+        disturbance: Disturbance,
+        q0_rad: Sequence[float] = (0.0, 0.0, 0.0),
+        qd0_rad_s: Sequence[float] = (0.0, 0.0, 0.0),
+        dt_s: float = 1e-3,
+        substeps: int = 1,
+        torque_limits_nm: Sequence[float] | None = None,
+    ) -> None:
+        self.true_model = true_model
+        self.nominal_model = nominal_model
+        self.friction = friction
+        self.disturbance = disturbance
+        self.dt_ns = int(round(require_positive('dt_s', dt_s) * NS_PER_S))
+        if self.dt_ns <= 0 or abs(self.dt_ns / NS_PER_S - dt_s) > 1e-12:
+            raise DomainError(f'dt_s must be a whole number of nanoseconds, got {dt_s}')
+        if int(substeps) < 1:
+            raise DomainError(f'substeps must be >= 1, got {substeps}')
+        self.substeps = int(substeps)
+        limits = true_model.effort_limits if torque_limits_nm is None else torque_limits_nm
+        self.torque_limits_nm = as_vector(limits, N_JOINTS, 'torque_limits_nm')
+        if np.any(self.torque_limits_nm <= 0):
+            raise DomainError('torque limits must be > 0')
+        self.reset(q0_rad, qd0_rad_s)
+
+    def reset(self, q0_rad: Sequence[float], qd0_rad_s: Sequence[float]) -> None:
+        """Put the arm at ``(q0, qd0)`` at step 0 with zero applied torque."""
+        self.q = as_vector(q0_rad, N_JOINTS, 'q0_rad')
+        self.qd = as_vector(qd0_rad_s, N_JOINTS, 'qd0_rad_s')
+        self.step_count = 0
+        self.applied_torque_nm = np.zeros(N_JOINTS)
+
+    @property
+    def dt_s(self) -> float:
+        """Control period h (s)."""
+        return self.dt_ns / NS_PER_S
+
+    @property
+    def time_ns(self) -> int:
+        """Simulated time of the current state (ns)."""
+        return self.step_count * self.dt_ns
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the current state (s)."""
+        return self.time_ns / NS_PER_S
+
+    def saturate(self, tau_nm: FloatArray) -> FloatArray:
+        """Clip a torque command to the actuator limits (N m)."""
+        return np.clip(tau_nm, -self.torque_limits_nm, self.torque_limits_nm)
+
+    def acceleration(self, q: FloatArray, qd: FloatArray, t_s: float, tau: FloatArray) -> FloatArray:
+        """True joint acceleration (rad/s^2) of eq 2 under applied torque ``tau`` (N m)."""
+        ext = tau - self.friction.torque(qd) - self.disturbance.torque(t_s)
+        return self.true_model.forward_dynamics(q, qd, ext)
+
+    def step(self, tau_nm: FloatArray) -> None:
+        """Hold ``tau_nm`` (clipped to the limits) for one period and integrate with RK4."""
+        tau = self.saturate(np.asarray(tau_nm, dtype=float))
+        h = self.dt_s / self.substeps
+        q, qd = self.q, self.qd
+        t = self.time_s
+        f = self.acceleration
+        for i in range(self.substeps):
+            ti = t + i * h
+            k1q, k1v = qd, f(q, qd, ti, tau)
+            q2, v2 = q + 0.5 * h * k1q, qd + 0.5 * h * k1v
+            k2q, k2v = v2, f(q2, v2, ti + 0.5 * h, tau)
+            q3, v3 = q + 0.5 * h * k2q, qd + 0.5 * h * k2v
+            k3q, k3v = v3, f(q3, v3, ti + 0.5 * h, tau)
+            q4, v4 = q + h * k3q, qd + h * k3v
+            k4q, k4v = v4, f(q4, v4, ti + h, tau)
+            q = q + (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+            qd = qd + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        self.q, self.qd = q, qd
+        self.step_count += 1
+        self.applied_torque_nm = tau
+
+    def lumped_disturbance_nm(self) -> FloatArray:
+        """Ground-truth lumped uncertainty psi of eq 3 (N m) at the current state.
+
+        ``psi = tau - (M_c qdd + C_c qd + G_c)`` with the true acceleration qdd under the torque
+        last applied. The observer's y3 of eq 7 is ``-M_c^-1 psi`` (rad/s^2).
+        """
+        tau = self.applied_torque_nm
+        qdd = self.acceleration(self.q, self.qd, self.time_s, tau)
+        return tau - self.nominal_model.inverse_dynamics(self.q, self.qd, qdd)
