@@ -5,7 +5,8 @@ loop exactly). For k = 0, 1, ..., N-1, with t_k = k h:
 
 1. the plant provides the state (q_k, qd_k) and the torque tau_(k-1) it applied over
    [t_(k-1), t_k]                                               (ROS: /joint_states, stamp t_k)
-2. the observer takes sample k and gives y3_hat_k                (ROS: /disturbance_estimate)
+2. the observer takes sample k and gives psi_hat_k = -M_c(q_k) y3_hat_k (N m)
+                                                                (ROS: /disturbance_estimate)
 3. the controller samples the reference at t_k and computes tau_k (ROS: /effort_controller/commands)
 4. the plant holds tau_k over [t_k, t_(k+1)] and integrates.
 
@@ -39,8 +40,8 @@ class RunRecord:
     qd_ref_rad_s: FloatArray
     tau_nm: FloatArray
     """Torque command tau_k (saturated), N m."""
-    y3_hat_rad_s2: FloatArray
-    """Observer estimate y3_hat_k (rad/s^2)."""
+    psi_hat_nm: FloatArray
+    """Observer estimate psi_hat_k of the lumped uncertainty torque (N m)."""
     guard_active: FloatArray
     saturated: FloatArray
     non_finite_steps: int
@@ -66,7 +67,7 @@ class ClosedLoop:
         """Run ``round(duration_s / h)`` control steps; ``progress(t_s)`` is called every 0.1 s."""
         plant, obs, ctl, ref = self.plant, self.observer, self.controller, self.reference
         n = int(round(duration_s / plant.dt_s))
-        rec = {k: np.empty((n, N_JOINTS)) for k in ('q', 'qd', 'qr', 'qdr', 'tau', 'y3')}
+        rec = {k: np.empty((n, N_JOINTS)) for k in ('q', 'qd', 'qr', 'qdr', 'tau', 'psi')}
         guard = np.zeros((n, N_JOINTS), dtype=bool)
         sat = np.zeros((n, N_JOINTS), dtype=bool)
         t = np.empty(n)
@@ -75,38 +76,36 @@ class ClosedLoop:
         for k in range(n):
             tk = plant.time_s
             q, qd = plant.q, plant.qd
-            y3_hat = obs.update(q, qd, plant.applied_torque_nm, plant.dt_s)
+            obs.update(q, qd, plant.applied_torque_nm, plant.dt_s)
+            psi_hat = obs.disturbance_torque_nm()
             r = ref.sample(tk)
-            step = ctl.step(q, qd, r, y3_hat)
+            step = ctl.step(q, qd, r, psi_hat)
             plant.step(step.tau_nm)
             t[k] = tk
             rec['q'][k], rec['qd'][k], rec['qr'][k], rec['qdr'][k] = q, qd, r.q, r.qd
-            rec['tau'][k], rec['y3'][k] = step.tau_nm, y3_hat
+            rec['tau'][k], rec['psi'][k] = step.tau_nm, psi_hat
             guard[k], sat[k] = step.guard_active, step.saturated
             if progress is not None and k % every == 0:
                 progress(tk)
         wall = time.perf_counter() - start
         return RunRecord(
-            ctl.law.name, t, rec['q'], rec['qd'], rec['qr'], rec['qdr'], rec['tau'], rec['y3'],
+            ctl.law.name, t, rec['q'], rec['qd'], rec['qr'], rec['qdr'], rec['tau'], rec['psi'],
             guard, sat, ctl.counters.non_finite, wall,
         )
 
-    def disturbance_torques(self, record: RunRecord) -> tuple[FloatArray, FloatArray]:
-        """``(psi_true, psi_hat)`` per step (N m), as the plant and observer nodes publish them.
-
-        ``psi_true_k`` is eq 3's lumped uncertainty at (q_k, qd_k, t_k) under the torque applied
-        before t_k; ``psi_hat_k = -M_c(q_k) y3_hat_k``. Computed after the run (not timed).
-        """
+    def true_disturbance(self, record: RunRecord) -> FloatArray:
+        """Ground-truth ``psi_k`` per step (N m), as the plant node publishes it: eq 3's lumped
+        uncertainty at (q_k, qd_k, t_k) under the torque applied before t_k. Computed after the
+        run, outside the timed loop."""
         cfg = self.plant_config
         probe = cfg.build(self.nominal)
         n = record.t_s.size
-        truth, est = np.empty((n, N_JOINTS)), np.empty((n, N_JOINTS))
+        truth = np.empty((n, N_JOINTS))
         tau_prev = np.zeros(N_JOINTS)
         for k in range(n):
             q, qd = record.q_rad[k], record.qd_rad_s[k]
             probe.q, probe.qd, probe.step_count = q, qd, k
             probe.applied_torque_nm = tau_prev
             truth[k] = probe.lumped_disturbance_nm()
-            est[k] = -self.nominal.mass_matrix(q) @ record.y3_hat_rad_s2[k]
             tau_prev = record.tau_nm[k]
-        return truth, est
+        return truth

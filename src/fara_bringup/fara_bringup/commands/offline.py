@@ -71,7 +71,7 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
             f'--duration must exceed the RMSE window start ({RMSE_WINDOW_START_S:g} s)'
         )
     err = record.q_rad - record.q_ref_rad
-    psi_true, psi_hat = loop.disturbance_torques(record)
+    psi_true, psi_hat = loop.true_disturbance(record), record.psi_hat_nm
     guard_frac = record.guard_active.mean(axis=0)
     sat_frac = record.saturated.mean(axis=0)
     return {

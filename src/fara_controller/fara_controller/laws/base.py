@@ -1,9 +1,11 @@
 """The common interface of the control laws.
 
 Every law of the paper has the computed-torque form ``tau = V^+ (v - H)`` with ``V^+ = M_c``
-(eq 17 and the ``V^-1(...)`` of eq 29-30), i.e. ``tau = M_c v + C_c qd + G_c``. A law therefore
-only states its *acceleration command* v (rad/s^2) from the tracking error; the torque and the
-saturation are computed once, in :mod:`fara_controller.laws.tracking`.
+(eq 17 and the ``V^-1(...)`` of eq 29-30), i.e. ``tau = M_c v + C_c qd + G_c``, plus, for a law
+that uses the observer, ``tau_ob = -V^+ y3_hat = psi_hat`` (the estimated lumped uncertainty
+torque, N m). A law therefore only states its *acceleration command* v (rad/s^2) from the
+tracking error; the torque, the observer term and the saturation are computed once, in
+:mod:`fara_controller.laws.tracking`.
 
 Errors follow Section 3.3: ``e = q - q_d`` (rad), ``e_dot = qd - qd_d`` (rad/s).
 """
@@ -32,9 +34,7 @@ class ControlLaw(Protocol):
     name: ClassVar[str]
     uses_observer: ClassVar[bool]
 
-    def command(
-        self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray, y3_hat: FloatArray
-    ) -> LawOutput:
-        """Acceleration command from error ``e`` (rad), ``e_dot`` (rad/s), reference
-        acceleration ``qdd_ref`` (rad/s^2) and observer estimate ``y3_hat`` (rad/s^2)."""
+    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
+        """Acceleration command from error ``e`` (rad), ``e_dot`` (rad/s) and reference
+        acceleration ``qdd_ref`` (rad/s^2)."""
         ...

@@ -61,10 +61,8 @@ class NftsmcLaw:
         self.gains = g = gains or NftsmcGains()
         self._r = g.q / g.p
 
-    def command(
-        self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray, y3_hat: FloatArray
-    ) -> LawOutput:
-        """Acceleration command (rad/s^2); ``y3_hat`` is ignored."""
+    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
+        """Acceleration command (rad/s^2)."""
         g, r = self.gains, self._r
         s = e + g.psi4 * sig(e_dot, r)
         v = qdd_ref - sig(e_dot, 2.0 - r) / (g.psi4 * r) - (g.kappa5 * s + g.kappa6 * np.sign(s))

@@ -6,9 +6,11 @@ As implemented, per joint, with ``e = q - q_d``, ``e_dot = qd - qd_d``:
     s      = e + kappa1^(-1/rho1) sig(Y)^(1/rho1)                            (eq 13, rad)
     v      = qdd_d - psi1 mu1 |e|^(mu1-1) e_dot                              (tau_eq, part 1)
                    - rho1 kappa1^(1/rho1) max(|Y|, eps)^(1-1/rho1) e_dot     (tau_eq, part 2)
-                   - y3_hat                                                  (tau_ob)
                    - kappa2 (1 + psi2^2 |s|^(2(1-rho2))) sig(s)^rho2         (tau_r, FxPRRL)
-    tau    = M_c v + C_c qd + G_c                                            (eq 17, V^+ = M_c)
+    tau    = M_c v + C_c qd + G_c + psi_hat                                  (eq 17, V^+ = M_c)
+
+where ``psi_hat = -M_c y3_hat`` (N m) is the observer's estimate, so that the last term is
+eq 17's ``tau_ob = -V^+ y3_hat`` (added in :mod:`fara_controller.laws.tracking`).
 
 On ``s = 0``: ``sig(Y)^(1/rho1) = -kappa1^(1/rho1) e``, so ``Y = -kappa1 sig(e)^rho1`` and
 ``e_dot = -psi1 sig(e)^mu1 - kappa1 sig(e)^rho1``, which is eq 14 with signed powers (fixed-time
@@ -96,9 +98,7 @@ class ProposedLaw:
         y = g.psi1 * sig(e, g.mu1) + e_dot
         return y, e + self._k1_inv_pow * sig(y, 1.0 / g.rho1)
 
-    def command(
-        self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray, y3_hat: FloatArray
-    ) -> LawOutput:
+    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
         """Acceleration command (rad/s^2) of eq 17; see the module docstring."""
         g = self.gains
         y, s = self.surface(e, e_dot)
@@ -109,4 +109,4 @@ class ProposedLaw:
         b = g.rho1 * self._k1_pow * abs_y_g ** (1.0 - 1.0 / g.rho1) * e_dot
         abs_s = np.abs(s)
         r = g.kappa2 * (1.0 + g.psi2**2 * abs_s ** (2.0 * (1.0 - g.rho2))) * sig(s, g.rho2)
-        return LawOutput(qdd_ref - a - b - y3_hat - r, s, guard)
+        return LawOutput(qdd_ref - a - b - r, s, guard)

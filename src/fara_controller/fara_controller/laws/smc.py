@@ -44,10 +44,8 @@ class SmcLaw:
     def __init__(self, gains: SmcGains | None = None) -> None:
         self.gains = gains or SmcGains()
 
-    def command(
-        self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray, y3_hat: FloatArray
-    ) -> LawOutput:
-        """Acceleration command (rad/s^2) of eq 29; ``y3_hat`` is ignored."""
+    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
+        """Acceleration command (rad/s^2) of eq 29."""
         g = self.gains
         s = e_dot + g.psi3 * e
         v = qdd_ref - g.psi3 * e_dot - (g.kappa3 * s + g.kappa4 * np.sign(s))

@@ -1,8 +1,9 @@
 """One control step, common to every law: error, acceleration command, torque, saturation.
 
     e = q - q_d,  e_dot = qd - qd_d                          (Section 3.3)
-    v = law(e, e_dot, qdd_d, y3_hat)                         (rad/s^2)
+    v = law(e, e_dot, qdd_d)                                 (rad/s^2)
     tau_raw = M_c(q) v + C_c(q, qd) qd + G_c(q)              (RNEA on the nominal model)
+              + psi_hat   if the law uses the observer       (tau_ob = -V^+ y3_hat, N m)
     tau = clip(tau_raw, -tau_max, tau_max)                   (actuator saturation, counted)
 
 If the law produces a non-finite value (it should not; this is the last line of defence so that
@@ -67,12 +68,16 @@ class TrackingController:
         self._last_tau = np.zeros(N_JOINTS)
 
     def step(
-        self, q: FloatArray, qd: FloatArray, ref: ReferenceSample, y3_hat: FloatArray
+        self, q: FloatArray, qd: FloatArray, ref: ReferenceSample, psi_hat_nm: FloatArray
     ) -> ControlStep:
         """Torque command (N m) for measured ``q`` (rad), ``qd`` (rad/s), reference ``ref`` and
-        observer estimate ``y3_hat`` (rad/s^2; laws without observer ignore it)."""
-        out = self.law.command(q - ref.q, qd - ref.qd, ref.qdd, y3_hat)
+        the observer's lumped-uncertainty estimate ``psi_hat_nm`` (N m; laws without observer
+        ignore it)."""
+        law = self.law
+        out = law.command(q - ref.q, qd - ref.qd, ref.qdd)
         tau_raw = self.model.inverse_dynamics(q, qd, out.v)
+        if law.uses_observer:
+            tau_raw = tau_raw + psi_hat_nm
         c = self.counters
         c.steps += 1
         if not np.all(np.isfinite(tau_raw)):
