@@ -15,10 +15,9 @@ def sig(x: ArrayLike, a: float) -> FloatArray:
 
     ``sig(x)^0`` is ``sign(x)`` (with ``sign(0) = 0``), as in Psi2 of eq 9.
     """
-    x = np.asarray(x, dtype=float)
     if a == 0.0:
         return np.sign(x)
-    return np.abs(x) ** a * np.sign(x)
+    return np.copysign(np.abs(x) ** a, x)
 
 
 def as_vector(value: ArrayLike, n: int, name: str) -> FloatArray:

@@ -89,14 +89,21 @@ class ProposedLaw:
 
     def __init__(self, gains: ProposedGains | None = None) -> None:
         self.gains = g = gains or ProposedGains()
+        # Constants of the step, computed once (the step runs at 1 kHz).
         self._k1_pow = g.kappa1 ** (1.0 / g.rho1)
         self._k1_inv_pow = g.kappa1 ** (-1.0 / g.rho1)
+        self._inv_rho1 = 1.0 / g.rho1
+        self._c_a = g.psi1 * g.mu1
+        self._c_b = g.rho1 * self._k1_pow
+        self._exp_b = 1.0 - 1.0 / g.rho1
+        self._psi2_sq = g.psi2**2
+        self._exp_r = 2.0 * (1.0 - g.rho2)
 
     def surface(self, e: FloatArray, e_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``(Y, s)`` of eq 13 (rad/s, rad)."""
         g = self.gains
         y = g.psi1 * sig(e, g.mu1) + e_dot
-        return y, e + self._k1_inv_pow * sig(y, 1.0 / g.rho1)
+        return y, e + self._k1_inv_pow * sig(y, self._inv_rho1)
 
     def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
         """Acceleration command (rad/s^2) of eq 17; see the module docstring."""
@@ -104,9 +111,8 @@ class ProposedLaw:
         y, s = self.surface(e, e_dot)
         abs_y = np.abs(y)
         guard = abs_y < g.epsilon
-        abs_y_g = np.maximum(abs_y, g.epsilon)
-        a = g.psi1 * g.mu1 * np.abs(e) ** (g.mu1 - 1.0) * e_dot
-        b = g.rho1 * self._k1_pow * abs_y_g ** (1.0 - 1.0 / g.rho1) * e_dot
+        a = self._c_a * np.abs(e) ** (g.mu1 - 1.0) * e_dot
+        b = self._c_b * np.maximum(abs_y, g.epsilon) ** self._exp_b * e_dot
         abs_s = np.abs(s)
-        r = g.kappa2 * (1.0 + g.psi2**2 * abs_s ** (2.0 * (1.0 - g.rho2))) * sig(s, g.rho2)
+        r = g.kappa2 * (1.0 + self._psi2_sq * abs_s**self._exp_r) * np.copysign(abs_s**g.rho2, s)
         return LawOutput(qdd_ref - a - b - r, s, guard)

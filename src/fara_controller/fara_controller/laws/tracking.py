@@ -13,6 +13,7 @@ no NaN ever reaches an actuator) the step returns the previous torque and counts
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -64,6 +65,7 @@ class TrackingController:
         self.model = model
         self.law = law
         self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
+        self._neg_limits = -self.torque_limits_nm
         self.counters = StepCounters()
         self._last_tau = np.zeros(N_JOINTS)
 
@@ -80,12 +82,12 @@ class TrackingController:
             tau_raw = tau_raw + psi_hat_nm
         c = self.counters
         c.steps += 1
-        if not np.all(np.isfinite(tau_raw)):
+        if not math.isfinite(tau_raw.dot(tau_raw)):  # one reduction catches NaN and Inf
             c.non_finite += 1
             tau_raw = self._last_tau.copy()
         lim = self.torque_limits_nm
         saturated = np.abs(tau_raw) > lim
-        tau = np.clip(tau_raw, -lim, lim)
+        tau = np.minimum(np.maximum(tau_raw, self._neg_limits), lim)
         c.guard_active += out.guard_active
         c.saturated += saturated
         self._last_tau = tau

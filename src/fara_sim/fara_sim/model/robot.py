@@ -66,12 +66,14 @@ class RobotModel:
         self.data = self.model.createData()
         self.effort_limits: FloatArray = np.array(self.model.effortLimit, dtype=float)
         self._tool = self.model.getFrameId('tool')
+        self._lower = np.tril_indices(N_JOINTS, -1)
 
     # --- dynamics terms ---------------------------------------------------------------
     def mass_matrix(self, q: FloatArray) -> FloatArray:
         """Symmetric inertia matrix M(q) (kg m^2), from CRBA."""
-        m = pin.crba(self.model, self.data, q)
-        return np.triu(m) + np.triu(m, 1).T
+        m = np.array(pin.crba(self.model, self.data, q))
+        m[self._lower] = m.T[self._lower]  # CRBA defines the upper triangle
+        return m
 
     def coriolis_matrix(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         """Centripetal-Coriolis matrix C(q, qd) (N m s/rad) with Mdot - 2C skew-symmetric."""

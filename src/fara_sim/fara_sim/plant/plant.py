@@ -92,7 +92,8 @@ class Plant:
 
     def saturate(self, tau_nm: FloatArray) -> FloatArray:
         """Clip a torque command to the actuator limits (N m)."""
-        return np.clip(tau_nm, -self.torque_limits_nm, self.torque_limits_nm)
+        lim = self.torque_limits_nm
+        return np.minimum(np.maximum(tau_nm, -lim), lim)
 
     def acceleration(self, q: FloatArray, qd: FloatArray, t_s: float, tau: FloatArray) -> FloatArray:
         """True joint acceleration (rad/s^2) of eq 2 under applied torque ``tau`` (N m)."""
@@ -100,23 +101,28 @@ class Plant:
         return self.true_model.forward_dynamics(q, qd, ext)
 
     def step(self, tau_nm: FloatArray) -> None:
-        """Hold ``tau_nm`` (clipped to the limits) for one period and integrate with RK4."""
+        """Hold ``tau_nm`` (clipped to the limits) for one period and integrate with RK4.
+
+        Classical RK4 on ``x = (q, qd)``, ``x' = (qd, qdd(q, qd, t, tau))``, written out so that
+        the position stages reuse the velocity stages (k_iq = v_i).
+        """
         tau = self.saturate(np.asarray(tau_nm, dtype=float))
         h = self.dt_s / self.substeps
+        hh, h6 = 0.5 * h, h / 6.0
         q, qd = self.q, self.qd
         t = self.time_s
         f = self.acceleration
         for i in range(self.substeps):
             ti = t + i * h
-            k1q, k1v = qd, f(q, qd, ti, tau)
-            q2, v2 = q + 0.5 * h * k1q, qd + 0.5 * h * k1v
-            k2q, k2v = v2, f(q2, v2, ti + 0.5 * h, tau)
-            q3, v3 = q + 0.5 * h * k2q, qd + 0.5 * h * k2v
-            k3q, k3v = v3, f(q3, v3, ti + 0.5 * h, tau)
-            q4, v4 = q + h * k3q, qd + h * k3v
-            k4q, k4v = v4, f(q4, v4, ti + h, tau)
-            q = q + (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-            qd = qd + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+            a1 = f(q, qd, ti, tau)
+            v2 = qd + hh * a1
+            a2 = f(q + hh * qd, v2, ti + hh, tau)
+            v3 = qd + hh * a2
+            a3 = f(q + hh * v2, v3, ti + hh, tau)
+            v4 = qd + h * a3
+            a4 = f(q + h * v3, v4, ti + h, tau)
+            q = q + h6 * (qd + 2.0 * (v2 + v3) + v4)
+            qd = qd + h6 * (a1 + 2.0 * (a2 + a3) + a4)
         self.q, self.qd = q, qd
         self.step_count += 1
         self.applied_torque_nm = tau

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 
@@ -57,7 +58,7 @@ class Disturbance:
 
     def torque(self, t: float) -> FloatArray:
         """Disturbance torque (N m) at time ``t`` (s)."""
-        return self._a * np.sin(self.omega_rad_s * t)
+        return self._a * math.sin(self.omega_rad_s * t)
 
 
 NO_FRICTION = Friction((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
