@@ -1,0 +1,56 @@
+"""Benchmark of the offline closed loop (not a test): microseconds per control step per law.
+
+Prints, measured in this one run, the cost of one control step of each law (plant RK4 +
+observer + controller), the cost of one bare Pinocchio ABA call on the same model, and their
+ratio. Goal (issue 2): a whole 30 s proposed-law run in under 1.5 s (<= 50 us per step).
+
+    .venv/bin/python bench/offline_bench.py [--duration 30] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import timeit
+
+import numpy as np
+
+from fara_sim.model import RobotModel
+from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.runs import load_run_config, with_controller
+
+
+def bare_aba_us(repeat: int) -> float:
+    """Best-of-``repeat`` cost of one ``pinocchio.aba`` call (us) at a generic state."""
+    model = RobotModel()
+    q, qd, tau = np.array([0.1, -0.2, 0.3]), np.array([0.1, 0.2, -0.1]), np.array([1.0, 20.0, 5.0])
+    n = 20000
+    best = min(timeit.repeat(lambda: model.forward_dynamics(q, qd, tau), number=n, repeat=repeat))
+    return best / n * 1e6
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--duration', type=float, default=30.0, help='simulated s per run')
+    parser.add_argument('--repeat', type=int, default=3, help='runs per law (best is kept)')
+    args = parser.parse_args()
+    base = load_run_config()
+    aba = bare_aba_us(args.repeat)
+    print(f'bare pinocchio ABA call: {aba:.2f} us')
+    print(f"{'law':<10}{'us/step':>10}{'x ABA':>8}{'30 s run (s)':>14}{'goal':>8}")
+    for law in ('proposed', 'smc', 'nftsmc'):
+        cfg = with_controller(base, law)
+        best = np.inf
+        for _ in range(args.repeat):
+            loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
+            t0 = time.perf_counter()
+            rec = loop.run(args.duration)
+            best = min(best, (time.perf_counter() - t0) / rec.t_s.size)
+        us = best * 1e6
+        run30 = best * 30000
+        goal = 'ok' if us <= 50 else 'miss'
+        print(f'{law:<10}{us:>10.1f}{us / aba:>8.1f}{run30:>14.2f}{goal:>8}')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,103 @@
+"""The offline closed loop: Table 3 over 30 s, the CLI, and determinism."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fara_bringup.analysis.metrics import PAPER_TABLE3_RMSE_RAD
+from fara_bringup.cli import main
+from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.commands.offline import summarise
+from fara_bringup.runs import load_run_config, with_controller
+
+LAWS = ('smc', 'nftsmc', 'proposed')
+
+
+@pytest.fixture(scope='module')
+def table3() -> dict[str, dict]:
+    base = load_run_config()
+    out = {}
+    for law in LAWS:
+        cfg = with_controller(base, law)
+        loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
+        out[law] = summarise(loop, loop.run(30.0), 30.0)
+    return out
+
+
+@pytest.mark.slow
+def test_table3_ordering_smc_nftsmc_proposed_on_every_joint(table3: dict[str, dict]) -> None:
+    smc, nft, prop = (np.array(table3[k]['rmse_rad']) for k in LAWS)
+    assert np.all(smc > nft)
+    assert np.all(nft > prop)
+
+
+@pytest.mark.slow
+def test_proposed_beats_the_paper_table3_on_every_joint(table3: dict[str, dict]) -> None:
+    assert np.all(np.array(table3['proposed']['rmse_rad']) < PAPER_TABLE3_RMSE_RAD['proposed'])
+
+
+@pytest.mark.slow
+def test_proposed_chatters_at_least_50x_less_than_smc(table3: dict[str, dict]) -> None:
+    smc = np.array(table3['smc']['mean_abs_dtau_nm'])
+    prop = np.array(table3['proposed']['mean_abs_dtau_nm'])
+    assert np.all(prop * 50 < smc)
+
+
+@pytest.mark.slow
+def test_runs_are_clean(table3: dict[str, dict]) -> None:
+    for law in LAWS:
+        s = table3[law]
+        assert s['steps'] == 30000
+        assert s['non_finite_steps'] == 0
+        limits = np.array(load_run_config().controller.config.torque_limits_nm)
+        assert np.all(np.array(s['max_abs_tau_nm']) <= limits)
+
+
+def test_lockstep_loop_is_deterministic() -> None:
+    cfg = load_run_config()
+    a = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(0.5)
+    b = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(0.5)
+    assert np.array_equal(a.q_rad, b.q_rad) and np.array_equal(a.tau_nm, b.tau_nm)
+
+
+def test_offline_cli_writes_the_documented_json(tmp_path: Path, capsys) -> None:
+    out = tmp_path / 'm.json'
+    assert main(['offline', '--controller', 'smc', '--duration', '2.5', '--q0', '0.05,0,0',
+                 '--json', str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert 'RMSE eq 31' in printed and 'paper Table 3' in printed
+    data = json.loads(out.read_text())
+    for key in ('controller', 'duration_s', 'steps', 'rmse_rad', 'mean_abs_dtau_nm',
+                'max_abs_tau_nm', 'observer_rms_error', 'guard_active_fraction',
+                'saturated_fraction', 'wall_time_s'):
+        assert key in data
+    assert data['controller'] == 'smc' and data['steps'] == 2500
+    assert data['q0_rad'] == [0.05, 0.0, 0.0]
+    assert len(data['rmse_rad']) == 3 and all(v > 0 for v in data['rmse_rad'])
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['offline', '--duration', '-1'], 'expected a number > 0'),
+    (['offline', '--q0', '0.1,0.2'], 'expected three'),
+    (['offline', '--controller', 'pid'], 'invalid choice'),
+])
+def test_offline_cli_rejects_bad_arguments(argv: list[str], needle: str, capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_offline_cli_reports_domain_errors_in_one_line() -> None:
+    exe = Path(sys.executable).with_name('fara')
+    proc = subprocess.run([str(exe), 'offline', '--duration', '1.0'], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2
+    assert 'Traceback' not in proc.stderr
+    assert proc.stderr.strip().count('\n') == 0 and 'RMSE window' in proc.stderr
