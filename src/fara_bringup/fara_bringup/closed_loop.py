@@ -67,30 +67,34 @@ class ClosedLoop:
         """Run ``round(duration_s / h)`` control steps; ``progress(t_s)`` is called every 0.1 s."""
         plant, obs, ctl, ref = self.plant, self.observer, self.controller, self.reference
         n = int(round(duration_s / plant.dt_s))
-        rec = {k: np.empty((n, N_JOINTS)) for k in ('q', 'qd', 'qr', 'qdr', 'tau', 'psi')}
-        guard = np.zeros((n, N_JOINTS), dtype=bool)
-        sat = np.zeros((n, N_JOINTS), dtype=bool)
-        t = np.empty(n)
+        names = ('t', 'q', 'qd', 'qr', 'qdr', 'tau', 'psi', 'guard', 'sat')
+        rows: dict[str, list] = {k: [] for k in names}
+        add = [rows[k].append for k in names]  # list appends: the cheapest per-step record
         every = max(1, int(round(0.1 / plant.dt_s)))
+        dt = plant.dt_s
         start = time.perf_counter()
         for k in range(n):
             tk = plant.time_s
             q, qd = plant.q, plant.qd
-            obs.update(q, qd, plant.applied_torque_nm, plant.dt_s)
+            obs.update(q, qd, plant.applied_torque_nm, dt)
             psi_hat = obs.disturbance_torque_nm()
             r = ref.sample(tk)
             step = ctl.step(q, qd, r, psi_hat)
             plant.step(step.tau_nm)
-            t[k] = tk
-            rec['q'][k], rec['qd'][k], rec['qr'][k], rec['qdr'][k] = q, qd, r.q, r.qd
-            rec['tau'][k], rec['psi'][k] = step.tau_nm, psi_hat
-            guard[k], sat[k] = step.guard_active, step.saturated
+            for append, value in zip(add, (tk, q, qd, r.q, r.qd, step.tau_nm, psi_hat,
+                                           step.guard_active, step.saturated)):
+                append(value)
             if progress is not None and k % every == 0:
                 progress(tk)
         wall = time.perf_counter() - start
+        arr = {k: np.array(v) for k, v in rows.items()}
+        if n == 0:
+            for k in names[1:]:
+                arr[k] = np.empty((0, N_JOINTS))
         return RunRecord(
-            ctl.law.name, t, rec['q'], rec['qd'], rec['qr'], rec['qdr'], rec['tau'], rec['psi'],
-            guard, sat, ctl.counters.non_finite, wall,
+            ctl.law.name, arr['t'], arr['q'], arr['qd'], arr['qr'], arr['qdr'], arr['tau'],
+            arr['psi'], arr['guard'].astype(bool), arr['sat'].astype(bool),
+            ctl.counters.non_finite, wall,
         )
 
     def true_disturbance(self, record: RunRecord) -> FloatArray:

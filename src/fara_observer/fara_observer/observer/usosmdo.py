@@ -85,6 +85,8 @@ class Usosmdo:
         self.gains = gains or ObserverGains()
         self._y3_hat0 = as_vector(y3_hat0, N_JOINTS, 'y3_hat0')
         self._sign = float(sign)
+        self._two_gamma = 2.0 * self.gains.gamma
+        self._c_sq = 1.5 * self.gains.gamma**2
         self.reset()
 
     def reset(self) -> None:
@@ -111,9 +113,15 @@ class Usosmdo:
             h = require_positive('dt', dt)
             g = self.gains
             e = self._e
+            # Psi1 and Psi2 of eq 9 from |e| and sign(e) computed once (same values as
+            # psi1()/psi2() above; a test checks they agree).
+            abs_e, sign_e = np.abs(e), np.sign(e)
+            root = np.sqrt(abs_e)
+            p1 = sign_e * root * (1.0 + g.gamma * abs_e)
+            p2 = 0.5 * sign_e + self._two_gamma * e + self._c_sq * e * abs_e
             y2_dot = self.model.forward_dynamics(self._q, self._qd, tau_prev) + self.y3_hat
-            self.y2_hat = self.y2_hat + h * (y2_dot + g.xi1 * psi1(e, g.gamma))
-            self.y3_hat = self.y3_hat + h * self._sign * g.xi2 * psi2(e, g.gamma)
+            self.y2_hat = self.y2_hat + h * (y2_dot + g.xi1 * p1)
+            self.y3_hat = self.y3_hat + (h * self._sign * g.xi2) * p2
         self._q = np.array(q, dtype=float)
         self._qd = np.array(qd, dtype=float)
         self._e = self._qd - self.y2_hat

@@ -33,18 +33,22 @@ class CosineReference:
     omega_rad_s: Sequence[float] = (0.5, 1.0, 1.0)
     _a: FloatArray = field(init=False, repr=False, compare=False)
     _w: FloatArray = field(init=False, repr=False, compare=False)
+    _neg_aw: FloatArray = field(init=False, repr=False, compare=False)
+    _neg_aw2: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, '_a', as_vector(self.amplitude_rad, 3, 'amplitude_rad'))
-        object.__setattr__(self, '_w', as_vector(self.omega_rad_s, 3, 'omega_rad_s'))
+        a = as_vector(self.amplitude_rad, 3, 'amplitude_rad')
+        w = as_vector(self.omega_rad_s, 3, 'omega_rad_s')
+        object.__setattr__(self, '_a', a)
+        object.__setattr__(self, '_w', w)
+        object.__setattr__(self, '_neg_aw', -a * w)
+        object.__setattr__(self, '_neg_aw2', -a * w**2)
 
     def sample(self, t: float) -> ReferenceSample:
         """Reference at time ``t`` (s)."""
         wt = self._w * t
-        c, s = np.cos(wt), np.sin(wt)
-        return ReferenceSample(
-            self._a * (c - 1.0), -self._a * self._w * s, -self._a * self._w**2 * c
-        )
+        c = np.cos(wt)
+        return ReferenceSample(self._a * (c - 1.0), self._neg_aw * np.sin(wt), self._neg_aw2 * c)
 
     def sample_many(self, t: FloatArray) -> ReferenceSample:
         """Reference at each time of ``t`` (s); arrays of shape ``(len(t), 3)``."""
