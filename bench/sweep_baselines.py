@@ -1,4 +1,5 @@
-"""Sensitivity of the baselines (SMC, NFTSMC) to their gains, offline (not a test).
+"""Sensitivity of the baselines (SMC, NFTSMC) to their gains, offline (not a test); and of
+the proposed law to its singularity guard and to the observer term.
 
 The paper gives no gains for SMC and NFTSMC, only that both use the same switching gain. This
 sweep shows how their RMSE (eq 31 over [2 s, end]) and chattering (mean |dtau|) move with the
@@ -63,6 +64,14 @@ def main() -> None:
         raw = dict(base, controller='nftsmc', **{'nftsmc.psi4': psi4, 'nftsmc.kappa6': k6})
         r, d, _ = run(raw, args.duration, cfg)
         print(f'{psi4:>6g}{k6:>8g}  {fmt(r):<30}{fmt(d):<30}')
+
+    print('\nProposed law: singularity guard epsilon (rad/s) and the observer term (ablation)')
+    print(f"{'epsilon':>8}{'observer':>9}  {'RMSE j1..j3 (rad)':<30}{'mean|dtau| j1..j3 (N m)':<30}")
+    for eps, obs in ((5e-5, True), (1e-4, True), (2e-4, True), (5e-4, True), (1e-3, True),
+                     (2e-4, False)):
+        raw = dict(base, controller='proposed', use_observer=obs, **{'proposed.epsilon': eps})
+        r, d, _ = run(raw, args.duration, cfg)
+        print(f'{eps:>8g}{"on" if obs else "off":>9}  {fmt(r):<30}{fmt(d):<30}')
 
 
 if __name__ == '__main__':

@@ -7,6 +7,8 @@
     controller: proposed
     # saturation of the torque command per joint (> 0) [N m]
     torque_limits_nm: [300.0, 300.0, 150.0]
+    # add the observer's psi_hat (tau_ob of eq 17) for laws that use it; false only for ablation studies
+    use_observer: true
     # reference of eq 28: A in q_d = A (cos(w t) - 1) [rad]
     reference_amplitude_rad: [0.5, 0.3, 0.2]
     # reference of eq 28: w in q_d = A (cos(w t) - 1) [rad/s]

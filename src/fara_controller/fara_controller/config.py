@@ -35,6 +35,10 @@ class ControllerConfig:
         DEFAULT_TORQUE_LIMITS_NM, 'saturation of the torque command per joint (> 0)',
         unit='N m', low=0.0,
     )
+    use_observer: bool = param(
+        True, "add the observer's psi_hat (tau_ob of eq 17) for laws that use it; false only "
+        'for ablation studies',
+    )
     reference_amplitude_rad: list[float] = param(
         [0.5, 0.3, 0.2], 'reference of eq 28: A in q_d = A (cos(w t) - 1)', unit='rad'
     )
@@ -78,7 +82,9 @@ class ControllerSetup:
 
     def make_controller(self, model: RobotModel) -> TrackingController:
         """A tracking controller on ``model`` running the configured law."""
-        return TrackingController(model, self.make_law(), self.config.torque_limits_nm)
+        return TrackingController(
+            model, self.make_law(), self.config.torque_limits_nm, self.config.use_observer
+        )
 
 
 def controller_setup(values: Mapping[str, Any]) -> ControllerSetup:

@@ -3,7 +3,8 @@
     e = q - q_d,  e_dot = qd - qd_d                          (Section 3.3)
     v = law(e, e_dot, qdd_d)                                 (rad/s^2)
     tau_raw = M_c(q) v + C_c(q, qd) qd + G_c(q)              (RNEA on the nominal model)
-              + psi_hat   if the law uses the observer       (tau_ob = -V^+ y3_hat, N m)
+              + psi_hat   if the law uses the observer       (tau_ob = -V^+ y3_hat, N m;
+                                                           off only for ablation)
     tau = clip(tau_raw, -tau_max, tau_max)                   (actuator saturation, counted)
 
 If the law produces a non-finite value (it should not; this is the last line of defence so that
@@ -61,9 +62,16 @@ class TrackingController:
     within the limits whatever the law, so a swap never commands beyond them.
     """
 
-    def __init__(self, model: RobotModel, law: ControlLaw, torque_limits_nm: FloatArray) -> None:
+    def __init__(
+        self,
+        model: RobotModel,
+        law: ControlLaw,
+        torque_limits_nm: FloatArray,
+        use_observer: bool = True,
+    ) -> None:
         self.model = model
         self.law = law
+        self.use_observer = use_observer
         self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
         self._neg_limits = -self.torque_limits_nm
         self.counters = StepCounters()
@@ -78,7 +86,7 @@ class TrackingController:
         law = self.law
         out = law.command(q - ref.q, qd - ref.qd, ref.qdd)
         tau_raw = self.model.inverse_dynamics(q, qd, out.v)
-        if law.uses_observer:
+        if law.uses_observer and self.use_observer:
             tau_raw = tau_raw + psi_hat_nm
         c = self.counters
         c.steps += 1
