@@ -77,6 +77,11 @@ class TrackingController:
         self.counters = StepCounters()
         self._last_tau = np.zeros(N_JOINTS)
 
+    def set_torque_limits(self, torque_limits_nm: FloatArray) -> None:
+        """Saturate at ``torque_limits_nm`` (N m) from the next step on (live reconfiguration)."""
+        self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
+        self._neg_limits = -self.torque_limits_nm
+
     def step(
         self, q: FloatArray, qd: FloatArray, ref: ReferenceSample, psi_hat_nm: FloatArray
     ) -> ControlStep:

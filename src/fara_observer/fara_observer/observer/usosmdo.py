@@ -89,6 +89,13 @@ class Usosmdo:
         self._c_sq = 1.5 * self.gains.gamma**2
         self.reset()
 
+    def set_gains(self, gains: ObserverGains) -> None:
+        """Use ``gains`` from the next :meth:`update` on, keeping the estimate (live
+        reconfiguration); refreshes the constants cached from gamma."""
+        self.gains = gains
+        self._two_gamma = 2.0 * gains.gamma
+        self._c_sq = 1.5 * gains.gamma**2
+
     def reset(self) -> None:
         """Forget every sample; the next :meth:`update` initialises the estimate."""
         self.initialised = False
