@@ -1,0 +1,107 @@
+"""Message helpers shared by the fara nodes: stamps, JointState filling, diagnostics, QoS.
+
+Per-message work is kept small: messages are allocated once and refilled, arrays go in as
+``list`` (rclpy stores them as ``array('d')``) and come out as NumPy float64 exactly once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+import math
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import numpy as np
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from fara_sim import JOINT_NAMES
+from fara_sim.mathutil import FloatArray
+
+NS_PER_S = 1_000_000_000
+
+STATE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
+)
+"""QoS of every data topic (states, estimates, commands, reference): reliable, depth 10."""
+
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""QoS of /robot_description: transient local, depth 1."""
+
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE
+)
+"""QoS of /clock (rclpy's time source subscribes best effort, which matches)."""
+
+DIAGNOSTICS_PERIOD_S = 0.1
+"""/diagnostics at 10 Hz."""
+
+
+def stamp_ns(stamp: Time) -> int:
+    """A ``builtin_interfaces/Time`` as integer nanoseconds."""
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def set_stamp(stamp: Time, ns: int) -> None:
+    """Write integer nanoseconds ``ns`` into ``stamp`` in place."""
+    stamp.sec, stamp.nanosec = divmod(ns, NS_PER_S)
+
+
+def joint_state() -> JointState:
+    """A JointState with the three joint names and zero position, velocity and effort."""
+    msg = JointState()
+    msg.name = list(JOINT_NAMES)
+    msg.position = [0.0] * len(JOINT_NAMES)
+    msg.velocity = [0.0] * len(JOINT_NAMES)
+    msg.effort = [0.0] * len(JOINT_NAMES)
+    return msg
+
+
+def fill_joint_state(
+    msg: JointState, ns: int, position: FloatArray, velocity: FloatArray, effort: FloatArray
+) -> JointState:
+    """Refill ``msg`` in place with stamp ``ns`` and the three arrays; returns ``msg``."""
+    set_stamp(msg.header.stamp, ns)
+    msg.position = position.tolist()
+    msg.velocity = velocity.tolist()
+    msg.effort = effort.tolist()
+    return msg
+
+
+def as_vector(values: Sequence[float]) -> FloatArray:
+    """A message array (``array('d')``) as a NumPy float64 vector (bit-exact copy)."""
+    return np.array(values, dtype=np.float64)
+
+
+def diagnostics(
+    ns: int,
+    name: str,
+    hardware_id: str,
+    values: Mapping[str, object],
+    level: bytes = DiagnosticStatus.OK,
+    message: str = 'ok',
+) -> DiagnosticArray:
+    """A DiagnosticArray with one status carrying ``values`` as strings."""
+    msg = DiagnosticArray()
+    set_stamp(msg.header.stamp, ns)
+    status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id)
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    msg.status = [status]
+    return msg
+
+
+def ints(values: Sequence[int]) -> str:
+    """Integers as the comma-separated string of the diagnostics contract."""
+    return ','.join(str(int(v)) for v in values)
+
+
+def finite3(values: Sequence[float]) -> bool:
+    """True if ``values`` has exactly three finite entries (a valid torque command)."""
+    if len(values) != len(JOINT_NAMES):
+        return False
+    return all(math.isfinite(v) for v in values)

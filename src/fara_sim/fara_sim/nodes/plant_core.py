@@ -1,0 +1,105 @@
+"""What the plant node does between messages, without ROS: command checks, hold, timeouts.
+
+:class:`PlantCore` owns the :class:`~fara_sim.plant.plant.Plant` and decides which torque is
+applied over the next period:
+
+* a command is valid if it has exactly three finite values; an invalid one is counted and the
+  last valid torque is kept (zero before the first valid command);
+* realtime: zero-order hold on the latest valid command; once no valid command arrived for
+  longer than ``command_timeout_s`` (and before the first one) the safe torque
+  ``clip(G_c(q) - D qd)`` of :mod:`fara_sim.plant.safety` is applied instead;
+* a step that would leave a non-finite state is refused (the state is kept and counted), so
+  the node never publishes NaN.
+
+Not thread-safe by itself: the realtime node serialises access with a lock.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from fara_sim.mathutil import FloatArray
+from fara_sim.model.robot import N_JOINTS, RobotModel
+from fara_sim.nodes.messages import finite3
+from fara_sim.plant.config import PlantConfig
+from fara_sim.plant.node_config import PlantNodeConfig
+from fara_sim.plant.plant import Plant
+from fara_sim.plant.safety import safe_torque
+
+
+class PlantCore:
+    """The simulated arm plus the node's command bookkeeping (see module docstring)."""
+
+    def __init__(self, config: PlantConfig, node_config: PlantNodeConfig) -> None:
+        self.nominal = RobotModel()
+        self.config = config
+        self.node_config = node_config
+        self.plant: Plant = config.build(self.nominal)
+        self.held_nm: FloatArray = np.zeros(N_JOINTS)
+        """Last valid command (N m); zero before the first one."""
+        self.last_valid_ns: int | None = None
+        """Monotonic time (ns) of the last valid command; None before the first one."""
+        self.rejected_commands = 0
+        self.timeouts = 0
+        self.non_finite_states = 0
+        self.timed_out = False
+
+    # --- commands ---------------------------------------------------------------------
+    def accept(self, data: Sequence[float], now_ns: int) -> bool:
+        """Take a command; True if valid (then it is held), False if rejected (counted)."""
+        if not finite3(data):
+            self.rejected_commands += 1
+            return False
+        self.held_nm = np.array(data, dtype=np.float64)
+        self.last_valid_ns = now_ns
+        return True
+
+    def safe_torque_nm(self) -> FloatArray:
+        """Safe torque at the current state (N m)."""
+        p = self.plant
+        return safe_torque(
+            self.nominal, p.q, p.qd, self.node_config.safe_damping_nms, p.torque_limits_nm
+        )
+
+    def realtime_torque(self, now_ns: int) -> tuple[FloatArray, bool | None]:
+        """Torque to hold over the next period in realtime mode at monotonic ``now_ns``.
+
+        Returns ``(tau, change)`` where ``change`` is True on entering the timed-out state,
+        False on leaving it and None otherwise.
+        """
+        timeout_ns = int(self.node_config.command_timeout_s * 1e9)
+        late = self.last_valid_ns is None or now_ns - self.last_valid_ns > timeout_ns
+        change = None
+        if late and not self.timed_out and self.last_valid_ns is not None:
+            self.timeouts += 1
+            change = True
+        elif not late and self.timed_out:
+            change = False
+        self.timed_out = late
+        return (self.safe_torque_nm() if late else self.held_nm), change
+
+    # --- stepping ---------------------------------------------------------------------
+    def step(self, tau_nm: FloatArray) -> bool:
+        """Integrate one period under ``tau_nm``; False (state kept) if it would be non-finite."""
+        p = self.plant
+        saved = (p.q, p.qd, p.step_count, p.applied_torque_nm)
+        p.step(tau_nm)
+        if np.isfinite(p.q).all() and np.isfinite(p.qd).all():
+            return True
+        p.q, p.qd, p.step_count, p.applied_torque_nm = saved
+        self.non_finite_states += 1
+        return False
+
+    def truth_nm(self) -> FloatArray:
+        """Ground-truth lumped uncertainty psi (N m) at the current state."""
+        return self.plant.lumped_disturbance_nm()
+
+    def reconfigure(self, config: PlantConfig) -> None:
+        """Swap in a new arm configuration, keeping the state, the time and the applied torque."""
+        old = self.plant
+        new = config.build(self.nominal)
+        new.q, new.qd, new.step_count = old.q, old.qd, old.step_count
+        new.applied_torque_nm = old.applied_torque_nm
+        self.plant, self.config = new, config

@@ -1,0 +1,168 @@
+"""Declared parameters (:class:`fara_sim.parameters.ParamSpec`) as rclpy parameters.
+
+:class:`ParameterBinding` declares every spec on a node with a ``ParameterDescriptor``
+(description with unit, range from the spec's bounds, read-only flag), validates every
+candidate parameter set as a whole with the package's validator (e.g.
+``fara_controller.config.controller_setup``) and hands the validated configuration to the node
+once the set has been accepted::
+
+    binding = ParameterBinding(node, controller_specs(), controller_setup, on_change)
+    setup = binding.config            # validated at start-up (DomainError if not)
+
+A rejected set returns ``SetParametersResult(successful=False, reason=<the DomainError text>)``,
+so the parameter keeps its old value and ``ros2 param set`` prints the reason.
+
+Several parameters that must change together (e.g. ``nftsmc.q`` and ``nftsmc.p``) have to be
+set atomically (``SetParametersAtomically``): each one alone is validated against the others'
+current values.
+"""
+
+from __future__ import annotations
+
+import array
+from collections.abc import Callable, Collection, Mapping, Sequence
+import sys
+from typing import Any, Generic, TypeVar
+
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from fara_sim.errors import DomainError
+from fara_sim.parameters import ParamSpec
+
+T = TypeVar('T')
+
+FLOAT_BOUND = sys.float_info.max
+"""Bound used for the missing side of a one-sided double range (rclpy needs both)."""
+INT_BOUND = 2**63 - 1
+"""Bound used for the missing side of a one-sided integer range."""
+
+
+def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
+    """The ROS descriptor of ``spec``: description with unit, range, constraints, read-only.
+
+    Ranges are set only on scalar doubles and integers (rclpy checks them only there); for
+    arrays the bounds are stated in ``additional_constraints``.
+    """
+    d = ParameterDescriptor(
+        description=spec.full_description, read_only=bool(read_only or spec.read_only)
+    )
+    has_bounds = spec.low is not None or spec.high is not None
+    constraints = []
+    if has_bounds:
+        low = '-inf' if spec.low is None else repr(spec.low)
+        high = 'inf' if spec.high is None else repr(spec.high)
+        each = 'each value ' if isinstance(spec.default, list) else ''
+        constraints.append(f'{each}in [{low}, {high}]')
+    if spec.choices:
+        constraints.append('one of: ' + ', '.join(spec.choices))
+    d.additional_constraints = '; '.join(constraints)
+    value = spec.default
+    if has_bounds and isinstance(value, float):
+        d.floating_point_range = [
+            FloatingPointRange(
+                from_value=-FLOAT_BOUND if spec.low is None else float(spec.low),
+                to_value=FLOAT_BOUND if spec.high is None else float(spec.high),
+                step=0.0,
+            )
+        ]
+    elif has_bounds and isinstance(value, int) and not isinstance(value, bool):
+        d.integer_range = [
+            IntegerRange(
+                from_value=-INT_BOUND if spec.low is None else int(spec.low),
+                to_value=INT_BOUND if spec.high is None else int(spec.high),
+                step=0,
+            )
+        ]
+    return d
+
+
+def to_python(value: Any) -> Any:
+    """A ROS parameter value as the plain Python value the validators expect (arrays -> list)."""
+    if isinstance(value, (array.array, tuple)):
+        return list(value)
+    if isinstance(value, list):
+        return list(value)
+    return value
+
+
+def to_overrides(values: Mapping[str, Any]) -> list[Parameter]:
+    """``{name: value}`` as rclpy ``Parameter`` overrides (for tests and in-process runs)."""
+    return [Parameter(name, value=to_python(v)) for name, v in values.items()]
+
+
+class ParameterBinding(Generic[T]):
+    """Declares ``specs`` on ``node`` and keeps ``config = validate(values)`` in sync.
+
+    Args:
+        node: the node that owns the parameters.
+        specs: the declared parameters; each is declared with its default, so a node without a
+            parameters file runs with the specs' defaults.
+        validate: builds the configuration from the complete ``{name: value}`` mapping; raises
+            :class:`DomainError` with the reason if the set is invalid.
+        on_change: called with the new configuration after an accepted set (not at start-up).
+        read_only: names declared read-only in addition to the specs' own flags.
+
+    Raises:
+        DomainError: if the initial values (defaults and overrides) are invalid.
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        specs: Sequence[ParamSpec],
+        validate: Callable[[Mapping[str, Any]], T],
+        on_change: Callable[[T], None] | None = None,
+        read_only: Collection[str] = (),
+    ) -> None:
+        self._validate = validate
+        self._on_change = on_change
+        self._names = frozenset(s.name for s in specs)
+        for spec in specs:
+            desc = descriptor(spec, spec.name in read_only)
+            node.declare_parameter(spec.name, spec.default, desc)
+        self.values: dict[str, Any] = {
+            s.name: to_python(node.get_parameter(s.name).value) for s in specs
+        }
+        self.config: T = validate(self.values)
+        self._candidate: tuple[dict[str, Any], T] | None = None
+        node.add_on_set_parameters_callback(self._on_set)
+        node.add_post_set_parameters_callback(self._post_set)
+
+    def _proposed(self, params: Sequence[Parameter]) -> dict[str, Any] | None:
+        mine = {p.name: to_python(p.value) for p in params if p.name in self._names}
+        if not mine:
+            return None
+        return {**self.values, **mine}
+
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        candidate = self._proposed(params)
+        if candidate is None:
+            return SetParametersResult(successful=True)
+        try:
+            config = self._validate(candidate)
+        except DomainError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._candidate = (candidate, config)
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, params: list[Parameter]) -> None:
+        candidate = self._proposed(params)
+        if candidate is None:
+            return
+        cached = self._candidate
+        self._candidate = None
+        if cached is not None and cached[0] == candidate:
+            config = cached[1]
+        else:  # pragma: no cover - another callback's set in between; validate again
+            config = self._validate(candidate)
+        self.values = candidate
+        self.config = config
+        if self._on_change is not None:
+            self._on_change(config)
