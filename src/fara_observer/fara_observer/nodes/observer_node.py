@@ -17,12 +17,12 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from fara_observer.config import observer_gains, observer_specs
+from fara_observer.observer import ObserverGains, Usosmdo
 from fara_sim.errors import DomainError
 from fara_sim.model.robot import RobotModel
 from fara_sim.nodes import messages as m
 from fara_sim.nodes.ros_params import ParameterBinding
-from fara_observer.config import observer_gains, observer_specs
-from fara_observer.observer import ObserverGains, Usosmdo
 
 
 class ObserverNode(Node):
@@ -39,7 +39,7 @@ class ObserverNode(Node):
         self.create_subscription(JointState, 'joint_states', self._on_state, m.STATE_QOS)
 
     def _set_gains(self, gains: ObserverGains) -> None:
-        self.observer.gains = gains
+        self.observer.set_gains(gains)
         self.get_logger().info(f'observer gains: {gains}')
 
     def _on_state(self, msg: JointState) -> None:
@@ -50,17 +50,18 @@ class ObserverNode(Node):
                 self._pub.publish(self._msg)
             return
         if len(msg.position) != 3 or len(msg.velocity) != 3 or len(msg.effort) != 3:
-            self.get_logger().warn('joint_states without 3 values ignored', throttle_duration_sec=1.0)
+            self.get_logger().warn('joint_states without 3 values', throttle_duration_sec=1.0)
             return
         q, qd = m.as_vector(msg.position), m.as_vector(msg.velocity)
         obs = self.observer
-        obs.update(q, qd, m.as_vector(msg.effort), 0.0 if last is None else (ns - last) / m.NS_PER_S)
+        tau = m.as_vector(msg.effort)
+        obs.update(q, qd, tau, 0.0 if last is None else (ns - last) / m.NS_PER_S)
         psi_hat = obs.disturbance_torque_nm()
         if not (m.finite3(psi_hat) and m.finite3(obs.y2_hat)):
             self.resets += 1
-            self.get_logger().error('non-finite estimate: observer reset', throttle_duration_sec=1.0)
+            self.get_logger().error('non-finite estimate: reset', throttle_duration_sec=1.0)
             obs.reset()
-            obs.update(q, qd, m.as_vector(msg.effort), 0.0)
+            obs.update(q, qd, tau, 0.0)
             psi_hat = obs.disturbance_torque_nm()
         self.last_ns = ns
         self._pub.publish(m.fill_joint_state(self._msg, ns, q, obs.y2_hat, psi_hat))

@@ -1,0 +1,219 @@
+"""ROS 2 node ``fara_plant``: the simulated FARA-AT2 (docs/interfaces.md).
+
+Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transient local),
+``/diagnostics`` (10 Hz) and, in lockstep, ``/clock``; subscribes
+``effort_controller/commands``.
+
+* ``mode: lockstep`` -- the plant is the clock source (it never uses sim time itself): it
+  publishes ``/clock`` t_k, ``joint_states`` k and ``disturbance_truth`` k, and integrates
+  k -> k+1 when the command for k arrives, as fast as the loop runs. Without a command for
+  ``command_timeout_s`` (wall) it counts a timeout, warns (throttled) and re-publishes state k
+  so that a late-joining observer and controller can pick up.
+* ``mode: realtime`` -- a dedicated thread steps at 1/dt_s against absolute monotonic deadlines
+  (no drift) with zero-order hold on the latest valid command; stamps are wall time. Without a
+  valid command for ``command_timeout_s`` (and before the first one) it applies the safe torque
+  ``clip(G_c(q) - D qd)``.
+
+Invalid commands (NaN/Inf, not three values) are rejected and counted; the last valid torque
+is kept. The state logic is in :mod:`fara_sim.nodes.plant_core`; this class only moves data.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+
+from fara_sim.errors import DomainError
+from fara_sim.model.robot import urdf_text
+from fara_sim.nodes import messages as m
+from fara_sim.nodes.pacing import FixedRateThread
+from fara_sim.nodes.plant_core import PlantCore
+from fara_sim.nodes.ros_params import ParameterBinding
+from fara_sim.plant.config import PlantConfig
+from fara_sim.plant.node_config import (
+    PLANT_READ_ONLY,
+    PlantNodeConfig,
+    plant_config,
+    plant_node_config,
+    plant_node_specs,
+    plant_specs,
+)
+
+WATCHDOG_PERIOD_S = 0.01
+"""Lockstep: how often (wall) the plant checks for a missing command."""
+
+
+class PlantNode(Node):
+    """The plant node (see module docstring). ``kwargs`` go to :class:`rclpy.node.Node`."""
+
+    def __init__(self, node_name: str = 'fara_plant', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        self._lock = threading.Lock()
+        self._node_params = ParameterBinding(
+            self, plant_node_specs(), plant_node_config, self._set_node_config
+        )
+        self._plant_params = ParameterBinding(
+            self, plant_specs(), plant_config, self._set_plant_config, read_only=PLANT_READ_ONLY
+        )
+        self.core = PlantCore(self._plant_params.config, self._node_params.config)
+        self.lockstep = self.core.node_config.mode == 'lockstep'
+        if self.get_parameter('use_sim_time').value:
+            self.get_logger().warn('the plant is the clock source: ignoring use_sim_time=true')
+            self.set_parameters([Parameter('use_sim_time', value=False)])
+        self._js, self._truth, self._clock_msg = m.joint_state(), m.joint_state(), Clock()
+        self._js_pub = self.create_publisher(JointState, 'joint_states', m.STATE_QOS)
+        self._truth_pub = self.create_publisher(JointState, 'disturbance_truth', m.STATE_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._desc_pub = self.create_publisher(String, 'robot_description', m.LATCHED_QOS)
+        self._desc_pub.publish(String(data=urdf_text()))
+        self.create_subscription(
+            Float64MultiArray, 'effort_controller/commands', self._on_command, m.STATE_QOS
+        )
+        self.create_timer(m.DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        self._loop: FixedRateThread | None = None
+        self._started = False
+        self._last_publish_ns = time.monotonic_ns()
+        if self.lockstep:
+            self._clock_pub = self.create_publisher(Clock, '/clock', m.CLOCK_QOS)
+            self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
+        else:
+            self._wall_origin_ns = time.time_ns()
+            self._publish_state()
+            self._loop = FixedRateThread(self.core.plant.dt_ns, self._tick, name='fara_plant')
+            self._loop.start()
+        self.get_logger().info(f'plant running in {self.core.node_config.mode} mode')
+
+    # --- parameters -----------------------------------------------------------------------
+    def _set_node_config(self, config: PlantNodeConfig) -> None:
+        with self._lock:
+            self.core.node_config = config
+
+    def _set_plant_config(self, config: PlantConfig) -> None:
+        with self._lock:
+            self.core.reconfigure(config)
+
+    # --- callbacks ------------------------------------------------------------------------
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        now = time.monotonic_ns()
+        with self._lock:
+            ok = self.core.accept(msg.data, now)
+        if not ok:
+            self.get_logger().warn(
+                f'rejected command {list(msg.data)} (need 3 finite values); keeping '
+                f'{self.core.held_nm.tolist()} ({self.core.rejected_commands} rejected)',
+                throttle_duration_sec=1.0,
+            )
+        if self.lockstep and self._started:
+            self._advance(self.core.held_nm)
+
+    def _advance(self, tau: Any) -> None:
+        with self._lock:
+            ok = self.core.step(tau)
+        if not ok:
+            self.get_logger().error('non-finite state refused', throttle_duration_sec=1.0)
+        self._publish_state()
+
+    def _watchdog(self) -> None:
+        if not self._started:
+            self._started = True
+            self._publish_state()
+            return
+        now = time.monotonic_ns()
+        if now - self._last_publish_ns > self.core.node_config.command_timeout_s * 1e9:
+            self.core.timeouts += 1
+            self.get_logger().warn(
+                f'no command for step {self.core.plant.step_count} within '
+                f'{self.core.node_config.command_timeout_s} s; re-publishing the state '
+                f'({self.core.timeouts} timeouts)',
+                throttle_duration_sec=2.0,
+            )
+            self._publish_state()
+
+    def _tick(self) -> None:
+        with self._lock:
+            tau, change = self.core.realtime_torque(time.monotonic_ns())
+            self.core.step(tau)
+        if change is True:
+            self.get_logger().warn('command timeout: applying the safe torque G_c(q) - D qd')
+        elif change is False:
+            self.get_logger().info('commands are back: leaving the safe torque')
+        self._publish_state()
+
+    # --- publishing -----------------------------------------------------------------------
+    def _stamp_ns(self) -> int:
+        if self.lockstep:
+            return self.core.plant.time_ns
+        skipped = self._loop.skipped_ns if self._loop is not None else 0
+        return self._wall_origin_ns + self.core.plant.time_ns + skipped
+
+    def _publish_state(self) -> None:
+        with self._lock:
+            p, ns = self.core.plant, self._stamp_ns()
+            m.fill_joint_state(self._js, ns, p.q, p.qd, p.applied_torque_nm)
+            truth = self.core.truth_nm() if self.core.node_config.publish_truth else None
+            if truth is not None:
+                m.fill_joint_state(self._truth, ns, p.q, p.qd, truth)
+        if self.lockstep:
+            m.set_stamp(self._clock_msg.clock, ns)
+            self._clock_pub.publish(self._clock_msg)
+        self._js_pub.publish(self._js)
+        if truth is not None:
+            self._truth_pub.publish(self._truth)
+        self._last_publish_ns = time.monotonic_ns()
+
+    def _publish_diagnostics(self) -> None:
+        c = self.core
+        values: dict[str, object] = {
+            'mode': c.node_config.mode,
+            'rejected_commands': c.rejected_commands,
+            'timeouts': c.timeouts,
+            'steps': c.plant.step_count,
+            'non_finite_states': c.non_finite_states,
+        }
+        if self._loop is not None:
+            values['safe_torque_active'] = c.timed_out
+            values['overruns'] = self._loop.overruns
+        warn = c.timed_out or c.non_finite_states > 0
+        ns = c.plant.time_ns if self.lockstep else time.time_ns()
+        self._diag_pub.publish(m.diagnostics(
+            ns, self.get_name(), 'fara_at2_sim', values,
+            DiagnosticStatus.WARN if warn else DiagnosticStatus.OK,
+            'safe torque (command timeout)' if c.timed_out else 'ok',
+        ))
+
+    def destroy_node(self) -> None:
+        """Stop the realtime thread, then destroy the node."""
+        if self._loop is not None:
+            self._loop.stop()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point ``fara_plant`` (``--ros-args --params-file config/plant.yaml``)."""
+    rclpy.init(args=args)
+    try:
+        node = PlantNode()
+    except DomainError as exc:
+        rclpy.try_shutdown()
+        raise SystemExit(f'fara_plant: invalid parameters: {exc}') from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
