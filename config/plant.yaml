@@ -22,3 +22,5 @@
     mass_error: [0.0, 0.0, 0.0]
     # actuator torque limit per joint (> 0) [N m]
     torque_limits_nm: [300.0, 300.0, 150.0]
+    # position encoder resolution in bits per revolution, velocity by backward difference; 0 = ideal sensing (the paper)
+    encoder_bits: 0

@@ -99,3 +99,26 @@ def test_plant_config_declares_and_validates() -> None:
         build(PlantConfig, {'dt_s': 0.0})
     with pytest.raises(DomainError, match='torque_limits_nm'):
         build(PlantConfig, {'torque_limits_nm': [1.0, 0.0, 1.0]})
+
+
+def test_encoder_quantises_position_and_differences_velocity(model: RobotModel) -> None:
+    from fara_sim.plant.sensor import Encoder
+
+    enc = Encoder(12, 1e-3)
+    quantum = 2 * np.pi / 4096
+    q0, qd0 = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.0, 0.0])
+    q_m, qd_m = enc.reset(q0, qd0)
+    assert np.abs(q_m - q0).max() <= quantum / 2 and np.allclose(q_m / quantum, np.round(q_m / quantum))
+    assert qd_m == pytest.approx(qd0)
+    q1 = q0 + np.array([3.2 * quantum, 0.0, -0.4 * quantum])
+    q1_m, qd1_m = enc.measure(q1, np.zeros(3))
+    assert qd1_m == pytest.approx((q1_m - q_m) / 1e-3)
+    ideal = Encoder(0, 1e-3)
+    assert ideal.measure(q1, qd0)[1] is qd0
+    for bad in (4, 40, 1.5):
+        with pytest.raises(DomainError):
+            Encoder(bad, 1e-3)
+    plant = Plant(model, model, NO_FRICTION, NO_DISTURBANCE, (0.1, 0.0, 0.0), encoder_bits=16)
+    plant.step(np.zeros(3))
+    assert np.abs(plant.q_meas - plant.q).max() <= np.pi / 2**16
+    assert not np.array_equal(plant.q_meas, plant.q)

@@ -3,7 +3,7 @@
 Step order (the ROS nodes follow it message by message, so a lockstep ROS run reproduces this
 loop exactly). For k = 0, 1, ..., N-1, with t_k = k h:
 
-1. the plant provides the state (q_k, qd_k) and the torque tau_(k-1) it applied over
+1. the plant provides the measured state (q_k, qd_k) and the torque tau_(k-1) it applied over
    [t_(k-1), t_k]                                               (ROS: /joint_states, stamp t_k)
 2. the observer takes sample k and gives psi_hat_k = -M_c(q_k) y3_hat_k (N m)
                                                                 (ROS: /disturbance_estimate)
@@ -35,6 +35,7 @@ class RunRecord:
     controller: str
     t_s: FloatArray
     q_rad: FloatArray
+    """True joint position q_k (rad); equal to the measured one under ideal sensing."""
     qd_rad_s: FloatArray
     q_ref_rad: FloatArray
     qd_ref_rad_s: FloatArray
@@ -75,13 +76,14 @@ class ClosedLoop:
         start = time.perf_counter()
         for k in range(n):
             tk = plant.time_s
-            q, qd = plant.q, plant.qd
+            q_true, qd_true = plant.q, plant.qd
+            q, qd = plant.q_meas, plant.qd_meas
             obs.update(q, qd, plant.applied_torque_nm, dt)
             psi_hat = obs.disturbance_torque_nm()
             r = ref.sample(tk)
             step = ctl.step(q, qd, r, psi_hat)
             plant.step(step.tau_nm)
-            for append, value in zip(add, (tk, q, qd, r.q, r.qd, step.tau_nm, psi_hat,
+            for append, value in zip(add, (tk, q_true, qd_true, r.q, r.qd, step.tau_nm, psi_hat,
                                            step.guard_active, step.saturated)):
                 append(value)
             if progress is not None and k % every == 0:

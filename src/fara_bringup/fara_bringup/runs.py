@@ -31,9 +31,11 @@ def load_run_config(
     controller: str | None = None,
     q0_rad: Sequence[float] | None = None,
     config_dir: str | Path | None = None,
+    encoder_bits: int | None = None,
 ) -> RunConfig:
-    """Read ``config/{plant,observer,controller}.yaml``, override the law and the initial
-    position if given, and validate everything (raises DomainError with the reason)."""
+    """Read ``config/{plant,observer,controller}.yaml``, override the law, the initial
+    position and the encoder resolution if given, and validate everything (raises
+    DomainError with the reason)."""
     def path(name: str) -> Path | None:
         return Path(config_dir) / f'{name}.yaml' if config_dir is not None else None
 
@@ -44,6 +46,8 @@ def load_run_config(
         ctl_raw['controller'] = controller
     if q0_rad is not None:
         plant_raw['q0_rad'] = [float(v) for v in q0_rad]
+    if encoder_bits is not None:
+        plant_raw['encoder_bits'] = int(encoder_bits)
     plant = build(PlantConfig, plant_raw)
     unknown = sorted(set(plant_raw) - set(PlantConfig.__dataclass_fields__))
     if unknown:

@@ -57,6 +57,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help='simulated time (default 30 s, as in the paper)')
     p.add_argument('--q0', type=parse_triple, metavar='Q1,Q2,Q3',
                    help='initial joint positions in rad (default: q0_rad of config/plant.yaml)')
+    p.add_argument('--encoder-bits', type=int, metavar='BITS',
+                   help='position encoder resolution (bits/rev, velocity by difference); '
+                   '0 = ideal sensing as in the paper (default: encoder_bits of plant.yaml)')
     p.add_argument('--config-dir', metavar='DIR', help='directory with plant.yaml, observer.yaml, '
                    'controller.yaml (default: the suite\'s config/)')
     p.add_argument('--json', metavar='PATH', help='also write the metrics as JSON to PATH')
@@ -80,6 +83,7 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
         'steps': int(t.size),
         'dt_s': loop.plant.dt_s,
         'q0_rad': list(loop.plant_config.q0_rad),
+        'encoder_bits': loop.plant_config.encoder_bits,
         'rmse_window_s': [RMSE_WINDOW_START_S, float(t[-1])],
         'rmse_rad': metrics.rmse(t, err, RMSE_WINDOW_START_S).tolist(),
         'paper_rmse_rad': list(metrics.PAPER_TABLE3_RMSE_RAD[record.controller]),
@@ -105,7 +109,8 @@ def format_summary(s: dict[str, Any]) -> str:
 
     lines = [
         f"fara offline: {s['controller']}, {s['duration_s']:g} s simulated, {s['steps']} steps "
-        f"of {s['dt_s'] * 1e3:g} ms, q0 = {s['q0_rad']} rad",
+        f"of {s['dt_s'] * 1e3:g} ms, q0 = {s['q0_rad']} rad, "
+        + (f"{s['encoder_bits']}-bit encoders" if s['encoder_bits'] else 'ideal sensing'),
         f"  {'':<34}{'joint1':>12}{'joint2':>12}{'joint3':>12}",
         row(f"RMSE eq 31 [{s['rmse_window_s'][0]:g} s, end] (rad)", s['rmse_rad']),
         row('paper Table 3 (rad)', s['paper_rmse_rad']),
@@ -123,7 +128,7 @@ def format_summary(s: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    cfg = load_run_config(args.controller, args.q0, args.config_dir)
+    cfg = load_run_config(args.controller, args.q0, args.config_dir, args.encoder_bits)
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
     record = loop.run(args.duration)
     summary = summarise(loop, record, args.duration)

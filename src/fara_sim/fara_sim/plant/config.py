@@ -9,6 +9,7 @@ from fara_sim.mathutil import as_vector
 from fara_sim.model.robot import N_JOINTS, RobotModel, urdf_effort_limits
 from fara_sim.parameters import param
 from fara_sim.plant.plant import Plant
+from fara_sim.plant.sensor import Encoder
 from fara_sim.plant.uncertainty import Disturbance, Friction
 
 DEFAULT_TORQUE_LIMITS_NM = urdf_effort_limits()
@@ -53,11 +54,16 @@ class PlantConfig:
     torque_limits_nm: list[float] = param(
         DEFAULT_TORQUE_LIMITS_NM, 'actuator torque limit per joint (> 0)', unit='N m', low=0.0
     )
+    encoder_bits: int = param(
+        0, 'position encoder resolution in bits per revolution, velocity by backward '
+        'difference; 0 = ideal sensing (the paper)', low=0, high=32,
+    )
 
     def __post_init__(self) -> None:
         for name in ('q0_rad', 'qd0_rad_s', 'coulomb_nm', 'viscous_nms',
                      'disturbance_amplitude_nm', 'mass_error', 'torque_limits_nm'):
             as_vector(getattr(self, name), N_JOINTS, name)
+        Encoder(self.encoder_bits, self.dt_s)  # validates the resolution
         if min(self.torque_limits_nm) <= 0:
             raise DomainError('torque_limits_nm must be > 0 for every joint')
 
@@ -73,4 +79,5 @@ class PlantConfig:
             self.dt_s,
             self.substeps,
             self.torque_limits_nm,
+            self.encoder_bits,
         )

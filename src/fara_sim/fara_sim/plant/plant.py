@@ -21,6 +21,7 @@ import numpy as np
 from fara_sim.errors import DomainError
 from fara_sim.mathutil import FloatArray, as_vector, require_positive
 from fara_sim.model.robot import N_JOINTS, RobotModel
+from fara_sim.plant.sensor import Encoder
 from fara_sim.plant.uncertainty import Disturbance, Friction
 
 NS_PER_S = 1_000_000_000
@@ -38,6 +39,11 @@ class Plant:
         dt_s: control period h (s); the zero-order-hold interval.
         substeps: RK4 steps per period (>= 1).
         torque_limits_nm: per-joint actuator limit (N m); defaults to the URDF effort limits.
+        encoder_bits: 0 for ideal sensing (the paper's assumption), else the resolution of
+            the position encoders; see :mod:`fara_sim.plant.sensor`.
+
+    ``q``, ``qd`` are the true state; ``q_meas``, ``qd_meas`` what the sensors report (the
+    same objects under ideal sensing).
     """
 
     def __init__(
@@ -51,6 +57,7 @@ class Plant:
         dt_s: float = 1e-3,
         substeps: int = 1,
         torque_limits_nm: Sequence[float] | None = None,
+        encoder_bits: int = 0,
     ) -> None:
         self.true_model = true_model
         self.nominal_model = nominal_model
@@ -66,6 +73,7 @@ class Plant:
         self.torque_limits_nm = as_vector(limits, N_JOINTS, 'torque_limits_nm')
         if np.any(self.torque_limits_nm <= 0):
             raise DomainError('torque limits must be > 0')
+        self.encoder = Encoder(encoder_bits, self.dt_s)
         self.reset(q0_rad, qd0_rad_s)
 
     def reset(self, q0_rad: Sequence[float], qd0_rad_s: Sequence[float]) -> None:
@@ -74,6 +82,7 @@ class Plant:
         self.qd = as_vector(qd0_rad_s, N_JOINTS, 'qd0_rad_s')
         self.step_count = 0
         self.applied_torque_nm = np.zeros(N_JOINTS)
+        self.q_meas, self.qd_meas = self.encoder.reset(self.q, self.qd)
 
     @property
     def dt_s(self) -> float:
@@ -124,6 +133,7 @@ class Plant:
             q = q + h6 * (qd + 2.0 * (v2 + v3) + v4)
             qd = qd + h6 * (a1 + 2.0 * (a2 + a3) + a4)
         self.q, self.qd = q, qd
+        self.q_meas, self.qd_meas = self.encoder.measure(q, qd)
         self.step_count += 1
         self.applied_torque_nm = tau
 
