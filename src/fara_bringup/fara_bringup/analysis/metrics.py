@@ -86,3 +86,32 @@ def rms_error(
         est = moving_average(est, smooth_n)
     m = window_mask(t, t0)
     return np.sqrt(np.mean((est[m] - np.asarray(truth, dtype=float)[m]) ** 2, axis=0))
+
+
+# --- sample timing (bags) -------------------------------------------------------------------
+def sample_rate_hz(t: FloatArray) -> float:
+    """Mean sample rate (Hz) of the increasing times ``t`` (s): ``(K - 1) / (t_K - t_1)``."""
+    t = np.asarray(t, dtype=float)
+    if t.size < 2 or t[-1] <= t[0]:
+        raise DomainError('need at least two samples at distinct times')
+    return float((t.size - 1) / (t[-1] - t[0]))
+
+
+def max_gap(t: FloatArray) -> float:
+    """Largest interval between consecutive samples (s); ``t`` sorted."""
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        raise DomainError('need at least two samples')
+    return float(np.max(np.diff(t)))
+
+
+def missing_samples(t: FloatArray, period: float | None = None) -> int:
+    """Samples missing from a stream of nominal ``period`` (s; default the median interval):
+    the sum over the intervals of ``round(dt / period) - 1``."""
+    d = np.diff(np.asarray(t, dtype=float))
+    if d.size == 0:
+        return 0
+    p = float(np.median(d)) if period is None else period
+    if p <= 0:
+        raise DomainError('the sample period must be > 0')
+    return int(np.sum(np.maximum(np.rint(d / p) - 1, 0)))
