@@ -1,0 +1,268 @@
+"""Per-bag metrics (the offline loop's figures, from a recorded run) and the Table-3 comparison.
+
+Every number comes from :mod:`fara_bringup.analysis.metrics`. Samples are matched by stamp: the
+tracking error of step k is ``q_k - q_d(t_k)`` with ``q_k`` from ``/joint_states`` and
+``q_d(t_k)`` from ``/reference`` of the same stamp; the observer error ``psi_hat_k - psi_k``
+pairs ``/disturbance_estimate`` and ``/disturbance_truth`` the same way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import math
+from typing import Any
+
+import numpy as np
+
+from fara_bringup.analysis import metrics
+from fara_bringup.analysis.bag import RunData, align
+from fara_bringup.errors import AnalysisError
+from fara_sim.errors import DomainError
+from fara_sim.mathutil import FloatArray
+
+DEFAULT_WINDOW_S: tuple[float, float | None] = (2.0, None)
+"""RMSE window of eq 31 / Table 3: [2 s, end]."""
+DEFAULT_TOLERANCE_RAD = 1e-3
+"""Settling tolerance on |e| (rad)."""
+OBSERVER_WINDOW_START_S = 1.0
+"""The observer error is taken over t >= 1 s (after the USOSMDO's own transient), as offline."""
+OBSERVER_SMOOTH_S = 0.010
+"""Moving-average length of the smoothed observer error (10 ms)."""
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """The samples of a run that have both ``/joint_states`` and ``/reference``."""
+
+    t_s: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    q_d: FloatArray
+    qd_d: FloatArray
+    tau: FloatArray
+    """Torque command tau_k (``/reference`` effort), N m; NaN if not recorded."""
+
+    @property
+    def error(self) -> FloatArray:
+        """Tracking error e = q - q_d (rad)."""
+        return self.q - self.q_d
+
+
+@dataclass(frozen=True)
+class ObserverTrack:
+    """Samples with both ``/disturbance_estimate`` and ``/disturbance_truth``."""
+
+    t_s: FloatArray
+    psi_hat: FloatArray
+    psi: FloatArray
+
+
+def tracking(run: RunData) -> Tracking:
+    """The tracking samples of ``run``; AnalysisError without ``/reference``."""
+    if run.reference is None:
+        raise AnalysisError(f'{run.path}: no /reference messages: the tracking error needs q_d')
+    ia, ib = align(run.joint_states, run.reference)
+    if ia.size < 2:
+        raise AnalysisError(f'{run.path}: /joint_states and /reference share fewer than two '
+                            'stamps (the contract stamps step k of both with t_k)')
+    js, ref = run.joint_states, run.reference
+    return Tracking(js.t_s[ia], js.position[ia], js.velocity[ia], ref.position[ib],
+                    ref.velocity[ib], ref.effort[ib])
+
+
+def observer_track(run: RunData) -> ObserverTrack | None:
+    """Estimate and ground truth matched by stamp, or None if either is missing."""
+    if run.estimate is None or run.truth is None:
+        return None
+    ia, ib = align(run.estimate, run.truth)
+    if ia.size == 0:
+        return None
+    return ObserverTrack(run.estimate.t_s[ia], run.estimate.effort[ia], run.truth.effort[ib])
+
+
+def label(run: RunData) -> str:
+    """Controller name, or the bag's name if ``/diagnostics`` did not say."""
+    return run.controller or run.name
+
+
+def _period_s(t: FloatArray) -> float:
+    d = np.diff(t)
+    return float(np.median(d)) if d.size else float('nan')
+
+
+def _list(x: Any) -> Any:
+    """JSON-ready: arrays to lists, NaN/inf to None."""
+    if isinstance(x, np.ndarray):
+        return [_list(v) for v in x.tolist()]
+    if isinstance(x, (list, tuple)):
+        return [_list(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def torques(run: RunData, trk: Tracking) -> tuple[FloatArray | None, str]:
+    """The torque command series and where it came from."""
+    if np.all(np.isfinite(trk.tau)):
+        return trk.tau, '/reference effort (tau_k, stamped)'
+    if run.commands is not None and len(run.commands) >= 2:
+        return run.commands.tau_nm, '/effort_controller/commands (arrival order)'
+    return None, 'none recorded'
+
+
+def timing(run: RunData) -> dict[str, Any]:
+    """``/joint_states`` rate and gaps, from the header stamps and from the bag's log times."""
+    js = run.joint_states
+    out: dict[str, Any] = {'joint_states_rate_source': 'header stamps'}
+    if len(js) >= 2 and js.t_s[-1] > js.t_s[0]:
+        out['joint_states_rate_hz'] = metrics.sample_rate_hz(js.t_s)
+        out['max_gap_ms'] = metrics.max_gap(js.t_s) * 1e3
+        out['missing_joint_states'] = metrics.missing_samples(js.t_s)
+    else:
+        out.update(joint_states_rate_hz=None, max_gap_ms=None, missing_joint_states=None)
+    log_s = np.sort(js.log_time_ns - js.log_time_ns.min()) * 1e-9
+    if log_s.size >= 2 and log_s[-1] > log_s[0]:
+        out['joint_states_log_rate_hz'] = metrics.sample_rate_hz(log_s)
+        out['max_log_gap_ms'] = metrics.max_gap(log_s) * 1e3
+    else:
+        out.update(joint_states_log_rate_hz=None, max_log_gap_ms=None)
+    out['log_time_source'] = run.log_time_source
+    return out
+
+
+def analyze_run(
+    run: RunData,
+    window_s: tuple[float, float | None] = DEFAULT_WINDOW_S,
+    tolerance_rad: float = DEFAULT_TOLERANCE_RAD,
+) -> dict[str, Any]:
+    """The metrics of one bag as a JSON-ready dict (``None`` where a topic was not recorded)."""
+    trk = tracking(run)
+    t, err = trk.t_s, trk.error
+    t0, t1 = window_s
+    try:
+        rmse = metrics.rmse(t, err, t0, t1)
+        max_e = metrics.max_abs_after(t, err, t0, t1)
+    except DomainError as exc:
+        raise AnalysisError(f'{run.path}: {exc} (samples span [{t[0]:g}, {t[-1]:g}] s)') from exc
+    ctl = run.controller
+    paper = metrics.PAPER_TABLE3_RMSE_RAD.get(ctl or '')
+    out: dict[str, Any] = {
+        'bag': str(run.path),
+        'name': run.name,
+        'controller': ctl,
+        'samples': int(t.size),
+        'duration_s': float(t[-1] - t[0]),
+        'dt_s': _period_s(t),
+        'window_s': [t0, float(t[-1]) if t1 is None else t1],
+        'rmse_rad': rmse,
+        'paper_rmse_rad': list(paper) if paper else None,
+        'rmse_ratio': rmse / np.asarray(paper) if paper else None,
+        'max_abs_error_rad': max_e,
+        'tolerance_rad': tolerance_rad,
+        'settling_time_s': metrics.settling_time(t, err, tolerance_rad),
+    }
+    tau, source = torques(run, trk)
+    out['tau_source'] = source
+    out['mean_abs_dtau_nm'] = metrics.mean_abs_dtau(tau) if tau is not None else None
+    out['max_abs_tau_nm'] = metrics.max_abs(tau) if tau is not None else None
+
+    obs = observer_track(run)
+    out['observer_rms_error_unit'] = (
+        f'N m (psi_hat - psi over t >= {OBSERVER_WINDOW_START_S:g} s; smoothed: '
+        f'{OBSERVER_SMOOTH_S * 1e3:g} ms moving mean of psi_hat)')
+    if obs is not None and obs.t_s[-1] >= OBSERVER_WINDOW_START_S:
+        n = max(1, int(round(OBSERVER_SMOOTH_S / _period_s(obs.t_s))))
+        out['observer_rms_error'] = metrics.rms_error(obs.t_s, obs.psi_hat, obs.psi,
+                                                      OBSERVER_WINDOW_START_S)
+        out['observer_rms_error_smoothed'] = metrics.rms_error(
+            obs.t_s, obs.psi_hat, obs.psi, OBSERVER_WINDOW_START_S, smooth_n=n)
+        out['observer_max_abs_error'] = metrics.max_abs_after(
+            obs.t_s, obs.psi_hat - obs.psi, OBSERVER_WINDOW_START_S)
+    else:
+        out.update(observer_rms_error=None, observer_rms_error_smoothed=None,
+                   observer_max_abs_error=None)
+
+    d = run.diagnostics
+    steps = d.steps
+
+    def fraction(counts: tuple[int, ...] | None) -> Any:
+        if counts is None or not steps:
+            return None
+        return np.asarray(counts, dtype=float) / steps
+
+    out.update({
+        'diagnostics_steps': steps,
+        'guard_active_fraction': fraction(d.guard_active_steps),
+        'saturated_fraction': fraction(d.saturated_steps),
+        'non_finite_steps': d.non_finite_steps,
+        'rejected_commands': d.rejected_commands,
+        'timeouts': d.timeouts,
+        'plant_mode': d.mode,
+    })
+    out.update(timing(run))
+    out['message_counts'] = dict(run.message_counts)
+    out['warnings'] = list(run.warnings)
+    return {k: _list(v) for k, v in out.items()}
+
+
+def _fmt(v: Any, fmt: str = '{:.3e}') -> str:
+    return '-' if v is None else fmt.format(v)
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """Readable multi-line summary of :func:`analyze_run`'s result."""
+    def row(label_: str, values: Any, fmt: str = '{:>12.3e}') -> str:
+        if values is None:
+            return f'  {label_:<36}' + f'{"-":>12}' * 3
+        return f'  {label_:<36}' + ''.join(
+            f'{"-":>12}' if v is None else fmt.format(v) for v in values)
+
+    w0, w1 = s['window_s']
+    lines = [
+        f"{s['name']}: {s['controller'] or 'controller unknown'}, {s['samples']} samples over "
+        f"{s['duration_s']:.3f} s ({s['bag']})",
+        f"  {'':<36}{'joint1':>12}{'joint2':>12}{'joint3':>12}",
+        row(f'RMSE eq 31 [{w0:g}, {w1:g}] s (rad)', s['rmse_rad']),
+        row('paper Table 3 (rad)', s['paper_rmse_rad']),
+        row('ours / paper', s['rmse_ratio'], '{:>12.3g}'),
+        row('max |e| in the window (rad)', s['max_abs_error_rad']),
+        row(f"settling to {s['tolerance_rad']:g} rad (s)", s['settling_time_s'], '{:>12.3f}'),
+        row('mean |dtau| per step (N m)', s['mean_abs_dtau_nm']),
+        row('max |tau| (N m)', s['max_abs_tau_nm']),
+        row('observer RMS error (N m)', s['observer_rms_error']),
+        row('  same, 10 ms mean (N m)', s['observer_rms_error_smoothed']),
+        row('guard active (fraction)', s['guard_active_fraction'], '{:>12.4f}'),
+        row('saturated (fraction)', s['saturated_fraction'], '{:>12.4f}'),
+        f"  /joint_states: {_fmt(s['joint_states_rate_hz'], '{:.1f}')} Hz by header stamps, "
+        f"largest gap {_fmt(s['max_gap_ms'], '{:.3g}')} ms, "
+        f"{_fmt(s['missing_joint_states'], '{:d}')} missing; by log times "
+        f"({s['log_time_source']}) {_fmt(s['joint_states_log_rate_hz'], '{:.1f}')} Hz, "
+        f"largest gap {_fmt(s['max_log_gap_ms'], '{:.3g}')} ms",
+    ]
+    if s['non_finite_steps'] or s['rejected_commands'] or s['timeouts']:
+        lines.append(f"  non-finite steps {s['non_finite_steps']}, rejected commands "
+                     f"{s['rejected_commands']}, timeouts {s['timeouts']}")
+    return '\n'.join(lines)
+
+
+def table3_markdown(summaries: Sequence[dict[str, Any]]) -> str:
+    """Table 3 of the paper beside ours, one row per bag (Markdown)."""
+    head = ['bag', 'controller']
+    for j in (1, 2, 3):
+        head += [f'RMSE joint{j} (rad)', f'paper joint{j}', 'ours / paper']
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * 2 + '---:|' * 9]
+    for s in summaries:
+        cells = [s['name'], s['controller'] or '?']
+        paper = s['paper_rmse_rad'] or [None] * 3
+        ratio = s['rmse_ratio'] or [None] * 3
+        for j in range(3):
+            cells += [_fmt(s['rmse_rad'][j]), _fmt(paper[j]), _fmt(ratio[j], '{:.3g}')]
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    windows = sorted({tuple(s['window_s']) for s in summaries})
+    span = '; '.join(f'[{a:g}, {b:g}] s' for a, b in windows)
+    lines.append('')
+    lines.append(f'RMSE of eq 31 over {span} (ours) and over [2, 30] s (paper, Table 3).')
+    return '\n'.join(lines)

@@ -1,0 +1,121 @@
+"""``fara analyze``: metrics, Table 3 and Figs 4-10 from bags recorded by ``fara_recorder``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+import sys
+import time
+
+from fara_bringup.analysis import report
+from fara_bringup.analysis.bag import read_bag
+from fara_bringup.errors import AnalysisError
+
+DESCRIPTION = """\
+Read one or more rosbag2 bags (MCAP storage) of the suite, one per controller, and print per
+bag: RMSE of eq 31 over the window beside Table 3 of the paper, max |e| in the window,
+settling time to the tolerance, mean |delta tau| and max |tau|, the observer's error against
+the plant's ground truth (raw and 10 ms mean), guard/saturation fractions from /diagnostics,
+and the /joint_states rate and largest gap (from the header stamps; also from the log times).
+Then a Table-3 style Markdown table across the bags.
+
+BAG is a bag directory (metadata.yaml + .mcap) or a bare .mcap file. A bag cut short (recorder
+killed: no metadata.yaml or no MCAP summary) is read up to where it ends, with a warning.
+"""
+
+EPILOG = """\
+examples:
+  fara analyze runs/smc runs/nftsmc runs/proposed --plots figs --json metrics.json
+  fara analyze runs/proposed --window 5,30 --tolerance 1e-4
+
+exit status: 0 on success, 2 on bad input (missing or damaged bag, no /joint_states or
+/reference, empty window), with one line on stderr.
+"""
+
+
+def parse_window(text: str) -> tuple[float, float | None]:
+    """``'2'``, ``'2,end'`` or ``'2,30'`` -> (t0, t1 or None) (argparse type)."""
+    parts = [p.strip() for p in text.split(',')]
+    if len(parts) not in (1, 2) or not parts[0]:
+        raise argparse.ArgumentTypeError(f'expected T0,T1 like 2,30 or 2,end, got {text!r}')
+    try:
+        t0 = float(parts[0])
+        t1 = None if len(parts) == 1 or parts[1] in ('', 'end') else float(parts[1])
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f'expected T0,T1 like 2,30 or 2,end, got {text!r}') from None
+    if not math.isfinite(t0) or t0 < 0 or (t1 is not None and (not math.isfinite(t1) or t1 <= t0)):
+        raise argparse.ArgumentTypeError(f'expected 0 <= T0 < T1 (finite), got {text!r}')
+    return t0, t1
+
+
+def positive_float(text: str) -> float:
+    """A finite float > 0 (argparse type)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
+    return v
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        'analyze',
+        help='metrics, Table 3 and Figs 4-10 from recorded bags',
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument('bags', nargs='+', metavar='BAG',
+                   help='bag directory or .mcap file; several bags are compared '
+                   '(one per controller)')
+    p.add_argument('--json', metavar='PATH',
+                   help='write the metrics as JSON to PATH (a list, one object per bag)')
+    p.add_argument('--plots', metavar='DIR', help='write Figs 4-10 as PNG files into DIR')
+    p.add_argument('--markdown', metavar='PATH', help='also write the Table-3 table to PATH')
+    p.add_argument('--window', type=parse_window, default=report.DEFAULT_WINDOW_S,
+                   metavar='T0,T1', help='RMSE / max |e| window in s, T1 a number or "end" '
+                   '(default: 2,end as in Table 3)')
+    p.add_argument('--tolerance', type=positive_float, default=report.DEFAULT_TOLERANCE_RAD,
+                   metavar='RAD', help='settling tolerance on |e| in rad (default: %(default)g)')
+    p.set_defaults(func=run)
+
+
+def _write(path: Path, text: str) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding='utf-8')
+    except OSError as exc:
+        raise AnalysisError(f'cannot write {path}: {exc.strerror}') from exc
+
+
+def run(args: argparse.Namespace) -> int:
+    runs = []
+    for bag in args.bags:
+        r = read_bag(bag)
+        for w in r.warnings:
+            print(f'fara analyze: warning: {w}', file=sys.stderr)
+        runs.append(r)
+    summaries = [report.analyze_run(r, args.window, args.tolerance) for r in runs]
+    for s in summaries:
+        print(report.format_summary(s))
+        print()
+    table = report.table3_markdown(summaries)
+    print(table)
+    if args.json:
+        _write(Path(args.json), json.dumps(summaries, indent=2) + '\n')
+        print(f'fara analyze: metrics written to {args.json}', file=sys.stderr)
+    if args.markdown:
+        _write(Path(args.markdown), table + '\n')
+    if args.plots:
+        from fara_bringup.analysis.figures import make_figures
+
+        start = time.perf_counter()
+        paths = make_figures(runs, args.plots, args.window)
+        print(f'fara analyze: {len(paths)} figures written to {args.plots} '
+              f'({time.perf_counter() - start:.1f} s)', file=sys.stderr)
+    return 0
