@@ -3,7 +3,8 @@
 Once it holds ``joint_states`` k and ``disturbance_estimate`` k with the same stamp t_k (newer
 than the last step) it calls ``TrackingController.step(q, qd, reference.sample(t), psi_hat)`` and
 publishes ``effort_controller/commands`` (ros2_control ``JointGroupEffortController`` layout)
-and ``reference`` k; ``/diagnostics`` at 10 Hz (node clock: sim time in lockstep).
+and ``reference`` k; ``/diagnostics`` at 10 Hz of wall (steady) time, stamped with the node
+clock (sim time in lockstep).
 
 The reference time is ``t = t_k - t_0`` with t_0 the stamp of the first state the controller
 acts on: 0 in lockstep (the sim starts at 0), the start of control in realtime (wall stamps).
@@ -23,6 +24,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -65,7 +67,9 @@ class ControllerNode(Node):
         self.create_subscription(
             JointState, 'disturbance_estimate', self._on_estimate, m.STATE_QOS
         )
-        self.create_timer(m.DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        # Wall (steady) 10 Hz: a timer on the sim-time clock costs ~0.1 ms per /clock message.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(m.DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=steady)
 
     def _stage(self, setup: ControllerSetup) -> None:
         self._pending = setup

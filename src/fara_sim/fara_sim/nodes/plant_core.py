@@ -44,7 +44,8 @@ class PlantCore:
         self.rejected_commands = 0
         self.timeouts = 0
         self.non_finite_states = 0
-        self.timed_out = False
+        self.timed_out = node_config.mode == 'realtime'
+        """Realtime: the safe torque is applied (from the start until the first command)."""
 
     # --- commands ---------------------------------------------------------------------
     def accept(self, data: Sequence[float], now_ns: int) -> bool:
@@ -72,11 +73,9 @@ class PlantCore:
         timeout_ns = int(self.node_config.command_timeout_s * 1e9)
         late = self.last_valid_ns is None or now_ns - self.last_valid_ns > timeout_ns
         change = None
-        if late and not self.timed_out and self.last_valid_ns is not None:
-            self.timeouts += 1
-            change = True
-        elif not late and self.timed_out:
-            change = False
+        if late != self.timed_out:
+            change = late
+            self.timeouts += late
         self.timed_out = late
         return (self.safe_torque_nm() if late else self.held_nm), change
 

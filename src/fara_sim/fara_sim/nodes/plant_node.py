@@ -91,7 +91,9 @@ class PlantNode(Node):
             self._publish_state()
             self._loop = FixedRateThread(self.core.plant.dt_ns, self._tick, name='fara_plant')
             self._loop.start()
-        self.get_logger().info(f'plant running in {self.core.node_config.mode} mode')
+        mode = self.core.node_config.mode
+        hold = ' (safe torque until the first valid command)' if self._loop is not None else ''
+        self.get_logger().info(f'plant running in {mode} mode{hold}')
 
     # --- parameters -----------------------------------------------------------------------
     def _set_node_config(self, config: PlantNodeConfig) -> None:
@@ -146,7 +148,7 @@ class PlantNode(Node):
         if change is True:
             self.get_logger().warn('command timeout: applying the safe torque G_c(q) - D qd')
         elif change is False:
-            self.get_logger().info('commands are back: leaving the safe torque')
+            self.get_logger().info('valid commands received: leaving the safe torque')
         self._publish_state()
 
     # --- publishing -----------------------------------------------------------------------
