@@ -1,0 +1,149 @@
+"""Support for the ROS tests: an isolated rclpy context per test, executor, collectors.
+
+Every test gets its own ``rclpy.Context`` on its own domain id (see :func:`next_domain_id`), one
+executor (``rclpy.experimental.EventsExecutor``, or ``SingleThreadedExecutor`` with
+``FARA_TEST_EXECUTOR=single``) and tears everything down in reverse order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+import itertools
+import os
+import time
+from typing import Any
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
+
+from fara_sim.nodes import messages as m
+from fara_sim.nodes.ros_params import to_overrides
+
+DOMAIN_IDS = list(range(1, 102)) + list(range(215, 233))
+"""Usable ROS domain ids (0 is left to interactive use)."""
+_counter = itertools.count()
+
+
+def next_domain_id() -> int:
+    """A domain id unique per test in this process and spread across processes by pid."""
+    return DOMAIN_IDS[(os.getpid() * 37 + next(_counter)) % len(DOMAIN_IDS)]
+
+
+def make_executor(context: Context) -> Executor:
+    """EventsExecutor unless ``FARA_TEST_EXECUTOR=single``."""
+    if os.environ.get('FARA_TEST_EXECUTOR', 'events') == 'single':
+        return SingleThreadedExecutor(context=context)
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor(context=context)
+
+
+class RosHarness:
+    """Nodes of one test on one context and executor."""
+
+    def __init__(self) -> None:
+        self.domain_id = next_domain_id()
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=self.domain_id)
+        self.executor = make_executor(self.context)
+        self.nodes: list[Node] = []
+        self._poller: Node | None = None
+
+    def add(self, node: Node) -> Any:
+        """Spin ``node`` on the executor; destroyed at teardown. Returns ``node``."""
+        self.executor.add_node(node)
+        self.nodes.append(node)
+        return node
+
+    def node(self, name: str, **kwargs: Any) -> Node:
+        """A plain helper node on this context."""
+        return self.add(Node(name, context=self.context, **kwargs))
+
+    def spin_until(
+        self, predicate: Callable[[], bool], timeout_s: float, poll_s: float = 0.005
+    ) -> bool:
+        """Spin until ``predicate()`` holds (True) or ``timeout_s`` wall seconds pass (False).
+
+        The predicate is polled by a wall timer every ``poll_s`` while the executor spins
+        uninterrupted (a Python ``spin_once`` loop would slow the nodes down).
+        """
+        if predicate():
+            return True
+        if self._poller is None:
+            self._poller = self.node('_test_harness')
+        done = Future()
+
+        def poll() -> None:
+            if not done.done() and predicate():
+                done.set_result(True)
+
+        timer = self._poller.create_timer(poll_s, poll)
+        try:
+            self.executor.spin_until_future_complete(done, timeout_sec=timeout_s)
+        finally:
+            self._poller.destroy_timer(timer)
+        return done.done() or predicate()
+
+    def spin_for(self, seconds: float) -> None:
+        """Spin for ``seconds`` wall seconds."""
+        self.spin_until(lambda: False, seconds)
+
+    def close(self) -> None:
+        """Destroy the nodes in reverse order, shut the executor and the context down."""
+        for node in reversed(self.nodes):
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.nodes.clear()
+        self.executor.shutdown()
+        self.context.try_shutdown()
+
+
+class StateCollector:
+    """Keeps the first JointState of every stamp on ``topic`` (arrays as float64)."""
+
+    def __init__(self, node: Node, topic: str, qos: QoSProfile = m.STATE_QOS) -> None:
+        self.by_ns: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.received = 0
+        self.arrival: list[float] = []
+        node.create_subscription(JointState, topic, self._on_msg, qos)
+
+    def _on_msg(self, msg: JointState) -> None:
+        self.received += 1
+        self.arrival.append(time.monotonic())
+        ns = m.stamp_ns(msg.header.stamp)
+        if ns not in self.by_ns:
+            self.by_ns[ns] = (
+                m.as_vector(msg.position), m.as_vector(msg.velocity), m.as_vector(msg.effort)
+            )
+
+    def count(self) -> int:
+        """Distinct stamps received."""
+        return len(self.by_ns)
+
+    def stamps(self) -> list[int]:
+        """Distinct stamps in increasing order."""
+        return sorted(self.by_ns)
+
+    def field(self, index: int, stamps: Iterable[int]) -> np.ndarray:
+        """``(len(stamps), 3)`` array of position (0), velocity (1) or effort (2)."""
+        return np.array([self.by_ns[ns][index] for ns in stamps])
+
+
+def with_sim_time(values: dict[str, Any]) -> list[Parameter]:
+    """Parameter overrides from ``values`` plus ``use_sim_time=True``."""
+    return to_overrides(values) + [Parameter('use_sim_time', value=True)]
+
+
+def diagnostic_values(msg: Any, name: str) -> dict[str, str] | None:
+    """The key/values of status ``name`` in a DiagnosticArray, or None."""
+    for status in msg.status:
+        if status.name == name:
+            return {kv.key: kv.value for kv in status.values}
+    return None

@@ -1,0 +1,129 @@
+"""The plant node alone: command checks, lockstep and realtime timeouts, publish rate."""
+
+from __future__ import annotations
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import pytest
+from ros_support import StateCollector, diagnostic_values
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+
+from fara_sim.model.robot import RobotModel
+from fara_sim.nodes import messages as m
+from fara_sim.nodes.plant_node import PlantNode
+from fara_sim.nodes.ros_params import to_overrides
+from fara_sim.plant.safety import safe_torque
+
+DT_NS = 1_000_000
+
+
+def plant_diagnostics(node):
+    """Subscribe to /diagnostics; returns the dict kept up to date with fara_plant's values."""
+    latest: dict[str, str] = {}
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        values = diagnostic_values(msg, 'fara_plant')
+        if values is not None:
+            latest.clear()
+            latest.update(values)
+
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    return latest
+
+
+@pytest.mark.ros
+def test_lockstep_rejects_bad_commands_and_reports_timeouts(ros):
+    probe = ros.node('fake_controller')
+    states = StateCollector(probe, 'joint_states')
+    diag = plant_diagnostics(probe)
+    pub = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    script = [[1.0, 2.0, 3.0], [math.nan, 0.0, 0.0], [0.0, math.inf, 0.0], [1.0, 2.0],
+              [0.0, 0.0, -math.inf, 0.0], [4.0, 5.0, 6.0]]
+    answered: set[int] = set()
+
+    def on_state(msg: JointState) -> None:  # one command per new state, then silence
+        k = m.stamp_ns(msg.header.stamp) // DT_NS
+        if k < len(script) and k not in answered:
+            answered.add(k)
+            pub.publish(Float64MultiArray(data=script[k]))
+
+    probe.create_subscription(JointState, 'joint_states', on_state, m.STATE_QOS)
+    latched: list[str] = []
+    ros.node('late_joiner').create_subscription(
+        String, 'robot_description', lambda msg: latched.append(msg.data), m.LATCHED_QOS
+    )
+    plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {'mode': 'lockstep', 'command_timeout_s': 0.05})))
+
+    n = len(script) + 1
+    assert ros.spin_until(lambda: states.count() >= n and plant.core.timeouts >= 2, 10.0)
+    assert ros.spin_until(lambda: diag.get('timeouts', '0') not in ('0', '1'), 5.0)
+    effort = states.field(2, [k * DT_NS for k in range(n)])
+    expected = [[0, 0, 0], [1, 2, 3], [1, 2, 3], [1, 2, 3], [1, 2, 3], [1, 2, 3], [4, 5, 6]]
+    np.testing.assert_array_equal(effort, expected)
+    assert plant.core.rejected_commands == 4
+    assert diag['rejected_commands'] == '4' and diag['mode'] == 'lockstep'
+    # the plant waits at the last state and re-publishes it instead of hanging silently
+    assert states.stamps()[-1] == (n - 1) * DT_NS and states.received > n
+    assert latched and '<robot' in latched[0]
+
+
+@pytest.mark.ros
+def test_realtime_timeout_applies_safe_torque(ros):
+    probe = ros.node('fake_controller')
+    states = StateCollector(probe, 'joint_states')
+    diag = plant_diagnostics(probe)
+    pub = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    command = Float64MultiArray(data=[10.0, 20.0, 5.0])
+    sending = [True]
+    probe.create_timer(0.005, lambda: sending[0] and pub.publish(command))
+    damping = [4.0, 3.0, 2.0]
+    plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {'mode': 'realtime', 'command_timeout_s': 0.1, 'safe_damping_nms': damping})))
+
+    ros.spin_for(0.3)
+    commanded = states.stamps()
+    assert plant.core.timeouts == 0 and not plant.core.timed_out
+    sending[0] = False
+    ros.spin_for(0.4)
+    assert plant.core.timeouts == 1 and plant.core.timed_out
+    assert ros.spin_until(lambda: diag.get('safe_torque_active') == 'True', 2.0)
+    assert diag['timeouts'] == '1' and diag['mode'] == 'realtime'
+
+    # while commanded the plant holds the command; afterwards G_c(q) - D qd at the previous
+    # state (the torque over [t_(k-1), t_k] is computed from state k-1)
+    late = [ns for ns in states.stamps() if ns > commanded[-1] + 150 * DT_NS]
+    pairs = [ns for ns in late if ns - DT_NS in states.by_ns]
+    assert len(pairs) > 50
+    model, limits = RobotModel(), plant.core.plant.torque_limits_nm
+    for ns in pairs:
+        q, qd, _ = states.by_ns[ns - DT_NS]
+        np.testing.assert_allclose(
+            states.by_ns[ns][2], safe_torque(model, q, qd, damping, limits), rtol=0, atol=1e-9
+        )
+    held = [ns for ns in commanded if ns > commanded[0] + 100 * DT_NS]
+    np.testing.assert_array_equal(states.field(2, held), [command.data] * len(held))
+
+    sending[0] = True  # commands are back: the safe torque is left
+    assert ros.spin_until(lambda: not plant.core.timed_out, 2.0)
+    assert ros.spin_until(lambda: diag.get('safe_torque_active') == 'False', 2.0)
+
+
+@pytest.mark.ros
+def test_realtime_publishes_at_about_1khz(ros):
+    probe = ros.node('probe')
+    states = StateCollector(probe, 'joint_states')
+    ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {'mode': 'realtime', 'publish_truth': False})))
+    ros.spin_for(0.3)
+    start_count, start_stamps = states.received, set(states.by_ns)
+    ros.spin_for(1.0)
+    rate = states.received - start_count
+    print(f'realtime: {rate} states received in 1 s')
+    assert 800 <= rate <= 1200
+    new = sorted(set(states.by_ns) - start_stamps)
+    steps = np.diff(new)
+    assert (steps % DT_NS == 0).all() and np.median(steps) == DT_NS
