@@ -35,6 +35,7 @@ from fara_sim.errors import DomainError
 from fara_sim.mathutil import FloatArray
 from fara_sim.model.robot import RobotModel
 from fara_sim.nodes import messages as m
+from fara_sim.nodes.executor import spin
 from fara_sim.nodes.ros_params import ParameterBinding
 
 
@@ -63,9 +64,9 @@ class ControllerNode(Node):
         )
         self._ref_pub = self.create_publisher(JointState, 'reference', m.STATE_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, 'joint_states', self._on_state, m.STATE_QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_state, m.LATEST_QOS)
         self.create_subscription(
-            JointState, 'disturbance_estimate', self._on_estimate, m.STATE_QOS
+            JointState, 'disturbance_estimate', self._on_estimate, m.LATEST_QOS
         )
         # Wall (steady) 10 Hz: a timer on the sim-time clock costs ~0.1 ms per /clock message.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -141,7 +142,7 @@ def main(args: list[str] | None = None) -> None:
         rclpy.try_shutdown()
         raise SystemExit(f'fara_controller: invalid parameters: {exc}') from None
     try:
-        rclpy.spin(node)
+        spin(node)  # rclpy.spin(node) on the EventsExecutor, Ctrl-C-able
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

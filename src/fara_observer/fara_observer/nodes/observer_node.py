@@ -22,6 +22,7 @@ from fara_observer.observer import ObserverGains, Usosmdo
 from fara_sim.errors import DomainError
 from fara_sim.model.robot import RobotModel
 from fara_sim.nodes import messages as m
+from fara_sim.nodes.executor import spin
 from fara_sim.nodes.ros_params import ParameterBinding
 
 
@@ -36,7 +37,7 @@ class ObserverNode(Node):
         self.resets = 0
         self._msg = m.joint_state()
         self._pub = self.create_publisher(JointState, 'disturbance_estimate', m.STATE_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_state, m.STATE_QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_state, m.LATEST_QOS)
 
     def _set_gains(self, gains: ObserverGains) -> None:
         self.observer.set_gains(gains)
@@ -76,7 +77,7 @@ def main(args: list[str] | None = None) -> None:
         rclpy.try_shutdown()
         raise SystemExit(f'fara_observer: invalid parameters: {exc}') from None
     try:
-        rclpy.spin(node)
+        spin(node)  # rclpy.spin(node) on the EventsExecutor, Ctrl-C-able
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

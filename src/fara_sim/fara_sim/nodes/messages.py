@@ -23,7 +23,15 @@ NS_PER_S = 1_000_000_000
 STATE_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
 )
-"""QoS of every data topic (states, estimates, commands, reference): reliable, depth 10."""
+"""QoS of every data topic published (states, estimates, commands, reference): reliable,
+depth 10, so that a recorder can keep up."""
+
+LATEST_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE
+)
+"""QoS of the nodes' own subscriptions: reliable, only the newest sample. In lockstep at most
+one new sample per topic is ever outstanding; in realtime a node that falls behind works on
+the newest state instead of a queue of stale ones."""
 
 LATCHED_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

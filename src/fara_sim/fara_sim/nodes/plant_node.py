@@ -36,6 +36,7 @@ from std_msgs.msg import Float64MultiArray, String
 from fara_sim.errors import DomainError
 from fara_sim.model.robot import urdf_text
 from fara_sim.nodes import messages as m
+from fara_sim.nodes.executor import spin
 from fara_sim.nodes.pacing import FixedRateThread
 from fara_sim.nodes.plant_core import PlantCore
 from fara_sim.nodes.ros_params import ParameterBinding
@@ -77,7 +78,7 @@ class PlantNode(Node):
         self._desc_pub = self.create_publisher(String, 'robot_description', m.LATCHED_QOS)
         self._desc_pub.publish(String(data=urdf_text()))
         self.create_subscription(
-            Float64MultiArray, 'effort_controller/commands', self._on_command, m.STATE_QOS
+            Float64MultiArray, 'effort_controller/commands', self._on_command, m.LATEST_QOS
         )
         self.create_timer(m.DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self._loop: FixedRateThread | None = None
@@ -209,7 +210,7 @@ def main(args: list[str] | None = None) -> None:
         rclpy.try_shutdown()
         raise SystemExit(f'fara_plant: invalid parameters: {exc}') from None
     try:
-        rclpy.spin(node)
+        spin(node)  # rclpy.spin(node) on the EventsExecutor, Ctrl-C-able
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

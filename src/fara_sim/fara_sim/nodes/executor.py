@@ -1,0 +1,44 @@
+"""The executor the fara nodes spin on, and a ``spin`` that Ctrl-C can stop.
+
+``rclpy.experimental.EventsExecutor`` (C++ event queue) handles a message in about a tenth of
+the CPU time of the default ``SingleThreadedExecutor`` (measured here: ~30 us against ~300 us
+per hop), which is what lets three Python nodes keep a 1 kHz loop. ``FARA_EXECUTOR=single``
+selects the default executor instead (e.g. to rule the experimental one out).
+
+With rclpy 7.1.6 ``EventsExecutor.spin()`` ran no callback at all here and ignored SIGINT, so
+:func:`spin` loops over ``spin_once`` instead: the main thread returns to Python at least every
+``poll_s``, where SIGINT raises ``KeyboardInterrupt`` as usual.
+"""
+
+from __future__ import annotations
+
+import os
+
+from rclpy.context import Context
+from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.node import Node
+
+
+def make_executor(context: Context | None = None) -> Executor:
+    """EventsExecutor unless ``FARA_EXECUTOR=single`` (then SingleThreadedExecutor)."""
+    if os.environ.get('FARA_EXECUTOR', 'events') == 'single':
+        return SingleThreadedExecutor(context=context)
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor(context=context)
+
+
+def spin(node: Node, executor: Executor | None = None, poll_s: float = 0.1) -> None:
+    """Like ``rclpy.spin(node)`` on :func:`make_executor`: until the context shuts down.
+
+    Raises ``KeyboardInterrupt`` on SIGINT and ``ExternalShutdownException`` if the context is
+    shut down from elsewhere, like ``rclpy.spin``.
+    """
+    executor = executor if executor is not None else make_executor(node.context)
+    executor.add_node(node)
+    try:
+        while node.context.ok():
+            executor.spin_once(timeout_sec=poll_s)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
