@@ -183,16 +183,20 @@ class PlantNode(Node):
             'steps': c.plant.step_count,
             'non_finite_states': c.non_finite_states,
         }
+        level, text = DiagnosticStatus.OK, 'ok'
+        if c.non_finite_states > 0:
+            level, text = DiagnosticStatus.WARN, 'non-finite states refused'
+        if c.timed_out:
+            level, text = DiagnosticStatus.WARN, 'safe torque (command timeout)'
         if self._loop is not None:
             values['safe_torque_active'] = c.timed_out
             values['overruns'] = self._loop.overruns
-        warn = c.timed_out or c.non_finite_states > 0
+            if self._loop.error is not None:
+                level, text = DiagnosticStatus.ERROR, f'realtime loop died: {self._loop.error!r}'
+                self.get_logger().error(text, throttle_duration_sec=10.0)
         ns = c.plant.time_ns if self.lockstep else time.time_ns()
-        self._diag_pub.publish(m.diagnostics(
-            ns, self.get_name(), 'fara_at2_sim', values,
-            DiagnosticStatus.WARN if warn else DiagnosticStatus.OK,
-            'safe torque (command timeout)' if c.timed_out else 'ok',
-        ))
+        msg = m.diagnostics(ns, self.get_name(), 'fara_at2_sim', values, level, text)
+        self._diag_pub.publish(msg)
 
     def destroy_node(self) -> None:
         """Stop the realtime thread, then destroy the node."""
