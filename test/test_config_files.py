@@ -1,0 +1,54 @@
+"""config/*.yaml, the declared parameters and the README cannot drift apart."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from fara_sim.parameters import specs
+from fara_sim.plant import PlantConfig
+from fara_observer.config import observer_specs
+from fara_controller.config import controller_specs
+from fara_bringup import param_docs
+from fara_bringup.config_files import config_dir, read_config
+
+ROOT = Path(__file__).resolve().parents[1]
+DECLARED = {
+    'plant': specs(PlantConfig),
+    'observer': observer_specs(),
+    'controller': controller_specs(),
+}
+
+
+@pytest.mark.parametrize('node', sorted(DECLARED))
+def test_config_file_holds_exactly_the_declared_parameters(node: str) -> None:
+    values = read_config(node)
+    declared = {s.name: s for s in DECLARED[node]}
+    assert set(values) - {'use_sim_time'} == set(declared)
+
+
+@pytest.mark.parametrize('node', sorted(DECLARED))
+def test_config_file_uses_the_ros_wildcard_section(node: str) -> None:
+    text = (config_dir() / f'{node}.yaml').read_text()
+    assert '/**:\n  ros__parameters:' in text
+
+
+def test_table2_gains_are_what_the_config_ships() -> None:
+    ctl, obs = read_config('controller'), read_config('observer')
+    table2 = {'proposed.psi1': 0.2, 'proposed.kappa1': 3.0, 'proposed.mu1': 1.4,
+              'proposed.rho1': 0.6, 'proposed.psi2': 10.0, 'proposed.kappa2': 40.0,
+              'proposed.rho2': 0.6}
+    assert {k: ctl[k] for k in table2} == table2
+    assert (obs['xi1'], obs['xi2']) == (3.0, 40.0)
+    assert obs['gamma'] == pytest.approx(2 * 20**0.5)
+    assert ctl['smc.kappa4'] == ctl['nftsmc.kappa6']  # "the same switching gain"
+
+
+def test_readme_parameter_tables_are_generated_from_the_declarations() -> None:
+    readme = (ROOT / 'README.md').read_text()
+    start, end = readme.index(param_docs.BEGIN), readme.index(param_docs.END) + len(param_docs.END)
+    assert readme[start:end] == param_docs.markdown(), (
+        'README parameter tables are stale: paste the output of python -m fara_bringup.param_docs')
+    missing = [s.name for specs_ in DECLARED.values() for s in specs_ if f'`{s.name}`' not in readme]
+    assert not missing
