@@ -118,7 +118,8 @@ class ControllerNode(Node):
         self.done_ns = ns
         self._cmd.data = step.tau_nm.tolist()
         self._cmd_pub.publish(self._cmd)
-        self._ref_pub.publish(m.fill_joint_state(self._ref, ns, ref.q, ref.qd, step.tau_nm))
+        if self._ref_pub.get_subscription_count():
+            self._ref_pub.publish(m.fill_joint_state(self._ref, ns, ref.q, ref.qd, step.tau_nm))
 
     def _publish_diagnostics(self) -> None:
         c = self.controller.counters

@@ -163,7 +163,9 @@ class PlantNode(Node):
         with self._lock:
             p, ns = self.core.plant, self._stamp_ns()
             m.fill_joint_state(self._js, ns, p.q, p.qd, p.applied_torque_nm)
-            truth = self.core.truth_nm() if self.core.node_config.publish_truth else None
+            truth = None  # computed only when published and someone listens
+            if self.core.node_config.publish_truth and self._truth_pub.get_subscription_count():
+                truth = self.core.truth_nm()
             if truth is not None:
                 m.fill_joint_state(self._truth, ns, p.q, p.qd, truth)
         if self.lockstep:
