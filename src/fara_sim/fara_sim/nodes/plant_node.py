@@ -112,7 +112,7 @@ class PlantNode(Node):
             ok = self.core.accept(msg.data, now)
         if not ok:
             self.get_logger().warn(
-                f'rejected command {list(msg.data)} (need 3 finite values); keeping '
+                f'rejected command {list(msg.data)[:6]} (need 3 finite values); keeping '
                 f'{self.core.held_nm.tolist()} ({self.core.rejected_commands} rejected)',
                 throttle_duration_sec=1.0,
             )
@@ -145,7 +145,9 @@ class PlantNode(Node):
     def _tick(self) -> None:
         with self._lock:
             tau, change = self.core.realtime_torque(time.monotonic_ns())
-            self.core.step(tau)
+            ok = self.core.step(tau)
+        if not ok:
+            self.get_logger().error('non-finite state refused', throttle_duration_sec=1.0)
         if change is True:
             self.get_logger().warn('command timeout: applying the safe torque G_c(q) - D qd')
         elif change is False:
