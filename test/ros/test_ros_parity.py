@@ -6,10 +6,14 @@ import time
 
 import numpy as np
 import pytest
-from ros_support import StateCollector
+from ros_support import StateCollector, with_sim_time
 
 from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.runs import load_run_config
+from fara_controller.nodes.controller_node import ControllerNode
+from fara_observer.nodes.observer_node import ObserverNode
+from fara_sim.nodes.plant_node import PlantNode
+from fara_sim.nodes.ros_params import to_overrides
 
 
 @pytest.mark.ros
@@ -43,3 +47,22 @@ def test_lockstep_matches_offline_loop(ros, lockstep, record_property, law, dura
     # effort of /joint_states k is the torque applied over [t_(k-1), t_k]
     np.testing.assert_array_equal(states.field(2, stamps[1:]), offline.tau_nm[:-1])
     assert plant.core.rejected_commands == 0
+
+
+@pytest.mark.ros
+def test_late_joining_controller_picks_up_and_stays_exact(ros):
+    cfg = load_run_config('proposed')
+    n = 300
+    states = StateCollector(ros.node('probe'), 'joint_states')
+    plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {**cfg.raw['plant'], 'mode': 'lockstep', 'command_timeout_s': 0.05})))
+    ros.add(ObserverNode(context=ros.context,
+                         parameter_overrides=with_sim_time(cfg.raw['observer'])))
+    ros.spin_for(0.3)  # no controller yet: the plant waits at state 0 and says so
+    assert states.stamps() == [0] and plant.core.timeouts >= 2
+    ros.add(ControllerNode(context=ros.context,
+                           parameter_overrides=with_sim_time(cfg.raw['controller'])))
+    assert ros.spin_until(lambda: states.count() >= n, 30.0)
+    stamps = states.stamps()[:n]
+    offline = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(n * cfg.plant.dt_s)
+    np.testing.assert_array_equal(states.field(0, stamps), offline.q_rad)
