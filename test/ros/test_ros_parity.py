@@ -66,3 +66,23 @@ def test_late_joining_controller_picks_up_and_stays_exact(ros):
     stamps = states.stamps()[:n]
     offline = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(n * cfg.plant.dt_s)
     np.testing.assert_array_equal(states.field(0, stamps), offline.q_rad)
+
+
+@pytest.mark.ros
+def test_lockstep_with_encoder_publishes_measured_state_and_true_state(ros, lockstep):
+    cfg = load_run_config('proposed', encoder_bits=12)
+    n = 300
+    probe = ros.node('probe')
+    states = StateCollector(probe, 'joint_states')
+    truth = StateCollector(probe, 'disturbance_truth')
+    references = StateCollector(probe, 'reference')
+    lockstep(cfg)
+    assert ros.spin_until(lambda: references.count() >= n and truth.count() >= n, 30.0)
+    stamps = references.stamps()[:n]
+    offline = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(n * cfg.plant.dt_s)
+    np.testing.assert_array_equal(truth.field(0, stamps), offline.q_rad)  # true state
+    np.testing.assert_array_equal(references.field(2, stamps), offline.tau_nm)
+    quantum = 2 * np.pi / 2**12
+    q_meas = states.field(0, stamps)
+    np.testing.assert_allclose(q_meas / quantum, np.round(q_meas / quantum), atol=1e-6)
+    assert np.max(np.abs(q_meas - offline.q_rad)) <= quantum / 2 + 1e-12

@@ -11,6 +11,9 @@ applied over the next period:
 * a step that would leave a non-finite state is refused (the state is kept and counted), so
   the node never publishes NaN.
 
+``/joint_states`` carries what the sensors report (``Plant.q_meas``, ``qd_meas``; the true
+state under ideal sensing), ``/disturbance_truth`` the true state.
+
 Not thread-safe by itself: the realtime node serialises access with a lock.
 """
 
@@ -58,10 +61,11 @@ class PlantCore:
         return True
 
     def safe_torque_nm(self) -> FloatArray:
-        """Safe torque at the current state (N m)."""
+        """Safe torque at the current measured state (N m)."""
         p = self.plant
         return safe_torque(
-            self.nominal, p.q, p.qd, self.node_config.safe_damping_nms, p.torque_limits_nm
+            self.nominal, p.q_meas, p.qd_meas, self.node_config.safe_damping_nms,
+            p.torque_limits_nm,
         )
 
     def realtime_torque(self, now_ns: int) -> tuple[FloatArray, bool | None]:
@@ -83,11 +87,12 @@ class PlantCore:
     def step(self, tau_nm: FloatArray) -> bool:
         """Integrate one period under ``tau_nm``; False (state kept) if it would be non-finite."""
         p = self.plant
-        saved = (p.q, p.qd, p.step_count, p.applied_torque_nm)
+        saved = (p.q, p.qd, p.q_meas, p.qd_meas, p.step_count, p.applied_torque_nm)
         p.step(tau_nm)
         if np.isfinite(p.q).all() and np.isfinite(p.qd).all():
             return True
-        p.q, p.qd, p.step_count, p.applied_torque_nm = saved
+        p.q, p.qd, p.q_meas, p.qd_meas, p.step_count, p.applied_torque_nm = saved
+        p.encoder.reset(p.q, p.qd)  # its only state: the last quantised position
         self.non_finite_states += 1
         return False
 
@@ -100,5 +105,7 @@ class PlantCore:
         old = self.plant
         new = config.build(self.nominal)
         new.q, new.qd, new.step_count = old.q, old.qd, old.step_count
+        new.encoder.reset(old.q, old.qd)  # differencing continues from the current position
+        new.q_meas, new.qd_meas = old.q_meas, old.qd_meas
         new.applied_torque_nm = old.applied_torque_nm
         self.plant, self.config = new, config

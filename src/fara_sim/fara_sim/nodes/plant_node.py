@@ -164,7 +164,7 @@ class PlantNode(Node):
     def _publish_state(self) -> None:
         with self._lock:
             p, ns = self.core.plant, self._stamp_ns()
-            m.fill_joint_state(self._js, ns, p.q, p.qd, p.applied_torque_nm)
+            m.fill_joint_state(self._js, ns, p.q_meas, p.qd_meas, p.applied_torque_nm)
             truth = None  # computed only when published and someone listens
             if self.core.node_config.publish_truth and self._truth_pub.get_subscription_count():
                 truth = self.core.truth_nm()
