@@ -1,5 +1,6 @@
-# Parameters of fara_controller. proposed.*: Table 2 (epsilon: our singularity guard).
-# smc.* and nftsmc.*: the paper gives none; see README "Baseline gains".
+# Parameters of fara_controller. proposed.*: Table 2 (epsilon is our singularity guard);
+# smc.* and nftsmc.*: the paper gives none, see README "Baseline gains".
+# Generated: python -m fara_bringup.param_docs --write-config
 # Use: ros2 run fara_controller fara_controller --ros-args --params-file config/controller.yaml
 /**:
   ros__parameters:

@@ -1,4 +1,5 @@
-# Parameters of fara_observer: the USOSMDO of eq 9, Table 2 gains (gamma = 2 sqrt(20)).
+# Parameters of fara_observer: the USOSMDO of eq 9 with the gains of Table 2
+# (gamma = 2 sqrt(20)). Generated: python -m fara_bringup.param_docs --write-config
 # Use: ros2 run fara_observer fara_observer --ros-args --params-file config/observer.yaml
 /**:
   ros__parameters:

@@ -1,4 +1,5 @@
-# Parameters of fara_plant (fara_sim). Section 4.1 of the paper; initial state chosen here.
+# Parameters of fara_plant (fara_sim): Section 4.1 of the paper; the initial state is
+# our choice (the paper gives none). Generated: python -m fara_bringup.param_docs --write-config
 # Use: ros2 run fara_sim fara_plant --ros-args --params-file config/plant.yaml
 /**:
   ros__parameters:
@@ -24,3 +25,11 @@
     torque_limits_nm: [300.0, 300.0, 150.0]
     # position encoder resolution in bits per revolution, velocity by backward difference; 0 = ideal sensing (the paper)
     encoder_bits: 0
+    # lockstep: step k -> k+1 once the command for step k arrived, publishes /clock; realtime: wall-clock fixed rate with zero-order hold on the latest command (one of: lockstep, realtime)
+    mode: lockstep
+    # wall time without a valid command after which the plant reports a timeout (lockstep: re-publishes the current state; realtime: applies the safe torque) [s]
+    command_timeout_s: 0.1
+    # publish the ground-truth lumped uncertainty on /disturbance_truth
+    publish_truth: true
+    # joint damping D of the safe torque G_c(q) - D qd applied after a timeout (>= 0) [N m s/rad]
+    safe_damping_nms: [5.0, 5.0, 5.0]

@@ -8,6 +8,7 @@ import pytest
 
 from fara_sim.parameters import specs
 from fara_sim.plant import PlantConfig
+from fara_sim.plant.node_config import PlantNodeConfig
 from fara_observer.config import observer_specs
 from fara_controller.config import controller_specs
 from fara_bringup import param_docs
@@ -15,7 +16,7 @@ from fara_bringup.config_files import config_dir, read_config
 
 ROOT = Path(__file__).resolve().parents[1]
 DECLARED = {
-    'plant': specs(PlantConfig),
+    'plant': specs(PlantConfig) + specs(PlantNodeConfig),
     'observer': observer_specs(),
     'controller': controller_specs(),
 }
@@ -29,9 +30,11 @@ def test_config_file_holds_exactly_the_declared_parameters(node: str) -> None:
 
 
 @pytest.mark.parametrize('node', sorted(DECLARED))
-def test_config_file_uses_the_ros_wildcard_section(node: str) -> None:
+def test_config_file_is_generated_from_the_declarations(node: str) -> None:
     text = (config_dir() / f'{node}.yaml').read_text()
     assert '/**:\n  ros__parameters:' in text
+    assert text == param_docs.config_yaml(node), (
+        f'config/{node}.yaml is stale: run python -m fara_bringup.param_docs --write-config')
 
 
 def test_table2_gains_are_what_the_config_ships() -> None:

@@ -150,3 +150,11 @@ def test_controller_parameters_declared_once_and_validated() -> None:
                       ({'nope': 1.0}, 'unknown')):
         with pytest.raises(DomainError, match=rule):
             controller_setup(bad)
+
+
+def test_huge_finite_torque_saturates_instead_of_holding(model: RobotModel) -> None:
+    ctl = TrackingController(model, SmcLaw(SmcGains(kappa3=1e160)), LIMITS)
+    r = CosineReference().sample(0.0)
+    step = ctl.step(np.array([0.1, -0.1, 0.1]), np.zeros(3), r, np.zeros(3))
+    assert ctl.counters.non_finite == 0
+    assert np.all(np.abs(step.tau_nm) == LIMITS)

@@ -1,6 +1,8 @@
-"""Markdown tables of every declared parameter, for the README (kept in sync by a test).
+"""Docs and parameter files generated from the declared parameters (kept in sync by tests).
 
-    .venv/bin/python -m fara_bringup.param_docs      # prints the block between the markers
+    .venv/bin/python -m fara_bringup.param_docs             # the README block
+    .venv/bin/python -m fara_bringup.param_docs --write-config   # rewrite config/{plant,
+                                                            # observer,controller}.yaml
 """
 
 from __future__ import annotations
@@ -63,5 +65,68 @@ def markdown() -> str:
     return '\n'.join(lines)
 
 
+CONFIG_HEADERS = {
+    'plant': '# Parameters of fara_plant (fara_sim): Section 4.1 of the paper; the initial state is\n'
+             '# our choice (the paper gives none). Generated: python -m fara_bringup.param_docs'
+             ' --write-config\n'
+             '# Use: ros2 run fara_sim fara_plant --ros-args --params-file config/plant.yaml\n',
+    'observer': '# Parameters of fara_observer: the USOSMDO of eq 9 with the gains of Table 2\n'
+                '# (gamma = 2 sqrt(20)). Generated: python -m fara_bringup.param_docs'
+                ' --write-config\n'
+                '# Use: ros2 run fara_observer fara_observer --ros-args --params-file'
+                ' config/observer.yaml\n',
+    'controller': '# Parameters of fara_controller. proposed.*: Table 2 (epsilon is our singularity'
+                  ' guard);\n# smc.* and nftsmc.*: the paper gives none, see README "Baseline'
+                  ' gains".\n# Generated: python -m fara_bringup.param_docs --write-config\n'
+                  '# Use: ros2 run fara_controller fara_controller --ros-args --params-file'
+                  ' config/controller.yaml\n',
+}
+"""Header comment of each generated parameter file."""
+
+NODE_OF_CONFIG = {'plant': 'fara_plant', 'observer': 'fara_observer', 'controller': 'fara_controller'}
+
+
+def _yaml_value(v: object) -> str:
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, list):
+        return '[' + ', '.join(_yaml_value(x) for x in v) + ']'
+    if isinstance(v, str):
+        return v if v else "''"
+    return str(v)
+
+
+def config_yaml(name: str) -> str:
+    """The text of ``config/<name>.yaml``: every declared parameter of the node with its
+    default, under ``/**: ros__parameters:``, dotted names as nested groups."""
+    found: list[ParamSpec] = []
+    for node, group in node_specs():
+        if node == NODE_OF_CONFIG[name]:
+            found += group
+    lines = [CONFIG_HEADERS[name].rstrip(), '/**:', '  ros__parameters:']
+    groups: dict[str, list[tuple[str, ParamSpec]]] = {}
+    for s in found:
+        if '.' in s.name:
+            g, leaf = s.name.split('.', 1)
+            groups.setdefault(g, []).append((leaf, s))
+            continue
+        lines += [f'    # {s.full_description}', f'    {s.name}: {_yaml_value(s.default)}']
+    for g, items in groups.items():
+        lines.append(f'    {g}:')
+        for leaf, s in items:
+            lines += [f'      # {s.full_description}', f'      {leaf}: {_yaml_value(s.default)}']
+    return '\n'.join(lines) + '\n'
+
+
 if __name__ == '__main__':
-    print(markdown())
+    import sys
+
+    if '--write-config' in sys.argv[1:]:
+        from fara_bringup.config_files import config_dir
+
+        for name in CONFIG_HEADERS:
+            (config_dir() / f'{name}.yaml').write_text(config_yaml(name), encoding='utf-8')
+    else:
+        print(markdown())

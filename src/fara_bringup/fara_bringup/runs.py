@@ -7,9 +7,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from fara_sim.errors import DomainError
-from fara_sim.parameters import build
 from fara_sim.plant.config import PlantConfig
+from fara_sim.plant.node_config import (
+    PlantNodeConfig,
+    plant_config,
+    plant_node_config,
+    plant_node_specs,
+)
 from fara_observer.config import observer_gains
 from fara_observer.observer import ObserverGains
 from fara_controller.config import ControllerSetup, controller_setup
@@ -21,6 +25,7 @@ class RunConfig:
     """The three nodes' configurations for one run."""
 
     plant: PlantConfig
+    plant_node: PlantNodeConfig
     observer: ObserverGains
     controller: ControllerSetup
     raw: Mapping[str, Mapping[str, Any]]
@@ -48,12 +53,11 @@ def load_run_config(
         plant_raw['q0_rad'] = [float(v) for v in q0_rad]
     if encoder_bits is not None:
         plant_raw['encoder_bits'] = int(encoder_bits)
-    plant = build(PlantConfig, plant_raw)
-    unknown = sorted(set(plant_raw) - set(PlantConfig.__dataclass_fields__))
-    if unknown:
-        raise DomainError(f'unknown plant parameter(s): {", ".join(unknown)}')
+    node_names = {s.name for s in plant_node_specs()}
+    plant = plant_config({k: v for k, v in plant_raw.items() if k not in node_names})
+    plant_node = plant_node_config({k: v for k, v in plant_raw.items() if k in node_names})
     return RunConfig(
-        plant, observer_gains(obs_raw), controller_setup(ctl_raw),
+        plant, plant_node, observer_gains(obs_raw), controller_setup(ctl_raw),
         {'plant': plant_raw, 'observer': obs_raw, 'controller': ctl_raw},
     )
 
@@ -62,4 +66,5 @@ def with_controller(cfg: RunConfig, controller: str) -> RunConfig:
     """The same run configuration with another law selected."""
     ctl_raw = dict(cfg.raw['controller'], controller=controller)
     setup = replace(cfg.controller, config=replace(cfg.controller.config, controller=controller))
-    return RunConfig(cfg.plant, cfg.observer, setup, dict(cfg.raw, controller=ctl_raw))
+    return RunConfig(cfg.plant, cfg.plant_node, cfg.observer, setup,
+                     dict(cfg.raw, controller=ctl_raw))

@@ -14,7 +14,6 @@ no NaN ever reaches an actuator) the step returns the previous torque and counts
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -95,7 +94,7 @@ class TrackingController:
             tau_raw = tau_raw + psi_hat_nm
         c = self.counters
         c.steps += 1
-        if not math.isfinite(tau_raw.dot(tau_raw)):  # one reduction catches NaN and Inf
+        if not np.isfinite(tau_raw).all():
             c.non_finite += 1
             tau_raw = self._last_tau.copy()
         lim = self.torque_limits_nm
