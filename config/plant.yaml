@@ -31,5 +31,9 @@
     command_timeout_s: 0.1
     # publish the ground-truth lumped uncertainty on /disturbance_truth
     publish_truth: true
+    # lockstep: publish step 0 only once joint_states has at least this many subscribers (fara run sets it to the number of nodes it starts, so nothing misses step 0)
+    min_subscribers: 0
+    # lockstep: stop stepping once the simulated time reaches this (0: run until shut down); the last state stays published [s]
+    stop_after_s: 0.0
     # joint damping D of the safe torque G_c(q) - D qd applied after a timeout (>= 0) [N m s/rad]
     safe_damping_nms: [5.0, 5.0, 5.0]

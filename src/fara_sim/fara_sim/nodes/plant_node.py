@@ -83,6 +83,7 @@ class PlantNode(Node):
         self.create_timer(m.DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self._loop: FixedRateThread | None = None
         self._started = False
+        self._done_logged = False
         self._last_publish_ns = time.monotonic_ns()
         if self.lockstep:
             self._clock_pub = self.create_publisher(Clock, '/clock', m.CLOCK_QOS)
@@ -116,7 +117,7 @@ class PlantNode(Node):
                 f'{self.core.held_nm.tolist()} ({self.core.rejected_commands} rejected)',
                 throttle_duration_sec=1.0,
             )
-        if self.lockstep and self._started:
+        if self.lockstep and self._started and not self._finished():
             self._advance(self.core.held_nm)
 
     def _advance(self, tau: Any) -> None:
@@ -126,10 +127,27 @@ class PlantNode(Node):
             self.get_logger().error('non-finite state refused', throttle_duration_sec=1.0)
         self._publish_state()
 
+    def _finished(self) -> bool:
+        """Lockstep: the simulated time has reached ``stop_after_s`` (if set)."""
+        stop = self.core.node_config.stop_after_s
+        return stop > 0 and self.core.plant.time_ns >= round(stop * 1e9)
+
     def _watchdog(self) -> None:
         if not self._started:
+            need = self.core.node_config.min_subscribers
+            have = self._js_pub.get_subscription_count()
+            if have < need:
+                self.get_logger().info(f'waiting for {need} joint_states subscribers ({have})',
+                                       throttle_duration_sec=2.0)
+                return
             self._started = True
             self._publish_state()
+            return
+        if self._finished():
+            if not self._done_logged:
+                self._done_logged = True
+                self.get_logger().info(f'reached stop_after_s = {self.core.node_config.stop_after_s}'
+                                       f' s after {self.core.plant.step_count} steps; holding')
             return
         now = time.monotonic_ns()
         if now - self._last_publish_ns > self.core.node_config.command_timeout_s * 1e9:

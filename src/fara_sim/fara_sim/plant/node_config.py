@@ -42,6 +42,15 @@ class PlantNodeConfig:
     publish_truth: bool = param(
         True, 'publish the ground-truth lumped uncertainty on /disturbance_truth'
     )
+    min_subscribers: int = param(
+        0, 'lockstep: publish step 0 only once joint_states has at least this many subscribers '
+        '(fara run sets it to the number of nodes it starts, so nothing misses step 0)',
+        low=0, high=1000,
+    )
+    stop_after_s: float = param(
+        0.0, 'lockstep: stop stepping once the simulated time reaches this (0: run until shut '
+        'down); the last state stays published', unit='s', low=0.0, high=1e9,
+    )
     safe_damping_nms: list[float] = param(
         [5.0, 5.0, 5.0],
         'joint damping D of the safe torque G_c(q) - D qd applied after a timeout (>= 0)',
