@@ -508,6 +508,7 @@ def _read_with_rosbags(path: Path, warns: list[str]) -> _Source:
 
 def _read_with_mcap_stream(path: Path, warns: list[str]) -> _Source:
     """Every complete message of an MCAP file up to where it is cut short (``mcap`` package)."""
+    from mcap.exceptions import EndOfFile
     from mcap.records import Channel, Chunk, Message, Schema
     from mcap.stream_reader import StreamReader, breakup_chunk
 
@@ -553,7 +554,11 @@ def _read_with_mcap_stream(path: Path, warns: list[str]) -> _Source:
             error = exc
     if error is not None:
         if not schemas and not channels:
-            raise BagError(f'{path}: damaged MCAP, no complete record after the header ({error})')
+            if isinstance(error, (EndOfFile, struct.error)):
+                raise BagError(f'{path}: damaged MCAP: cut short at {size} bytes, before its '
+                               'first complete record')
+            raise BagError(f'{path}: damaged MCAP before its first complete record '
+                           f'({type(error).__name__}: {error})')
         warns.append(
             f'{path.name}: MCAP cut short at {size} bytes (no summary/footer: the recorder was '
             f'killed?); read the {count} complete messages before byte {good_until} with the '
@@ -724,7 +729,9 @@ def read_bag(path: str | Path) -> RunData:
     js_raw = raw.get('/joint_states')
     if js_raw is None or not js_raw.data:
         present = ', '.join(f'{t} ({n})' for t, n in counts.items() if n) or 'none'
-        raise BagError(f'{p}: no /joint_states messages (suite topics in the bag: {present})')
+        note = f'; {warns[-1]}' if warns else ''
+        raise BagError(f'{p}: no /joint_states messages (suite topics in the bag: '
+                       f'{present}){note}')
 
     def origin(stamp: IntArray) -> int:
         return int(stamp[0]) if stamp[0] >= _WALL_CLOCK_NS else 0

@@ -1,0 +1,291 @@
+"""Bag reading and ``fara analyze`` on synthetic bags whose metrics are known analytically."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+from bag_support import Synthetic, only_topics_bag, synthetic, tamper_bag
+import numpy as np
+import pytest
+
+from fara_bringup.analysis import metrics
+from fara_bringup.analysis.bag import joint_state_rows, read_bag
+from fara_bringup.analysis.report import analyze_run, table3_markdown
+from fara_bringup.cli import main
+from fara_bringup.errors import BagError
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+# --- reading -------------------------------------------------------------------------------
+def test_read_bag_gives_back_every_array_written(run4: Synthetic, bag4: Path) -> None:
+    run = read_bag(bag4)
+    k = run4.t.size
+    assert run.warnings == ()
+    assert run.message_counts['/joint_states'] == k
+    assert run.message_counts['/diagnostics'] == k // 100
+    np.testing.assert_array_equal(run.t_s, np.round(run4.t * 1e9) * 1e-9)
+    np.testing.assert_array_equal(run.q, run4.q)
+    np.testing.assert_array_equal(run.qd, run4.qd)
+    np.testing.assert_array_equal(run.effort[1:], run4.tau[:-1])  # applied over [t_(k-1), t_k]
+    np.testing.assert_array_equal(run.reference.position, run4.q_d)
+    np.testing.assert_array_equal(run.reference.effort, run4.tau)
+    np.testing.assert_array_equal(run.estimate.effort, run4.psi_hat)
+    np.testing.assert_array_equal(run.truth.effort, run4.psi)
+    np.testing.assert_array_equal(run.commands.tau_nm, run4.tau)
+    assert run.clock_ns.size == k
+    assert run.controller == 'proposed'
+    assert run.diagnostics.guard_active_steps == (k // 4, 0, 0)
+    assert run.diagnostics.steps == k
+    assert run.robot_description == '<robot name="x"/>'
+
+
+def test_a_bare_mcap_file_reads_like_its_bag(bag4: Path) -> None:
+    whole, bare = read_bag(bag4), read_bag(next(bag4.glob('*.mcap')))
+    np.testing.assert_array_equal(whole.q, bare.q)
+    assert bare.warnings == ()
+
+
+def test_fast_decoding_agrees_with_the_rosbags_and_mcap_deserializers(run4: Synthetic) -> None:
+    """The vectorised writer produces exactly what rosbags serializes, and mcap_ros2 decodes it."""
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    stamp = np.round(run4.t[:50] * 1e9).astype(np.int64)
+    rows = joint_state_rows(stamp, run4.q[:50], run4.qd[:50], run4.tau[:50])
+    JointState = ts.types['sensor_msgs/msg/JointState']  # noqa: N806
+    Header, Time = ts.types['std_msgs/msg/Header'], ts.types['builtin_interfaces/msg/Time']  # noqa: N806
+    for i in (0, 17, 49):
+        msg = JointState(header=Header(stamp=Time(sec=int(stamp[i] // 10**9),
+                                                  nanosec=int(stamp[i] % 10**9)), frame_id=''),
+                         name=['joint1', 'joint2', 'joint3'], position=run4.q[i],
+                         velocity=run4.qd[i], effort=run4.tau[i])
+        assert rows[i].tobytes() == bytes(ts.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+    from mcap.records import Schema
+
+    msgdef = ts.generate_msgdef('sensor_msgs/msg/JointState', ros_version=2)[0]
+    schema = Schema(id=1, name='sensor_msgs/msg/JointState', encoding='ros2msg',
+                    data=msgdef.encode())
+    decode = DecoderFactory().decoder_for('cdr', schema)
+    assert list(decode(rows[17].tobytes()).position) == list(run4.q[17])
+
+
+def test_trailing_bytes_and_a_damaged_message_are_reported_not_fatal(
+    run4: Synthetic, tmp_path: Path
+) -> None:
+    """Fast DDS pads some messages (rosbags: size mismatch); one /reference message is cut."""
+    path = tamper_bag(run4, tmp_path / 'tampered', pad_joint_states=4, cut_reference_at=1234)
+    run = read_bag(path)
+    text = '\n'.join(run.warnings)
+    assert 'bytes after their last field' in text
+    assert '/reference: skipped 1 of' in text and 'first at message 1234' in text
+    np.testing.assert_array_equal(run.q, run4.q)
+    assert len(run.reference) == run4.t.size - 1
+
+
+# --- metrics -------------------------------------------------------------------------------
+def test_metrics_equal_the_analytic_answers(run4: Synthetic, bag4: Path) -> None:
+    s = analyze_run(read_bag(bag4))
+    a, c, d, h = run4.a, run4.c, run4.d, run4.h
+    np.testing.assert_allclose(s['rmse_rad'], a / np.sqrt(2), rtol=1e-9)  # eq 31, whole periods
+    np.testing.assert_allclose(s['max_abs_error_rad'], a, rtol=1e-9)
+    np.testing.assert_allclose(s['mean_abs_dtau_nm'], 2 * c, rtol=1e-12)
+    np.testing.assert_allclose(s['max_abs_tau_nm'], np.abs(d) + c, rtol=1e-12)
+    np.testing.assert_allclose(s['observer_rms_error'], h / np.sqrt(2), rtol=1e-9)
+    smoothed = metrics.rms_error(run4.t, run4.psi_hat, run4.psi, 1.0, smooth_n=10)
+    np.testing.assert_allclose(s['observer_rms_error_smoothed'], smoothed, rtol=1e-12)
+    # settling: last sample outside 1e-3 rad, found by brute force on the known error
+    e = np.abs(run4.error)
+    expected = [run4.t[np.flatnonzero(e[:, j] > 1e-3)[-1] + 1] for j in range(3)]
+    np.testing.assert_allclose(s['settling_time_s'], expected, rtol=1e-9)
+    assert all(0.35 < v < 0.42 for v in s['settling_time_s'])  # 0.1 (1 - t/0.5)^3 = 1e-3
+    assert s['guard_active_fraction'] == [0.25, 0.0, 0.0]
+    assert s['saturated_fraction'] == [0.0, 0.0, 0.0]
+    assert s['joint_states_rate_hz'] == pytest.approx(1000.0, rel=1e-9)
+    assert s['max_gap_ms'] == pytest.approx(1.0, rel=1e-6)
+    assert s['missing_joint_states'] == 0
+    assert s['paper_rmse_rad'] == list(metrics.PAPER_TABLE3_RMSE_RAD['proposed'])
+    np.testing.assert_allclose(s['rmse_ratio'], np.array(s['rmse_rad']) / s['paper_rmse_rad'])
+    assert s['controller'] == 'proposed'
+    assert s['window_s'] == [2.0, pytest.approx(3.999)]
+
+
+def test_gaps_and_log_times(tmp_path: Path) -> None:
+    """Five steps missing from every topic; log times on a jittery wall clock."""
+    run = synthetic(3.0)
+    keep = np.ones(run.t.size, dtype=bool)
+    keep[2000:2005] = False
+    rng = np.random.default_rng(1)
+    cut = Synthetic(*(getattr(run, f)[keep] for f in
+                      ('t', 'q', 'qd', 'q_d', 'qd_d', 'tau', 'psi', 'psi_hat', 'guard')),
+                    run.a, run.c, run.d, run.h)
+    log = 1_800_000_000 * 10**9 + np.round(cut.t * 1e9).astype(np.int64) \
+        + rng.integers(0, 50_000, cut.t.size)
+    s = analyze_run(read_bag(cut.write(tmp_path / 'gappy', log_time_ns=log)))
+    assert s['max_gap_ms'] == pytest.approx(6.0, rel=1e-6)
+    assert s['missing_joint_states'] == 5
+    assert s['joint_states_rate_hz'] == pytest.approx((cut.t.size - 1) / 2.999, rel=1e-9)
+    assert s['joint_states_log_rate_hz'] == pytest.approx(s['joint_states_rate_hz'], rel=1e-3)
+    assert 5.9 < s['max_log_gap_ms'] < 6.1
+
+
+def test_wall_clock_stamps_are_shifted_to_start_at_zero(run4: Synthetic, tmp_path: Path) -> None:
+    wall = Synthetic(run4.t + 1.7e9, *(getattr(run4, f) for f in
+                                       ('q', 'qd', 'q_d', 'qd_d', 'tau', 'psi', 'psi_hat', 'guard',
+                                        'a', 'c', 'd', 'h')))
+    run = read_bag(wall.write(tmp_path / 'wall'))
+    assert run.t_s[0] == 0.0
+    assert run.time_origin_ns == 1_700_000_000 * 10**9
+    np.testing.assert_allclose(run.t_s, run4.t, atol=1e-6)
+
+
+# --- the CLI -------------------------------------------------------------------------------
+def test_cli_prints_table3_and_writes_json(bag4: Path, bag4_smc: Path, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    out_json = tmp_path / 'm.json'
+    assert main(['analyze', str(bag4_smc), str(bag4), '--json', str(out_json),
+                 '--window', '3,3.599', '--tolerance', '1e-4']) == 0
+    out = capsys.readouterr().out
+    assert '| bag | controller | RMSE joint1 (rad) | paper joint1 | ours / paper |' in out
+    assert '| smc | smc | 7.071e-04 | 6.000e-04 | 1.18 |' in out
+    assert '| proposed | proposed | 7.071e-05 | 2.740e-06 | 25.8 |' in out
+    data = json.loads(out_json.read_text())
+    assert [d['controller'] for d in data] == ['smc', 'proposed']
+    for d in data:
+        for key in ('bag', 'controller', 'rmse_rad', 'mean_abs_dtau_nm', 'max_abs_tau_nm',
+                    'observer_rms_error', 'joint_states_rate_hz', 'max_gap_ms'):
+            assert key in d
+        assert len(d['rmse_rad']) == 3
+        assert d['window_s'] == [3.0, 3.599]
+        assert d['tolerance_rad'] == 1e-4
+    np.testing.assert_allclose(data[1]['rmse_rad'], np.array([1e-4, 2e-4, 3e-4]) / np.sqrt(2),
+                               rtol=1e-9)
+
+
+def test_table3_markdown_handles_an_unknown_controller(bag4: Path) -> None:
+    s = analyze_run(read_bag(bag4))
+    s = {**s, 'controller': None, 'paper_rmse_rad': None, 'rmse_ratio': None}
+    row = table3_markdown([s]).splitlines()[2]
+    assert row.startswith('| proposed | ? | 7.071e-05 | - | - |')
+
+
+def test_figures_are_written_and_readable(bag4: Path, bag4_smc: Path, tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    from matplotlib.image import imread
+
+    plots = tmp_path / 'plots'
+    assert main(['analyze', str(bag4_smc), str(bag4), '--plots', str(plots)]) == 0
+    names = sorted(p.name for p in plots.iterdir())
+    assert names == sorted([
+        'fig4_observer_smc.png', 'fig4_observer_proposed.png', 'fig5_end_effector_path.png',
+        'fig6_joint_positions.png', 'fig7_tracking_error_joint1.png',
+        'fig8_tracking_error_joint2.png', 'fig9_tracking_error_joint3.png',
+        'fig10_control_torques.png'])
+    for p in plots.iterdir():
+        assert p.stat().st_size > 30_000, p.name
+        img = imread(p)
+        assert img.shape[0] >= 600 and img.shape[1] >= 1000, (p.name, img.shape)
+        assert img[..., :3].std() > 0.05, p.name  # not blank
+    assert '8 figures written' in capsys.readouterr().err
+
+
+# --- bad input -----------------------------------------------------------------------------
+def _bad_inputs(tmp: Path, good: Path) -> dict[str, tuple[Path, str]]:
+    text = tmp / 'notes.txt'
+    text.write_text('not a bag\n')
+    cut = tmp / 'cut'
+    cut.mkdir()
+    data = next(good.glob('*.mcap')).read_bytes()
+    (cut / 'cut.mcap').write_bytes(data[:200])
+    empty_dir = tmp / 'empty'
+    empty_dir.mkdir()
+    return {
+        'missing': (tmp / 'nope', 'no such file or directory'),
+        'text file': (text, 'not an MCAP file'),
+        'truncated mcap': (cut, 'damaged MCAP: cut short at 200 bytes'),
+        'not a bag directory': (empty_dir, 'without metadata.yaml or .mcap'),
+        'no /joint_states': (only_topics_bag(tmp / 'refonly', ['/clock', '/reference']),
+                             'no /joint_states messages'),
+    }
+
+
+def test_bad_inputs_exit_2_with_one_line(bag4: Path, tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    for case, (path, expected) in _bad_inputs(tmp_path, bag4).items():
+        assert main(['analyze', str(path)]) == 2, case
+        err = capsys.readouterr().err
+        assert err.count('\n') == 1 and err.startswith('fara analyze: error: '), (case, err)
+        assert expected in err and 'Traceback' not in err, (case, err)
+        with pytest.raises(BagError):
+            read_bag(path)
+
+
+def test_a_window_without_samples_exits_2(bag4: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(['analyze', str(bag4), '--window', '10,end']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'no samples in the window' in err
+
+
+def test_bad_option_values_are_usage_errors(bag4: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    for opt in (['--window', '5,3'], ['--window', 'a,b'], ['--tolerance', '-1']):
+        with pytest.raises(SystemExit) as exc:
+            main(['analyze', str(bag4), *opt])
+        assert exc.value.code == 2
+        assert 'Traceback' not in capsys.readouterr().err
+
+
+def test_the_installed_command_reports_a_missing_bag(tmp_path: Path) -> None:
+    exe = Path(sys.executable).parent / 'fara'
+    proc = subprocess.run([str(exe), 'analyze', str(tmp_path / 'missing')],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.count('\n') == 1 and 'no such file or directory' in proc.stderr
+    assert 'Traceback' not in proc.stderr and proc.stdout == ''
+
+
+def test_help_describes_the_options(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(['analyze', '--help'])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for word in ('--json', '--plots', '--window', '--tolerance', 'Table 3', 'exit status'):
+        assert word in out
+
+
+# --- bags cut short ------------------------------------------------------------------------
+def test_a_bag_cut_short_yields_what_it_holds(run4: Synthetic, bag4: Path, tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """A killed recorder leaves no metadata.yaml and an MCAP without summary or footer."""
+    src = next(bag4.glob('*.mcap'))
+    data = src.read_bytes()
+    assert len(data) > 3 * 2**20  # several 1 MiB chunks
+    cut = tmp_path / 'killed'
+    cut.mkdir()
+    (cut / 'killed.mcap').write_bytes(data[:int(len(data) * 0.75)])
+    run = read_bag(cut)
+    text = '\n'.join(run.warnings)
+    assert 'no metadata.yaml' in text and 'cut short' in text
+    k = len(run.joint_states)
+    assert run4.t.size * 0.4 < k < run4.t.size  # the complete chunks
+    np.testing.assert_array_equal(run.q, run4.q[:k])
+    np.testing.assert_array_equal(run.reference.position, run4.q_d[:len(run.reference)])
+    assert main(['analyze', str(cut)]) == 0
+    err = capsys.readouterr().err
+    assert err.count('fara analyze: warning:') == 2 and 'Traceback' not in err
+
+
+def test_a_bag_without_metadata_but_complete_mcap_reads_all(run4: Synthetic, bag4: Path,
+                                                            tmp_path: Path) -> None:
+    copy = tmp_path / 'nometa'
+    shutil.copytree(bag4, copy)
+    (copy / 'metadata.yaml').unlink()
+    run = read_bag(copy)
+    assert len(run.joint_states) == run4.t.size
+    assert any('no metadata.yaml' in w for w in run.warnings)
+    assert not any('cut short' in w for w in run.warnings)
