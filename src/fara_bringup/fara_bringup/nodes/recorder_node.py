@@ -1,0 +1,458 @@
+"""``fara_recorder``: records the suite's topics into a rosbag2 bag (MCAP storage).
+
+    ros2 run fara_bringup fara_recorder --ros-args --params-file config/recorder.yaml \\
+        -p bag_path:=runs/proposed
+
+Every topic of docs/interfaces.md is subscribed with ``raw=True``: the callback receives the
+serialized CDR bytes and hands them, with a log time, to a queue; a writer thread writes them
+with :class:`rosbags.rosbag2.Writer` (rosbag2 version 9, storage ``mcap``). Nothing is
+deserialized on the hot path.
+
+Log time
+    ``log_time: receive`` (default): the middleware's reception time of the sample
+    (``received_timestamp`` of the message info, system clock, ns). It is taken when the
+    sample arrives, not when the executor gets round to the callback, so executor latency and
+    backlog do not distort rates and gaps; it is wall-clock time even in a lockstep run. The
+    simulated time of a sample is its header stamp, which the bag keeps. ``log_time: clock``:
+    the node's clock in the callback (``/clock`` time with ``use_sim_time``; in lockstep
+    ``/joint_states`` k may be logged with t_(k-1) if it overtakes ``/clock`` k). The choice is
+    stored in ``metadata.yaml`` as custom data ``fara.log_time``.
+
+No loss at 1 kHz
+    Subscriptions are reliable with a deep history (``queue_depth``, default 10 000 samples =
+    10 s at 1 kHz; 0 = keep all), so a slow executor only delays the recording. The callback
+    does a queue ``put``; the writer thread does the writing. ``/robot_description`` is
+    subscribed transient local so the URDF published before the recorder started is recorded.
+    If a publisher offers only best effort (or volatile for ``/robot_description``) the
+    subscription is made again with the compatible policy and a warning is logged.
+
+Shutdown
+    SIGINT and SIGTERM end the spin (rclpy's signal handlers shut the context down; :func:`spin`
+    also polls the context, see there); :meth:`RecorderNode.close` then writes what is queued,
+    the MCAP summary and ``metadata.yaml``. An in-process bringup calls
+    :meth:`RecorderNode.close` itself. The open MCAP chunk is written out every
+    ``flush_period_s``, so a recorder killed with SIGKILL loses at most that much;
+    ``fara analyze`` reads such a bag with a warning.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+import dataclasses
+from dataclasses import dataclass
+import importlib
+from pathlib import Path
+import queue
+import shutil
+import sys
+import threading
+import time
+from typing import Any
+
+import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSPolicyKind,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+
+from fara_bringup.analysis.bag import LOG_TIME_KEY, TOPIC_TYPES
+from fara_sim.errors import DomainError, FaraError
+from fara_sim.nodes.ros_params import ParameterBinding
+from fara_sim.parameters import build, param, specs
+
+NODE_NAME = 'fara_recorder'
+LATCHED_TOPICS = frozenset({'/robot_description'})
+"""Topics published transient local (docs/interfaces.md)."""
+_STOP = object()
+_POLICY_NAMES = {QoSPolicyKind.RELIABILITY: 'reliability', QoSPolicyKind.DURABILITY: 'durability'}
+
+
+def topic_type(entry: str) -> tuple[str, str]:
+    """``'/joint_states'`` -> (name, type of docs/interfaces.md); ``'/x:pkg/msg/T'`` -> (/x, T)."""
+    name, sep, msgtype = entry.partition(':')
+    name = name.strip()
+    if not name.startswith('/') or len(name) < 2:
+        raise DomainError(f'topics: {entry!r} is not an absolute topic name like /joint_states')
+    if sep:
+        msgtype = msgtype.strip()
+        parts = msgtype.split('/')
+        if len(parts) != 3 or parts[1] != 'msg' or not all(parts):
+            raise DomainError(f'topics: {entry!r}: the type must look like pkg/msg/Type')
+        return name, msgtype
+    if name not in TOPIC_TYPES:
+        raise DomainError(f'topics: {name} is not a topic of docs/interfaces.md; give its type '
+                          f'as {name}:pkg/msg/Type')
+    return name, TOPIC_TYPES[name]
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """Parameters of ``fara_recorder`` (all read-only: they fix the bag at start-up)."""
+
+    bag_path: str = param(
+        '', 'output bag directory (rosbag2, MCAP storage); required, must not exist yet',
+        read_only=True)
+    topics: list[str] = param(
+        list(TOPIC_TYPES), "topics to record: the suite's (types of docs/interfaces.md) or "
+        'NAME:pkg/msg/Type', read_only=True)
+    log_time: str = param(
+        'receive', 'log time of each message: receive = middleware reception time (system '
+        'clock); clock = node clock in the callback (sim time with use_sim_time)',
+        choices=('receive', 'clock'), read_only=True)
+    compression: str = param('none', 'MCAP chunk compression', choices=('none', 'zstd'),
+                             read_only=True)
+    queue_depth: int = param(
+        10000, 'history depth of each subscription: messages held while the writer catches up '
+        '(0 = keep all)', low=0, read_only=True)
+    flush_period_s: float = param(
+        1.0, 'the open MCAP chunk is written out at least this often, bounding what a killed '
+        'recorder loses (0: only when it reaches 1 MiB)', unit='s', low=0.0, read_only=True)
+
+    def __post_init__(self) -> None:
+        if not self.bag_path.strip():
+            raise DomainError('bag_path is required: the output bag directory, e.g. '
+                              '-p bag_path:=runs/proposed')
+        if not self.topics:
+            raise DomainError('topics must name at least one topic')
+        names = [topic_type(e)[0] for e in self.topics]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise DomainError(f'topics: {", ".join(dup)} listed more than once')
+
+    def topic_types(self) -> dict[str, str]:
+        """``{topic: type}`` of the topics to record."""
+        return dict(topic_type(e) for e in self.topics)
+
+
+def recorder_config(values: Mapping[str, Any]) -> RecorderConfig:
+    """Validated :class:`RecorderConfig` from flat parameter values (DomainError if invalid).
+
+    ``topics`` may have any length (``fara_sim.parameters.build`` checks list parameters
+    against the default's length, which suits vectors of three joints, not topic lists).
+    """
+    vals = dict(values)
+    topics = vals.pop('topics', None)
+    if topics is not None and (
+        not isinstance(topics, (list, tuple)) or not all(isinstance(t, str) for t in topics)
+    ):
+        raise DomainError(f'topics: expected a list of topic names, got {topics!r}')
+    known = {f.name for f in dataclasses.fields(RecorderConfig)}
+    unknown = sorted(set(vals) - known - {'use_sim_time'})
+    if unknown:
+        raise DomainError(f'unknown recorder parameter(s): {", ".join(unknown)}')
+    cfg = build(RecorderConfig, vals)
+    return cfg if topics is None else dataclasses.replace(cfg, topics=list(topics))
+
+
+def _message_class(msgtype: str) -> type:
+    pkg, _, name = msgtype.split('/')
+    try:
+        return getattr(importlib.import_module(f'{pkg}.msg'), name)
+    except (ImportError, AttributeError) as exc:
+        raise DomainError(f'message type {msgtype} is not installed ({exc})') from exc
+
+
+class RecorderNode(Node):
+    """The recorder; ``**kwargs`` go to :class:`rclpy.node.Node` (``context=``,
+    ``parameter_overrides=``, ...). Raises DomainError if the parameters are invalid or the
+    bag cannot be created."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        try:
+            self._start()
+        except BaseException:
+            Node.destroy_node(self)
+            raise
+
+    def _start(self) -> None:
+        self._binding = ParameterBinding(self, specs(RecorderConfig), recorder_config)
+        self.config: RecorderConfig = self._binding.config
+        self.bag_path = Path(self.config.bag_path).expanduser()
+        self._queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._closed = False
+        self._write_error: Exception | None = None
+        self._received: dict[str, list[int]] = {}
+        self._subs: dict[str, Any] = {}
+        self._downgraded: set[str] = set()
+        types = self.config.topic_types()
+        classes = {t: _message_class(m) for t, m in types.items()}
+        self._writer = self._open_bag(types)
+        try:
+            for topic in types:
+                self._received[topic] = [0]
+                self._subscribe(topic, classes[topic], reliable=True,
+                                transient=topic in LATCHED_TOPICS)
+        except BaseException:
+            self._abort_bag()
+            raise
+        self._thread = threading.Thread(target=self._write_loop, name='fara_recorder_writer',
+                                        daemon=True)
+        self._thread.start()
+        self.get_logger().info(
+            f'recording {len(types)} topics to {self.bag_path} (MCAP, log time: '
+            f'{self.config.log_time}, history depth {self.config.queue_depth or "all"})')
+
+    # --- bag --------------------------------------------------------------------------
+    def _open_bag(self, types: Mapping[str, str]) -> Any:
+        from rosbags.interfaces import (
+            Qos,
+            QosDurability,
+            QosHistory,
+            QosLiveliness,
+            QosReliability,
+            QosTime,
+        )
+        from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        path = self.bag_path
+        if path.exists():
+            raise DomainError(f'bag_path {path} exists already; the recorder never overwrites')
+        if not path.parent.is_dir():
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise DomainError(f'cannot create {path.parent}: {exc.strerror}') from exc
+        writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        if self.config.compression == 'zstd':
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        writer.set_custom_data(LOG_TIME_KEY, self.config.log_time)
+        writer.set_custom_data('fara.recorder', NODE_NAME)
+        try:
+            writer.open()
+        except Exception as exc:  # noqa: BLE001 - WriterError, OSError
+            raise DomainError(f'cannot create the bag {path}: {exc}') from exc
+        self._writer = writer
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        zero = QosTime(sec=0, nsec=0)
+        self._conns = {}
+        try:
+            for topic, msgtype in types.items():
+                # the profile the contract's publishers offer (used by a later replay)
+                durability = (QosDurability.TRANSIENT_LOCAL if topic in LATCHED_TOPICS
+                              else QosDurability.VOLATILE)
+                offered = [Qos(QosHistory.KEEP_LAST, 1 if topic in LATCHED_TOPICS else 10,
+                               QosReliability.RELIABLE, durability, zero, zero,
+                               QosLiveliness.AUTOMATIC, zero, False)]
+                self._conns[topic] = writer.add_connection(
+                    topic, msgtype, typestore=typestore, offered_qos_profiles=offered)
+        except Exception as exc:  # noqa: BLE001 - unknown type in the typestore
+            self._abort_bag()
+            raise DomainError(f'cannot record {topic} ({msgtype}): {exc}') from exc
+        return writer
+
+    def _abort_bag(self) -> None:
+        """Undo a bag that was created during a failed start-up."""
+        try:
+            self._writer.abort()
+        finally:
+            shutil.rmtree(self.bag_path, ignore_errors=True)
+
+    def _flush_chunk(self) -> None:
+        storage = self._writer.storage
+        chunk = getattr(storage, 'chunk', None)
+        if chunk is not None and chunk.msgs and hasattr(storage, 'close_chunk'):
+            storage.close_chunk()
+            storage.bio.flush()
+
+    def _write_loop(self) -> None:
+        q = self._queue
+        write = self._writer.write
+        period = self.config.flush_period_s
+        last_flush = time.monotonic()
+        dirty = False
+        while True:
+            try:
+                item = q.get(timeout=period) if period > 0 else q.get()
+            except queue.Empty:
+                item = None
+            if item is _STOP:
+                return
+            if item is not None and self._write_error is None:
+                try:
+                    write(*item)
+                    dirty = True
+                except Exception as exc:  # noqa: BLE001 - disk full etc.: report, keep draining
+                    self._write_error = exc
+                    self.get_logger().error(f'writing {self.bag_path} failed: {exc}')
+            if dirty and period > 0 and time.monotonic() - last_flush >= period:
+                try:
+                    self._flush_chunk()
+                except Exception as exc:  # noqa: BLE001
+                    self._write_error = exc
+                    self.get_logger().error(f'writing {self.bag_path} failed: {exc}')
+                last_flush = time.monotonic()
+                dirty = False
+
+    # --- subscriptions ----------------------------------------------------------------
+    def _subscribe(self, topic: str, msg_class: type, reliable: bool, transient: bool) -> None:
+        depth = self.config.queue_depth
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_ALL if depth == 0 else HistoryPolicy.KEEP_LAST,
+            depth=max(depth, 1),
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
+                        else DurabilityPolicy.VOLATILE),
+        )
+        events = SubscriptionEventCallbacks(
+            incompatible_qos=lambda event: self._on_incompatible_qos(topic, msg_class, event))
+        self._subs[topic] = (self.create_subscription(
+            msg_class, topic, self._callback(topic), qos, raw=True, event_callbacks=events),
+            reliable, transient)
+
+    def _on_incompatible_qos(self, topic: str, msg_class: type, event: Any) -> None:
+        """A publisher offers a weaker policy than the subscription requests: subscribe again
+        with the weaker one (best effort / volatile) so its messages are recorded."""
+        entry = self._subs.get(topic)
+        if entry is None or self._closed:
+            return
+        sub, reliable, transient = entry
+        kind = event.last_policy_kind
+        if kind == QoSPolicyKind.RELIABILITY and reliable:
+            reliable = False
+        elif kind == QoSPolicyKind.DURABILITY and transient:
+            transient = False
+        else:
+            return
+        self.get_logger().warning(
+            f'{topic}: a publisher offers a weaker QoS {_POLICY_NAMES[kind]} than the recorder '
+            f'requested; subscribing {"reliable" if reliable else "best effort"}, '
+            f'{"transient local" if transient else "volatile"} instead'
+            + ('' if reliable else ' (best effort: messages may be lost)'))
+        self.destroy_subscription(sub)
+        self._downgraded.add(topic)
+        self._subscribe(topic, msg_class, reliable, transient)
+
+    def _callback(self, topic: str) -> Any:
+        conn = self._conns[topic]
+        put = self._queue.put
+        counter = self._received[topic]
+        if self.config.log_time == 'receive':
+            # System clock when the message is taken. (A callback taking the message info,
+            # with the middleware's reception stamp, fails with rclpy 7.1.6's EventsExecutor:
+            # "SystemError: null argument to internal routine".)
+            now_ns = time.time_ns
+
+            def on_message(data: bytes) -> None:
+                if self._closed:
+                    return
+                counter[0] += 1
+                put((conn, now_ns(), data))
+        else:
+            clock = self.get_clock()
+
+            def on_message(data: bytes) -> None:  # type: ignore[misc]
+                if self._closed:
+                    return
+                counter[0] += 1
+                put((conn, clock.now().nanoseconds, data))
+        return on_message
+
+    # --- state and shutdown -----------------------------------------------------------
+    def received_counts(self) -> dict[str, int]:
+        """Messages received so far per topic (queued or written)."""
+        return {t: c[0] for t, c in self._received.items()}
+
+    def matched_publishers(self) -> dict[str, int]:
+        """Publishers each subscription has matched. A bringup that must not lose step 0
+        waits until its publishers appear here: a publisher may see the recorder before the
+        recorder sees it, and messages sent in between are lost (reliable QoS resends only what
+        the publisher's history still holds)."""
+        return {t: entry[0].get_publisher_count() for t, entry in self._subs.items()}
+
+    def pending(self) -> int:
+        """Messages received but not yet written."""
+        return self._queue.qsize()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def close(self) -> None:
+        """Stop recording and finish the bag: write every queued message, the MCAP summary
+        and ``metadata.yaml``. Idempotent; safe after the context was shut down.
+
+        Raises:
+            DomainError: if writing the bag failed (the bag holds what was written before).
+        """
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+        self._queue.put(_STOP)
+        self._thread.join()
+        counts = {c.topic: self._writer.counts.get(c.id, 0) for c in self._conns.values()}
+        try:
+            self._writer.close()
+        except Exception as exc:  # noqa: BLE001
+            self._write_error = self._write_error or exc
+        if self._write_error is not None:
+            raise DomainError(f'the bag {self.bag_path} is incomplete: {self._write_error}')
+        total = sum(counts.values())
+        listing = ', '.join(f'{t} {n}' for t, n in counts.items())
+        text = f'closed {self.bag_path}: {total} messages ({listing})'
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:  # after SIGINT/SIGTERM: /rosout is gone, the console is not
+            print(f'[INFO] [{NODE_NAME}]: {text}', file=sys.stderr)
+
+    def destroy_node(self) -> None:
+        """Finish the bag (if :meth:`close` was not called) and destroy the node."""
+        try:
+            self.close()
+        finally:
+            super().destroy_node()
+
+
+def spin(node: Node, poll_s: float = 0.25) -> None:
+    """``rclpy.spin(node)``, but waking every ``poll_s`` to check the context: rclpy's
+    SIGTERM handler shuts the context down, yet now and then (about one run in five here) the
+    wake-up of a wait already in progress is lost and ``rclpy.spin`` would block for good."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while node.context.ok():
+            executor.spin_once(timeout_sec=poll_s)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point (``ros2 run fara_bringup fara_recorder``); exit status 0, or 2 on bad
+    parameters or a failed bag."""
+    rclpy.init(args=args)
+    try:
+        node = RecorderNode()
+    except FaraError as exc:
+        print(f'{NODE_NAME}: error: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    status = 0
+    try:
+        spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        try:
+            node.close()
+        except FaraError as exc:
+            print(f'{NODE_NAME}: error: {exc}', file=sys.stderr)
+            status = 2
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())
