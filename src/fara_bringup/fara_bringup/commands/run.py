@@ -1,0 +1,55 @@
+"""``fara run``: one run of the ROS 2 suite, recorded to a rosbag2 MCAP bag."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from fara_controller.laws import LAWS
+from fara_bringup.bringup import RunRequest, run as run_suite
+from fara_bringup.commands.offline import positive_float
+from fara_bringup.progress import ProgressBar
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        'run',
+        help='run plant, observer, controller and recorder over ROS 2 and record a bag',
+        description='Start fara_plant, fara_observer, fara_controller and fara_recorder with '
+        'the parameter files of config/ (as ros2 run would, with --ros-args --params-file), '
+        'run for DURATION seconds (simulated in lockstep, wall clock in realtime), record '
+        'every topic to a rosbag2 bag in MCAP storage and stop cleanly. Uses ROS_DOMAIN_ID '
+        'from the environment.',
+    )
+    p.add_argument('--controller', choices=sorted(LAWS), default='proposed', help='control law')
+    p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
+                   help='lockstep: deterministic, /clock from the plant, as fast as possible; '
+                   'realtime: 1 kHz wall clock (default: lockstep)')
+    p.add_argument('--duration', type=positive_float, default=30.0, metavar='SECONDS',
+                   help='length of the run (default 30 s)')
+    p.add_argument('--bag', required=True, metavar='DIR',
+                   help='bag directory to create (must not exist)')
+    p.add_argument('--processes', action='store_true',
+                   help='start the four executables as separate OS processes instead of one '
+                   'process with one executor')
+    p.add_argument('--config-dir', metavar='DIR',
+                   help="directory with plant/observer/controller/recorder.yaml (default: the "
+                   "suite's config/)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
+                     Path(args.config_dir) if args.config_dir else None)
+    bar = ProgressBar(f'fara run {args.controller} ({args.mode})', args.duration)
+    try:
+        out = run_suite(req, processes=args.processes, progress=bar)
+    finally:
+        bar.finish()
+    how = 'as 4 processes' if args.processes else 'in one process'
+    print(f'fara run: {args.controller}, {args.mode} {how}: {out.sim_time_s:.3f} s simulated in '
+          f'{out.wall_time_s:.2f} s wall (real-time factor {out.real_time_factor:.2f})')
+    print(f'  bag: {out.bag}')
+    for topic, n in sorted(out.recorded.items()):
+        print(f'  {topic:<40}{n:>8} messages')
+    return 0
