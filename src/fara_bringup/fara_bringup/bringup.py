@@ -66,6 +66,8 @@ class RunOutcome:
     sim_time_s: float
     wall_time_s: float
     recorded: dict[str, int]
+    cpu_s: dict[str, float] = field(default_factory=dict)
+    """CPU time (user + system, s) of each node process (``processes`` runs only)."""
 
     @property
     def real_time_factor(self) -> float:
@@ -153,6 +155,8 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
                 ns = plant.core.plant.time_ns
                 sim_s = ns / 1e9
                 if ns != last_ns:
+                    if last_ns <= 0 < ns:
+                        start = now  # discovery is not part of the run: time from step 1 on
                     last_ns, last_change = ns, now
                 elif now - last_change > STALL_S:
                     raise RunError(f'lockstep run stalled at t = {sim_s:.3f} s: no command for '
@@ -222,6 +226,7 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
     """The four executables as separate processes, watched by a monitor node here."""
     import rclpy
     from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
@@ -231,16 +236,18 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
     context = Context()
     rclpy.init(context=context, args=[])
     monitor = Node('fara_run_monitor', context=context)
-    seen = {'first_ns': None, 'last_ns': None, 'count': 0}
+    seen: dict = {'first_ns': None, 'first_wall': None, 'last_ns': None, 'count': 0}
 
     def on_state(msg: JointState) -> None:
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if seen['first_ns'] is None:
-            seen['first_ns'] = ns
+            seen['first_ns'], seen['first_wall'] = ns, time.monotonic()
         seen['last_ns'] = ns
         seen['count'] += 1
 
     monitor.create_subscription(JointState, 'joint_states', on_state, qos_profile_sensor_data)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(monitor)
     try:
         for package, name, stem in NODES:
             cmd = [str(executable(package, name)), *node_arguments(req, stem)]
@@ -249,7 +256,7 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
         last_ns, last_change = None, start
         sim_s = 0.0
         while True:
-            rclpy.spin_once(monitor, timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
             for stem, proc in procs.items():
                 if proc.poll() is not None:
@@ -269,15 +276,29 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
                 progress(min(sim_s, req.duration_s))
             if done:
                 break
-        wall = time.monotonic() - start
+        # Wall time from the first state on (process start-up is not part of the run).
+        wall = time.monotonic() - (seen['first_wall'] or start)
         time.sleep(0.5)  # let the recorder take what is in flight
+        cpu = {stem: _cpu_seconds(proc.pid) for stem, proc in procs.items()}
     finally:
         failures = _stop(procs)
+        executor.remove_node(monitor)
+        executor.shutdown()
         monitor.destroy_node()
         rclpy.try_shutdown(context=context)
     if failures:
         raise RunError('; '.join(failures))
-    return RunOutcome(req.bag, sim_s, wall, {'/joint_states (seen by the monitor)': seen['count']})
+    return RunOutcome(req.bag, sim_s, wall, {'/joint_states (seen by the monitor)': seen['count']},
+                      cpu)
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a live process (s), from /proc (Linux); NaN elsewhere."""
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    except (OSError, IndexError, ValueError):
+        return float('nan')
 
 
 def _stop(procs: dict[str, subprocess.Popen], timeout_s: float = 10.0) -> list[str]:

@@ -52,4 +52,6 @@ def run(args: argparse.Namespace) -> int:
     print(f'  bag: {out.bag}')
     for topic, n in sorted(out.recorded.items()):
         print(f'  {topic:<40}{n:>8} messages')
+    for stem, cpu in out.cpu_s.items():
+        print(f'  CPU {stem:<36}{cpu:>8.2f} s ({100 * cpu / out.wall_time_s:.0f} % of one core)')
     return 0
