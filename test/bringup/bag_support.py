@@ -89,17 +89,18 @@ def domain_id() -> int:
 
 
 class Ros:
-    """One rclpy context (own domain id) with an executor spinning in a thread."""
+    """One rclpy context (own domain id) with the suite's executor spinning in a thread."""
 
     def __init__(self) -> None:
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
+
+        from fara_sim.nodes.executor import make_executor
 
         self.domain_id = domain_id()
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = make_executor(self.context)  # the suite's: EventsExecutor by default
         self.nodes: list[Any] = []
         self._thread: threading.Thread | None = None
 

@@ -9,26 +9,31 @@ with :class:`rosbags.rosbag2.Writer` (rosbag2 version 9, storage ``mcap``). Noth
 deserialized on the hot path.
 
 Log time
-    ``log_time: receive`` (default): the middleware's reception time of the sample
-    (``received_timestamp`` of the message info, system clock, ns). It is taken when the
-    sample arrives, not when the executor gets round to the callback, so executor latency and
-    backlog do not distort rates and gaps; it is wall-clock time even in a lockstep run. The
-    simulated time of a sample is its header stamp, which the bag keeps. ``log_time: clock``:
-    the node's clock in the callback (``/clock`` time with ``use_sim_time``; in lockstep
-    ``/joint_states`` k may be logged with t_(k-1) if it overtakes ``/clock`` k). The choice is
-    stored in ``metadata.yaml`` as custom data ``fara.log_time``.
+    ``log_time: receive`` (default): the system clock (ns since the epoch) when the recorder's
+    callback takes the message, i.e. its reception by the recorder up to the executor's
+    latency (small on the suite's EventsExecutor, which runs the callback as the sample
+    arrives). The middleware's own reception stamp (message info) is not used: a callback
+    taking the message info fails on rclpy 7.1.6's EventsExecutor. It is wall-clock time even
+    in a lockstep run; the simulated time of a sample is its header stamp, which the bag
+    keeps. ``log_time: clock``: the node's clock in the callback (``/clock`` time with
+    ``use_sim_time``; in lockstep ``/joint_states`` k may be logged with t_(k-1) if it
+    overtakes ``/clock`` k). The choice is stored in ``metadata.yaml`` as custom data
+    ``fara.log_time``.
 
 No loss at 1 kHz
     Subscriptions are reliable with a deep history (``queue_depth``, default 10 000 samples =
     10 s at 1 kHz; 0 = keep all), so a slow executor only delays the recording. The callback
-    does a queue ``put``; the writer thread does the writing. ``/robot_description`` is
-    subscribed transient local so the URDF published before the recorder started is recorded.
+    does a queue ``put``; the writer thread does the writing. The suite's ~6000 messages/s
+    cost about a third of a core here (EventsExecutor; twice that on SingleThreadedExecutor).
+    ``/robot_description`` is subscribed transient local so the URDF published before the
+    recorder started is recorded.
     If a publisher offers only best effort (or volatile for ``/robot_description``) the
     subscription is made again with the compatible policy and a warning is logged.
 
 Shutdown
-    SIGINT and SIGTERM end the spin (rclpy's signal handlers shut the context down; :func:`spin`
-    also polls the context, see there); :meth:`RecorderNode.close` then writes what is queued,
+    SIGINT and SIGTERM end the spin (rclpy's signal handlers shut the context down;
+    ``fara_sim.nodes.executor.spin`` polls the context, as ``rclpy.spin`` on its own missed the
+    wake-up now and then here); :meth:`RecorderNode.close` then writes what is queued,
     the MCAP summary and ``metadata.yaml``. An in-process bringup calls
     :meth:`RecorderNode.close` itself. The open MCAP chunk is written out every
     ``flush_period_s``, so a recorder killed with SIGKILL loses at most that much;
@@ -63,6 +68,7 @@ from rclpy.qos import (
 
 from fara_bringup.analysis.bag import LOG_TIME_KEY, TOPIC_TYPES
 from fara_sim.errors import DomainError, FaraError
+from fara_sim.nodes.executor import spin
 from fara_sim.nodes.ros_params import ParameterBinding
 from fara_sim.parameters import build, param, specs
 
@@ -102,8 +108,8 @@ class RecorderConfig:
         list(TOPIC_TYPES), "topics to record: the suite's (types of docs/interfaces.md) or "
         'NAME:pkg/msg/Type', read_only=True)
     log_time: str = param(
-        'receive', 'log time of each message: receive = middleware reception time (system '
-        'clock); clock = node clock in the callback (sim time with use_sim_time)',
+        'receive', 'log time of each message: receive = system clock when the recorder takes '
+        'it; clock = node clock in the callback (sim time with use_sim_time)',
         choices=('receive', 'clock'), read_only=True)
     compression: str = param('none', 'MCAP chunk compression', choices=('none', 'zstd'),
                              read_only=True)
@@ -412,22 +418,6 @@ class RecorderNode(Node):
             super().destroy_node()
 
 
-def spin(node: Node, poll_s: float = 0.25) -> None:
-    """``rclpy.spin(node)``, but waking every ``poll_s`` to check the context: rclpy's
-    SIGTERM handler shuts the context down, yet now and then (about one run in five here) the
-    wake-up of a wait already in progress is lost and ``rclpy.spin`` would block for good."""
-    from rclpy.executors import SingleThreadedExecutor
-
-    executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while node.context.ok():
-            executor.spin_once(timeout_sec=poll_s)
-    finally:
-        executor.remove_node(node)
-        executor.shutdown()
-
-
 def main(args: list[str] | None = None) -> int:
     """Entry point (``ros2 run fara_bringup fara_recorder``); exit status 0, or 2 on bad
     parameters or a failed bag."""
@@ -440,7 +430,7 @@ def main(args: list[str] | None = None) -> int:
         return 2
     status = 0
     try:
-        spin(node)
+        spin(node)  # EventsExecutor in a spin_once loop that polls the context
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
