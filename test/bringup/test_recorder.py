@@ -160,13 +160,14 @@ def _check_interoperable(bag: Path, total: int) -> None:
     assert n == total
 
 
-def test_a_best_effort_publisher_is_still_recorded(ros: Ros, tmp_path: Path) -> None:
+def test_a_best_effort_publisher_is_still_recorded_zstd(ros: Ros, tmp_path: Path) -> None:
+    """The subscription falls back to best effort; the bag's chunks are zstd-compressed."""
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosbags.rosbag2 import Reader
     from rosgraph_msgs.msg import Clock
 
-    rec = _recorder(ros, tmp_path / 'be', topics=['/clock'])
+    rec = _recorder(ros, tmp_path / 'be', topics=['/clock'], compression='zstd')
     pub_node = ros.add(Node('test_best_effort', context=ros.context))
     pub = pub_node.create_publisher(
         Clock, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
@@ -179,6 +180,14 @@ def test_a_best_effort_publisher_is_still_recorded(ros: Ros, tmp_path: Path) -> 
     rec.close()
     with Reader(tmp_path / 'be') as reader:
         assert reader.message_count == rec.received_counts()['/clock']
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with (tmp_path / 'be' / 'be.mcap').open('rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert {c.compression for c in reader.get_summary().chunk_indexes} == {'zstd'}
+        n = sum(1 for _ in reader.iter_decoded_messages())
+    assert n == rec.received_counts()['/clock']
 
 
 def test_bad_parameters_are_refused_with_the_reason(ros: Ros, tmp_path: Path) -> None:

@@ -110,6 +110,7 @@ class Diagnostics:
 
     controller: str | None = None
     steps: int | None = None
+    """Control steps the controller counted (its own ``steps``; the plant reports its own)."""
     guard_active_steps: tuple[int, ...] | None = None
     saturated_steps: tuple[int, ...] | None = None
     non_finite_steps: int | None = None
@@ -681,25 +682,32 @@ def _diagnostics(r: _Raw | None, warns: list[str]) -> Diagnostics:
             last.setdefault(st.name, {}).update({kv.key: kv.value for kv in st.values})
     if bad:
         warns.append(f'/diagnostics: skipped {bad} messages that cannot be deserialized')
-    merged: dict[str, str] = {}
-    for values in last.values():
-        merged.update(values)
+    # controller and plant both report 'steps': take each counter from its own status
+    def status_with(*keys: str) -> dict[str, str]:
+        for values in last.values():
+            if any(k in values for k in keys):
+                return values
+        return {}
 
-    def one_int(key: str) -> int | None:
-        v = _parse_ints(merged[key]) if key in merged else None
+    ctl = status_with('controller', 'guard_active_steps')
+    plant = status_with('rejected_commands', 'timeouts', 'mode')
+
+    def ints(values: Mapping[str, str], key: str) -> tuple[int, ...] | None:
+        return _parse_ints(values[key]) if key in values else None
+
+    def one_int(values: Mapping[str, str], key: str) -> int | None:
+        v = ints(values, key)
         return int(sum(v)) if v else None
 
     return Diagnostics(
-        controller=merged.get('controller'),
-        steps=one_int('steps'),
-        guard_active_steps=_parse_ints(merged['guard_active_steps'])
-        if 'guard_active_steps' in merged else None,
-        saturated_steps=_parse_ints(merged['saturated_steps'])
-        if 'saturated_steps' in merged else None,
-        non_finite_steps=one_int('non_finite_steps'),
-        rejected_commands=one_int('rejected_commands'),
-        timeouts=one_int('timeouts'),
-        mode=merged.get('mode'),
+        controller=ctl.get('controller'),
+        steps=one_int(ctl, 'steps'),
+        guard_active_steps=ints(ctl, 'guard_active_steps'),
+        saturated_steps=ints(ctl, 'saturated_steps'),
+        non_finite_steps=one_int(ctl, 'non_finite_steps'),
+        rejected_commands=one_int(plant, 'rejected_commands'),
+        timeouts=one_int(plant, 'timeouts'),
+        mode=plant.get('mode'),
         raw=last,
     )
 
@@ -967,7 +975,8 @@ def write_run_bag(
                        'saturated_steps': ','.join(str(int(v)) for v in sat_c[i])
                        if sat_c is not None else '0,0,0',
                        'non_finite_steps': '0'}
-                plant = {'rejected_commands': '0', 'timeouts': '0', 'mode': 'lockstep'}
+                plant = {'mode': 'lockstep', 'rejected_commands': '0', 'timeouts': '0',
+                         'steps': str(i)}  # the plant counts its own steps, one fewer
                 write(conns['/diagnostics'], li + 1000 * (len(views) + 1),
                       diagnostics_message(int(stamp[i]), {'fara_controller': ctl,
                                                           'fara_plant': plant}))
