@@ -9,9 +9,12 @@ as ``ros2 run <pkg> <exe> --ros-args --params-file config/<node>.yaml -p name:=v
   install when the ament index knows the package, else the console scripts beside this
   Python), watched from a small monitor node; stopped with SIGINT, plant first, recorder last.
 
-Lockstep: the plant publishes step 0 once all three other nodes subscribe to joint_states
-(``min_subscribers``) and stops at ``stop_after_s = duration``, so the bag holds steps
-0..N exactly. Realtime: the run lasts ``duration`` seconds of wall time.
+Lockstep: the plant publishes step 0 only once joint_states has ``min_subscribers = 4``
+subscribers: observer, controller, recorder and a gate subscription of the bringup itself,
+which it opens only after every topic the recorder records has a matched publisher (in one
+process: the recorder's own subscriptions report it; as processes: the ROS graph does). The
+plant stops at ``stop_after_s = duration``, so the bag holds steps 0..N exactly. Realtime: the
+run lasts ``duration`` seconds of wall time.
 """
 
 from __future__ import annotations
@@ -37,6 +40,13 @@ NODES = (
 """(package, executable = node name, config file stem), in start order; stopped in reverse
 order except the recorder, which is stopped last."""
 
+GATE_SUBSCRIBERS = 4
+"""joint_states subscribers the lockstep plant waits for: observer, controller, recorder and
+the bringup's gate."""
+
+READY_TIMEOUT_S = 30.0
+"""How long the nodes may take to find each other before the run is abandoned (wall s)."""
+
 STALL_S = 20.0
 """Lockstep: give up if the simulated time does not advance for this long (wall s)."""
 
@@ -56,6 +66,8 @@ class RunRequest:
     config_dir: Path | None = None
     overrides: dict[str, dict[str, str]] = field(default_factory=dict)
     """Extra ``-p name:=value`` per node stem ('plant', 'observer', 'controller', 'recorder')."""
+    domain_id: int | None = None
+    """ROS domain id; None: ``ROS_DOMAIN_ID`` of the environment (rclpy's default)."""
 
 
 @dataclass
@@ -84,7 +96,7 @@ def node_arguments(req: RunRequest, stem: str) -> list[str]:
         params['mode'] = req.mode
         if lockstep:
             params['stop_after_s'] = repr(float(req.duration_s))
-            params['min_subscribers'] = str(len(NODES) - 1)
+            params['min_subscribers'] = str(GATE_SUBSCRIBERS)
     else:
         params['use_sim_time'] = 'true' if lockstep else 'false'
     if stem == 'controller':
@@ -116,6 +128,8 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
     """All four nodes on one executor in this process."""
     import rclpy
     from rclpy.context import Context
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
 
     from fara_sim.errors import DomainError
     from fara_sim.nodes.executor import make_executor
@@ -128,7 +142,7 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
     classes = {'plant': PlantNode, 'observer': ObserverNode, 'controller': ControllerNode,
                'recorder': RecorderNode}
     context = Context()
-    rclpy.init(context=context, args=[])
+    rclpy.init(context=context, args=[], domain_id=req.domain_id)
     executor = make_executor(context)
     nodes: list = []
     recorder = plant = None
@@ -143,6 +157,15 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
             nodes.append(node)
             executor.add_node(node)
         recorder, plant = nodes[0], nodes[-1]
+        def unmatched() -> list[str]:
+            return [t for t, n in recorder.matched_publishers().items() if n == 0]
+
+        _wait(executor, lambda: not unmatched(),
+              lambda: f'the recorder found no publisher of {", ".join(unmatched())}')
+        gate = Node('fara_run_gate', context=context)
+        gate.create_subscription(JointState, 'joint_states', lambda _msg: None, 1)
+        nodes.insert(0, gate)
+        executor.add_node(gate)
         start = time.monotonic()
         last_ns, last_change, last_report = -1, start, 0.0
         stop_ns = round(req.duration_s * 1e9)
@@ -187,6 +210,16 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
         if closing_error is not None:
             raise RunError(str(closing_error))
     return RunOutcome(req.bag, sim_s, wall, recorder.received_counts())
+
+
+def _wait(executor, ready: Callable[[], bool], why: Callable[[], str],
+          timeout_s: float = READY_TIMEOUT_S) -> None:
+    """Spin until ``ready()``; RunError with ``why()`` after ``timeout_s``."""
+    end = time.monotonic() + timeout_s
+    while not ready():
+        if time.monotonic() > end:
+            raise RunError(f'the nodes did not connect within {timeout_s:g} s: {why()}')
+        executor.spin_once(timeout_sec=0.02)
 
 
 def _drain(executor, recorder, quiet_s: float = 0.3, limit_s: float = 5.0) -> None:
@@ -234,7 +267,10 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
     check_request(req)
     procs: dict[str, subprocess.Popen] = {}
     context = Context()
-    rclpy.init(context=context, args=[])
+    rclpy.init(context=context, args=[], domain_id=req.domain_id)
+    env = dict(os.environ)
+    if req.domain_id is not None:
+        env['ROS_DOMAIN_ID'] = str(req.domain_id)
     monitor = Node('fara_run_monitor', context=context)
     seen: dict = {'first_ns': None, 'first_wall': None, 'last_ns': None, 'count': 0}
 
@@ -245,13 +281,26 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
         seen['last_ns'] = ns
         seen['count'] += 1
 
-    monitor.create_subscription(JointState, 'joint_states', on_state, qos_profile_sensor_data)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(monitor)
     try:
         for package, name, stem in NODES:
             cmd = [str(executable(package, name)), *node_arguments(req, stem)]
-            procs[stem] = subprocess.Popen(cmd, stdin=subprocess.DEVNULL)
+            procs[stem] = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, env=env)
+        topics = recorded_topics(req)
+
+        def missing() -> list[str]:
+            return [t for t in topics
+                    if not (monitor.count_publishers(t) and monitor.count_subscribers(t))]
+
+        def alive() -> bool:
+            for stem, proc in procs.items():
+                if proc.poll() is not None:
+                    raise RunError(f'{stem} exited early with status {proc.returncode}')
+            return not missing()
+
+        _wait(executor, alive, lambda: 'no publisher or no recorder on ' + ', '.join(missing()))
+        monitor.create_subscription(JointState, 'joint_states', on_state, qos_profile_sensor_data)
         start = time.monotonic()
         last_ns, last_change = None, start
         sim_s = 0.0
@@ -290,6 +339,16 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
         raise RunError('; '.join(failures))
     return RunOutcome(req.bag, sim_s, wall, {'/joint_states (seen by the monitor)': seen['count']},
                       cpu)
+
+
+def recorded_topics(req: RunRequest) -> list[str]:
+    """Topics the recorder of this run records (its parameter file and overrides)."""
+    from fara_sim.parameters import load_ros_params
+    from fara_bringup.nodes.recorder_node import topic_type
+
+    cfg = Path(req.config_dir) if req.config_dir is not None else default_config_dir()
+    values = load_ros_params(cfg / 'recorder.yaml')
+    return [topic_type(e)[0] for e in values.get('topics', [])]
 
 
 def _cpu_seconds(pid: int) -> float:

@@ -1,0 +1,72 @@
+"""``fara run``: the whole suite over ROS 2, recorded, reproduces the offline loop."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fara_bringup.analysis.bag import read_bag
+from fara_bringup.bringup import RunError, RunRequest, run
+from fara_bringup.cli import main
+from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.runs import load_run_config
+
+DOMAIN = 150 + os.getpid() % 50  # one per test session, away from the ROS tests' range
+
+
+def offline(law: str, duration_s: float):
+    cfg = load_run_config(law)
+    return ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(duration_s)
+
+
+def check_bag_matches_offline(bag: Path, law: str, duration_s: float) -> None:
+    data = read_bag(bag)
+    steps = int(round(duration_s * 1000))
+    assert len(data.joint_states) == steps + 1  # states 0..N: step 0 to the final one
+    assert data.joint_states.stamp_ns[:3].tolist() == [0, 1_000_000, 2_000_000]
+    assert data.controller == law
+    ref = offline(law, duration_s)
+    n = ref.t_s.size
+    assert np.abs(data.q[:n] - ref.q_rad).max() <= 1e-9
+    assert np.abs(data.reference.effort[:n] - ref.tau_nm).max() <= 1e-9
+    assert len(data.commands) == n + 1 or len(data.commands) == n
+
+
+@pytest.mark.ros
+def test_in_process_lockstep_run_records_the_offline_trajectory(tmp_path: Path) -> None:
+    bag = tmp_path / 'proposed'
+    out = run(RunRequest('proposed', 'lockstep', 1.0, bag, domain_id=DOMAIN))
+    assert out.sim_time_s == pytest.approx(1.0)
+    assert (bag / 'metadata.yaml').is_file()
+    assert out.recorded['/joint_states'] == 1001
+    check_bag_matches_offline(bag, 'proposed', 1.0)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_processes_lockstep_run_stops_cleanly_and_records_everything(tmp_path: Path) -> None:
+    bag = tmp_path / 'smc'
+    out = run(RunRequest('smc', 'lockstep', 0.5, bag, domain_id=DOMAIN + 1), processes=True)
+    assert set(out.cpu_s) == {'plant', 'observer', 'controller', 'recorder'}
+    check_bag_matches_offline(bag, 'smc', 0.5)
+
+
+def test_run_refuses_an_existing_bag(tmp_path: Path, capsys) -> None:
+    with pytest.raises(RunError, match='already exists'):
+        run(RunRequest('smc', 'lockstep', 0.5, tmp_path))
+    assert main(['run', '--bag', str(tmp_path), '--duration', '0.5']) == 2
+    err = capsys.readouterr().err
+    assert 'already exists' in err and 'Traceback' not in err
+
+
+def test_run_help_names_the_options() -> None:
+    exe = Path(sys.executable).with_name('fara')
+    out = subprocess.run([str(exe), 'run', '--help'], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0
+    for option in ('--controller', '--mode', '--duration', '--bag', '--processes'):
+        assert option in out.stdout
