@@ -59,14 +59,26 @@ class ObserverTrack:
 
 
 def tracking(run: RunData) -> Tracking:
-    """The tracking samples of ``run``; AnalysisError without ``/reference``."""
+    """The tracking samples of ``run``; AnalysisError without ``/reference``.
+
+    The position is the true one (``/disturbance_truth`` position, eq 31's "real joint
+    angle") where the truth was recorded for every tracked step, else the measured one of
+    ``/joint_states`` (the same under ideal sensing; an encoder quantises the latter).
+    """
     if run.reference is None:
         raise AnalysisError(f'{run.path}: no /reference messages: the tracking error needs q_d')
-    ia, ib = align(run.joint_states, run.reference)
+    js, ref = run.joint_states, run.reference
+    if run.truth is not None:
+        it, ir = align(run.truth, ref)
+        if it.size >= 2 and it.size >= align(js, ref)[0].size:
+            js, ia, ib = run.truth, it, ir
+        else:
+            ia, ib = align(js, ref)
+    else:
+        ia, ib = align(js, ref)
     if ia.size < 2:
         raise AnalysisError(f'{run.path}: /joint_states and /reference share fewer than two '
                             'stamps (the contract stamps step k of both with t_k)')
-    js, ref = run.joint_states, run.reference
     return Tracking(js.t_s[ia], js.position[ia], js.velocity[ia], ref.position[ib],
                     ref.velocity[ib], ref.effort[ib])
 
