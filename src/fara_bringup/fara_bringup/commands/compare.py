@@ -1,0 +1,242 @@
+"""``fara compare``: the paper's comparison over ROS 2: three runs, their bags, one report."""
+
+from __future__ import annotations
+
+import argparse
+from datetime import datetime, timezone
+import json
+from pathlib import Path
+import platform
+import shlex
+import shutil
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from fara_controller.config import GAIN_GROUPS
+from fara_bringup import deviations
+from fara_bringup.analysis import report
+from fara_bringup.analysis.bag import read_bag
+from fara_bringup.bringup import RunRequest, run as run_suite
+from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.commands.offline import positive_float
+from fara_bringup.errors import BringupError
+from fara_bringup.progress import ProgressBar
+from fara_bringup.runs import load_run_config, with_controller
+
+ORDER = ('smc', 'nftsmc', 'proposed')
+"""Controllers in the order of Table 3."""
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        'compare',
+        help='run SMC, NFTSMC and the proposed law over ROS 2 and write the comparison report',
+        description='Run the three controllers one after the other over ROS 2 (the node suite '
+        'of fara run, lockstep by default), record OUT/bags/<controller>/, analyse the bags and '
+        'write OUT/report.md (Table 3 beside the paper: values and ratios; the gains used; the '
+        'deviations from the printed paper; Figs 4-10 embedded), OUT/results.json and '
+        'OUT/figures/*.png, then print the table. The offline loop is run too, as a check that '
+        'the ROS runs reproduce it.',
+    )
+    p.add_argument('--duration', type=positive_float, default=30.0, metavar='SECONDS',
+                   help='length of each run (default 30 s, as in the paper)')
+    p.add_argument('--out', required=True, metavar='DIR', help='output directory')
+    p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
+                   help='plant mode (default lockstep: deterministic, as fast as possible)')
+    p.add_argument('--controllers', default=','.join(ORDER), metavar='LIST',
+                   help='comma-separated subset of smc,nftsmc,proposed (default: all three)')
+    p.add_argument('--processes', action='store_true',
+                   help='start the nodes as separate OS processes (as ros2 run would)')
+    p.add_argument('--force', action='store_true', help='replace OUT if it exists')
+    p.add_argument('--config-dir', metavar='DIR',
+                   help="directory with the nodes' parameter files (default: the suite's config/)")
+    p.set_defaults(func=run)
+
+
+def _controllers(text: str) -> list[str]:
+    names = [c.strip() for c in text.split(',') if c.strip()]
+    bad = [c for c in names if c not in ORDER]
+    if bad or not names:
+        raise BringupError(f'--controllers: unknown controller(s) {", ".join(bad) or "(none)"}; '
+                           f'choose from {", ".join(ORDER)}')
+    return [c for c in ORDER if c in names]
+
+
+def _prepare_out(out: Path, force: bool) -> None:
+    if out.exists():
+        if not force:
+            raise BringupError(f'{out} exists; pass --force to replace it or choose another --out')
+        if not (out / 'results.json').is_file() and any(out.iterdir()):
+            raise BringupError(f'{out} exists and is not a fara compare output; not replacing it')
+        shutil.rmtree(out)
+    try:
+        (out / 'bags').mkdir(parents=True)
+    except OSError as exc:
+        raise BringupError(f'cannot create {out}: {exc.strerror}') from exc
+
+
+def _offline_check(cfg, law: str, duration_s: float, bag_q: np.ndarray) -> dict[str, Any]:
+    """Run the offline loop for ``law`` and compare its trajectory with the bag's."""
+    c = with_controller(cfg, law)
+    loop = ClosedLoop(c.plant, c.observer, c.controller)
+    rec = loop.run(duration_s)
+    n = min(rec.q_rad.shape[0], bag_q.shape[0])
+    from fara_bringup.analysis import metrics
+
+    return {
+        'rmse_rad': metrics.rmse(rec.t_s, rec.q_rad - rec.q_ref_rad, 2.0).tolist()
+        if rec.t_s[-1] >= 2.0 else None,
+        'max_abs_dq_vs_bag_rad': float(np.abs(rec.q_rad[:n] - bag_q[:n]).max()),
+        'wall_time_s': rec.wall_time_s,
+    }
+
+
+def _gains_markdown(cfg) -> str:
+    raw = cfg.raw
+    lines = ['| node | parameter | value |', '|---|---|---|']
+    for key in ('controller',):
+        for name, value in raw[key].items():
+            if '.' in name and name.split('.', 1)[0] in GAIN_GROUPS:
+                lines.append(f'| fara_controller | `{name}` | `{value}` |')
+    for name in ('torque_limits_nm', 'use_observer'):
+        if name in raw['controller']:
+            lines.append(f"| fara_controller | `{name}` | `{raw['controller'][name]}` |")
+    for name, value in raw['observer'].items():
+        lines.append(f'| fara_observer | `{name}` | `{value}` |')
+    for name in ('q0_rad', 'qd0_rad_s', 'dt_s', 'substeps', 'coulomb_nm', 'viscous_nms',
+                 'disturbance_amplitude_nm', 'disturbance_omega_rad_s', 'mass_error',
+                 'torque_limits_nm', 'encoder_bits'):
+        if name in raw['plant']:
+            lines.append(f"| fara_plant | `{name}` | `{raw['plant'][name]}` |")
+    return '\n'.join(lines)
+
+
+def _fmt3(values: Any, fmt: str = '{:.3g}') -> str:
+    if values is None:
+        return '-'
+    return ', '.join('-' if v is None else fmt.format(v) for v in values)
+
+
+def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
+    now = datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
+    cmd = 'fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else 'fara compare'
+    lines = [
+        '# FARA-AT2: fixed-time sliding-mode control with active disturbance rejection',
+        '',
+        f'Reproduction of Table 3 and Figs 4-10 of Nguyen et al., *Machines* 2023, 11(2), 140, '
+        f'over ROS 2 ({args.mode} mode, {"separate processes" if args.processes else "one process"}'
+        f'), {args.duration:g} s per controller. Made {now} on {platform.node()} '
+        f'({platform.machine()}, Python {platform.python_version()}) by `{cmd}`.',
+        '',
+        '## Table 3: RMSE of eq 31 (rad), ours beside the paper',
+        '',
+        report.table3_markdown(summaries),
+        '',
+        '## Chattering, saturation, observer and timing',
+        '',
+        '| controller | mean \\|dtau\\| per step (N m) | max \\|tau\\| (N m) | guard active '
+        '| saturated | observer RMS error, raw / 10 ms mean (N m) | /joint_states rate (Hz) '
+        '| largest gap (ms) |',
+        '|---|---|---|---|---|---|---|---|',
+    ]
+    for s in summaries:
+        lines.append(
+            f"| {s['controller']} | {_fmt3(s['mean_abs_dtau_nm'])} | {_fmt3(s['max_abs_tau_nm'])} "
+            f"| {_fmt3(s['guard_active_fraction'], '{:.3f}')} "
+            f"| {_fmt3(s['saturated_fraction'], '{:.4f}')} "
+            f"| {_fmt3(s['observer_rms_error'])} / {_fmt3(s['observer_rms_error_smoothed'])} "
+            f"| {s['joint_states_rate_hz'] or 0:.1f} | {s['max_gap_ms'] or 0:.3g} |")
+    lines += [
+        '',
+        'The guard fraction is the share of control steps on which the proposed law replaced '
+        '|Y| by epsilon (eq 17); SMC and NFTSMC have no guard. The observer error compares '
+        '/disturbance_estimate with the plant\'s ground truth on /disturbance_truth.',
+        '',
+        '## The ROS runs reproduce the offline loop',
+        '',
+        '| controller | offline RMSE (rad) | max \\|q_ROS - q_offline\\| (rad) | ROS run: simulated '
+        '/ wall (s), real-time factor |',
+        '|---|---|---|---|',
+    ]
+    for s in summaries:
+        c, info = checks.get(s['controller']), runs_info[s['controller']]
+        lines.append(
+            f"| {s['controller']} | {_fmt3(c and c['rmse_rad'])} | "
+            f"{'-' if c is None else format(c['max_abs_dq_vs_bag_rad'], '.3g')} | "
+            f"{info['sim_time_s']:.3f} / {info['wall_time_s']:.2f}, "
+            f"{info['real_time_factor']:.2f} |")
+    if args.mode == 'realtime':
+        lines += ['', 'Realtime runs are not deterministic: the offline columns are only a guide.']
+    lines += [
+        '',
+        '## Gains and settings in effect',
+        '',
+        'Proposed law and observer: Table 2 of the paper (epsilon is our singularity guard). '
+        'SMC and NFTSMC: the paper gives none; ours use the same switching gain, as the paper '
+        'says (see the README, "Baseline gains", for the choice and a sensitivity sweep).',
+        '',
+        _gains_markdown(cfg),
+        '',
+        '## Deviations from the printed paper in effect',
+        '',
+        deviations.markdown(),
+        '',
+        '## Figures',
+        '',
+    ]
+    for path in figures:
+        rel = path.relative_to(out)
+        lines += [f'![{path.stem}]({rel.as_posix()})', '']
+    return '\n'.join(lines) + '\n'
+
+
+def run(args: argparse.Namespace) -> int:
+    laws = _controllers(args.controllers)
+    out = Path(args.out)
+    cfg = load_run_config(config_dir=args.config_dir)  # validate before anything starts
+    _prepare_out(out, args.force)
+    runs_info: dict[str, dict[str, float]] = {}
+    bags = []
+    for i, law in enumerate(laws, start=1):
+        bag = out / 'bags' / law
+        bar = ProgressBar(f'fara compare [{i}/{len(laws)}] {law:<8}', args.duration)
+        try:
+            outcome = run_suite(RunRequest(law, args.mode, args.duration, bag,
+                                           Path(args.config_dir) if args.config_dir else None),
+                                processes=args.processes, progress=bar)
+        finally:
+            bar.finish()
+        runs_info[law] = {'sim_time_s': outcome.sim_time_s, 'wall_time_s': outcome.wall_time_s,
+                          'real_time_factor': outcome.real_time_factor}
+        bags.append(bag)
+    print('fara compare: analysing the bags', file=sys.stderr)
+    data = [read_bag(b) for b in bags]
+    for d in data:
+        for w in d.warnings:
+            print(f'fara compare: warning: {w}', file=sys.stderr)
+    summaries = [report.analyze_run(d) for d in data]
+    checks = {}
+    if args.mode == 'lockstep':
+        print('fara compare: offline check', file=sys.stderr)
+        for law, d in zip(laws, data):
+            checks[law] = _offline_check(cfg, law, args.duration, d.q)
+    from fara_bringup.analysis.figures import make_figures
+
+    start = time.perf_counter()
+    figures = make_figures(data, out / 'figures')
+    print(f'fara compare: {len(figures)} figures in {time.perf_counter() - start:.1f} s',
+          file=sys.stderr)
+    results = {
+        'mode': args.mode, 'duration_s': args.duration, 'processes': args.processes,
+        'runs': summaries, 'offline_check': checks, 'ros_runs': runs_info,
+    }
+    (out / 'results.json').write_text(json.dumps(results, indent=2) + '\n', encoding='utf-8')
+    (out / 'report.md').write_text(
+        _report(args, summaries, checks, cfg, figures, runs_info, out), encoding='utf-8')
+    print(report.table3_markdown(summaries))
+    print(f'\nfara compare: wrote {out / "report.md"}, {out / "results.json"} and '
+          f'{len(figures)} figures in {out / "figures"}')
+    return 0

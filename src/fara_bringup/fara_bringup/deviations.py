@@ -1,0 +1,66 @@
+"""Where this implementation departs from the printed paper: one list, for the report.
+
+Each entry names the module whose docstring carries the derivation. The README's table says
+the same in prose; a test checks every entry's ``implemented`` text appears there.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class Deviation(NamedTuple):
+    where: str
+    printed: str
+    implemented: str
+    why: str
+    module: str
+
+
+DEVIATIONS: tuple[Deviation, ...] = (
+    Deviation('eq 9, observer', "y3_hat' = -xi2 Psi2(e)", "+xi2 Psi2(e)",
+              "only then is the error system Lemma 3's; the printed sign diverges",
+              'fara_observer.observer.usosmdo'),
+    Deviation('eq 13, surface', '1/kappa1^rho1', 'kappa1^(-1/rho1)',
+              'only this makes s = 0 equivalent to eq 14', 'fara_controller.laws.proposed'),
+    Deviation('eq 13-14', '|e|^mu1, |e|^rho1', 'sig(e)^mu1, sig(e)^rho1',
+              'unsigned powers drive negative errors away from zero',
+              'fara_controller.laws.proposed'),
+    Deviation('eq 16-17', '[e]^(mu1-1)', '|e|^(mu1-1)', 'the derivative of sig(e)^mu1',
+              'fara_controller.laws.proposed'),
+    Deviation('eq 17, tau_eq', '|Y|^(1-1/rho1) e_dot', 'max(|Y|, epsilon)^(1-1/rho1) e_dot',
+              'singular as Y -> 0 with e_dot != 0; the guard is counted',
+              'fara_controller.laws.proposed'),
+    Deviation('eq 17, tau_r', 'FxPRRL as printed', 'kept as printed',
+              'eq 18 misses a factor >= 0; compensating it diverges at 1 kHz',
+              'fara_controller.laws.proposed'),
+    Deviation('eq 17, V^+', 'pseudo-inverse of V', 'M_c',
+              'V = M_c^-1 is square and invertible; tau_ob = psi_hat in N m',
+              'fara_controller.laws.tracking'),
+    Deviation('eq 30, NFTSMC', 'garbled surface, ref [40] not found',
+              's = e + psi4 sig(e_dot)^(q/p)',
+              'standard nonsingular terminal surface with the printed parameters',
+              'fara_controller.laws.nftsmc'),
+    Deviation('Table 1', 'centres of mass "x 10^-3" in mm', 'metres',
+              'the only reading that fits 0.15-0.41 m links', 'fara_sim urdf/fara_at2.urdf'),
+    Deviation('Section 4', '"Euler ... ODE5 0.001 s"',
+              '1 ms control period, zero-order-hold torque, RK4 plant',
+              'a sound reading of an ambiguous sentence', 'fara_sim.plant.plant'),
+    Deviation('Section 4', 'no initial state', 'q0 = (0.1, 0.1, 0.1) rad',
+              'the reference starts at 0; an offset shows the reaching phase',
+              'fara_sim.plant.config'),
+    Deviation('Section 4', 'no torque limits', '300, 300, 150 N m',
+              "Table 2's reaching gains ask for kN m from a 0.1 rad error",
+              'fara_sim urdf/fara_at2.urdf'),
+    Deviation('Table 2', 'no SMC / NFTSMC gains', 'chosen, documented and swept',
+              'README "Baseline gains", bench/sweep_baselines.py', 'config/controller.yaml'),
+)
+
+
+def markdown() -> str:
+    """The list as a Markdown table."""
+    lines = ['| where | printed | implemented | why | see |', '|---|---|---|---|---|']
+    for d in DEVIATIONS:
+        cells = [d.where, f'`{d.printed}`', f'`{d.implemented}`', d.why, f'`{d.module}`']
+        lines.append('| ' + ' | '.join(c.replace('|', '\\|') for c in cells) + ' |')
+    return '\n'.join(lines)

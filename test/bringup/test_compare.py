@@ -1,0 +1,60 @@
+"""``fara compare``: three runs over ROS 2, one report with Table 3, gains, deviations, figures."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from fara_bringup.cli import main
+from fara_bringup.deviations import DEVIATIONS
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_compare_writes_report_results_and_figures(tmp_path: Path, monkeypatch, capfd) -> None:
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(200 + os.getpid() % 30))
+    out = tmp_path / 'cmp'
+    assert main(['compare', '--duration', '2.5', '--out', str(out),
+                 '--controllers', 'smc,proposed']) == 0
+    printed = capfd.readouterr().out  # capfd: the EventsExecutor enables faulthandler on fd 2
+    assert '| smc | smc |' in printed and '| proposed | proposed |' in printed
+    results = json.loads((out / 'results.json').read_text())
+    runs = {r['controller']: r for r in results['runs']}
+    assert set(runs) == {'smc', 'proposed'}
+    for law, r in runs.items():
+        assert (out / 'bags' / law / 'metadata.yaml').is_file()
+        assert r['samples'] == 2501
+        # lockstep over ROS gives the offline trajectory to the last bit
+        assert results['offline_check'][law]['max_abs_dq_vs_bag_rad'] <= 1e-9
+    assert all(a > b for a, b in zip(runs['smc']['rmse_rad'], runs['proposed']['rmse_rad']))
+    report = (out / 'report.md').read_text()
+    for needle in ('## Table 3', 'ours / paper', '## Gains', '`proposed.kappa2`',
+                   '## Deviations', 'kappa1^(-1/rho1)', '![fig10_control_torques]'):
+        assert needle in report
+    for line in report.splitlines():
+        if line.startswith('!['):
+            target = out / line[line.index('(') + 1:-1]
+            assert target.is_file() and target.stat().st_size > 20_000
+
+
+def test_compare_refuses_to_overwrite(tmp_path: Path, capsys) -> None:
+    (tmp_path / 'x').write_text('keep me')
+    assert main(['compare', '--duration', '1', '--out', str(tmp_path)]) == 2
+    assert 'exists' in capsys.readouterr().err
+    assert (tmp_path / 'x').read_text() == 'keep me'
+    assert main(['compare', '--duration', '1', '--out', str(tmp_path), '--force']) == 2
+    assert 'not a fara compare output' in capsys.readouterr().err
+    assert main(['compare', '--duration', '1', '--out', str(tmp_path / 'n'),
+                 '--controllers', 'pid']) == 2
+    assert 'unknown controller' in capsys.readouterr().err
+
+
+def test_readme_states_every_deviation() -> None:
+    readme = (ROOT / 'README.md').read_text().replace('\\|', '|')
+    missing = [d.implemented for d in DEVIATIONS if d.implemented not in readme]
+    assert not missing, f'README lacks: {missing}'
