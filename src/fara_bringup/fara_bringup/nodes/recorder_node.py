@@ -97,6 +97,10 @@ def topic_type(entry: str) -> tuple[str, str]:
     return name, TOPIC_TYPES[name]
 
 
+WRITE_BATCH_S = 0.02
+"""The writer thread writes what was queued every this many seconds."""
+
+
 @dataclass(frozen=True)
 class RecorderConfig:
     """Parameters of ``fara_recorder`` (all read-only: they fix the bag at start-up)."""
@@ -270,25 +274,36 @@ class RecorderNode(Node):
             storage.bio.flush()
 
     def _write_loop(self) -> None:
+        # Wake up every WRITE_BATCH_S and write everything queued: one thread switch per
+        # batch instead of one per message keeps the writer from contending for the GIL with
+        # the executor thousands of times a second (in-process lockstep `fara run`: real-time
+        # factor 1.2 with a wake-up per message, 2.0 with batches).
         q = self._queue
         write = self._writer.write
         period = self.config.flush_period_s
         last_flush = time.monotonic()
         dirty = False
         while True:
+            time.sleep(WRITE_BATCH_S)
+            items = []
             try:
-                item = q.get(timeout=period) if period > 0 else q.get()
+                while True:
+                    items.append(q.get_nowait())
             except queue.Empty:
-                item = None
-            if item is _STOP:
-                return
-            if item is not None and self._write_error is None:
+                pass
+            stop = bool(items) and items[-1] is _STOP
+            if stop:
+                items.pop()
+            if items and self._write_error is None:
                 try:
-                    write(*item)
+                    for item in items:
+                        write(*item)
                     dirty = True
                 except Exception as exc:  # noqa: BLE001 - disk full etc.: report, keep draining
                     self._write_error = exc
                     self.get_logger().error(f'writing {self.bag_path} failed: {exc}')
+            if stop:
+                return
             if dirty and period > 0 and time.monotonic() - last_flush >= period:
                 try:
                     self._flush_chunk()
