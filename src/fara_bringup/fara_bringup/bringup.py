@@ -19,7 +19,7 @@ run lasts ``duration`` seconds of wall time.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
@@ -132,7 +132,7 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
     from sensor_msgs.msg import JointState
 
     from fara_sim.errors import DomainError
-    from fara_sim.nodes.executor import make_executor
+    from fara_sim.nodes.executor import freeze_heap, make_executor
     from fara_sim.nodes.plant_node import PlantNode
     from fara_observer.nodes.observer_node import ObserverNode
     from fara_controller.nodes.controller_node import ControllerNode
@@ -157,8 +157,12 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
             nodes.append(node)
             executor.add_node(node)
         recorder, plant = nodes[0], nodes[-1]
+        freeze_heap()
         def unmatched() -> list[str]:
-            return [t for t, n in recorder.matched_publishers().items() if n == 0]
+            return [t for t, n in recorder.matched_publishers().items()
+                    if n == 0 and t in expected]
+
+        expected = set(published_topics(req, recorder.matched_publishers()))
 
         _wait(executor, lambda: not unmatched(),
               lambda: f'the recorder found no publisher of {", ".join(unmatched())}')
@@ -194,7 +198,8 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
             if done:
                 break
         wall = time.monotonic() - start
-        _drain(executor, recorder)
+        if req.mode == 'lockstep':  # realtime: the plant keeps publishing; nothing to wait for
+            _drain(executor, recorder)
     finally:
         closing_error = None
         if recorder is not None:
@@ -287,7 +292,7 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
         for package, name, stem in NODES:
             cmd = [str(executable(package, name)), *node_arguments(req, stem)]
             procs[stem] = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, env=env)
-        topics = recorded_topics(req)
+        topics = published_topics(req, recorded_topics(req))
 
         def missing() -> list[str]:
             return [t for t in topics
@@ -339,6 +344,11 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
         raise RunError('; '.join(failures))
     return RunOutcome(req.bag, sim_s, wall, {'/joint_states (seen by the monitor)': seen['count']},
                       cpu)
+
+
+def published_topics(req: RunRequest, recorded: Iterable[str]) -> list[str]:
+    """The recorded topics that this run publishes (no /clock in realtime)."""
+    return [t for t in recorded if not (t == '/clock' and req.mode != 'lockstep')]
 
 
 def recorded_topics(req: RunRequest) -> list[str]:

@@ -12,6 +12,7 @@ With rclpy 7.1.6 ``EventsExecutor.spin()`` ran no callback at all here and ignor
 
 from __future__ import annotations
 
+import gc
 import os
 
 from rclpy.context import Context
@@ -28,6 +29,18 @@ def make_executor(context: Context | None = None) -> Executor:
     return EventsExecutor(context=context)
 
 
+def freeze_heap() -> None:
+    """Move every object alive now out of the garbage collector's sight (``gc.freeze``).
+
+    The nodes allocate a few messages per step; every so often that triggers a full
+    collection, which walks every object of rclpy, NumPy and Pinocchio while holding the GIL
+    (0.1 s stalls of the realtime plant were measured). Freezing the heap once the node is
+    built leaves the collector only the objects made since.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def spin(node: Node, executor: Executor | None = None, poll_s: float = 0.1) -> None:
     """Like ``rclpy.spin(node)`` on :func:`make_executor`: until the context shuts down.
 
@@ -36,6 +49,7 @@ def spin(node: Node, executor: Executor | None = None, poll_s: float = 0.1) -> N
     """
     executor = executor if executor is not None else make_executor(node.context)
     executor.add_node(node)
+    freeze_heap()
     try:
         while node.context.ok():
             executor.spin_once(timeout_sec=poll_s)
