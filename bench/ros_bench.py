@@ -5,9 +5,10 @@ Measured in one run, on this machine:
 1. lockstep, all four nodes in one process: real-time factor (simulated s per wall s);
 2. lockstep, the four executables as separate processes: real-time factor;
 3. realtime with all four nodes (separate processes, so CPU is per node), over at least 60 s:
-   mean /joint_states rate, p50 / p99 / max inter-message period, from the header stamps
-   (when the plant published) and from the recorder's receive times (what a subscriber
-   sees), and CPU per node (user + system time / wall time);
+   mean /joint_states rate and p50 / p99 / max inter-message period at the recorder (its
+   receive times: what a subscriber sees), how often the plant fell behind its absolute
+   deadlines by more than 0.1 s and skipped (gaps in the header stamps, which are the
+   scheduled times), and CPU per node (user + system time / wall time);
 4. the same realtime run in one process (rate and periods only).
 
 Goals (issue 3): in-process lockstep >= 3x real time; realtime mean rate >= 999 Hz with a
@@ -66,8 +67,12 @@ def main() -> None:
         js = data.joint_states
         print(f'realtime, {how}, {out.wall_time_s:.1f} s wall, {len(js)} /joint_states recorded '
               f'(goal: mean >= 999 Hz, p99 <= 1.5 ms):')
-        print(describe('published (header stamps)', js.stamp_ns))
         print(describe('received (recorder log times)', js.log_time_ns))
+        stamps = np.sort(js.stamp_ns.astype(np.int64))
+        skipped = np.diff(stamps) > 1.5e6
+        print(f'  plant stamps: mean rate {(stamps.size - 1) / ((stamps[-1] - stamps[0]) / 1e9):.2f}'
+              f' Hz; {int(skipped.sum())} skips (the plant fell > 0.1 s behind its deadlines and '
+              f'resynchronised), longest {np.diff(stamps).max() / 1e6:.0f} ms')
         if data.commands is not None:
             print(f'  commands received by the recorder: {len(data.commands)} '
                   f'({len(data.commands) / len(js):.3f} per state)')
