@@ -158,14 +158,9 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
             executor.add_node(node)
         recorder, plant = nodes[0], nodes[-1]
         freeze_heap()
-        def unmatched() -> list[str]:
-            return [t for t, n in recorder.matched_publishers().items()
-                    if n == 0 and t in expected]
-
         expected = set(published_topics(req, recorder.matched_publishers()))
-
-        _wait(executor, lambda: not unmatched(),
-              lambda: f'the recorder found no publisher of {", ".join(unmatched())}')
+        _wait(executor, lambda: not unmatched(nodes, expected),
+              lambda: 'no matched publisher for ' + ', '.join(unmatched(nodes, expected)))
         gate = Node('fara_run_gate', context=context)
         gate.create_subscription(JointState, 'joint_states', lambda _msg: None, 1)
         nodes.insert(0, gate)
@@ -215,6 +210,16 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
         if closing_error is not None:
             raise RunError(str(closing_error))
     return RunOutcome(req.bag, sim_s, wall, recorder.received_counts())
+
+
+def unmatched(nodes: Iterable, topics: set[str]) -> list[str]:
+    """``node: topic`` for every subscription of ``nodes`` to one of ``topics`` that has not
+    yet matched every publisher of that topic among ``nodes``."""
+    from collections import Counter
+
+    publishers = Counter(p.topic_name for n in nodes for p in n.publishers)
+    return [f'{n.get_name()}: {s.topic_name}' for n in nodes for s in n.subscriptions
+            if s.topic_name in topics and s.get_publisher_count() < publishers[s.topic_name]]
 
 
 def _wait(executor, ready: Callable[[], bool], why: Callable[[], str],
@@ -294,9 +299,15 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
             procs[stem] = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, env=env)
         topics = published_topics(req, recorded_topics(req))
 
+        # The graph, not the matching, is visible from here: every recorded topic needs its
+        # publisher and the recorder, and the loop's own links their subscribers too.
+        loop_subscribers = {'/joint_states': 3, '/disturbance_estimate': 2,
+                            '/effort_controller/commands': 2}
+
         def missing() -> list[str]:
             return [t for t in topics
-                    if not (monitor.count_publishers(t) and monitor.count_subscribers(t))]
+                    if not monitor.count_publishers(t)
+                    or monitor.count_subscribers(t) < loop_subscribers.get(t, 1)]
 
         def alive() -> bool:
             for stem, proc in procs.items():
