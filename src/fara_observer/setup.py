@@ -1,6 +1,5 @@
 """ament_python package fara_observer: USOSMDO (eq 9) disturbance observer and its node."""
 
-from glob import glob
 
 from setuptools import find_packages, setup
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from fara_bringup.analysis.metrics import moving_average
+from fara_observer.config import observer_gains
+from fara_observer.observer import ObserverGains, Usosmdo, psi1, psi2
 from fara_sim.errors import DomainError
 from fara_sim.mathutil import sig
 from fara_sim.model import RobotModel
 from fara_sim.plant import Disturbance, Friction, Plant
-from fara_observer.config import observer_gains
-from fara_observer.observer import ObserverGains, Usosmdo, psi1, psi2
-from fara_bringup.analysis.metrics import moving_average
 
 DT = 1e-3
 

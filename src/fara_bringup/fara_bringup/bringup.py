@@ -28,8 +28,8 @@ import subprocess
 import sys
 import time
 
-from fara_sim.errors import FaraError
 from fara_bringup.config_files import config_dir as default_config_dir
+from fara_sim.errors import FaraError
 
 NODES = (
     ('fara_bringup', 'fara_recorder', 'recorder'),
@@ -131,12 +131,12 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
+    from fara_bringup.nodes.recorder_node import RecorderNode
+    from fara_controller.nodes.controller_node import ControllerNode
+    from fara_observer.nodes.observer_node import ObserverNode
     from fara_sim.errors import DomainError
     from fara_sim.nodes.executor import freeze_heap, make_executor
     from fara_sim.nodes.plant_node import PlantNode
-    from fara_observer.nodes.observer_node import ObserverNode
-    from fara_controller.nodes.controller_node import ControllerNode
-    from fara_bringup.nodes.recorder_node import RecorderNode
 
     check_request(req)
     classes = {'plant': PlantNode, 'observer': ObserverNode, 'controller': ControllerNode,
@@ -364,8 +364,8 @@ def published_topics(req: RunRequest, recorded: Iterable[str]) -> list[str]:
 
 def recorded_topics(req: RunRequest) -> list[str]:
     """Topics the recorder of this run records (its parameter file and overrides)."""
-    from fara_sim.parameters import load_ros_params
     from fara_bringup.nodes.recorder_node import topic_type
+    from fara_sim.parameters import load_ros_params
 
     cfg = Path(req.config_dir) if req.config_dir is not None else default_config_dir()
     values = load_ros_params(cfg / 'recorder.yaml')

@@ -8,9 +8,9 @@ value) end with one line on stderr and exit status 2; no traceback.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 import importlib
 import sys
-from collections.abc import Sequence
 
 from fara_sim import __version__
 from fara_sim.errors import FaraError

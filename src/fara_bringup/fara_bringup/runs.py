@@ -7,6 +7,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from fara_bringup.config_files import read_config
+from fara_controller.config import ControllerSetup, controller_setup
+from fara_observer.config import observer_gains
+from fara_observer.observer import ObserverGains
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import (
     PlantNodeConfig,
@@ -14,10 +18,6 @@ from fara_sim.plant.node_config import (
     plant_node_config,
     plant_node_specs,
 )
-from fara_observer.config import observer_gains
-from fara_observer.observer import ObserverGains
-from fara_controller.config import ControllerSetup, controller_setup
-from fara_bringup.config_files import read_config
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 import json
 from pathlib import Path
 import platform
@@ -15,16 +15,17 @@ from typing import Any
 
 import numpy as np
 
-from fara_controller.config import GAIN_GROUPS
 from fara_bringup import deviations
 from fara_bringup.analysis import report
 from fara_bringup.analysis.bag import read_bag
-from fara_bringup.bringup import RunRequest, run as run_suite
+from fara_bringup.bringup import RunRequest
+from fara_bringup.bringup import run as run_suite
 from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.commands.offline import positive_float
 from fara_bringup.errors import BringupError
 from fara_bringup.progress import ProgressBar
 from fara_bringup.runs import load_run_config, with_controller
+from fara_controller.config import GAIN_GROUPS
 
 ORDER = ('smc', 'nftsmc', 'proposed')
 """Controllers in the order of Table 3."""
@@ -121,7 +122,7 @@ def _fmt3(values: Any, fmt: str = '{:.3g}') -> str:
 
 
 def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
-    now = datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
+    now = datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')
     cmd = 'fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else 'fara compare'
     lines = [
         '# FARA-AT2: fixed-time sliding-mode control with active disturbance rejection',

@@ -10,11 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from fara_sim.errors import DomainError
-from fara_controller.laws import LAWS
 from fara_bringup.analysis import metrics
 from fara_bringup.closed_loop import ClosedLoop, RunRecord
 from fara_bringup.runs import load_run_config
+from fara_controller.laws import LAWS
+from fara_sim.errors import DomainError
 
 RMSE_WINDOW_START_S = 2.0
 OBSERVER_WINDOW_START_S = 1.0
@@ -26,7 +26,8 @@ def parse_triple(text: str) -> list[float]:
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise argparse.ArgumentTypeError(f'expected three numbers like 0.1,0.1,0.1, got {text!r}')
+        raise argparse.ArgumentTypeError(
+            f'expected three numbers like 0.1,0.1,0.1, got {text!r}') from None
     if len(values) != 3 or not all(np.isfinite(values)):
         raise argparse.ArgumentTypeError(f'expected three finite numbers, got {text!r}')
     return values
@@ -37,7 +38,7 @@ def positive_float(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}')
+        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
     if not np.isfinite(v) or v <= 0:
         raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
     return v

@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from fara_controller.laws import LAWS
-from fara_bringup.bringup import RunRequest, run as run_suite
+from fara_bringup.bringup import RunRequest
+from fara_bringup.bringup import run as run_suite
 from fara_bringup.commands.offline import positive_float
 from fara_bringup.progress import ProgressBar
+from fara_controller.laws import LAWS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
