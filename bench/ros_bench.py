@@ -42,7 +42,8 @@ def describe(label: str, ns: np.ndarray) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--lockstep', type=float, default=10.0, help='simulated s per lockstep run')
+    parser.add_argument('--lockstep', type=float, default=10.0,
+                        help='simulated s per lockstep run')
     parser.add_argument('--realtime', type=float, default=60.0, help='wall s per realtime run')
     parser.add_argument('--controller', default='proposed')
     args = parser.parse_args()
@@ -70,7 +71,8 @@ def main() -> None:
         print(describe('received (recorder log times)', js.log_time_ns))
         stamps = np.sort(js.stamp_ns.astype(np.int64))
         skipped = np.diff(stamps) > 1.5e6
-        print(f'  plant stamps: mean rate {(stamps.size - 1) / ((stamps[-1] - stamps[0]) / 1e9):.2f}'
+        print(f'  plant stamps: mean rate '
+              f'{(stamps.size - 1) / ((stamps[-1] - stamps[0]) / 1e9):.2f}'
               f' Hz; {int(skipped.sum())} skips (the plant fell > 0.1 s behind its deadlines and '
               f'resynchronised), longest {np.diff(stamps).max() / 1e6:.0f} ms')
         if data.commands is not None:

@@ -66,7 +66,8 @@ def main() -> None:
         print(f'{psi4:>6g}{k6:>8g}  {fmt(r):<30}{fmt(d):<30}')
 
     print('\nProposed law: singularity guard epsilon (rad/s) and the observer term (ablation)')
-    print(f"{'epsilon':>8}{'observer':>9}  {'RMSE j1..j3 (rad)':<30}{'mean|dtau| j1..j3 (N m)':<30}")
+    print(f"{'epsilon':>8}{'observer':>9}  {'RMSE j1..j3 (rad)':<30}"
+          f"{'mean|dtau| j1..j3 (N m)':<30}")
     for eps, obs in ((5e-5, True), (1e-4, True), (2e-4, True), (5e-4, True), (1e-3, True),
                      (2e-4, False)):
         raw = dict(base, controller='proposed', use_observer=obs, **{'proposed.epsilon': eps})

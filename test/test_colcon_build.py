@@ -23,8 +23,8 @@ def install(tmp_path_factory: pytest.TempPathFactory) -> Path:
     ws = tmp_path_factory.mktemp('colcon')
     colcon = Path(sys.executable).with_name('colcon')
     proc = subprocess.run(
-        [str(colcon), 'build', '--base-paths', str(ROOT / 'src'), '--build-base', str(ws / 'build'),
-         '--install-base', str(ws / 'install')],
+        [str(colcon), 'build', '--base-paths', str(ROOT / 'src'),
+         '--build-base', str(ws / 'build'), '--install-base', str(ws / 'install')],
         cwd=ws, capture_output=True, text=True, timeout=600,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -53,5 +53,6 @@ def test_readme_parameter_tables_are_generated_from_the_declarations() -> None:
     start, end = readme.index(param_docs.BEGIN), readme.index(param_docs.END) + len(param_docs.END)
     assert readme[start:end] == param_docs.markdown(), (
         'README parameter tables are stale: paste the output of python -m fara_bringup.param_docs')
-    missing = [s.name for specs_ in DECLARED.values() for s in specs_ if f'`{s.name}`' not in readme]
+    missing = [s.name for specs_ in DECLARED.values() for s in specs_
+               if f'`{s.name}`' not in readme]
     assert not missing

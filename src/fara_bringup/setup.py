@@ -1,4 +1,5 @@
-"""ament_python package fara_bringup: Bringup, recorder, offline loop, bag analysis and the fara CLI."""
+"""ament_python package fara_bringup: Bringup, recorder, offline loop, bag analysis and the
+fara CLI."""
 
 from glob import glob
 

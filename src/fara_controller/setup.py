@@ -1,4 +1,5 @@
-"""ament_python package fara_controller: Proposed fixed-time law, SMC and NFTSMC, and the controller node."""
+"""ament_python package fara_controller: Proposed fixed-time law, SMC and NFTSMC, and the
+controller node."""
 
 
 from setuptools import find_packages, setup

@@ -1,4 +1,5 @@
-"""ament_python package fara_sim: Simulated Samsung FARA-AT2 arm (Pinocchio): model, friction, disturbance, reference, plant node."""
+"""ament_python package fara_sim: Simulated Samsung FARA-AT2 arm (Pinocchio): model, friction,
+disturbance, reference, plant node."""
 
 from glob import glob
 
@@ -20,7 +21,8 @@ setup(
     zip_safe=False,
     maintainer='fara-fxsmc maintainers',
     maintainer_email='maintainers@fara-fxsmc.invalid',
-    description='Simulated Samsung FARA-AT2 arm (Pinocchio): model, friction, disturbance, reference, plant node',
+    description='Simulated Samsung FARA-AT2 arm (Pinocchio): model, friction, disturbance, '
+                'reference, plant node',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

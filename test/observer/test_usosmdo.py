@@ -35,7 +35,8 @@ def run_observer(model: RobotModel, y3_hat0: float, sign: float = 1.0, steps: in
         if not np.all(np.abs(e) < 1e4):
             break
         tk = plant.time_s
-        plant.step(model.gravity(plant.q) - 5.0 * plant.qd + np.array([2.0, 3.0, 1.0]) * np.sin(2 * tk))
+        plant.step(model.gravity(plant.q) - 5.0 * plant.qd
+                   + np.array([2.0, 3.0, 1.0]) * np.sin(2 * tk))
     return np.array(t), np.array(err)
 
 
@@ -72,13 +73,15 @@ def test_error_dynamics_match_lemma3(model: RobotModel) -> None:
     # One Euler step from a known state: e' = -xi1 Psi1(e) + (y3 - y3_hat), y3_hat' = +xi2 Psi2(e).
     g = ObserverGains()
     obs = Usosmdo(model, g, y3_hat0=0.5)
-    q, qd, tau = np.array([0.1, 0.2, 0.3]), np.array([0.01, -0.02, 0.03]), np.array([1.0, 30.0, 5.0])
+    q, qd, tau = (np.array([0.1, 0.2, 0.3]), np.array([0.01, -0.02, 0.03]),
+                  np.array([1.0, 30.0, 5.0]))
     obs.update(q, qd, tau, DT)
     obs._e = np.array([1e-3, -2e-3, 0.0])  # impose an error to see both terms act
     y2_hat, y3_hat = obs.y2_hat.copy(), obs.y3_hat.copy()
     obs.update(q, qd, tau, DT)
     e = np.array([1e-3, -2e-3, 0.0])
-    expected_y2 = y2_hat + DT * (model.forward_dynamics(q, qd, tau) + y3_hat + g.xi1 * psi1(e, g.gamma))
+    expected_y2 = y2_hat + DT * (
+        model.forward_dynamics(q, qd, tau) + y3_hat + g.xi1 * psi1(e, g.gamma))
     assert obs.y2_hat == pytest.approx(expected_y2, abs=1e-15)
     assert obs.y3_hat == pytest.approx(y3_hat + DT * g.xi2 * psi2(e, g.gamma), abs=1e-15)
     assert psi1(e, g.gamma) == pytest.approx(sig(e, 0.5) + g.gamma * sig(e, 1.5))

@@ -38,7 +38,8 @@ def test_reference_eq28_and_its_derivatives() -> None:
     assert r0.q == pytest.approx([0.0, 0.0, 0.0])
     t = 1.3
     r = ref.sample(t)
-    assert r.q == pytest.approx([0.5 * np.cos(t / 2) - 0.5, 0.3 * np.cos(t) - 0.3, 0.2 * np.cos(t) - 0.2])
+    assert r.q == pytest.approx(
+        [0.5 * np.cos(t / 2) - 0.5, 0.3 * np.cos(t) - 0.3, 0.2 * np.cos(t) - 0.2])
     h = 1e-5
     fd_v = (ref.sample(t + h).q - ref.sample(t - h).q) / (2 * h)
     fd_a = (ref.sample(t + h).qd - ref.sample(t - h).qd) / (2 * h)
@@ -69,7 +70,9 @@ def test_rk4_converges_at_fourth_order(model: RobotModel) -> None:
     assert e1 / e2 > 12.0  # 2^4 = 16 for a fourth-order method
 
 
-def test_lumped_disturbance_is_friction_plus_disturbance_without_mass_error(model: RobotModel) -> None:
+def test_lumped_disturbance_is_friction_plus_disturbance_without_mass_error(
+    model: RobotModel,
+) -> None:
     plant = Plant(model, model, Friction(), Disturbance(), (0.1, 0.2, 0.3), (0.4, -0.2, 0.1))
     for _ in range(700):
         plant.step(np.array([1.0, 30.0, 10.0]))
@@ -77,7 +80,9 @@ def test_lumped_disturbance_is_friction_plus_disturbance_without_mass_error(mode
     assert plant.lumped_disturbance_nm() == pytest.approx(expected, abs=1e-9)
 
 
-def test_lumped_disturbance_with_mass_error_includes_the_inertia_mismatch(model: RobotModel) -> None:
+def test_lumped_disturbance_with_mass_error_includes_the_inertia_mismatch(
+    model: RobotModel,
+) -> None:
     true = RobotModel([0.2, 0.2, 0.2])
     plant = Plant(true, model, NO_FRICTION, NO_DISTURBANCE, (0.1, 0.2, 0.3))
     plant.step(np.array([1.0, 30.0, 10.0]))
@@ -108,7 +113,8 @@ def test_encoder_quantises_position_and_differences_velocity(model: RobotModel) 
     quantum = 2 * np.pi / 4096
     q0, qd0 = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.0, 0.0])
     q_m, qd_m = enc.reset(q0, qd0)
-    assert np.abs(q_m - q0).max() <= quantum / 2 and np.allclose(q_m / quantum, np.round(q_m / quantum))
+    assert (np.abs(q_m - q0).max() <= quantum / 2
+            and np.allclose(q_m / quantum, np.round(q_m / quantum)))
     assert qd_m == pytest.approx(qd0)
     q1 = q0 + np.array([3.2 * quantum, 0.0, -0.4 * quantum])
     q1_m, qd1_m = enc.measure(q1, np.zeros(3))

@@ -7,7 +7,8 @@ loop exactly). For k = 0, 1, ..., N-1, with t_k = k h:
    [t_(k-1), t_k]                                               (ROS: /joint_states, stamp t_k)
 2. the observer takes sample k and gives psi_hat_k = -M_c(q_k) y3_hat_k (N m)
                                                                 (ROS: /disturbance_estimate)
-3. the controller samples the reference at t_k and computes tau_k (ROS: /effort_controller/commands)
+3. the controller samples the reference at t_k and computes tau_k
+                                                                (ROS: /effort_controller/commands)
 4. the plant holds tau_k over [t_k, t_(k+1)] and integrates.
 
 No ROS import here.

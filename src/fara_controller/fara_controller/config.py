@@ -54,7 +54,8 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         if self.controller not in LAWS:
-            raise DomainError(f'controller must be one of {", ".join(LAWS)}, got {self.controller!r}')
+            raise DomainError(
+                f'controller must be one of {", ".join(LAWS)}, got {self.controller!r}')
         lim = as_vector(self.torque_limits_nm, N_JOINTS, 'torque_limits_nm')
         if min(lim) <= 0:
             raise DomainError('torque_limits_nm must be > 0 for every joint')

@@ -35,7 +35,9 @@ def rmse(t: FloatArray, err: FloatArray, t0: float = 2.0, t1: float | None = Non
     return np.sqrt(np.mean(e**2, axis=0))
 
 
-def max_abs_after(t: FloatArray, err: FloatArray, t0: float = 2.0, t1: float | None = None) -> FloatArray:
+def max_abs_after(
+    t: FloatArray, err: FloatArray, t0: float = 2.0, t1: float | None = None
+) -> FloatArray:
     """Largest ``|e|`` per joint over t in [t0, t1]."""
     return np.max(np.abs(np.asarray(err, dtype=float)[window_mask(t, t0, t1)]), axis=0)
 

@@ -123,12 +123,14 @@ def _fmt3(values: Any, fmt: str = '{:.3g}') -> str:
 
 def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
     now = datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')
-    cmd = 'fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else 'fara compare'
+    cmd = ('fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:]
+           else 'fara compare')
     lines = [
         '# FARA-AT2: fixed-time sliding-mode control with active disturbance rejection',
         '',
         f'Reproduction of Table 3 and Figs 4-10 of Nguyen et al., *Machines* 2023, 11(2), 140, '
-        f'over ROS 2 ({args.mode} mode, {"separate processes" if args.processes else "one process"}'
+        f'over ROS 2 ({args.mode} mode, '
+        f'{"separate processes" if args.processes else "one process"}'
         f'), {args.duration:g} s per controller. Made {now} on {platform.node()} '
         f'({platform.machine()}, Python {platform.python_version()}) by `{cmd}`.',
         '',
@@ -158,8 +160,8 @@ def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
         '',
         '## The ROS runs reproduce the offline loop',
         '',
-        '| controller | offline RMSE (rad) | max \\|q_ROS - q_offline\\| (rad) | ROS run: simulated '
-        '/ wall (s), real-time factor |',
+        '| controller | offline RMSE (rad) | max \\|q_ROS - q_offline\\| (rad) '
+        '| ROS run: simulated / wall (s), real-time factor |',
         '|---|---|---|---|',
     ]
     for s in summaries:

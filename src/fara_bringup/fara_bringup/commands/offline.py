@@ -91,7 +91,8 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
         'max_abs_error_rad': metrics.max_abs_after(t, err, RMSE_WINDOW_START_S).tolist(),
         'mean_abs_dtau_nm': metrics.mean_abs_dtau(record.tau_nm).tolist(),
         'max_abs_tau_nm': metrics.max_abs(record.tau_nm).tolist(),
-        'observer_rms_error': metrics.rms_error(t, psi_hat, psi_true, OBSERVER_WINDOW_START_S).tolist(),
+        'observer_rms_error': metrics.rms_error(
+            t, psi_hat, psi_true, OBSERVER_WINDOW_START_S).tolist(),
         'observer_rms_error_smoothed': metrics.rms_error(
             t, psi_hat, psi_true, OBSERVER_WINDOW_START_S, smooth_n=10).tolist(),
         'observer_rms_error_unit': 'N m (psi_hat - psi over t >= 1 s; smoothed: 10 ms mean)',
@@ -115,7 +116,8 @@ def format_summary(s: dict[str, Any]) -> str:
         f"  {'':<34}{'joint1':>12}{'joint2':>12}{'joint3':>12}",
         row(f"RMSE eq 31 [{s['rmse_window_s'][0]:g} s, end] (rad)", s['rmse_rad']),
         row('paper Table 3 (rad)', s['paper_rmse_rad']),
-        row('ours / paper', [a / b for a, b in zip(s['rmse_rad'], s['paper_rmse_rad'])], '{:>12.3g}'),
+        row('ours / paper', [a / b for a, b in zip(s['rmse_rad'], s['paper_rmse_rad'])],
+            '{:>12.3g}'),
         row('max |e| after 2 s (rad)', s['max_abs_error_rad']),
         row('mean |dtau| per step (N m)', s['mean_abs_dtau_nm']),
         row('max |tau| (N m)', s['max_abs_tau_nm']),

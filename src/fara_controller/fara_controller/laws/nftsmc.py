@@ -34,7 +34,9 @@ class NftsmcGains:
     """psi4 (s^(q/p) rad^(1-q/p)), kappa5 (1/s^2), kappa6 (switching gain, rad/s^2), odd q, p."""
 
     psi4: float = param(0.1, 'NFTSMC surface gain psi4 (> 0)', unit='s^(q/p) rad^(1-q/p)', low=0.0)
-    kappa5: float = param(10.0, 'NFTSMC proportional reaching gain kappa5 (> 0)', unit='1/s^2', low=0.0)
+    kappa5: float = param(
+        10.0, 'NFTSMC proportional reaching gain kappa5 (> 0)', unit='1/s^2', low=0.0
+    )
     kappa6: float = param(
         10.0, 'NFTSMC switching gain kappa6 (> 0; same as smc.kappa4)', unit='rad/s^2', low=0.0
     )

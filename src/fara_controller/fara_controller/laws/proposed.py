@@ -63,7 +63,9 @@ class ProposedGains:
     mu1: float = param(1.4, 'FxSTSS exponent mu1 of eq 13 (> 1)', low=1.0)
     rho1: float = param(0.6, 'FxSTSS exponent rho1 of eq 13 (1/2 < rho1 < 1)', low=0.5, high=1.0)
     psi2: float = param(10.0, 'FxPRRL gain psi2 of eq 17 (> 0)', unit='rad^(rho2-1)', low=0.0)
-    kappa2: float = param(40.0, 'FxPRRL gain kappa2 of eq 17 (> 0)', unit='rad^(1-rho2)/s^2', low=0.0)
+    kappa2: float = param(
+        40.0, 'FxPRRL gain kappa2 of eq 17 (> 0)', unit='rad^(1-rho2)/s^2', low=0.0
+    )
     rho2: float = param(0.6, 'FxPRRL exponent rho2 of eq 17 (0 < rho2 < 1)', low=0.0, high=1.0)
     epsilon: float = param(
         2e-4,

@@ -25,9 +25,12 @@ class SmcGains:
     """psi3 (1/s), kappa3 (1/s), kappa4 (switching gain, rad/s^2)."""
 
     psi3: float = param(10.0, 'SMC surface slope psi3 of eq 29 (> 0)', unit='1/s', low=0.0)
-    kappa3: float = param(10.0, 'SMC proportional reaching gain kappa3 of eq 29 (> 0)', unit='1/s', low=0.0)
+    kappa3: float = param(
+        10.0, 'SMC proportional reaching gain kappa3 of eq 29 (> 0)', unit='1/s', low=0.0
+    )
     kappa4: float = param(
-        10.0, 'SMC switching gain kappa4 of eq 29 (> 0; same as nftsmc.kappa6)', unit='rad/s^2', low=0.0
+        10.0, 'SMC switching gain kappa4 of eq 29 (> 0; same as nftsmc.kappa6)',
+        unit='rad/s^2', low=0.0
     )
 
     def __post_init__(self) -> None:

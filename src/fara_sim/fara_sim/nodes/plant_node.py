@@ -146,8 +146,9 @@ class PlantNode(Node):
         if self._finished():
             if not self._done_logged:
                 self._done_logged = True
-                self.get_logger().info(f'reached stop_after_s = {self.core.node_config.stop_after_s}'
-                                       f' s after {self.core.plant.step_count} steps; holding')
+                self.get_logger().info(
+                    f'reached stop_after_s = {self.core.node_config.stop_after_s}'
+                    f' s after {self.core.plant.step_count} steps; holding')
             return
         now = time.monotonic_ns()
         if now - self._last_publish_ns > self.core.node_config.command_timeout_s * 1e9:

@@ -104,7 +104,9 @@ class Plant:
         lim = self.torque_limits_nm
         return np.minimum(np.maximum(tau_nm, -lim), lim)
 
-    def acceleration(self, q: FloatArray, qd: FloatArray, t_s: float, tau: FloatArray) -> FloatArray:
+    def acceleration(
+        self, q: FloatArray, qd: FloatArray, t_s: float, tau: FloatArray
+    ) -> FloatArray:
         """True joint acceleration (rad/s^2) of eq 2 under applied torque ``tau`` (N m)."""
         ext = tau - self.friction.torque(qd) - self.disturbance.torque(t_s)
         return self.true_model.forward_dynamics(q, qd, ext)
