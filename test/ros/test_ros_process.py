@@ -36,3 +36,60 @@ def test_plant_process_reads_params_file_and_stops_on_sigint(ros):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_killed_controller_and_observer_processes_never_take_the_plant_down(ros):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from ros_support import diagnostic_values
+    from std_msgs.msg import Float64MultiArray
+
+    from fara_sim.nodes.plant_node import PlantNode
+    from fara_sim.nodes.ros_params import to_overrides
+
+    commands = []
+    probe = ros.node('probe')
+    probe.create_subscription(Float64MultiArray, 'effort_controller/commands',
+                              lambda msg: commands.append(list(msg.data)), 10)
+    diag: dict[str, str] = {}
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        values = diagnostic_values(msg, 'fara_plant')
+        if values is not None:
+            diag.clear()
+            diag.update(values)
+
+    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    states = StateCollector(probe, 'joint_states')
+    plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {'mode': 'realtime', 'command_timeout_s': 0.2})))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id))
+    procs = {
+        name: subprocess.Popen(
+            [sys.executable, '-m', module, '--ros-args', '--params-file',
+             str(config_path(name))],
+            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for name, module in (('observer', 'fara_observer.nodes.observer_node'),
+                             ('controller', 'fara_controller.nodes.controller_node'))
+    }
+    try:
+        # the loop closes: commands flow and the plant leaves its start-up safe torque
+        assert ros.spin_until(lambda: len(commands) > 200 and not plant.core.timed_out, 60.0)
+        procs['controller'].kill()  # SIGKILL: no goodbye
+        procs['controller'].wait(timeout=10)
+        before = states.count()
+        assert ros.spin_until(lambda: plant.core.timed_out, 5.0)
+        assert ros.spin_until(lambda: diag.get('safe_torque_active') == 'True', 5.0)
+        procs['observer'].kill()
+        procs['observer'].wait(timeout=10)
+        ros.spin_for(0.5)
+        assert states.count() > before + 300  # still publishing at ~1 kHz
+        q, qd, effort = states.by_ns[states.stamps()[-1]]
+        assert np.all(np.isfinite(q)) and np.all(np.isfinite(effort))
+        assert plant.core.timeouts >= 1
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
