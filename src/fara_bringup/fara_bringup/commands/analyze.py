@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 import sys
 import time
 
 from fara_bringup.analysis import report
 from fara_bringup.analysis.bag import read_bag
+from fara_bringup.commands.argtypes import parse_window, positive_float
 from fara_bringup.errors import AnalysisError
 
 DESCRIPTION = """\
@@ -33,33 +33,6 @@ examples:
 exit status: 0 on success, 2 on bad input (missing or damaged bag, no /joint_states or
 /reference, empty window), with one line on stderr.
 """
-
-
-def parse_window(text: str) -> tuple[float, float | None]:
-    """``'2'``, ``'2,end'`` or ``'2,30'`` -> (t0, t1 or None) (argparse type)."""
-    parts = [p.strip() for p in text.split(',')]
-    if len(parts) not in (1, 2) or not parts[0]:
-        raise argparse.ArgumentTypeError(f'expected T0,T1 like 2,30 or 2,end, got {text!r}')
-    try:
-        t0 = float(parts[0])
-        t1 = None if len(parts) == 1 or parts[1] in ('', 'end') else float(parts[1])
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f'expected T0,T1 like 2,30 or 2,end, got {text!r}') from None
-    if not math.isfinite(t0) or t0 < 0 or (t1 is not None and (not math.isfinite(t1) or t1 <= t0)):
-        raise argparse.ArgumentTypeError(f'expected 0 <= T0 < T1 (finite), got {text!r}')
-    return t0, t1
-
-
-def positive_float(text: str) -> float:
-    """A finite float > 0 (argparse type)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
-    return v
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

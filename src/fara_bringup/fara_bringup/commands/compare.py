@@ -21,7 +21,7 @@ from fara_bringup.analysis.bag import read_bag
 from fara_bringup.bringup import RunRequest
 from fara_bringup.bringup import run as run_suite
 from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.commands.offline import positive_float
+from fara_bringup.commands.argtypes import positive_float
 from fara_bringup.errors import BringupError
 from fara_bringup.progress import ProgressBar
 from fara_bringup.runs import load_run_config, with_controller

@@ -8,40 +8,15 @@ from pathlib import Path
 import sys
 from typing import Any
 
-import numpy as np
-
 from fara_bringup.analysis import metrics
 from fara_bringup.closed_loop import ClosedLoop, RunRecord
+from fara_bringup.commands.argtypes import parse_triple, positive_float
 from fara_bringup.runs import load_run_config
 from fara_controller.laws import LAWS
 from fara_sim.errors import DomainError
 
 RMSE_WINDOW_START_S = 2.0
 OBSERVER_WINDOW_START_S = 1.0
-
-
-def parse_triple(text: str) -> list[float]:
-    """``'0.1,0.1,0.1'`` -> three floats (argparse type)."""
-    parts = text.split(',')
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f'expected three numbers like 0.1,0.1,0.1, got {text!r}') from None
-    if len(values) != 3 or not all(np.isfinite(values)):
-        raise argparse.ArgumentTypeError(f'expected three finite numbers, got {text!r}')
-    return values
-
-
-def positive_float(text: str) -> float:
-    """A float > 0 (argparse type)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
-    if not np.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
-    return v
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from fara_bringup.bringup import RunRequest
 from fara_bringup.bringup import run as run_suite
-from fara_bringup.commands.offline import positive_float
+from fara_bringup.commands.argtypes import positive_float
 from fara_bringup.progress import ProgressBar
 from fara_controller.laws import LAWS
 
