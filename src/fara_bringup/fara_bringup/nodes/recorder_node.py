@@ -70,6 +70,7 @@ from fara_bringup.analysis.bag import LOG_TIME_KEY, TOPIC_TYPES
 from fara_sim.errors import DomainError, FaraError
 from fara_sim.nodes.executor import spin
 from fara_sim.nodes.ros_params import ParameterBinding
+from fara_sim.nodes.usage import exit_on_help
 from fara_sim.parameters import build, param, specs
 
 NODE_NAME = 'fara_recorder'
@@ -436,6 +437,7 @@ class RecorderNode(Node):
 def main(args: list[str] | None = None) -> int:
     """Entry point (``ros2 run fara_bringup fara_recorder``); exit status 0, or 2 on bad
     parameters or a failed bag."""
+    exit_on_help(args, 'fara_recorder', __doc__, specs(RecorderConfig))
     rclpy.init(args=args)
     try:
         node = RecorderNode()

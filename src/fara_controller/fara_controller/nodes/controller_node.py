@@ -37,6 +37,7 @@ from fara_sim.model.robot import RobotModel
 from fara_sim.nodes import messages as m
 from fara_sim.nodes.executor import spin
 from fara_sim.nodes.ros_params import ParameterBinding
+from fara_sim.nodes.usage import exit_on_help
 
 
 class ControllerNode(Node):
@@ -136,6 +137,7 @@ class ControllerNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_controller`` (``--ros-args --params-file config/controller.yaml``)."""
+    exit_on_help(args, 'fara_controller', __doc__, controller_specs())
     rclpy.init(args=args)
     try:
         node = ControllerNode()

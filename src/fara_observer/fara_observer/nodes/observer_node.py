@@ -24,6 +24,7 @@ from fara_sim.model.robot import RobotModel
 from fara_sim.nodes import messages as m
 from fara_sim.nodes.executor import spin
 from fara_sim.nodes.ros_params import ParameterBinding
+from fara_sim.nodes.usage import exit_on_help
 
 
 class ObserverNode(Node):
@@ -70,6 +71,7 @@ class ObserverNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_observer`` (``--ros-args --params-file config/observer.yaml``)."""
+    exit_on_help(args, 'fara_observer', __doc__, observer_specs())
     rclpy.init(args=args)
     try:
         node = ObserverNode()

@@ -40,6 +40,7 @@ from fara_sim.nodes.executor import spin
 from fara_sim.nodes.pacing import FixedRateThread
 from fara_sim.nodes.plant_core import PlantCore
 from fara_sim.nodes.ros_params import ParameterBinding
+from fara_sim.nodes.usage import exit_on_help
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import (
     PLANT_READ_ONLY,
@@ -230,6 +231,7 @@ class PlantNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_plant`` (``--ros-args --params-file config/plant.yaml``)."""
+    exit_on_help(args, 'fara_plant', __doc__, plant_specs() + plant_node_specs())
     rclpy.init(args=args)
     try:
         node = PlantNode()
