@@ -23,21 +23,17 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
-from fara_sim.errors import DomainError
 from fara_sim.mathutil import FloatArray
 from fara_sim.model.robot import RobotModel
 from fara_sim.nodes import messages as m
-from fara_sim.nodes.executor import spin
+from fara_sim.nodes.executor import run_node
 from fara_sim.nodes.ros_params import ParameterBinding
-from fara_sim.nodes.usage import exit_on_help
 
 
 class ControllerNode(Node):
@@ -137,20 +133,7 @@ class ControllerNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_controller`` (``--ros-args --params-file config/controller.yaml``)."""
-    exit_on_help(args, 'fara_controller', __doc__, controller_specs())
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except DomainError as exc:
-        rclpy.try_shutdown()
-        raise SystemExit(f'fara_controller: invalid parameters: {exc}') from None
-    try:
-        spin(node)  # rclpy.spin(node) on the EventsExecutor, Ctrl-C-able
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(ControllerNode, 'fara_controller', args, __doc__, controller_specs())
 
 
 if __name__ == '__main__':

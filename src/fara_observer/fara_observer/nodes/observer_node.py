@@ -12,19 +12,15 @@ from __future__ import annotations
 
 from typing import Any
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from fara_observer.config import observer_gains, observer_specs
 from fara_observer.observer import ObserverGains, Usosmdo
-from fara_sim.errors import DomainError
 from fara_sim.model.robot import RobotModel
 from fara_sim.nodes import messages as m
-from fara_sim.nodes.executor import spin
+from fara_sim.nodes.executor import run_node
 from fara_sim.nodes.ros_params import ParameterBinding
-from fara_sim.nodes.usage import exit_on_help
 
 
 class ObserverNode(Node):
@@ -71,20 +67,7 @@ class ObserverNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_observer`` (``--ros-args --params-file config/observer.yaml``)."""
-    exit_on_help(args, 'fara_observer', __doc__, observer_specs())
-    rclpy.init(args=args)
-    try:
-        node = ObserverNode()
-    except DomainError as exc:
-        rclpy.try_shutdown()
-        raise SystemExit(f'fara_observer: invalid parameters: {exc}') from None
-    try:
-        spin(node)  # rclpy.spin(node) on the EventsExecutor, Ctrl-C-able
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(ObserverNode, 'fara_observer', args, __doc__, observer_specs())
 
 
 if __name__ == '__main__':

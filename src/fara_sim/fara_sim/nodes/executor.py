@@ -12,12 +12,18 @@ With rclpy 7.1.6 ``EventsExecutor.spin()`` ran no callback at all here and ignor
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 import gc
 import os
 
+import rclpy
 from rclpy.context import Context
-from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+
+from fara_sim.errors import DomainError
+from fara_sim.nodes.usage import exit_on_help
+from fara_sim.parameters import ParamSpec
 
 
 def make_executor(context: Context | None = None) -> Executor:
@@ -56,3 +62,28 @@ def spin(node: Node, executor: Executor | None = None, poll_s: float = 0.1) -> N
     finally:
         executor.remove_node(node)
         executor.shutdown()
+
+
+def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, doc: str | None,
+             specs: Sequence[ParamSpec]) -> None:
+    """The ``main()`` of a node executable, as in ros2/examples, written once.
+
+    ``--help`` prints the node's docstring and parameters; otherwise ``rclpy.init``, build the
+    node (invalid parameters end the process with the reason), :func:`spin` until Ctrl-C,
+    SIGTERM or an external shutdown, then ``destroy_node()`` and ``try_shutdown()``.
+    """
+    exit_on_help(args, name, doc or '', specs)
+    rclpy.init(args=args)
+    try:
+        node = make_node()
+    except DomainError as exc:
+        rclpy.try_shutdown()
+        raise SystemExit(f'{name}: invalid parameters: {exc}') from None
+    try:
+        spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+

@@ -25,22 +25,18 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from fara_sim.errors import DomainError
 from fara_sim.model.robot import urdf_text
 from fara_sim.nodes import messages as m
-from fara_sim.nodes.executor import spin
+from fara_sim.nodes.executor import run_node
 from fara_sim.nodes.pacing import FixedRateThread
 from fara_sim.nodes.plant_core import PlantCore
 from fara_sim.nodes.ros_params import ParameterBinding
-from fara_sim.nodes.usage import exit_on_help
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import (
     PLANT_READ_ONLY,
@@ -231,20 +227,7 @@ class PlantNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_plant`` (``--ros-args --params-file config/plant.yaml``)."""
-    exit_on_help(args, 'fara_plant', __doc__, plant_specs() + plant_node_specs())
-    rclpy.init(args=args)
-    try:
-        node = PlantNode()
-    except DomainError as exc:
-        rclpy.try_shutdown()
-        raise SystemExit(f'fara_plant: invalid parameters: {exc}') from None
-    try:
-        spin(node)  # rclpy.spin(node) on the EventsExecutor, Ctrl-C-able
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PlantNode, 'fara_plant', args, __doc__, plant_specs() + plant_node_specs())
 
 
 if __name__ == '__main__':
