@@ -47,6 +47,9 @@ the bringup's gate."""
 READY_TIMEOUT_S = 30.0
 """How long the nodes may take to find each other before the run is abandoned (wall s)."""
 
+SPIN_BATCH = 32
+"""Events handled between two progress checks of an in-process run."""
+
 STALL_S = 20.0
 """Lockstep: give up if the simulated time does not advance for this long (wall s)."""
 
@@ -97,6 +100,15 @@ def node_arguments(req: RunRequest, stem: str) -> list[str]:
         if lockstep:
             params['stop_after_s'] = repr(float(req.duration_s))
             params['min_subscribers'] = str(GATE_SUBSCRIBERS)
+    elif stem == 'recorder':
+        # Its log time is the system clock at reception unless log_time = clock: only then
+        # does it need the simulated clock (one /clock callback less per step otherwise).
+        from fara_sim.parameters import load_ros_params
+
+        log_time = req.overrides.get('recorder', {}).get(
+            'log_time', load_ros_params(cfg / 'recorder.yaml').get('log_time'))
+        clock = log_time == 'clock'
+        params['use_sim_time'] = 'true' if lockstep and clock else 'false'
     else:
         params['use_sim_time'] = 'true' if lockstep else 'false'
     if stem == 'controller':
@@ -169,9 +181,11 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
         last_ns, last_change, last_report = -1, start, 0.0
         stop_ns = round(req.duration_s * 1e9)
         while context.ok():
-            # spin_once returns after each event; the checks below are cheap. (With rclpy
-            # 7.1.6 a wall timer + spin_until_future_complete on the EventsExecutor stalled.)
-            executor.spin_once(timeout_sec=0.05)
+            # spin_once returns after each event, so the checks below run once per batch of
+            # SPIN_BATCH events (a lockstep step is ~14). (With rclpy 7.1.6 a wall timer +
+            # spin_until_future_complete on the EventsExecutor stalled.)
+            for _ in range(SPIN_BATCH):
+                executor.spin_once(timeout_sec=0.01)
             now = time.monotonic()
             if req.mode == 'lockstep':
                 ns = plant.core.plant.time_ns
