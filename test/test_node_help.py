@@ -1,4 +1,4 @@
-"""``<node executable> --help`` explains the node and lists its parameters instead of starting it."""
+"""``<node executable> --help`` explains the node and lists its parameters; no node starts."""
 
 from __future__ import annotations
 

@@ -147,3 +147,20 @@ def diagnostic_values(msg: Any, name: str) -> dict[str, str] | None:
         if status.name == name:
             return {kv.key: kv.value for kv in status.values}
     return None
+
+
+def watch_diagnostics(node: Node, name: str) -> dict[str, str]:
+    """Subscribe ``node`` to /diagnostics; the returned dict always holds the latest key/values
+    of status ``name`` (empty until one arrives)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    latest: dict[str, str] = {}
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        values = diagnostic_values(msg, name)
+        if values is not None:
+            latest.clear()
+            latest.update(values)
+
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    return latest

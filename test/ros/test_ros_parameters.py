@@ -4,14 +4,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ros_support import RosHarness, StateCollector, diagnostic_values
+from ros_support import RosHarness, StateCollector, watch_diagnostics
 from std_msgs.msg import Float64MultiArray
 
 from fara_bringup.runs import load_run_config
@@ -120,15 +119,7 @@ def test_live_controller_swap_through_parameter_service(ros, lockstep):
         Float64MultiArray, 'effort_controller/commands',
         lambda msg: commands.append(list(msg.data)), m.STATE_QOS,
     )
-    diag: dict[str, str] = {}
-
-    def on_diag(msg: DiagnosticArray) -> None:
-        values = diagnostic_values(msg, 'fara_controller')
-        if values is not None:
-            diag.clear()
-            diag.update(values)
-
-    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    diag = watch_diagnostics(probe, 'fara_controller')
     lockstep(cfg)
     assert ros.spin_until(lambda: references.count() >= 200 and diag, 30.0)
     assert diag['controller'] == 'proposed'

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import math
 
-from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
-from ros_support import StateCollector, diagnostic_values
+from ros_support import StateCollector, watch_diagnostics
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
@@ -21,17 +20,8 @@ DT_NS = 1_000_000
 
 
 def plant_diagnostics(node):
-    """Subscribe to /diagnostics; returns the dict kept up to date with fara_plant's values."""
-    latest: dict[str, str] = {}
-
-    def on_diag(msg: DiagnosticArray) -> None:
-        values = diagnostic_values(msg, 'fara_plant')
-        if values is not None:
-            latest.clear()
-            latest.update(values)
-
-    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
-    return latest
+    """The latest values of fara_plant's /diagnostics status, kept up to date."""
+    return watch_diagnostics(node, 'fara_plant')
 
 
 @pytest.mark.ros

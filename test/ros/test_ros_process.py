@@ -41,8 +41,7 @@ def test_plant_process_reads_params_file_and_stops_on_sigint(ros):
 @pytest.mark.ros
 @pytest.mark.slow
 def test_killed_controller_and_observer_processes_never_take_the_plant_down(ros):
-    from diagnostic_msgs.msg import DiagnosticArray
-    from ros_support import diagnostic_values
+    from ros_support import watch_diagnostics
     from std_msgs.msg import Float64MultiArray
 
     from fara_sim.nodes.plant_node import PlantNode
@@ -52,15 +51,7 @@ def test_killed_controller_and_observer_processes_never_take_the_plant_down(ros)
     probe = ros.node('probe')
     probe.create_subscription(Float64MultiArray, 'effort_controller/commands',
                               lambda msg: commands.append(list(msg.data)), 10)
-    diag: dict[str, str] = {}
-
-    def on_diag(msg: DiagnosticArray) -> None:
-        values = diagnostic_values(msg, 'fara_plant')
-        if values is not None:
-            diag.clear()
-            diag.update(values)
-
-    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    diag = watch_diagnostics(probe, 'fara_plant')
     states = StateCollector(probe, 'joint_states')
     plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
         {'mode': 'realtime', 'command_timeout_s': 0.2})))
