@@ -25,7 +25,7 @@ import numpy as np
 
 from fara_bringup.analysis.bag import read_bag, write_run_bag
 from fara_bringup.analysis.report import analyze_run
-from fara_sim.model.robot import urdf_text
+from fara_common.model.robot import urdf_text
 
 
 def write_bag(path: Path, duration_s: float) -> Path:

@@ -17,7 +17,7 @@ import numpy as np
 
 from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.runs import load_run_config, with_controller
-from fara_sim.model import RobotModel
+from fara_common.model import RobotModel
 
 
 def bare_aba_us(repeat: int) -> float:

@@ -20,8 +20,8 @@ import numpy as np
 from fara_bringup.analysis import metrics
 from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.runs import load_run_config
+from fara_common.model import RobotModel
 from fara_controller.config import controller_setup
-from fara_sim.model import RobotModel
 
 
 def run(raw: dict, duration: float, cfg) -> tuple[np.ndarray, np.ndarray, float]:

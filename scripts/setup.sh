@@ -14,7 +14,7 @@ echo "fara: setting up .venv (pinned dependencies, editable packages)..." >&2
 [ -x .venv/bin/python ] || "$python" -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -r requirements.txt -c requirements.lock
-for pkg in fara_sim fara_observer fara_controller fara_bringup; do
+for pkg in fara_common fara_sim fara_observer fara_controller fara_bringup; do
   .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e "src/$pkg"
 done
 echo "$want" > "$stamp"

@@ -11,6 +11,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 EXECUTABLES = {
+    'fara_common': [],
     'fara_sim': ['fara_plant'],
     'fara_observer': ['fara_observer'],
     'fara_controller': ['fara_controller'],
@@ -28,7 +29,7 @@ def install(tmp_path_factory: pytest.TempPathFactory) -> Path:
         cwd=ws, capture_output=True, text=True, timeout=600,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert 'Summary: 4 packages finished' in proc.stdout
+    assert 'Summary: 5 packages finished' in proc.stdout
     return ws / 'install'
 
 
@@ -45,8 +46,8 @@ def test_executables_and_ament_index(install: Path, pkg: str) -> None:
 
 @pytest.mark.slow
 def test_package_data_and_share_files_are_installed(install: Path) -> None:
-    site = next((install / 'fara_sim' / 'lib').glob('python3*/site-packages'))
-    assert (site / 'fara_sim' / 'urdf' / 'fara_at2.urdf').is_file()
+    site = next((install / 'fara_common' / 'lib').glob('python3*/site-packages'))
+    assert (site / 'fara_common' / 'urdf' / 'fara_at2.urdf').is_file()
     config = install / 'fara_bringup' / 'share' / 'fara_bringup' / 'config'
     assert {'plant.yaml', 'observer.yaml', 'controller.yaml'} <= {p.name for p in config.iterdir()}
 
@@ -71,3 +72,18 @@ def test_ros2_run_lookup_finds_the_installed_executable(install: Path) -> None:
                            '--help'], env=dict(env, PYTHONPATH=site), capture_output=True,
                           text=True, timeout=60)
     assert proc.returncode == 0 and 'offline' in proc.stdout
+
+
+@pytest.mark.slow
+def test_controller_builds_without_the_simulator(tmp_path: Path) -> None:
+    """A robot installs the controller and the observer: neither pulls in fara_sim."""
+    colcon = Path(sys.executable).with_name('colcon')
+    proc = subprocess.run(
+        [str(colcon), 'build', '--base-paths', str(ROOT / 'src'),
+         '--packages-up-to', 'fara_controller', 'fara_observer',
+         '--build-base', str(tmp_path / 'build'), '--install-base', str(tmp_path / 'install')],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    built = {p.name for p in (tmp_path / 'install').iterdir() if p.is_dir()}
+    assert built == {'fara_common', 'fara_controller', 'fara_observer'}, built

@@ -8,9 +8,9 @@ import pytest
 
 from fara_bringup import param_docs
 from fara_bringup.config_files import config_dir, read_config
+from fara_common.parameters import specs
 from fara_controller.config import controller_specs
 from fara_observer.config import observer_specs
-from fara_sim.parameters import specs
 from fara_sim.plant import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
 

@@ -7,6 +7,7 @@
   <maintainer email="maintainers@fara-fxsmc.invalid">fara-fxsmc maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>fara_common</exec_depend>
   <exec_depend>fara_sim</exec_depend>
   <exec_depend>fara_observer</exec_depend>
   <exec_depend>fara_controller</exec_depend>

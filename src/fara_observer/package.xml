@@ -7,7 +7,7 @@
   <maintainer email="maintainers@fara-fxsmc.invalid">fara-fxsmc maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>fara_sim</exec_depend>
+  <exec_depend>fara_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

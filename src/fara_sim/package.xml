@@ -3,10 +3,11 @@
 <package format="3">
   <name>fara_sim</name>
   <version>0.1.0</version>
-  <description>Simulated Samsung FARA-AT2 arm (Pinocchio): model, friction, disturbance, reference, plant node</description>
+  <description>Simulated Samsung FARA-AT2 arm (Pinocchio): friction, disturbance, encoders, integrator, plant node</description>
   <maintainer email="maintainers@fara-fxsmc.invalid">fara-fxsmc maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>fara_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -1,7 +1,5 @@
-"""ament_python package fara_sim: Simulated Samsung FARA-AT2 arm (Pinocchio): model, friction,
-disturbance, reference, plant node."""
-
-from glob import glob
+"""ament_python package fara_sim: the simulated Samsung FARA-AT2 arm (friction, disturbance,
+encoders, integrator) and the plant node."""
 
 from setuptools import find_packages, setup
 
@@ -11,11 +9,10 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['py.typed', 'urdf/*.urdf']},
+    package_data={package_name: ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/fara_sim']),
         ('share/fara_sim', ['package.xml']),
-        ('share/fara_sim/urdf', glob('fara_sim/urdf/*.urdf')),
     ],
     install_requires=['setuptools'],
     zip_safe=False,

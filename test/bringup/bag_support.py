@@ -95,7 +95,7 @@ class Ros:
         import rclpy
         from rclpy.context import Context
 
-        from fara_sim.nodes.executor import make_executor
+        from fara_common.ros.executor import make_executor
 
         self.domain_id = domain_id()
         self.context = Context()

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from fara_bringup.analysis.bag import TOPIC_TYPES, read_bag
-from fara_sim.errors import DomainError
+from fara_common.errors import DomainError
 
 pytestmark = pytest.mark.ros
 
@@ -59,7 +59,7 @@ def test_round_trip_keeps_every_message_at_1khz(ros: Ros, tmp_path: Path) -> Non
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-    from fara_sim.nodes.messages import CLOCK_QOS, LATCHED_QOS, STATE_QOS
+    from fara_common.ros.messages import CLOCK_QOS, LATCHED_QOS, STATE_QOS
 
     pub_node = ros.add(Node('test_suite_publisher', context=ros.context))
     # published before the recorder exists: transient local must still deliver it
@@ -220,7 +220,7 @@ def _publish_joint_states(ros: Ros, n: int) -> None:
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from fara_sim.nodes.messages import STATE_QOS
+    from fara_common.ros.messages import STATE_QOS
 
     node = ros.add(Node('test_js_publisher', context=ros.context))
     pub = node.create_publisher(JointState, '/joint_states', STATE_QOS)

@@ -5,6 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from fara_common.errors import DomainError
+from fara_common.mathutil import sig
+from fara_common.model import RobotModel
+from fara_common.trajectory import CosineReference
 from fara_controller.config import controller_setup, controller_specs
 from fara_controller.laws import (
     NftsmcGains,
@@ -16,10 +20,7 @@ from fara_controller.laws import (
     TrackingController,
 )
 from fara_observer.observer import Usosmdo
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import sig
-from fara_sim.model import RobotModel
-from fara_sim.plant import NO_DISTURBANCE, NO_FRICTION, CosineReference, Plant
+from fara_sim.plant import NO_DISTURBANCE, NO_FRICTION, Plant
 
 DT = 1e-3
 LIMITS = np.array([300.0, 300.0, 150.0])

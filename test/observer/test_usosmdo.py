@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from fara_bringup.analysis.metrics import moving_average
+from fara_common.errors import DomainError
+from fara_common.mathutil import sig
+from fara_common.model import RobotModel
 from fara_observer.config import observer_gains
 from fara_observer.observer import ObserverGains, Usosmdo, psi1, psi2
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import sig
-from fara_sim.model import RobotModel
 from fara_sim.plant import Disturbance, Friction, Plant
 
 DT = 1e-3

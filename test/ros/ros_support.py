@@ -23,8 +23,8 @@ from rclpy.qos import QoSProfile
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
-from fara_sim.nodes import messages as m
-from fara_sim.nodes.ros_params import to_overrides
+from fara_common.ros import messages as m
+from fara_common.ros.ros_params import to_overrides
 
 DOMAIN_IDS = list(range(1, 102)) + list(range(215, 233))
 """Usable ROS domain ids (0 is left to interactive use)."""

@@ -14,14 +14,14 @@ from ros_support import RosHarness, StateCollector, watch_diagnostics
 from std_msgs.msg import Float64MultiArray
 
 from fara_bringup.runs import load_run_config
+from fara_common.model.robot import RobotModel
+from fara_common.ros import messages as m
+from fara_common.ros.ros_params import to_python
+from fara_common.trajectory import ReferenceSample
 from fara_controller.config import controller_setup
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
-from fara_sim.model.robot import RobotModel
-from fara_sim.nodes import messages as m
 from fara_sim.nodes.plant_node import PlantNode
-from fara_sim.nodes.ros_params import to_python
-from fara_sim.plant.trajectory import ReferenceSample
 
 
 class ParamClient:

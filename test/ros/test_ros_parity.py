@@ -10,10 +10,10 @@ from ros_support import StateCollector, with_sim_time
 
 from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.runs import load_run_config
+from fara_common.ros.ros_params import to_overrides
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
 from fara_sim.nodes.plant_node import PlantNode
-from fara_sim.nodes.ros_params import to_overrides
 
 
 @pytest.mark.ros

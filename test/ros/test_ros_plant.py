@@ -10,10 +10,10 @@ from ros_support import StateCollector, watch_diagnostics
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from fara_sim.model.robot import RobotModel
-from fara_sim.nodes import messages as m
+from fara_common.model.robot import RobotModel
+from fara_common.ros import messages as m
+from fara_common.ros.ros_params import to_overrides
 from fara_sim.nodes.plant_node import PlantNode
-from fara_sim.nodes.ros_params import to_overrides
 from fara_sim.plant.safety import safe_torque
 
 DT_NS = 1_000_000

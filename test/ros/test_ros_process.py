@@ -44,8 +44,8 @@ def test_killed_controller_and_observer_processes_never_take_the_plant_down(ros)
     from ros_support import watch_diagnostics
     from std_msgs.msg import Float64MultiArray
 
+    from fara_common.ros.ros_params import to_overrides
     from fara_sim.nodes.plant_node import PlantNode
-    from fara_sim.nodes.ros_params import to_overrides
 
     commands = []
     probe = ros.node('probe')

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fara_sim.errors import DomainError
-from fara_sim.model import RobotModel, urdf_effort_limits
+from fara_common.errors import DomainError
+from fara_common.model import RobotModel, urdf_effort_limits
 from fara_sim.plant import NO_DISTURBANCE, NO_FRICTION, Plant
 
 G = 9.81

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fara_sim.errors import DomainError
-from fara_sim.model import RobotModel
-from fara_sim.parameters import build, specs
+from fara_common.errors import DomainError
+from fara_common.model import RobotModel
+from fara_common.parameters import build, specs
+from fara_common.trajectory import CosineReference
 from fara_sim.plant import (
     NO_DISTURBANCE,
     NO_FRICTION,
-    CosineReference,
     Disturbance,
     Friction,
     Plant,

@@ -4,7 +4,7 @@ Both ways give every node its own parameter file and overrides on the command li
 as ``ros2 run <pkg> <exe> --ros-args --params-file config/<node>.yaml -p name:=value`` would:
 
 * in-process: ``Node(cli_args=...)`` for plant, observer, controller and recorder, all on one
-  executor (rclpy's EventsExecutor, see :mod:`fara_sim.nodes.executor`) in one Context;
+  executor (rclpy's EventsExecutor, see :mod:`fara_common.ros.executor`) in one Context;
 * ``processes``: the four executables as child processes (``lib/<pkg>/<exe>`` of a colcon
   install when the ament index knows the package, else the console scripts beside this
   Python), watched from a small monitor node; stopped with SIGINT, plant first, recorder last.
@@ -29,7 +29,7 @@ import sys
 import time
 
 from fara_bringup.config_files import config_dir as default_config_dir
-from fara_sim.errors import FaraError
+from fara_common.errors import FaraError
 
 NODES = (
     ('fara_bringup', 'fara_recorder', 'recorder'),
@@ -103,7 +103,7 @@ def node_arguments(req: RunRequest, stem: str) -> list[str]:
     elif stem == 'recorder':
         # Its log time is the system clock at reception unless log_time = clock: only then
         # does it need the simulated clock (one /clock callback less per step otherwise).
-        from fara_sim.parameters import load_ros_params
+        from fara_common.parameters import load_ros_params
 
         log_time = req.overrides.get('recorder', {}).get(
             'log_time', load_ros_params(cfg / 'recorder.yaml').get('log_time'))
@@ -144,10 +144,10 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = N
     from sensor_msgs.msg import JointState
 
     from fara_bringup.nodes.recorder_node import RecorderNode
+    from fara_common.errors import DomainError
+    from fara_common.ros.executor import freeze_heap, make_executor
     from fara_controller.nodes.controller_node import ControllerNode
     from fara_observer.nodes.observer_node import ObserverNode
-    from fara_sim.errors import DomainError
-    from fara_sim.nodes.executor import freeze_heap, make_executor
     from fara_sim.nodes.plant_node import PlantNode
 
     check_request(req)
@@ -379,7 +379,7 @@ def published_topics(req: RunRequest, recorded: Iterable[str]) -> list[str]:
 def recorded_topics(req: RunRequest) -> list[str]:
     """Topics the recorder of this run records (its parameter file and overrides)."""
     from fara_bringup.nodes.recorder_node import topic_type
-    from fara_sim.parameters import load_ros_params
+    from fara_common.parameters import load_ros_params
 
     cfg = Path(req.config_dir) if req.config_dir is not None else default_config_dir()
     values = load_ros_params(cfg / 'recorder.yaml')

@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import importlib
 import sys
 
-from fara_sim import __version__
-from fara_sim.errors import FaraError
+from fara_common import __version__
+from fara_common.errors import FaraError
 
 COMMANDS = ('offline', 'run', 'compare', 'analyze')
 """Sub-command modules, in the order ``fara --help`` lists them."""

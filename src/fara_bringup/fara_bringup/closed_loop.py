@@ -22,10 +22,10 @@ import time
 
 import numpy as np
 
+from fara_common.mathutil import FloatArray
+from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_controller.config import ControllerSetup
 from fara_observer.observer import ObserverGains, Usosmdo
-from fara_sim.mathutil import FloatArray
-from fara_sim.model.robot import N_JOINTS, RobotModel
 from fara_sim.plant.config import PlantConfig
 
 

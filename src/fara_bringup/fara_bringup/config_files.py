@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from fara_sim.errors import DomainError
-from fara_sim.parameters import load_ros_params
+from fara_common.errors import DomainError
+from fara_common.parameters import load_ros_params
 
 CONFIG_FILES = {
     'plant': 'plant.yaml',

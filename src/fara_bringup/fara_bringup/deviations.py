@@ -42,7 +42,7 @@ DEVIATIONS: tuple[Deviation, ...] = (
               'standard nonsingular terminal surface with the printed parameters',
               'fara_controller.laws.nftsmc'),
     Deviation('Table 1', 'centres of mass "x 10^-3" in mm', 'metres',
-              'the only reading that fits 0.15-0.41 m links', 'fara_sim urdf/fara_at2.urdf'),
+              'the only reading that fits 0.15-0.41 m links', 'fara_common urdf/fara_at2.urdf'),
     Deviation('Section 4', '"Euler ... ODE5 0.001 s"',
               '1 ms control period, zero-order-hold torque, RK4 plant',
               'a sound reading of an ambiguous sentence', 'fara_sim.plant.plant'),
@@ -51,7 +51,7 @@ DEVIATIONS: tuple[Deviation, ...] = (
               'fara_sim.plant.config'),
     Deviation('Section 4', 'no torque limits', '300, 300, 150 N m',
               "Table 2's reaching gains ask for kN m from a 0.1 rad error",
-              'fara_sim urdf/fara_at2.urdf'),
+              'fara_common urdf/fara_at2.urdf'),
     Deviation('Table 2', 'no SMC / NFTSMC gains', 'chosen, documented and swept',
               'README "Baseline gains", bench/sweep_baselines.py', 'config/controller.yaml'),
 )

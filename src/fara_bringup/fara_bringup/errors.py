@@ -1,12 +1,12 @@
 """Errors of the bringup package (recorder, bag reading, analysis).
 
-Each derives from :class:`fara_sim.errors.FaraError`, so ``fara`` reports it as one line on
+Each derives from :class:`fara_common.errors.FaraError`, so ``fara`` reports it as one line on
 stderr with exit status 2.
 """
 
 from __future__ import annotations
 
-from fara_sim.errors import FaraError
+from fara_common.errors import FaraError
 
 
 class BringupError(FaraError):

@@ -12,6 +12,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from fara_common.errors import DomainError
+from fara_common.mathutil import as_vector
+from fara_common.model.robot import DEFAULT_TORQUE_LIMITS_NM, N_JOINTS, RobotModel
+from fara_common.parameters import ParamSpec, build, param, specs
+from fara_common.trajectory import CosineReference
 from fara_controller.laws import (
     LAWS,
     ControlLaw,
@@ -20,12 +25,6 @@ from fara_controller.laws import (
     SmcGains,
     TrackingController,
 )
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import as_vector
-from fara_sim.model.robot import N_JOINTS, RobotModel
-from fara_sim.parameters import ParamSpec, build, param, specs
-from fara_sim.plant.config import DEFAULT_TORQUE_LIMITS_NM
-from fara_sim.plant.trajectory import CosineReference
 
 GAIN_GROUPS: dict[str, type] = {'proposed': ProposedGains, 'smc': SmcGains, 'nftsmc': NftsmcGains}
 

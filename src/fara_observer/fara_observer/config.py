@@ -5,9 +5,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from fara_common.errors import DomainError
+from fara_common.parameters import ParamSpec, build, specs
 from fara_observer.observer import ObserverGains
-from fara_sim.errors import DomainError
-from fara_sim.parameters import ParamSpec, build, specs
 
 
 def observer_specs() -> list[ParamSpec]:

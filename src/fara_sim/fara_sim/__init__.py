@@ -1,8 +1,11 @@
-"""Simulated 3-DOF Samsung FARA-AT2 arm: rigid-body model, uncertainty, reference, plant."""
+"""Simulated 3-DOF Samsung FARA-AT2 arm: uncertainty, plant, encoders and the plant node.
+
+The model, the reference and the parameter machinery live in :mod:`fara_common`, which the
+controller and the observer use without this package.
+"""
 
 from __future__ import annotations
 
-__version__ = '0.1.0'
+from fara_common import JOINT_NAMES, __version__
 
-JOINT_NAMES: tuple[str, str, str] = ('joint1', 'joint2', 'joint3')
-"""Joint names used on every topic, in the URDF and in every per-joint array."""
+__all__ = ['JOINT_NAMES', '__version__']

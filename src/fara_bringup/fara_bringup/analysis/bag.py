@@ -41,8 +41,8 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from fara_bringup.errors import BagError
-from fara_sim import JOINT_NAMES
-from fara_sim.mathutil import FloatArray
+from fara_common import JOINT_NAMES
+from fara_common.mathutil import FloatArray
 
 TOPIC_TYPES: dict[str, str] = {
     '/joint_states': 'sensor_msgs/msg/JointState',

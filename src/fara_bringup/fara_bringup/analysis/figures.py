@@ -3,7 +3,7 @@
 * Fig 4: observer estimate psi_hat vs the plant's ground truth psi per joint, and |error|
   (raw and 10 ms mean, log scale); one figure per bag that recorded both.
 * Fig 5: end-effector path, desired vs actual, in 3D (forward kinematics of
-  :class:`fara_sim.model.RobotModel`, subsampled), and the Cartesian error over time.
+  :class:`fara_common.model.RobotModel`, subsampled), and the Cartesian error over time.
 * Fig 6: joint positions of every controller and the reference.
 * Figs 7-9: tracking error of joint 1, 2, 3 for every controller; lower panel |e| on a log
   scale over the steady-state window.
@@ -30,8 +30,8 @@ from fara_bringup.analysis.report import (
     tracking,
 )
 from fara_bringup.errors import AnalysisError
-from fara_sim import JOINT_NAMES
-from fara_sim.mathutil import FloatArray
+from fara_common import JOINT_NAMES
+from fara_common.mathutil import FloatArray
 
 COLOURS = {'smc': 'tab:red', 'nftsmc': 'tab:blue', 'proposed': 'tab:green'}
 OTHER_COLOURS = ('tab:purple', 'tab:orange', 'tab:brown', 'tab:pink', 'tab:olive', 'tab:cyan')
@@ -148,7 +148,7 @@ def _tool_path(q: FloatArray, model) -> tuple[np.ndarray, FloatArray]:  # noqa: 
 
 def fig5_end_effector(runs: Sequence[_Run], path: Path) -> Path:
     """Fig 5: tool path in 3D, desired vs every controller, and the Cartesian error."""
-    from fara_sim.model import RobotModel
+    from fara_common.model import RobotModel
 
     model = RobotModel()
     fig = _figure(13, 6)

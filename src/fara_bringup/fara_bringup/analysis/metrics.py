@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import FloatArray
+from fara_common.errors import DomainError
+from fara_common.mathutil import FloatArray
 
 PAPER_TABLE3_RMSE_RAD: dict[str, tuple[float, float, float]] = {
     'smc': (6e-4, 1.8e-3, 4.5e-3),

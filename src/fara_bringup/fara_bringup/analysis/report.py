@@ -18,8 +18,8 @@ import numpy as np
 from fara_bringup.analysis import metrics
 from fara_bringup.analysis.bag import RunData, align
 from fara_bringup.errors import AnalysisError
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import FloatArray
+from fara_common.errors import DomainError
+from fara_common.mathutil import FloatArray
 
 DEFAULT_WINDOW_S: tuple[float, float | None] = (2.0, None)
 """RMSE window of eq 31 / Table 3: [2 s, end]."""

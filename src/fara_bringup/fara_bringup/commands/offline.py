@@ -12,8 +12,8 @@ from fara_bringup.analysis import metrics
 from fara_bringup.closed_loop import ClosedLoop, RunRecord
 from fara_bringup.commands.argtypes import parse_triple, positive_float
 from fara_bringup.runs import load_run_config
+from fara_common.errors import DomainError
 from fara_controller.laws import LAWS
-from fara_sim.errors import DomainError
 
 RMSE_WINDOW_START_S = 2.0
 OBSERVER_WINDOW_START_S = 1.0

@@ -32,7 +32,7 @@ No loss at 1 kHz
 
 Shutdown
     SIGINT and SIGTERM end the spin (rclpy's signal handlers shut the context down;
-    ``fara_sim.nodes.executor.spin`` polls the context, as ``rclpy.spin`` on its own missed the
+    ``fara_common.ros.executor.spin`` polls the context, as ``rclpy.spin`` on its own missed the
     wake-up now and then here); :meth:`RecorderNode.close` then writes what is queued,
     the MCAP summary and ``metadata.yaml``. An in-process bringup calls
     :meth:`RecorderNode.close` itself. The open MCAP chunk is written out every
@@ -67,11 +67,11 @@ from rclpy.qos import (
 )
 
 from fara_bringup.analysis.bag import LOG_TIME_KEY, TOPIC_TYPES
-from fara_sim.errors import DomainError, FaraError
-from fara_sim.nodes.executor import spin
-from fara_sim.nodes.ros_params import ParameterBinding
-from fara_sim.nodes.usage import exit_on_help
-from fara_sim.parameters import build, param, specs
+from fara_common.errors import DomainError, FaraError
+from fara_common.parameters import build, param, specs
+from fara_common.ros.executor import spin
+from fara_common.ros.ros_params import ParameterBinding
+from fara_common.ros.usage import exit_on_help
 
 NODE_NAME = 'fara_recorder'
 LATCHED_TOPICS = frozenset({'/robot_description'})
@@ -144,7 +144,7 @@ class RecorderConfig:
 def recorder_config(values: Mapping[str, Any]) -> RecorderConfig:
     """Validated :class:`RecorderConfig` from flat parameter values (DomainError if invalid).
 
-    ``topics`` may have any length (``fara_sim.parameters.build`` checks list parameters
+    ``topics`` may have any length (``fara_common.parameters.build`` checks list parameters
     against the default's length, which suits vectors of three joints, not topic lists).
     """
     vals = dict(values)

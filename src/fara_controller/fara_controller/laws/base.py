@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import ClassVar, NamedTuple, Protocol
 
-from fara_sim.mathutil import FloatArray
+from fara_common.mathutil import FloatArray
 
 
 class LawOutput(NamedTuple):

@@ -47,10 +47,10 @@ from typing import ClassVar
 
 import numpy as np
 
+from fara_common.errors import DomainError
+from fara_common.mathutil import FloatArray, require_open_interval, require_positive, sig
+from fara_common.parameters import param
 from fara_controller.laws.base import LawOutput
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import FloatArray, require_open_interval, require_positive, sig
-from fara_sim.parameters import param
 
 
 @dataclass(frozen=True)

@@ -15,9 +15,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from fara_common.mathutil import FloatArray, require_positive
+from fara_common.parameters import param
 from fara_controller.laws.base import LawOutput
-from fara_sim.mathutil import FloatArray, require_positive
-from fara_sim.parameters import param
 
 
 @dataclass(frozen=True)

@@ -18,10 +18,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fara_common.mathutil import FloatArray, as_vector
+from fara_common.model.robot import N_JOINTS, RobotModel
+from fara_common.trajectory import ReferenceSample
 from fara_controller.laws.base import ControlLaw
-from fara_sim.mathutil import FloatArray, as_vector
-from fara_sim.model.robot import N_JOINTS, RobotModel
-from fara_sim.plant.trajectory import ReferenceSample
 
 
 class ControlStep(NamedTuple):

@@ -28,12 +28,12 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from fara_common.mathutil import FloatArray
+from fara_common.model.robot import RobotModel
+from fara_common.ros import messages as m
+from fara_common.ros.executor import run_node
+from fara_common.ros.ros_params import ParameterBinding
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
-from fara_sim.mathutil import FloatArray
-from fara_sim.model.robot import RobotModel
-from fara_sim.nodes import messages as m
-from fara_sim.nodes.executor import run_node
-from fara_sim.nodes.ros_params import ParameterBinding
 
 
 class ControllerNode(Node):

@@ -15,12 +15,12 @@ from typing import Any
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from fara_common.model.robot import RobotModel
+from fara_common.ros import messages as m
+from fara_common.ros.executor import run_node
+from fara_common.ros.ros_params import ParameterBinding
 from fara_observer.config import observer_gains, observer_specs
 from fara_observer.observer import ObserverGains, Usosmdo
-from fara_sim.model.robot import RobotModel
-from fara_sim.nodes import messages as m
-from fara_sim.nodes.executor import run_node
-from fara_sim.nodes.ros_params import ParameterBinding
 
 
 class ObserverNode(Node):

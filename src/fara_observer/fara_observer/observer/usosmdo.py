@@ -32,9 +32,9 @@ import math
 
 import numpy as np
 
-from fara_sim.mathutil import FloatArray, as_vector, require_positive, sig
-from fara_sim.model.robot import N_JOINTS, RobotModel
-from fara_sim.parameters import param
+from fara_common.mathutil import FloatArray, as_vector, require_positive, sig
+from fara_common.model.robot import N_JOINTS, RobotModel
+from fara_common.parameters import param
 
 
 @dataclass(frozen=True)

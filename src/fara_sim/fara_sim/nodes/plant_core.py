@@ -23,9 +23,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fara_sim.mathutil import FloatArray
-from fara_sim.model.robot import N_JOINTS, RobotModel
-from fara_sim.nodes.messages import finite3
+from fara_common.mathutil import FloatArray
+from fara_common.model.robot import N_JOINTS, RobotModel
+from fara_common.ros.messages import finite3
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
 from fara_sim.plant.plant import Plant

@@ -31,12 +31,12 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from fara_sim.model.robot import urdf_text
-from fara_sim.nodes import messages as m
-from fara_sim.nodes.executor import run_node
+from fara_common.model.robot import urdf_text
+from fara_common.ros import messages as m
+from fara_common.ros.executor import run_node
+from fara_common.ros.ros_params import ParameterBinding
 from fara_sim.nodes.pacing import FixedRateThread
 from fara_sim.nodes.plant_core import PlantCore
-from fara_sim.nodes.ros_params import ParameterBinding
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import (
     PLANT_READ_ONLY,

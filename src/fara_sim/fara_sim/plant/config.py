@@ -4,15 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import as_vector
-from fara_sim.model.robot import N_JOINTS, RobotModel, urdf_effort_limits
-from fara_sim.parameters import param
+from fara_common.errors import DomainError
+from fara_common.mathutil import as_vector
+from fara_common.model.robot import DEFAULT_TORQUE_LIMITS_NM, N_JOINTS, RobotModel
+from fara_common.parameters import param
 from fara_sim.plant.plant import Plant
 from fara_sim.plant.sensor import Encoder
 from fara_sim.plant.uncertainty import Disturbance, Friction
-
-DEFAULT_TORQUE_LIMITS_NM = urdf_effort_limits()
 
 
 @dataclass(frozen=True)

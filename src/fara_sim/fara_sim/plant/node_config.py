@@ -10,10 +10,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import as_vector, require_positive
-from fara_sim.model.robot import N_JOINTS
-from fara_sim.parameters import ParamSpec, build, param, specs
+from fara_common.errors import DomainError
+from fara_common.mathutil import as_vector, require_positive
+from fara_common.model.robot import N_JOINTS
+from fara_common.parameters import ParamSpec, build, param, specs
 from fara_sim.plant.config import PlantConfig
 
 MODES = ('lockstep', 'realtime')

@@ -18,9 +18,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import FloatArray, as_vector, require_positive
-from fara_sim.model.robot import N_JOINTS, RobotModel
+from fara_common.errors import DomainError
+from fara_common.mathutil import FloatArray, as_vector, require_positive
+from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_sim.plant.sensor import Encoder
 from fara_sim.plant.uncertainty import Disturbance, Friction
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from fara_sim.mathutil import FloatArray
-from fara_sim.model.robot import RobotModel
+from fara_common.mathutil import FloatArray
+from fara_common.model.robot import RobotModel
 
 
 def safe_torque(

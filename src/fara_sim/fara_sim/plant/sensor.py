@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import FloatArray
+from fara_common.errors import DomainError
+from fara_common.mathutil import FloatArray
 
 
 class Encoder:

@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import FloatArray, as_vector
+from fara_common.errors import DomainError
+from fara_common.mathutil import FloatArray, as_vector
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Declared parameters (:class:`fara_sim.parameters.ParamSpec`) as rclpy parameters.
+"""Declared parameters (:class:`fara_common.parameters.ParamSpec`) as rclpy parameters.
 
 :class:`ParameterBinding` declares every spec on a node with a ``ParameterDescriptor``
 (description with unit, range from the spec's bounds, read-only flag), validates every
@@ -33,8 +33,8 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from fara_sim.errors import DomainError
-from fara_sim.parameters import ParamSpec
+from fara_common.errors import DomainError
+from fara_common.parameters import ParamSpec
 
 T = TypeVar('T')
 

@@ -21,9 +21,9 @@ from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from fara_sim.errors import DomainError
-from fara_sim.nodes.usage import exit_on_help
-from fara_sim.parameters import ParamSpec
+from fara_common.errors import DomainError
+from fara_common.parameters import ParamSpec
+from fara_common.ros.usage import exit_on_help
 
 
 def make_executor(context: Context | None = None) -> Executor:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fara_sim.errors import DomainError
+from fara_common.errors import DomainError
 
 FloatArray = NDArray[np.float64]
 

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fara_sim.mathutil import FloatArray, as_vector
+from fara_common.mathutil import FloatArray, as_vector
 
 
 class ReferenceSample(NamedTuple):

@@ -15,8 +15,8 @@ import numpy as np
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from fara_sim import JOINT_NAMES
-from fara_sim.mathutil import FloatArray
+from fara_common import JOINT_NAMES
+from fara_common.mathutil import FloatArray
 
 NS_PER_S = 1_000_000_000
 

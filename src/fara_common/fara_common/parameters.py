@@ -7,7 +7,7 @@ declaration
   declares with ROS descriptors, that ``config/*.yaml`` must contain and the README documents;
 * :func:`build` makes the dataclass from a flat ``{name: value}`` mapping; the dataclass's own
   ``__post_init__`` enforces the paper's constraints (e.g. ``1/2 < rho1 < 1``) and raises
-  :class:`~fara_sim.errors.DomainError` with the reason, which the nodes return when they reject
+  :class:`~fara_common.errors.DomainError` with the reason, which the nodes return when they reject
   a parameter set.
 
 No ROS import here: the nodes turn :class:`ParamSpec` into ``ParameterDescriptor``.
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
-from fara_sim.errors import DomainError
+from fara_common.errors import DomainError
 
 T = TypeVar('T')
 ParamValue = bool | int | float | str | list[float] | list[int] | list[str]

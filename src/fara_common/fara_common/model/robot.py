@@ -17,16 +17,16 @@ from xml.etree import ElementTree
 import numpy as np
 import pinocchio as pin
 
-from fara_sim import JOINT_NAMES
-from fara_sim.errors import DomainError
-from fara_sim.mathutil import FloatArray, as_vector
+from fara_common import JOINT_NAMES
+from fara_common.errors import DomainError
+from fara_common.mathutil import FloatArray, as_vector
 
 N_JOINTS = len(JOINT_NAMES)
 
 
 def urdf_path() -> Path:
-    """Path of the installed URDF of the arm (package data of ``fara_sim``)."""
-    return Path(str(resources.files('fara_sim') / 'urdf' / 'fara_at2.urdf'))
+    """Path of the installed URDF of the arm (package data of ``fara_common``)."""
+    return Path(str(resources.files('fara_common') / 'urdf' / 'fara_at2.urdf'))
 
 
 def urdf_text() -> str:
@@ -115,3 +115,7 @@ class RobotModel:
         """Position of the tool point in the base frame (m), by forward kinematics."""
         pin.framesForwardKinematics(self.model, self.data, q)
         return np.array(self.data.oMf[self._tool].translation)
+
+
+DEFAULT_TORQUE_LIMITS_NM: list[float] = urdf_effort_limits()
+"""Actuator torque limits of the URDF (``<limit effort>``), N m per joint."""

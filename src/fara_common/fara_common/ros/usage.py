@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 import sys
 
-from fara_sim.parameters import ParamSpec
+from fara_common.parameters import ParamSpec
 
 
 def user_args(argv: Sequence[str] | None) -> list[str]:
