@@ -5,8 +5,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-import itertools
-import os
 from pathlib import Path
 import threading
 import time
@@ -80,14 +78,6 @@ def synthetic(duration_s: float = 4.0, scale: float = 1.0) -> Synthetic:
 
 
 # --- ROS -----------------------------------------------------------------------------------
-_ids = itertools.count()
-
-
-def domain_id() -> int:
-    """A domain id per test, spread by pid, in 120..214 (test/ros uses 1..101 and 215..232)."""
-    return 120 + (os.getpid() * 7 + next(_ids)) % 95
-
-
 class Ros:
     """One rclpy context (own domain id) with the suite's executor spinning in a thread."""
 
@@ -95,9 +85,11 @@ class Ros:
         import rclpy
         from rclpy.context import Context
 
+        from fara_bringup.domains import lease_domain
         from fara_common.ros.executor import make_executor
 
-        self.domain_id = domain_id()
+        self._lease = lease_domain()
+        self.domain_id = self._lease.domain_id
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id)
         self.executor = make_executor(self.context)  # the suite's: EventsExecutor by default
@@ -141,6 +133,7 @@ class Ros:
             node.destroy_node()
         self.executor.shutdown()
         self.context.try_shutdown()
+        self._lease.release()
 
 
 

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import pytest
 
 from fara_bringup.cli import main
 from fara_bringup.deviations import DEVIATIONS
+from fara_bringup.domains import lease_domain
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.mark.ros
 @pytest.mark.slow
 def test_compare_writes_report_results_and_figures(tmp_path: Path, monkeypatch, capfd) -> None:
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(200 + os.getpid() % 30))
+    lease = lease_domain()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(lease.domain_id))
     out = tmp_path / 'cmp'
     assert main(['compare', '--duration', '2.5', '--out', str(out),
                  '--controllers', 'smc,proposed']) == 0

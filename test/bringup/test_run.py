@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 import subprocess
 import sys
@@ -14,9 +13,12 @@ from fara_bringup.analysis.bag import read_bag
 from fara_bringup.bringup import RunError, RunRequest, run
 from fara_bringup.cli import main
 from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.domains import lease_domain
 from fara_bringup.runs import load_run_config
 
-DOMAIN = 150 + os.getpid() % 50  # one per test session, away from the ROS tests' range
+_LEASE = lease_domain(), lease_domain()  # held for the test session, freed at exit
+DOMAIN = _LEASE[0].domain_id
+DOMAIN2 = _LEASE[1].domain_id
 
 
 def offline(law: str, duration_s: float):
@@ -51,7 +53,7 @@ def test_in_process_lockstep_run_records_the_offline_trajectory(tmp_path: Path) 
 @pytest.mark.slow
 def test_processes_lockstep_run_stops_cleanly_and_records_everything(tmp_path: Path) -> None:
     bag = tmp_path / 'smc'
-    out = run(RunRequest('smc', 'lockstep', 0.5, bag, domain_id=DOMAIN + 1), processes=True)
+    out = run(RunRequest('smc', 'lockstep', 0.5, bag, domain_id=DOMAIN2), processes=True)
     assert set(out.cpu_s) == {'plant', 'observer', 'controller', 'recorder'}
     check_bag_matches_offline(bag, 'smc', 0.5)
 

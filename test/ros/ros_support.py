@@ -1,6 +1,7 @@
 """Support for the ROS tests: an isolated rclpy context per test, executor, collectors.
 
-Every test gets its own ``rclpy.Context`` on its own domain id (see :func:`next_domain_id`), one
+Every test gets its own ``rclpy.Context`` on a domain id it holds exclusively on this host
+(:func:`fara_bringup.domains.lease_domain`), one
 executor (``rclpy.experimental.EventsExecutor``, or ``SingleThreadedExecutor`` with
 ``FARA_TEST_EXECUTOR=single``) and tears everything down in reverse order.
 """
@@ -8,7 +9,6 @@ executor (``rclpy.experimental.EventsExecutor``, or ``SingleThreadedExecutor`` w
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-import itertools
 import os
 import time
 from typing import Any
@@ -23,17 +23,9 @@ from rclpy.qos import QoSProfile
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
+from fara_bringup.domains import lease_domain
 from fara_common.ros import messages as m
 from fara_common.ros.ros_params import to_overrides
-
-DOMAIN_IDS = list(range(1, 102)) + list(range(215, 233))
-"""Usable ROS domain ids (0 is left to interactive use)."""
-_counter = itertools.count()
-
-
-def next_domain_id() -> int:
-    """A domain id unique per test in this process and spread across processes by pid."""
-    return DOMAIN_IDS[(os.getpid() * 37 + next(_counter)) % len(DOMAIN_IDS)]
 
 
 def make_executor(context: Context) -> Executor:
@@ -49,7 +41,8 @@ class RosHarness:
     """Nodes of one test on one context and executor."""
 
     def __init__(self) -> None:
-        self.domain_id = next_domain_id()
+        self._lease = lease_domain()
+        self.domain_id = self._lease.domain_id
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id)
         self.executor = make_executor(self.context)
@@ -103,6 +96,7 @@ class RosHarness:
         self.nodes.clear()
         self.executor.shutdown()
         self.context.try_shutdown()
+        self._lease.release()
 
 
 class StateCollector:
