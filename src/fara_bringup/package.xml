@@ -12,14 +12,14 @@
   <exec_depend>fara_observer</exec_depend>
   <exec_depend>fara_controller</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend version_gte="0.11.0">python3-rosbags-pip</exec_depend>
+  <exec_depend version_gte="0.5.0">mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

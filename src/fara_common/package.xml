@@ -9,13 +9,12 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>pinocchio</exec_depend>
+  <exec_depend version_gte="3.0.0">pinocchio</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
