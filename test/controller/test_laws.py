@@ -50,12 +50,18 @@ def test_proposed_surface_zero_is_eq14() -> None:
 
 
 def test_printed_surface_coefficient_does_not_give_eq14() -> None:
-    # Eq 13 as printed: s = e + kappa1^(-rho1) sig(Y)^(1/rho1). On eq 14 it is not zero.
+    # Eq 13 as printed: s = e + kappa1^(-rho1) sig(Y)^(1/rho1). On eq 14 it is not zero, while
+    # the law's surface (kappa1^(-1/rho1)) is; the law therefore does not use the printed form.
     g = ProposedGains()
+    law = ProposedLaw(g)
     e = np.array([0.05, -0.2, 0.3])
-    y = g.psi1 * sig(e, g.mu1) + eq14_rate(e, g)
+    e_dot = eq14_rate(e, g)
+    y, s_law = law.surface(e, e_dot)
+    assert y == pytest.approx(g.psi1 * sig(e, g.mu1) + e_dot, rel=1e-14)
     s_printed = e + g.kappa1 ** (-g.rho1) * sig(y, 1 / g.rho1)
+    assert np.abs(s_law).max() < 1e-12
     assert np.abs(s_printed).min() > 1e-3
+    assert np.abs(s_printed - s_law).min() > 1e-3
 
 
 def test_proposed_gains_enforce_the_paper_constraints() -> None:
