@@ -18,14 +18,18 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+import sys
 import tempfile
 import time
 
 import numpy as np
 
-from fara_bringup.analysis.bag import read_bag, write_run_bag
+from fara_bringup.analysis.bag import read_bag
 from fara_bringup.analysis.report import analyze_run
 from fara_common.model.robot import urdf_text
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test' / 'bringup'))
+from bag_writer import write_run_bag  # noqa: E402 - the tests' bag writer
 
 
 def write_bag(path: Path, duration_s: float) -> Path:

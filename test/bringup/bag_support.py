@@ -10,10 +10,11 @@ import threading
 import time
 from typing import Any
 
+import bag_writer as bagmod
+from bag_writer import write_run_bag
 import numpy as np
 
-from fara_bringup.analysis import bag as bagmod
-from fara_bringup.analysis.bag import write_run_bag
+from fara_bringup.analysis.topics import TOPIC_TYPES
 
 DT = 1e-3
 F_ERR_HZ = 5.0
@@ -135,9 +136,6 @@ class Ros:
         self.context.try_shutdown()
         self._lease.release()
 
-
-
-
 # --- hand-made bags ------------------------------------------------------------------------
 def _writer(path: Path, topics: list[str]) -> tuple[Any, dict[str, Any]]:
     from rosbags.rosbag2 import StoragePlugin, Writer
@@ -146,7 +144,7 @@ def _writer(path: Path, topics: list[str]) -> tuple[Any, dict[str, Any]]:
     ts = get_typestore(Stores.ROS2_JAZZY)
     w = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
     w.open()
-    return w, {t: w.add_connection(t, bagmod.TOPIC_TYPES[t], typestore=ts) for t in topics}
+    return w, {t: w.add_connection(t, TOPIC_TYPES[t], typestore=ts) for t in topics}
 
 
 def only_topics_bag(path: Path, topics: list[str], n: int = 100) -> Path:

@@ -66,7 +66,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-from fara_bringup.analysis.bag import LOG_TIME_KEY, TOPIC_TYPES
+from fara_bringup.analysis.topics import LOG_TIME_KEY, TOPIC_TYPES
 from fara_common.errors import DomainError, FaraError
 from fara_common.parameters import build, param, specs
 from fara_common.ros.executor import spin
@@ -192,7 +192,6 @@ class RecorderNode(Node):
         self._write_error: Exception | None = None
         self._received: dict[str, list[int]] = {}
         self._subs: dict[str, Any] = {}
-        self._downgraded: set[str] = set()
         types = self.config.topic_types()
         classes = {t: _message_class(m) for t, m in types.items()}
         self._writer = self._open_bag(types)
@@ -350,7 +349,6 @@ class RecorderNode(Node):
             f'{"transient local" if transient else "volatile"} instead'
             + ('' if reliable else ' (best effort: messages may be lost)'))
         self.destroy_subscription(sub)
-        self._downgraded.add(topic)
         self._subscribe(topic, msg_class, reliable, transient)
 
     def _callback(self, topic: str) -> Any:
@@ -389,14 +387,6 @@ class RecorderNode(Node):
         recorder sees it, and messages sent in between are lost (reliable QoS resends only what
         the publisher's history still holds)."""
         return {t: entry[0].get_publisher_count() for t, entry in self._subs.items()}
-
-    def pending(self) -> int:
-        """Messages received but not yet written."""
-        return self._queue.qsize()
-
-    @property
-    def closed(self) -> bool:
-        return self._closed
 
     def close(self) -> None:
         """Stop recording and finish the bag: write every queued message, the MCAP summary

@@ -1,0 +1,31 @@
+"""The suite's recorded topics and their types (docs/interfaces.md), and the keys the recorder
+writes into a bag's ``metadata.yaml`` custom data. No NumPy, no ROS: the recorder imports it."""
+
+from __future__ import annotations
+
+TOPIC_TYPES: dict[str, str] = {
+    '/joint_states': 'sensor_msgs/msg/JointState',
+    '/effort_controller/commands': 'std_msgs/msg/Float64MultiArray',
+    '/disturbance_estimate': 'sensor_msgs/msg/JointState',
+    '/disturbance_truth': 'sensor_msgs/msg/JointState',
+    '/reference': 'sensor_msgs/msg/JointState',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/robot_description': 'std_msgs/msg/String',
+    '/clock': 'rosgraph_msgs/msg/Clock',
+}
+"""The suite's topics and their types (docs/interfaces.md), in the contract's order."""
+
+TF_TOPICS: dict[str, str] = {'/tf': 'tf2_msgs/msg/TFMessage',
+                             '/tf_static': 'tf2_msgs/msg/TFMessage'}
+"""Topics the recorder derives itself (the links' transforms, see ``analysis.tf``)."""
+
+JOINT_STATE_TOPICS = ('/joint_states', '/reference', '/disturbance_estimate', '/disturbance_truth')
+COMMAND_TOPIC = '/effort_controller/commands'
+SINGLE_PUBLISHER_TOPICS = frozenset(TOPIC_TYPES) - {'/diagnostics'}
+"""Topics the contract gives exactly one publisher; ``/diagnostics`` has one per node."""
+
+LOG_TIME_KEY = 'fara.log_time'
+"""``custom_data`` key of ``metadata.yaml`` with the recorder's log-time source."""
+PUBLISHERS_KEY = 'fara.publishers'
+"""``custom_data`` key: JSON ``{topic: [{"node": "/ns/name", "gid": "hex"}, ...]}``, every
+distinct publisher the recorder saw on the ROS graph for each recorded topic during the run."""
