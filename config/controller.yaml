@@ -1,10 +1,11 @@
 # Parameters of fara_controller. proposed.*: Table 2 (epsilon is our singularity guard);
 # smc.* and nftsmc.*: the paper gives none, see README "Baseline gains".
+# ctc.*: not in the paper, the computed-torque PD baseline (laws/ctc.py).
 # Generated: python -m fara_bringup.param_docs --write-config
 # Use: ros2 run fara_controller fara_controller --ros-args --params-file config/controller.yaml
 /**:
   ros__parameters:
-    # control law in use; may be changed at run time (one of: proposed, smc, nftsmc)
+    # control law in use; may be changed at run time (one of: proposed, smc, nftsmc, ctc)
     controller: proposed
     # saturation of the torque command per joint (> 0) [N m]
     torque_limits_nm: [300.0, 300.0, 150.0]
@@ -49,3 +50,8 @@
       q: 5
       # NFTSMC exponent denominator p (odd, 1 < q/p < 2)
       p: 3
+    ctc:
+      # CTC position gain kp (> 0) [1/s^2]
+      kp: 900.0
+      # CTC velocity gain kd (> 0) [1/s]
+      kd: 60.0

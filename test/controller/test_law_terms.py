@@ -1,4 +1,4 @@
-"""Every term of every law, pinned: one step of each law against eq 17, 29 and 30 written out.
+"""Every term of every law, pinned: one step of each law against eq 17, 29, 30 (and the CTC PD).
 
 The expected values are evaluated joint by joint (plain floats, no helper of the
 package under test), at several states chosen so that each term is far from negligible: the
@@ -16,6 +16,8 @@ import pytest
 from fara_common.model import RobotModel
 from fara_common.trajectory import ReferenceSample
 from fara_controller.laws import (
+    CtcGains,
+    CtcLaw,
     NftsmcGains,
     NftsmcLaw,
     ProposedGains,
@@ -192,10 +194,11 @@ LAW_CASES = [
     (ProposedLaw(), True),
     (SmcLaw(SMC_GAINS[1]), False),
     (NftsmcLaw(NFTSMC_GAINS[1]), False),
+    (CtcLaw(), True),
 ]
 
 
-@pytest.mark.parametrize('law,uses_obs', LAW_CASES, ids=['proposed', 'smc', 'nftsmc'])
+@pytest.mark.parametrize('law,uses_obs', LAW_CASES, ids=['proposed', 'smc', 'nftsmc', 'ctc'])
 @pytest.mark.parametrize('use_observer', [True, False])
 def test_torque_is_inverse_dynamics_of_the_command_plus_observer_term(
     model: RobotModel, law, uses_obs: bool, use_observer: bool
@@ -213,7 +216,8 @@ def test_torque_is_inverse_dynamics_of_the_command_plus_observer_term(
     assert np.array_equal(step.tau_nm, step.tau_raw_nm)
     # The observer term is large here (40 N m), so its sign or its absence is visible.
     without = torque_by_hand(model, q, qd, v, psi_hat, False)
-    assert np.abs(expected - without).max() == (40.0 if uses_obs and use_observer else 0.0)
+    assert np.abs(expected - without).max() == pytest.approx(
+        40.0 if uses_obs and use_observer else 0.0, abs=1e-9)
 
 
 def test_saturation_clips_each_joint_to_its_limit(model: RobotModel) -> None:
@@ -226,3 +230,18 @@ def test_saturation_clips_each_joint_to_its_limit(model: RobotModel) -> None:
     assert np.all(np.abs(raw) > limits)  # every joint beyond its limit here
     assert step.tau_nm.tolist() == (np.sign(raw) * limits).tolist()
     assert step.saturated.all()
+
+
+# --- the computed-torque PD baseline (not in the paper) -----------------------------------
+
+@pytest.mark.parametrize('gains', [CtcGains(), CtcGains(kp=2.5e5, kd=1e3)],
+                         ids=['default', 'stiff'])
+def test_ctc_command_is_the_pd_term_by_term(gains: CtcGains) -> None:
+    law = CtcLaw(gains)
+    assert law.uses_observer
+    for e, ed in BASE_STATES:
+        out = law.command(np.array(e), np.array(ed), np.array(QDD_REF))
+        for j in range(3):
+            assert out.v[j] == pytest.approx(QDD_REF[j] - gains.kd * ed[j] - gains.kp * e[j],
+                                             rel=REL)
+            assert out.s[j] == pytest.approx(ed[j] + gains.kp / gains.kd * e[j], rel=REL)

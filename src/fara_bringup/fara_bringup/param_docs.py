@@ -81,7 +81,8 @@ CONFIG_HEADERS = {
                 ' config/observer.yaml\n',
     'controller': '# Parameters of fara_controller. proposed.*: Table 2 (epsilon is our'
                   ' singularity guard);\n# smc.* and nftsmc.*: the paper gives none, see README'
-                  ' "Baseline gains".\n# Generated: python -m fara_bringup.param_docs'
+                  ' "Baseline gains".\n# ctc.*: not in the paper, the computed-torque PD'
+                  ' baseline (laws/ctc.py).\n# Generated: python -m fara_bringup.param_docs'
                   ' --write-config\n'
                   '# Use: ros2 run fara_controller fara_controller --ros-args --params-file'
                   ' config/controller.yaml\n',

@@ -1,9 +1,10 @@
 """Declared configuration of the controller: which law, its gains, limits and the reference.
 
 Parameter names: ``controller``, ``torque_limits_nm``, ``reference_amplitude_rad``,
-``reference_omega_rad_s`` and one group per law, ``proposed.*``, ``smc.*``, ``nftsmc.*``
-(fields of :class:`ProposedGains`, :class:`SmcGains`, :class:`NftsmcGains`). Every gain of every
-law is declared, so a law can be swapped in at run time with its own gains.
+``reference_omega_rad_s`` and one group per law, ``proposed.*``, ``smc.*``, ``nftsmc.*``,
+``ctc.*`` (fields of :class:`ProposedGains`, :class:`SmcGains`, :class:`NftsmcGains`,
+:class:`CtcGains`). Every gain of every law is declared, so a law can be swapped in at run
+time with its own gains.
 """
 
 from __future__ import annotations
@@ -20,13 +21,16 @@ from fara_common.trajectory import CosineReference
 from fara_controller.laws import (
     LAWS,
     ControlLaw,
+    CtcGains,
     NftsmcGains,
     ProposedGains,
     SmcGains,
     TrackingController,
 )
 
-GAIN_GROUPS: dict[str, type] = {'proposed': ProposedGains, 'smc': SmcGains, 'nftsmc': NftsmcGains}
+GAIN_GROUPS: dict[str, type] = {
+    'proposed': ProposedGains, 'smc': SmcGains, 'nftsmc': NftsmcGains, 'ctc': CtcGains,
+}
 
 
 @dataclass(frozen=True)

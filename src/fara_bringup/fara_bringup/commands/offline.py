@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 import sys
 from typing import Any
@@ -62,7 +63,8 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
         'encoder_bits': loop.plant_config.encoder_bits,
         'rmse_window_s': [RMSE_WINDOW_START_S, float(t[-1])],
         'rmse_rad': metrics.rmse(t, err, RMSE_WINDOW_START_S).tolist(),
-        'paper_rmse_rad': list(metrics.PAPER_TABLE3_RMSE_RAD[record.controller]),
+        'paper_rmse_rad': list(
+            metrics.PAPER_TABLE3_RMSE_RAD.get(record.controller, [math.nan] * 3)),
         'max_abs_error_rad': metrics.max_abs_after(t, err, RMSE_WINDOW_START_S).tolist(),
         'mean_abs_dtau_nm': metrics.mean_abs_dtau(record.tau_nm).tolist(),
         'max_abs_tau_nm': metrics.max_abs(record.tau_nm).tolist(),
