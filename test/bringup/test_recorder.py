@@ -131,6 +131,48 @@ def test_round_trip_keeps_every_message_at_1khz(ros: Ros, tmp_path: Path) -> Non
     assert 0.5 * N * 1e-3 < span_s < 10.0
 
     _check_interoperable(bag, sum(expected.values()))
+    _check_rosbag2_conventions(bag, pub_node)
+
+
+def _check_rosbag2_conventions(bag: Path, pub_node: object) -> None:
+    """What rosbag2 itself writes: ros_distro, the publishers' RIHS01 type hash in metadata.yaml
+    (type_description_hash) and in every MCAP channel (topic_type_hash), publish_time = header
+    stamp where the message has one; and the publishers the recorder saw on the graph."""
+    import json
+
+    from mcap.reader import make_reader
+    import yaml
+
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['ros_distro'] == (os.environ.get('ROS_DISTRO') or 'jazzy')
+    graph = {t: pub_node.get_publishers_info_by_topic(t) for t in TOPIC_TYPES}
+    hashes = {t: str(v[0].topic_type_hash) for t, v in graph.items()}
+    assert all(h.startswith('RIHS01_') and len(h) == 71 for h in hashes.values()), hashes
+    meta = {m['topic_metadata']['name']: m['topic_metadata']['type_description_hash']
+            for m in info['topics_with_message_count']}
+    assert meta == hashes
+    seen = json.loads(info['custom_data']['fara.publishers'])
+    for t, pubs in graph.items():
+        assert seen[t] == [{'node': '/test_suite_publisher',
+                            'gid': bytes(pubs[0].endpoint_gid).hex()}], (t, seen[t])
+    with next(bag.glob('*.mcap')).open('rb') as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert {c.topic: c.metadata['topic_type_hash'] for c in summary.channels.values()} \
+            == hashes
+        assert all('offered_qos_profiles' in c.metadata for c in summary.channels.values())
+        stamped = {'/joint_states', '/disturbance_truth', '/disturbance_estimate', '/reference',
+                   '/clock', '/diagnostics'}
+        n_stamped = 0
+        for _, channel, message in reader.iter_messages():
+            if channel.topic in stamped:
+                sec, nsec = np.frombuffer(message.data[4:12], '<u4')
+                assert message.publish_time == int(sec) * 10**9 + int(nsec)
+                assert message.publish_time < 10**10 < message.log_time  # stamps from 0 s
+                n_stamped += 1
+            else:
+                assert message.publish_time == message.log_time
+        assert n_stamped == 5 * N + N // 100  # four JointState topics, /clock, /diagnostics
 
 
 def _check_interoperable(bag: Path, total: int) -> None:

@@ -24,6 +24,12 @@ COMMAND_TOPIC = '/effort_controller/commands'
 SINGLE_PUBLISHER_TOPICS = frozenset(TOPIC_TYPES) - {'/diagnostics'}
 """Topics the contract gives exactly one publisher; ``/diagnostics`` has one per node."""
 
+HEADER_STAMPED_TYPES = frozenset({
+    'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray',
+    'rosgraph_msgs/msg/Clock'})
+"""Types whose CDR starts with a builtin_interfaces/Time (header.stamp, or Clock's clock) right
+after the 4-byte encapsulation header: sec int32 at byte 4, nanosec uint32 at byte 8."""
+
 LOG_TIME_KEY = 'fara.log_time'
 """``custom_data`` key of ``metadata.yaml`` with the recorder's log-time source."""
 PUBLISHERS_KEY = 'fara.publishers'

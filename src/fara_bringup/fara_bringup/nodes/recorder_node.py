@@ -46,9 +46,11 @@ from collections.abc import Mapping
 import dataclasses
 from dataclasses import dataclass
 import importlib
+import json
 from pathlib import Path
 import queue
 import shutil
+import struct
 import sys
 import threading
 import time
@@ -66,7 +68,12 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-from fara_bringup.analysis.topics import LOG_TIME_KEY, TOPIC_TYPES
+from fara_bringup.analysis.topics import (
+    HEADER_STAMPED_TYPES,
+    LOG_TIME_KEY,
+    PUBLISHERS_KEY,
+    TOPIC_TYPES,
+)
 from fara_common.errors import DomainError, FaraError
 from fara_common.parameters import build, param, specs
 from fara_common.ros.executor import spin
@@ -100,6 +107,10 @@ def topic_type(entry: str) -> tuple[str, str]:
 
 WRITE_BATCH_S = 0.02
 """The writer thread writes what was queued every this many seconds."""
+PUBLISHER_SAMPLE_PERIOD_S = 0.5
+"""The recorder samples the publishers of its topics on the ROS graph this often (and once more
+when it closes); every distinct one is written into metadata.yaml (``fara.publishers``)."""
+_STAMP = struct.Struct('<iI').unpack_from
 
 
 @dataclass(frozen=True)
@@ -203,6 +214,8 @@ class RecorderNode(Node):
         except BaseException:
             self._abort_bag()
             raise
+        self._seen_publishers: dict[str, dict[str, str]] = {t: {} for t in types}
+        self._graph_timer = self.create_timer(PUBLISHER_SAMPLE_PERIOD_S, self._sample_publishers)
         self._thread = threading.Thread(target=self._write_loop, name='fara_recorder_writer',
                                         daemon=True)
         self._thread.start()
@@ -220,8 +233,10 @@ class RecorderNode(Node):
             QosReliability,
             QosTime,
         )
-        from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+        from rosbags.rosbag2 import CompressionFormat, CompressionMode
         from rosbags.typesys import Stores, get_typestore
+
+        from fara_bringup.nodes.rosbag2_writer import Rosbag2Writer
 
         path = self.bag_path
         if path.exists():
@@ -231,7 +246,7 @@ class RecorderNode(Node):
                 path.parent.mkdir(parents=True, exist_ok=True)
             except OSError as exc:
                 raise DomainError(f'cannot create {path.parent}: {exc.strerror}') from exc
-        writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        writer = Rosbag2Writer(path)
         if self.config.compression == 'zstd':
             writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         writer.set_custom_data(LOG_TIME_KEY, self.config.log_time)
@@ -244,6 +259,7 @@ class RecorderNode(Node):
         typestore = get_typestore(Stores.ROS2_JAZZY)
         zero = QosTime(sec=0, nsec=0)
         self._conns = {}
+        self._stamped: set[int] = set()
         try:
             for topic, msgtype in types.items():
                 # the profile the contract's publishers offer (used by a later replay)
@@ -254,6 +270,8 @@ class RecorderNode(Node):
                                QosLiveliness.AUTOMATIC, zero, False)]
                 self._conns[topic] = writer.add_connection(
                     topic, msgtype, typestore=typestore, offered_qos_profiles=offered)
+                if msgtype in HEADER_STAMPED_TYPES:
+                    self._stamped.add(self._conns[topic].id)
         except Exception as exc:  # noqa: BLE001 - unknown type in the typestore
             self._abort_bag()
             raise DomainError(f'cannot record {topic} ({msgtype}): {exc}') from exc
@@ -296,8 +314,8 @@ class RecorderNode(Node):
                 items.pop()
             if items and self._write_error is None:
                 try:
-                    for item in items:
-                        write(*item)
+                    for conn, log_ns, data in items:
+                        write(conn, log_ns, data, self._publish_time(conn, log_ns, data))
                     dirty = True
                 except Exception as exc:  # noqa: BLE001 - disk full etc.: report, keep draining
                     self._write_error = exc
@@ -312,6 +330,35 @@ class RecorderNode(Node):
                     self.get_logger().error(f'writing {self.bag_path} failed: {exc}')
                 last_flush = time.monotonic()
                 dirty = False
+
+    def _publish_time(self, conn: Any, log_ns: int, data: bytes) -> int:
+        """The message's header stamp (ns) as its publish time where it starts with one
+        (JointState, DiagnosticArray: header.stamp; Clock: clock), else the log time."""
+        if conn.id in self._stamped and len(data) >= 12 and data[1] == 1:
+            sec, nsec = _STAMP(data, 4)
+            if sec >= 0 and nsec < 10**9:
+                return sec * 10**9 + nsec
+        return log_ns
+
+    # --- publishers seen on the graph ---------------------------------------------------
+    def _sample_publishers(self, final: bool = False) -> None:
+        """Add every publisher the ROS graph shows on each recorded topic (node, gid)."""
+        if (self._closed and not final) or not self.context.ok():
+            return
+        for topic, seen in self._seen_publishers.items():
+            try:
+                infos = self.get_publishers_info_by_topic(topic)
+            except Exception:  # noqa: BLE001 - context going down
+                return
+            for info in infos:
+                ns = info.node_namespace.rstrip('/')
+                gid = bytes(info.endpoint_gid).hex()
+                seen.setdefault(gid, f'{ns}/{info.node_name}')
+
+    def publishers_seen(self) -> dict[str, list[dict[str, str]]]:
+        """Every distinct publisher seen per recorded topic so far: ``[{node, gid}]``."""
+        return {t: [{'node': n, 'gid': g} for g, n in seen.items()]
+                for t, seen in self._seen_publishers.items()}
 
     # --- subscriptions ----------------------------------------------------------------
     def _subscribe(self, topic: str, msg_class: type, reliable: bool, transient: bool) -> None:
@@ -399,6 +446,9 @@ class RecorderNode(Node):
             if self._closed:
                 return
             self._closed = True
+        self._sample_publishers(final=True)
+        self._writer.set_custom_data(PUBLISHERS_KEY, json.dumps(self.publishers_seen(),
+                                                                sort_keys=True))
         self._queue.put(_STOP)
         self._thread.join()
         counts = {c.topic: self._writer.counts.get(c.id, 0) for c in self._conns.values()}

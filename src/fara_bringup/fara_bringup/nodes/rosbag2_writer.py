@@ -1,0 +1,124 @@
+"""A ``rosbags`` rosbag2 writer (version 9, MCAP storage) whose bags carry what rosbag2's own
+recorder writes (checked against rosbag2 Jazzy: ``rosbag2_storage_mcap/src/mcap_storage.cpp``
+and ``rosbag2_storage/yaml.hpp``):
+
+- ``ros_distro``: ``$ROS_DISTRO``, else ``jazzy`` (rosbags writes ``rosbags``), in
+  ``metadata.yaml`` and in the MCAP ``rosbag2`` metadata record's ``serialized_metadata``;
+- ``topic_type_hash`` in each MCAP channel's metadata beside ``offered_qos_profiles`` (rosbag2's
+  ``create_topic``; ``ros2 bag reindex`` reads it back); ``metadata.yaml`` has it as
+  ``type_description_hash`` of each topic (rosbags writes that already). The hash is the RIHS01
+  type-description hash ``rosbags`` computes from the Jazzy message definitions
+  (``Typestore.hash_rihs01``); a ROS test checks it equals the ``topic_type_hash`` rclpy's graph
+  reports for the suite's publishers, which is where rosbag2's recorder takes it from;
+- a per-message ``publish_time``: :meth:`Rosbag2Writer.write` takes one (the recorder passes the
+  header stamp where the message has one); rosbags writes the log time twice.
+"""
+
+from __future__ import annotations
+
+from io import BytesIO
+import os
+from pathlib import Path
+from typing import Any
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import (
+    Channel,
+    McapWriter,
+    write_channel,
+    write_record,
+    write_string,
+    write_uint16,
+    write_uint32,
+    write_uint64,
+)
+from ruamel.yaml import YAML
+
+DEFAULT_ROS_DISTRO = 'jazzy'
+
+
+def ros_distro() -> str:
+    """``$ROS_DISTRO`` if set (as rosbag2 records it), else ``jazzy``."""
+    return os.environ.get('ROS_DISTRO', '').strip() or DEFAULT_ROS_DISTRO
+
+
+def _with_distro(text: str, distro: str, top: str | None) -> str:
+    """The YAML ``text`` with ``ros_distro`` set (under the key ``top`` if given)."""
+    yaml = YAML(typ='safe')
+    yaml.default_flow_style = False
+    data = yaml.load(text)
+    (data[top] if top else data)['ros_distro'] = distro
+    out = BytesIO()
+    yaml.dump(data, out)
+    return out.getvalue().decode()
+
+
+class _McapStorage(McapWriter):
+    """rosbags' MCAP storage with rosbag2's channel metadata and a publish time per message."""
+
+    distro = DEFAULT_ROS_DISTRO
+
+    def add_connection(self, connection: Any, offered_qos_profiles: str) -> None:
+        metadata = BytesIO()
+        for key, value in (('offered_qos_profiles', offered_qos_profiles),
+                           ('topic_type_hash', connection.digest or '')):
+            write_string(metadata, key)
+            write_string(metadata, value)
+        self.channels.append(Channel(connection.id, connection.msgtype, connection.topic,
+                                     connection.ext.serialization_format, metadata.getvalue()))
+        self.channel_stats[connection.id] = 0
+        write_channel(self.chunk.bio, self.channels[-1], self.schemas)
+
+    def write(self, connection: Any, timestamp: int, data: bytes | memoryview,
+              publish_time: int | None = None) -> None:
+        self.message_start_time = min(timestamp, self.message_start_time)
+        self.message_end_time = max(timestamp, self.message_end_time)
+        self.channel_stats[connection.id] += 1
+        chunk = self.chunk
+        chunk.message_start_time = min(timestamp, chunk.message_start_time)
+        chunk.message_end_time = max(timestamp, chunk.message_end_time)
+        chunk.msgs[connection.id].append((timestamp, chunk.bio.tell()))
+        rec = BytesIO()
+        write_uint16(rec, connection.id)
+        write_uint32(rec, 0)  # sequence
+        write_uint64(rec, timestamp)
+        write_uint64(rec, timestamp if publish_time is None else publish_time)
+        rec.write(data)
+        write_record(chunk.bio, 0x05, rec)
+        if chunk.bio.tell() > 2**20:
+            self.close_chunk()
+
+    def close(self, version: int, metadata: str) -> None:
+        super().close(version, _with_distro(metadata, self.distro, None).strip())
+
+
+class Rosbag2Writer(Writer):
+    """``rosbags.rosbag2.Writer`` (version 9, MCAP) writing bags as rosbag2 does (module doc)."""
+
+    STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _McapStorage}
+
+    def __init__(self, path: Path | str) -> None:
+        super().__init__(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.distro = ros_distro()
+
+    def open(self) -> None:
+        super().open()
+        assert isinstance(self.storage, _McapStorage)
+        self.storage.distro = self.distro
+
+    def write(self, connection: Any, timestamp: int, data: bytes | memoryview,
+              publish_time: int | None = None) -> None:
+        """Write one message with its log time and (default: the log time) publish time, ns."""
+        storage = self.storage
+        assert isinstance(storage, _McapStorage)
+        storage.write(connection, timestamp, data, publish_time)
+        self.counts[connection.id] += 1
+        self.min_timestamp = min(timestamp, self.min_timestamp)
+        self.max_timestamp = max(timestamp, self.max_timestamp)
+
+    def close(self) -> None:
+        super().close()
+        text = self.metapath.read_text(encoding='utf-8')
+        tmp = self.metapath.with_suffix('.yaml.tmp')
+        tmp.write_text(_with_distro(text, self.distro, 'rosbag2_bagfile_information'), 'utf8')
+        tmp.replace(self.metapath)
