@@ -19,6 +19,7 @@ from __future__ import annotations
 from io import BytesIO
 import os
 from pathlib import Path
+import re
 from typing import Any
 
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -32,7 +33,6 @@ from rosbags.rosbag2.storage_mcap import (
     write_uint32,
     write_uint64,
 )
-from ruamel.yaml import YAML
 
 DEFAULT_ROS_DISTRO = 'jazzy'
 
@@ -42,15 +42,18 @@ def ros_distro() -> str:
     return os.environ.get('ROS_DISTRO', '').strip() or DEFAULT_ROS_DISTRO
 
 
-def _with_distro(text: str, distro: str, top: str | None) -> str:
-    """The YAML ``text`` with ``ros_distro`` set (under the key ``top`` if given)."""
-    yaml = YAML(typ='safe')
-    yaml.default_flow_style = False
-    data = yaml.load(text)
-    (data[top] if top else data)['ros_distro'] = distro
-    out = BytesIO()
-    yaml.dump(data, out)
-    return out.getvalue().decode()
+_DISTRO_LINE = re.compile(r'^(\s*ros_distro: )rosbags$', re.MULTILINE)
+
+
+def _with_distro(text: str, distro: str) -> str:
+    """rosbags' metadata YAML ``text`` with its one ``ros_distro: rosbags`` line set to
+    ``distro`` (a plain scalar: distro names are lowercase words)."""
+    if not re.fullmatch(r'[a-z][a-z0-9_]*', distro):
+        distro = DEFAULT_ROS_DISTRO
+    out, n = _DISTRO_LINE.subn(lambda m: m.group(1) + distro, text)
+    if n != 1:
+        raise ValueError(f'expected one "ros_distro: rosbags" line in the metadata, found {n}')
+    return out
 
 
 class _McapStorage(McapWriter):
@@ -89,7 +92,7 @@ class _McapStorage(McapWriter):
             self.close_chunk()
 
     def close(self, version: int, metadata: str) -> None:
-        super().close(version, _with_distro(metadata, self.distro, None).strip())
+        super().close(version, _with_distro(metadata, self.distro))
 
 
 class Rosbag2Writer(Writer):
@@ -120,5 +123,5 @@ class Rosbag2Writer(Writer):
         super().close()
         text = self.metapath.read_text(encoding='utf-8')
         tmp = self.metapath.with_suffix('.yaml.tmp')
-        tmp.write_text(_with_distro(text, self.distro, 'rosbag2_bagfile_information'), 'utf8')
+        tmp.write_text(_with_distro(text, self.distro), 'utf8')
         tmp.replace(self.metapath)
