@@ -318,3 +318,43 @@ def test_a_layout_of_another_shape_is_located_by_its_sentinel(tmp_path: Path) ->
     np.testing.assert_array_equal(run.qd, -np.array([2.0, 3.0, 0.0]) - k)
     assert np.isnan(run.effort).all()
     np.testing.assert_array_equal(run.joint_states.stamp_ns, np.arange(n) * 1_000_000)
+
+
+# --- one run of one system -----------------------------------------------------------------
+def test_a_clean_bag_has_no_integrity_problems(bag4: Path) -> None:
+    assert analyze_run(read_bag(bag4))['integrity_problems'] == []
+
+
+def test_a_second_publisher_recorded_in_the_bag_is_flagged(
+    run4: Synthetic, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pubs = {'/joint_states': [{'node': '/fara_plant', 'gid': '01'},
+                              {'node': '/fara_plant', 'gid': '02'}],
+            '/diagnostics': [{'node': '/fara_plant', 'gid': '03'},
+                             {'node': '/fara_controller', 'gid': '04'}],
+            '/reference': [{'node': '/fara_controller', 'gid': '05'}]}
+    bag = run4.write(tmp_path / 'two', custom_data={'fara.publishers': json.dumps(pubs)})
+    s = analyze_run(read_bag(bag))
+    assert s['integrity_problems'] == ['/joint_states had 2 publishers (/fara_plant, /fara_plant)']
+    assert main(['analyze', str(bag)]) == 0
+    captured = capsys.readouterr()
+    assert 'FLAGGED' in captured.out and 'FLAGGED' in captured.err
+    pubs['/diagnostics'].append({'node': '/fara_plant', 'gid': '06'})
+    bag = run4.write(tmp_path / 'three', custom_data={'fara.publishers': json.dumps(pubs)})
+    assert '/diagnostics had two publishers named /fara_plant' in \
+        analyze_run(read_bag(bag))['integrity_problems']
+
+
+def test_two_runs_mixed_in_one_bag_are_flagged_by_their_stamps(tmp_path: Path) -> None:
+    """Two systems on one domain: both start at stamp 0, the recorder interleaves them."""
+    a, b = synthetic(2.5), synthetic(2.5, scale=3.0)
+    k = a.t.size
+    both = Synthetic(*(np.concatenate([getattr(a, f), getattr(b, f)]) for f in
+                       ('t', 'q', 'qd', 'q_d', 'qd_d', 'tau', 'psi', 'psi_hat', 'guard')),
+                     a.a, a.c, a.d, a.h)
+    # b starts 0.7 s (wall) after a: arrival order interleaves the two stamp sequences
+    log = np.concatenate([np.arange(k), np.arange(k) + 700]) * 1_000_000 + 10**18
+    run = read_bag(both.write(tmp_path / 'mixed', log_time_ns=log))
+    found = analyze_run(run)['integrity_problems']
+    assert any(p.startswith('/joint_states: ') and 'backwards' in p for p in found), found
+    assert any(p.startswith('/clock: ') for p in found), found

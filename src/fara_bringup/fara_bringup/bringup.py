@@ -421,4 +421,11 @@ def run(req: RunRequest, processes: bool = False,
         progress: Callable[[float], None] | None = None) -> RunOutcome:
     """Carry out one run (see module docstring)."""
     os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
-    return (run_processes if processes else run_in_process)(req, progress)
+    out = (run_processes if processes else run_in_process)(req, progress)
+    from fara_bringup.analysis.integrity import bag_problems
+
+    found = bag_problems(req.bag)  # a bag mixing systems is no success (issue 8)
+    if found:
+        raise RunError(f'the bag {req.bag} is not one run of one system: {"; ".join(found)} '
+                       '(another fara run on this ROS domain? use another ROS_DOMAIN_ID)')
+    return out

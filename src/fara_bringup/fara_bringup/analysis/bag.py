@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+import json
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,7 @@ from fara_bringup.analysis.topics import (  # noqa: F401 - re-exported: the cont
     COMMAND_TOPIC,
     JOINT_STATE_TOPICS,
     LOG_TIME_KEY,
+    PUBLISHERS_KEY,
     TOPIC_TYPES,
 )
 from fara_bringup.errors import BagError
@@ -70,6 +72,10 @@ class JointSeries:
     """(K, 3), joints in the order joint1..3 (NaN where a message had no positions)."""
     velocity: FloatArray
     effort: FloatArray
+    backwards_stamps: int = 0
+    """Messages, in the bag's log-time (arrival) order, whose stamp is below the one before."""
+    repeated_stamps: int = 0
+    """Messages that repeat an earlier stamp (dropped from the arrays)."""
 
     def __len__(self) -> int:
         return int(self.stamp_ns.size)
@@ -126,6 +132,11 @@ class RunData:
     log_time_source: str
     """``receive``, ``clock`` (see ``fara_recorder``) or ``unknown``."""
     warnings: tuple[str, ...] = ()
+    publishers: Mapping[str, tuple[tuple[str, str], ...]] | None = None
+    """Every distinct publisher (node, gid) the recorder saw per topic (``fara.publishers``),
+    or None if the bag does not say."""
+    clock_backwards: int = 0
+    """``/clock`` messages, in arrival order, below the one before."""
 
     # the arrays of the contract, by their names in the paper
     @property
@@ -176,6 +187,26 @@ def _sorted_unique(topic: str, stamp: IntArray, warns: list[str]) -> IntArray:
     return order[keep]
 
 
+def backwards_count(stamp: IntArray, log_ns: IntArray) -> int:
+    """Messages whose stamp is below the previous one in log-time (arrival) order."""
+    s = stamp[np.argsort(log_ns, kind='stable')]
+    return int(np.count_nonzero(np.diff(s) < 0))
+
+
+def _publishers(custom: Mapping[str, str],
+                warns: list[str]) -> dict[str, tuple[tuple[str, str], ...]] | None:
+    text = custom.get(PUBLISHERS_KEY)
+    if text is None:
+        return None
+    try:
+        data = json.loads(text)
+        return {str(t): tuple((str(p['node']), str(p['gid'])) for p in pubs)
+                for t, pubs in data.items()}
+    except (ValueError, TypeError, KeyError, AttributeError) as exc:
+        warns.append(f'metadata.yaml: custom data {PUBLISHERS_KEY} is not readable ({exc})')
+        return None
+
+
 def _joint_series(topic: str, r: Raw, origin: Callable[[IntArray], int] | None,
                   warns: list[str]) -> tuple[JointSeries | None, int]:
     dec = decode_topic(topic, r.msgtype, r.data, warns)
@@ -183,11 +214,14 @@ def _joint_series(topic: str, r: Raw, origin: Callable[[IntArray], int] | None,
     stamp = dec.stamp_ns[dec.ok]
     if stamp.size == 0:
         return None, 0
+    backwards = backwards_count(stamp, log)
     idx = _sorted_unique(topic, stamp, warns)
+    repeated = int(stamp.size - idx.size)
     stamp = stamp[idx]
     t0 = origin(stamp) if origin is not None else 0
     pos, vel, eff = (f[dec.ok][idx] for f in dec.fields)
-    series = JointSeries(topic, stamp, (stamp - t0) * 1e-9, log[idx], pos, vel, eff)
+    series = JointSeries(topic, stamp, (stamp - t0) * 1e-9, log[idx], pos, vel, eff,
+                         backwards, repeated)
     return series, t0
 
 
@@ -294,11 +328,15 @@ def read_bag(path: str | Path) -> RunData:
         commands = CommandSeries(log[order], dec.fields[0][dec.ok][order])
 
     clock = None
+    clock_backwards = 0
     r = raw.get('/clock')
     if r is not None and r.data:
         dec = decode_topic('/clock', r.msgtype, r.data, warns)
+        clock_backwards = backwards_count(dec.stamp_ns[dec.ok],
+                                          np.asarray(r.log_ns, dtype=np.int64)[dec.ok])
         clock = np.sort(dec.stamp_ns[dec.ok])
 
+    publishers = _publishers(src.custom, warns)
     return RunData(
         path=p,
         joint_states=js,
@@ -313,4 +351,6 @@ def read_bag(path: str | Path) -> RunData:
         time_origin_ns=t0,
         log_time_source=src.custom.get(LOG_TIME_KEY, 'unknown'),
         warnings=tuple(warns),
+        publishers=publishers,
+        clock_backwards=clock_backwards,
     )

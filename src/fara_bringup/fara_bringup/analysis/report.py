@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from fara_bringup.analysis import metrics
+from fara_bringup.analysis import integrity, metrics
 from fara_bringup.analysis.bag import RunData, align
 from fara_bringup.errors import AnalysisError
 from fara_common.errors import DomainError
@@ -216,6 +216,7 @@ def analyze_run(
     })
     out.update(timing(run))
     out['message_counts'] = dict(run.message_counts)
+    out['integrity_problems'] = integrity.problems(run)
     out['warnings'] = list(run.warnings)
     return {k: _list(v) for k, v in out.items()}
 
@@ -254,6 +255,8 @@ def format_summary(s: dict[str, Any]) -> str:
         f"({s['log_time_source']}) {_fmt(s['joint_states_log_rate_hz'], '{:.1f}')} Hz, "
         f"largest gap {_fmt(s['max_log_gap_ms'], '{:.3g}')} ms",
     ]
+    for problem in s.get('integrity_problems') or ():
+        lines.append(f'  FLAGGED (not one run of one system): {problem}')
     if s['non_finite_steps'] or s['rejected_commands'] or s['timeouts']:
         lines.append(f"  non-finite steps {s['non_finite_steps']}, rejected commands "
                      f"{s['rejected_commands']}, timeouts {s['timeouts']}")

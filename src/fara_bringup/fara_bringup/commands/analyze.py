@@ -19,6 +19,8 @@ bag: RMSE of eq 31 over the window beside Table 3 of the paper, max |e| in the w
 settling time to the tolerance, mean |delta tau| and max |tau|, the observer's error against
 the plant's ground truth (raw and 10 ms mean), guard/saturation fractions from /diagnostics,
 and the /joint_states rate and largest gap (from the header stamps; also from the log times).
+A bag that is not one run of one system is FLAGGED: a topic with more than one publisher (as
+the recorder saw them), stamps going backwards, /robot_description received twice.
 Then a Table-3 style Markdown table across the bags.
 
 BAG is a bag directory (metadata.yaml + .mcap) or a bare .mcap file. A bag cut short (recorder
@@ -74,6 +76,9 @@ def run(args: argparse.Namespace) -> int:
             print(f'fara analyze: warning: {w}', file=sys.stderr)
         runs.append(r)
     summaries = [report.analyze_run(r, args.window, args.tolerance) for r in runs]
+    for s in summaries:
+        for problem in s['integrity_problems']:
+            print(f"fara analyze: FLAGGED {s['bag']}: {problem}", file=sys.stderr)
     for s in summaries:
         print(report.format_summary(s))
         print()
