@@ -15,7 +15,7 @@ import sys
 from fara_common import __version__
 from fara_common.errors import FaraError
 
-COMMANDS = ('offline', 'run', 'compare', 'analyze')
+COMMANDS = ('offline', 'run', 'compare', 'analyze', 'study')
 """Sub-command modules, in the order ``fara --help`` lists them."""
 
 

@@ -1,4 +1,4 @@
-"""A one-line progress bar on stderr (simulated time over duration)."""
+"""A one-line progress bar on stderr (simulated time over duration, or runs done)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ class ProgressBar:
     line per 10 %, so logs stay readable."""
 
     def __init__(self, label: str, total_s: float, stream: TextIO | None = None,
-                 width: int = 30) -> None:
-        self.label, self.total, self.width = label, total_s, width
+                 width: int = 30, unit: str = 's') -> None:
+        self.label, self.total, self.width, self.unit = label, total_s, width, unit
         self.stream = stream if stream is not None else sys.stderr
         self.tty = self.stream.isatty()
         self._last_draw = 0.0
@@ -28,13 +28,16 @@ class ProgressBar:
             self._last_draw = now
             filled = int(round(frac * self.width))
             bar = '#' * filled + '.' * (self.width - filled)
-            self.stream.write(f'\r{self.label} [{bar}] {done_s:6.2f}/{self.total:g} s')
+            done = f'{done_s:6.2f}' if self.unit == 's' else f'{done_s:g}'
+            self.stream.write(f'\r{self.label} [{bar}] {done}/{self.total:g} {self.unit}')
             self.stream.flush()
         else:
             decile = int(frac * 10)
             if decile > self._last_decile:
                 self._last_decile = decile
-                self.stream.write(f'{self.label}: {done_s:.1f}/{self.total:g} s simulated\n')
+                done = f'{done_s:.1f}' if self.unit == 's' else f'{done_s:g}'
+                self.stream.write(f'{self.label}: {done}/{self.total:g} {self.unit}'
+                                  + (' simulated\n' if self.unit == 's' else '\n'))
                 self.stream.flush()
 
     def finish(self) -> None:

@@ -43,7 +43,7 @@ Deviations from the printed paper, and why:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -51,6 +51,19 @@ from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray, require_open_interval, require_positive, sig
 from fara_common.parameters import param
 from fara_controller.laws.base import LawOutput
+
+
+class ProposedTerms(NamedTuple):
+    """Per joint: Y (rad/s), s (rad), the guard flag and the three terms of the command
+    (rad/s^2): ``a`` = psi1 mu1 |e|^(mu1-1) e_dot, ``b`` = the guarded
+    rho1 kappa1^(1/rho1) max(|Y|, eps)^(1-1/rho1) e_dot, ``r`` = the FxPRRL."""
+
+    y: FloatArray
+    s: FloatArray
+    guard: FloatArray
+    a: FloatArray
+    b: FloatArray
+    r: FloatArray
 
 
 @dataclass(frozen=True)
@@ -107,8 +120,9 @@ class ProposedLaw:
         y = g.psi1 * sig(e, g.mu1) + e_dot
         return y, e + self._k1_inv_pow * sig(y, self._inv_rho1)
 
-    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
-        """Acceleration command (rad/s^2) of eq 17; see the module docstring."""
+    def terms(self, e: FloatArray, e_dot: FloatArray) -> ProposedTerms:
+        """The surface and the three terms of eq 17's acceleration command, separately; the
+        command is ``qdd_d - a - b - r``. The studies use it to say which term acts."""
         g = self.gains
         y, s = self.surface(e, e_dot)
         abs_y = np.abs(y)
@@ -117,4 +131,9 @@ class ProposedLaw:
         b = self._c_b * np.maximum(abs_y, g.epsilon) ** self._exp_b * e_dot
         abs_s = np.abs(s)
         r = g.kappa2 * (1.0 + self._psi2_sq * abs_s**self._exp_r) * np.copysign(abs_s**g.rho2, s)
-        return LawOutput(qdd_ref - a - b - r, s, guard)
+        return ProposedTerms(y, s, guard, a, b, r)
+
+    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
+        """Acceleration command (rad/s^2) of eq 17; see the module docstring."""
+        t = self.terms(e, e_dot)
+        return LawOutput(qdd_ref - t.a - t.b - t.r, t.s, t.guard)

@@ -1,0 +1,17 @@
+"""``fara study``: what the paper's claims are worth, run by run (no ROS import).
+
+A study is a list of :class:`~fara_bringup.study.run.RunSpec` (plain data, seeded), executed
+by :mod:`fara_bringup.study.runner` on local processes or a Dask cluster, and a report made
+from the records (:mod:`fara_bringup.study.report`).
+"""
+
+from __future__ import annotations
+
+from fara_bringup.study.common import Study
+from fara_bringup.study.robustness import RobustnessStudy
+from fara_bringup.study.settling import SettlingStudy
+
+STUDIES: dict[str, Study] = {s.name: s for s in (SettlingStudy(), RobustnessStudy())}
+"""Studies by name, in the order ``fara study --help`` lists them."""
+
+__all__ = ['STUDIES', 'Study']

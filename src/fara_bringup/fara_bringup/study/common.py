@@ -1,0 +1,84 @@
+"""What every study shares: the study interface, laws, tables and figure helpers."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+
+from fara_bringup.study.run import RunSpec  # noqa: E402
+
+ALL_LAWS = ('proposed', 'smc', 'nftsmc', 'ctc')
+PAPER_LAWS = ('proposed', 'smc', 'nftsmc')
+COLOURS = {'smc': 'tab:red', 'nftsmc': 'tab:blue', 'proposed': 'tab:green', 'ctc': 'tab:purple'}
+
+Record = dict[str, Any]
+
+
+class Study(Protocol):
+    """A study: its options, its runs and its report."""
+
+    name: str
+    help: str
+    default_duration_s: float
+    default_laws: tuple[str, ...]
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None: ...
+
+    def specs(self, args: argparse.Namespace) -> list[RunSpec]: ...
+
+    def report(self, records: Sequence[Record], args: argparse.Namespace,
+               figures: Path) -> str:
+        """Markdown body of report.md; writes its figures into ``figures``."""
+        ...
+
+
+def worst(values: Sequence[float | None] | None) -> float | None:
+    """Largest value over the joints; None if any joint has none."""
+    if values is None or any(v is None for v in values):
+        return None
+    return max(values)  # type: ignore[type-var]
+
+
+def fmt(v: float | None, spec: str = '.3g') -> str:
+    return '-' if v is None else format(v, spec)
+
+
+def table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """A markdown table (cells already formatted)."""
+    lines = ['| ' + ' | '.join(headers) + ' |', '|' + '---|' * len(headers)]
+    lines += ['| ' + ' | '.join(str(c) for c in row) + ' |' for row in rows]
+    return '\n'.join(lines)
+
+
+def joints(values: Sequence[float | None] | None, spec: str = '.3g') -> str:
+    """Three per-joint values as ``a, b, c``."""
+    if values is None:
+        return '-'
+    return ', '.join(fmt(v, spec) for v in values)
+
+
+def save(fig: Any, figures: Path, name: str) -> str:
+    """Save ``fig`` as figures/NAME.png; returns the markdown image line."""
+    figures.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(figures / f'{name}.png', dpi=110)
+    plt.close(fig)
+    return f'![{name}](figures/{name}.png)'
+
+
+def new_figure(ncols: int = 1, width: float = 6.4, height: float = 4.2) -> tuple[Any, Any]:
+    return plt.subplots(1, ncols, figsize=(width * ncols, height), squeeze=False)
+
+
+def by_law(records: Sequence[Record]) -> dict[str, list[Record]]:
+    out: dict[str, list[Record]] = {}
+    for r in records:
+        out.setdefault(r['controller'], []).append(r)
+    return out

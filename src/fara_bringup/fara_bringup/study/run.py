@@ -1,0 +1,103 @@
+"""One study run: its specification, and the function that executes it (anywhere).
+
+A :class:`RunSpec` is plain data (picklable, JSON-able settings), so the same run can be
+executed in this process, in a local worker process or on a Dask worker; every random input is
+drawn from ``seed`` when the spec is made or inside the run, so a run gives the same record
+wherever it runs. :func:`execute` returns that record: the run's ``study``, ``index``,
+``controller``, ``settings``, ``seed`` and the metrics of :mod:`fara_bringup.study.metrics`;
+only ``wall_time_s`` depends on the machine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+import inspect
+import math
+from typing import Any
+
+from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.runs import load_run_config
+from fara_bringup.study.metrics import run_metrics
+from fara_bringup.study.variants import NoisyEncoder, WithObserver
+from fara_common.errors import DomainError
+from fara_controller.config import controller_setup
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines one run."""
+
+    study: str
+    index: int
+    controller: str
+    duration_s: float
+    settings: dict[str, Any] = field(default_factory=dict)
+    """What the report shows for this run (JSON values); copied to the top level of the record,
+    whose ``settings`` lists their names."""
+    plant: dict[str, Any] = field(default_factory=dict)
+    """Overrides of :class:`PlantConfig` fields (q0_rad, mass_error, dt_s, encoder_bits...)."""
+    control: dict[str, Any] = field(default_factory=dict)
+    """Overrides of the flat controller parameters (``proposed.epsilon``, ``use_observer``...)."""
+    observer_term: bool = False
+    """Give the observer term to a law that does not use it (ablation)."""
+    noise_rad: float = 0.0
+    """Standard deviation of Gaussian position noise before quantisation (rad)."""
+    seed: int = 0
+    command_delay_steps: int = 0
+    estimate_delay_steps: int = 0
+    velocity: str = 'measured'
+    """``measured``: the controller gets the measured velocity; ``observer``: y2_hat."""
+    config_dir: str | None = None
+
+
+def build_loop(spec: RunSpec) -> ClosedLoop:
+    """The closed loop ``spec`` describes."""
+    cfg = load_run_config(spec.controller, config_dir=spec.config_dir)
+    plant = replace(cfg.plant, **spec.plant)
+    setup = controller_setup(dict(cfg.raw['controller'], controller=spec.controller,
+                                  **spec.control))
+    options: dict[str, Any] = {}
+    if spec.command_delay_steps or spec.estimate_delay_steps:
+        options['command_delay_steps'] = spec.command_delay_steps
+        options['estimate_delay_steps'] = spec.estimate_delay_steps
+    if spec.velocity != 'measured':
+        options['controller_velocity'] = spec.velocity
+    accepted = inspect.signature(ClosedLoop).parameters
+    missing = sorted(set(options) - set(accepted))
+    if missing:
+        raise DomainError(f'this ClosedLoop has no option {", ".join(missing)}')
+    loop = ClosedLoop(plant, cfg.observer, setup, **options)
+    if spec.noise_rad:
+        loop.plant.encoder = NoisyEncoder(plant.encoder_bits, plant.dt_s, spec.noise_rad,
+                                          spec.seed)
+        loop.plant.reset(plant.q0_rad, plant.qd0_rad_s)
+    if spec.observer_term and not loop.controller.law.uses_observer:
+        loop.controller.law = WithObserver(loop.controller.law)
+    return loop
+
+
+def _clean(value: Any) -> Any:
+    """JSON-safe: NaN and inf become None, tuples lists."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def execute(spec: RunSpec) -> dict[str, Any]:
+    """Run ``spec`` and return its record (see the module docstring)."""
+    loop = build_loop(spec)
+    record = loop.run(spec.duration_s)
+    out = {
+        'study': spec.study, 'index': spec.index, 'controller': spec.controller,
+        **spec.settings, 'settings': sorted(spec.settings), 'seed': spec.seed,
+        'duration_s': spec.duration_s,
+        'spec': {k: v for k, v in asdict(spec).items()
+                 if k not in ('study', 'index', 'controller', 'settings', 'seed', 'config_dir')},
+    }
+    out.update(run_metrics(record, loop.controller.law, loop.plant.dt_s))
+    out['wall_time_s'] = record.wall_time_s
+    return _clean(out)

@@ -1,0 +1,130 @@
+"""``fara study``: outputs and record fields, reproducibility locally and on a Dask cluster,
+and the study metrics against hand-checked cases. Short runs (a few simulated seconds)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fara_bringup.cli import main
+from fara_bringup.study.metrics import eq14_time_s, eq27_time_s, paper_t_max_s, tol_key
+from fara_bringup.study.robustness import draw
+from fara_bringup.study.run import RunSpec, execute
+from fara_bringup.study.runner import run_all
+from fara_controller.laws import ProposedGains
+
+DURATION = 2.3  # s: just past the 2 s start of the RMSE window
+
+
+def strip(records: list[dict]) -> list[dict]:
+    """Records without the one machine-dependent field."""
+    return [{k: v for k, v in r.items() if k != 'wall_time_s'} for r in records]
+
+
+def test_settling_study_writes_report_results_and_figure(tmp_path: Path) -> None:
+    out = tmp_path / 'settling'
+    rc = main(['study', 'settling', '--out', str(out), '--duration', str(DURATION),
+               '--q0-grid', '0.05,0.2', '--laws', 'proposed,smc', '--jobs', '2'])
+    assert rc == 0
+    data = json.loads((out / 'results.json').read_text())
+    assert data['study'] == 'settling'
+    runs = data['runs']
+    assert [(r['controller'], r['q0_rad']) for r in runs] == [
+        ('proposed', [0.05] * 3), ('smc', [0.05] * 3), ('proposed', [0.2] * 3),
+        ('smc', [0.2] * 3)]
+    for r in runs:
+        assert len(r['rmse_rad']) == 3 and all(v > 0 for v in r['rmse_rad'])
+        assert set(r['settling_time_s']) == {'0.001', '0.0001', '1e-05'}
+        assert all(len(v) == 3 for v in r['settling_time_s'].values())
+    prop = [r for r in runs if r['controller'] == 'proposed']
+    g = ProposedGains()
+    for r in prop:
+        assert r['paper_t_max_s'] == pytest.approx(1 / (0.2 * 0.4) + 1 / (3 * 0.4))
+        assert r['eq27_t_max_s'] == pytest.approx(math.pi / (2 * 40 * 10 * 0.4))
+        # The proposed law settles to 1e-3 rad no sooner than its own sliding motion allows
+        # (eq 14 from e0, less the few ms of the reaching phase) and well within 2 s.
+        for tol in ('0.001', '0.0001'):
+            for measured, eq14 in zip(r['settling_time_s'][tol], r['eq14_settling_time_s'][tol]):
+                assert 0.8 * eq14 < measured < 2.0
+        # The guard holds on every step of the RMSE window (the audit's finding).
+        assert min(r['guard_active_fraction_window']) > 0.9
+    assert prop[1]['settling_time_s']['0.001'][0] > prop[0]['settling_time_s']['0.001'][0]
+    report = (out / 'report.md').read_text()
+    assert 'fara study settling' in report and '![settling_time](figures/settling_time.png)' \
+        in report
+    assert (out / 'figures' / 'settling_time.png').stat().st_size > 1000
+    assert g.rho1 == 0.6  # the slope statement of the report is about Table 2's rho1
+
+
+def test_robustness_samples_are_seeded_and_paired() -> None:
+    assert draw(3, 7) == draw(3, 7)
+    assert draw(3, 7) != draw(3, 8) and draw(3, 7) != draw(4, 7)
+    sample = draw(0, 0)
+    assert all(-0.3 <= v <= 0.3 for v in sample['mass_error'])
+    assert all(0 <= v <= 12 for v in sample['disturbance_amplitude_nm'])
+
+
+@pytest.fixture(scope='module')
+def specs() -> list[RunSpec]:
+    plant = draw(11, 0)
+    return [RunSpec('t', i, law, DURATION, settings={'law': law}, plant=plant, seed=11)
+            for i, law in enumerate(('proposed', 'nftsmc', 'ctc'))] + [
+        RunSpec('t', 3, 'proposed', DURATION, plant={'encoder_bits': 18}, noise_rad=1e-6,
+                seed=5)]
+
+
+@pytest.fixture(scope='module')
+def serial(specs: list[RunSpec]) -> list[dict]:
+    return strip(run_all(specs, jobs=1))
+
+
+def test_local_processes_give_the_serial_records(specs: list[RunSpec], serial: list[dict]
+                                                 ) -> None:
+    assert strip(run_all(specs, jobs=2)) == serial
+    assert [r['index'] for r in serial] == [0, 1, 2, 3]
+
+
+def test_dask_local_cluster_gives_the_local_records(specs: list[RunSpec], serial: list[dict]
+                                                    ) -> None:
+    distributed = pytest.importorskip('distributed')
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, host='127.0.0.1') as cluster:
+        with distributed.Client(cluster) as client:
+            got = strip(run_all(specs, scheduler=client))
+            assert got == serial
+            # ... and through the address, as `fara study --scheduler ADDRESS` does.
+            assert strip(run_all(specs[:1], scheduler=cluster.scheduler_address)) == serial[:1]
+
+
+def test_noise_seed_changes_the_run_and_only_it() -> None:
+    base = RunSpec('t', 0, 'proposed', DURATION, plant={'encoder_bits': 18}, noise_rad=1e-5,
+                   seed=1)
+    a, b = execute(base), execute(base)
+    c = execute(RunSpec('t', 0, 'proposed', DURATION, plant={'encoder_bits': 18},
+                        noise_rad=1e-5, seed=2))
+    assert a['rmse_rad'] == b['rmse_rad'] and a['rmse_rad'] != c['rmse_rad']
+
+
+def test_eq14_and_eq27_predictions_match_closed_forms() -> None:
+    g = ProposedGains()
+    # Eq 27 at s0 -> infinity tends to T_max; at s0 = 0 it is 0.
+    assert eq27_time_s(1e12, g) == pytest.approx(paper_t_max_s(g)[1], rel=1e-4)
+    assert eq27_time_s(0.0, g) == 0.0
+    # Eq 14 with psi1 -> 0 is the finite-time e' = -kappa1 e^rho1: closed form
+    # (e0^(1-rho1) - tol^(1-rho1)) / (kappa1 (1 - rho1)).
+    g0 = ProposedGains(psi1=1e-12)
+    e0, tol = 0.3, 1e-4
+    exact = (e0 ** 0.4 - tol ** 0.4) / (3.0 * 0.4)
+    assert eq14_time_s(e0, tol, g0) == pytest.approx(exact, rel=1e-6)
+    assert eq14_time_s(1e-5, 1e-4, g) == 0.0
+    assert tol_key(1e-5) == '1e-05'
+
+
+def test_record_has_no_nan(specs: list[RunSpec], serial: list[dict]) -> None:
+    text = json.dumps(serial, allow_nan=False)  # NaN would raise
+    assert 'rmse_rad' in text
+    assert np.all(np.isfinite([v for r in serial for v in r['rmse_rad']]))
