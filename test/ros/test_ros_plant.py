@@ -21,7 +21,7 @@ DT_NS = 1_000_000
 
 def plant_diagnostics(node):
     """The latest values of fara_plant's /diagnostics status, kept up to date."""
-    return watch_diagnostics(node, 'fara_plant')
+    return watch_diagnostics(node, 'fara_plant: loop')
 
 
 @pytest.mark.ros
@@ -117,3 +117,137 @@ def test_realtime_publishes_at_about_1khz(ros):
     new = sorted(set(states.by_ns) - start_stamps)
     steps = np.diff(new)
     assert (steps % DT_NS == 0).all() and np.median(steps) == DT_NS
+
+
+def plant_status(node):
+    """The latest fara_plant status (level, message, values) on /diagnostics, kept current."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    latest: dict[str, object] = {}
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == 'fara_plant: loop':
+                latest.update(level=status.level, message=status.message,
+                              hardware_id=status.hardware_id,
+                              values={kv.key: kv.value for kv in status.values})
+                levels.append(status.level)
+
+    levels: list[bytes] = []
+    latest['levels'] = levels
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    return latest
+
+
+@pytest.mark.ros
+def test_realtime_stall_stretches_simulated_time_instead_of_jumping(ros):
+    """A 60 ms stall of the loop: the stamps stay dt apart (no open-loop catch-up, no jump), the
+    lost time is counted and reported as WARN."""
+    import time as _time
+
+    probe = ros.node('probe')
+    states = StateCollector(probe, 'joint_states')
+    status = plant_status(probe)
+    plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {'mode': 'realtime', 'publish_truth': False})))
+    start_ns = _time.monotonic_ns()
+    ros.spin_for(0.3)
+    real = plant.core.realtime_torque
+    stalled = []
+
+    def stall_once(now_ns):
+        if not stalled:
+            stalled.append(now_ns)
+            _time.sleep(0.06)
+        return real(now_ns)
+
+    plant.core.realtime_torque = stall_once
+    assert ros.spin_until(lambda: bool(stalled) and plant._loop.stretches >= 1, 5.0)
+    ros.spin_for(0.3)
+    stamps = np.array(states.stamps())
+    assert stamps.size > 300
+    # every state the probe got is one period after another one: no stamp jumps over the stall
+    steps = np.diff(stamps)
+    assert (steps % DT_NS == 0).all() and np.median(steps) == DT_NS
+    assert plant._loop.stretched_ns >= 40 * DT_NS
+    # the stalled time was not made up by a burst of steps: the simulated time lags the wall
+    assert plant.core.plant.time_ns <= _time.monotonic_ns() - start_ns - 50 * DT_NS
+    assert ros.spin_until(lambda: b'\x01' in status.get('levels', []), 2.0)
+    assert int(status['values']['stretches']) >= 1
+    assert float(status['values']['stretched_s']) >= 0.04
+    assert status['hardware_id'] == 'fara_at2_sim'
+
+
+@pytest.mark.ros
+def test_realtime_loop_fault_ends_the_node_loudly(ros):
+    from fara_sim.nodes.pacing import LoopFault
+
+    probe = ros.node('probe')
+    states = StateCollector(probe, 'joint_states')
+    plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {'mode': 'realtime', 'publish_truth': False})))
+    assert ros.spin_until(lambda: states.count() > 50, 5.0)
+
+    def fault(now_ns):
+        raise RuntimeError('injected fault')
+
+    plant.core.realtime_torque = fault
+    with pytest.raises(LoopFault, match='realtime loop died: RuntimeError: injected fault'):
+        ros.spin_for(3.0)
+    assert not plant._loop.running
+
+
+@pytest.mark.ros
+def test_realtime_loop_fault_ends_the_process_with_status_1(ros):
+    """The executable, with a fault injected into its loop: exit status 1 and the reason."""
+    import os
+    import subprocess
+    import sys
+
+    states = StateCollector(ros.node('probe'), 'joint_states')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id))
+    inject = (
+        'import sys\n'
+        'from fara_sim.nodes import plant_core\n'
+        'real = plant_core.PlantCore.realtime_torque\n'
+        'calls = [0]\n'
+        'def faulty(self, now_ns):\n'
+        '    calls[0] += 1\n'
+        '    if calls[0] > 300:\n'
+        '        raise OverflowError("injected fault")\n'
+        '    return real(self, now_ns)\n'
+        'plant_core.PlantCore.realtime_torque = faulty\n'
+        'from fara_sim.nodes.plant_node import main\n'
+        'main(sys.argv)\n'
+    )
+    proc = subprocess.Popen(
+        [sys.executable, '-c', inject, '--ros-args', '-p', 'mode:=realtime'],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        assert ros.spin_until(lambda: states.count() > 50 or proc.poll() is not None, 30.0)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 1, out
+    assert 'fara_plant: realtime loop died: OverflowError: injected fault' in out
+
+
+@pytest.mark.ros
+def test_second_command_publisher_is_an_error(ros):
+    probe = ros.node('controller_a')
+    other = ros.node('controller_b')
+    status = plant_status(probe)
+    pub_a = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {'mode': 'realtime', 'publish_truth': False})))
+    command = Float64MultiArray(data=[0.0, 0.0, 0.0])
+    probe.create_timer(0.002, lambda: pub_a.publish(command))
+    assert ros.spin_until(lambda: status.get('values', {}).get('command_publishers') == '1', 5.0)
+    assert status['level'] != b'\x02'
+    pub_b = other.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    assert ros.spin_until(lambda: status['values'].get('command_publishers') == '2', 5.0)
+    assert status['level'] == b'\x02' and 'publishers on the command topic' in status['message']
+    other.destroy_publisher(pub_b)
+    assert ros.spin_until(lambda: status['values'].get('command_publishers') == '1', 5.0)

@@ -51,7 +51,7 @@ def test_killed_controller_and_observer_processes_never_take_the_plant_down(ros)
     probe = ros.node('probe')
     probe.create_subscription(Float64MultiArray, 'effort_controller/commands',
                               lambda msg: commands.append(list(msg.data)), 10)
-    diag = watch_diagnostics(probe, 'fara_plant')
+    diag = watch_diagnostics(probe, 'fara_plant: loop')
     states = StateCollector(probe, 'joint_states')
     plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
         {'mode': 'realtime', 'command_timeout_s': 0.2})))

@@ -8,7 +8,10 @@ applied over the next period:
 * realtime: zero-order hold on the latest valid command; once no valid command arrived for
   longer than ``command_timeout_s`` (and before the first one) the safe torque
   ``clip(G_c(q) - D qd)`` of :mod:`fara_sim.plant.safety` is applied instead;
-* a step that would leave a non-finite state is refused (the state is kept and counted), so
+* a step that would leave a non-finite state, or that raises (a math domain or overflow
+  error inside the model, e.g. from a parameter value at the edge of its range), is refused:
+  the state is kept, the step counted in ``non_finite_states`` and the reason kept in
+  ``last_refusal``. :meth:`PlantCore.step` never raises, so no callback of the node does, and
   the node never publishes NaN.
 
 ``/joint_states`` carries what the sensors report (``Plant.q_meas``, ``qd_meas``; the true
@@ -47,6 +50,8 @@ class PlantCore:
         self.rejected_commands = 0
         self.timeouts = 0
         self.non_finite_states = 0
+        self.last_refusal: str | None = None
+        """Why the last refused step was refused (None before the first)."""
         self.timed_out = node_config.mode == 'realtime'
         """Realtime: the safe torque is applied (from the start until the first command)."""
 
@@ -85,20 +90,32 @@ class PlantCore:
 
     # --- stepping ---------------------------------------------------------------------
     def step(self, tau_nm: FloatArray) -> bool:
-        """Integrate one period under ``tau_nm``; False (state kept) if it would be non-finite."""
+        """Integrate one period under ``tau_nm``; False (state kept, counted) if the step would
+        leave a non-finite state or raised."""
         p = self.plant
         saved = (p.q, p.qd, p.q_meas, p.qd_meas, p.step_count, p.applied_torque_nm)
-        p.step(tau_nm)
-        if np.isfinite(p.q).all() and np.isfinite(p.qd).all():
-            return True
+        try:
+            with np.errstate(all='ignore'):  # overflow shows as a non-finite state below
+                p.step(tau_nm)
+            if np.isfinite(p.q).all() and np.isfinite(p.qd).all():
+                return True
+            self.last_refusal = 'non-finite state'
+        except (ArithmeticError, ValueError) as exc:  # DomainError is a ValueError
+            self.last_refusal = f'{type(exc).__name__}: {exc}'
         p.q, p.qd, p.q_meas, p.qd_meas, p.step_count, p.applied_torque_nm = saved
         p.encoder.reset(p.q, p.qd)  # its only state: the last quantised position
         self.non_finite_states += 1
         return False
 
-    def truth_nm(self) -> FloatArray:
-        """Ground-truth lumped uncertainty psi (N m) at the current state."""
-        return self.plant.lumped_disturbance_nm()
+    def truth_nm(self) -> FloatArray | None:
+        """Ground-truth lumped uncertainty psi (N m) at the current state; None where it is not
+        finite or cannot be computed (then nothing is published)."""
+        try:
+            with np.errstate(all='ignore'):
+                psi = self.plant.lumped_disturbance_nm()
+        except (ArithmeticError, ValueError):
+            return None
+        return psi if np.isfinite(psi).all() else None
 
     def reconfigure(self, config: PlantConfig) -> None:
         """Swap in a new arm configuration, keeping the state, the time and the applied torque."""

@@ -9,13 +9,32 @@ Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transi
   k -> k+1 when the command for k arrives, as fast as the loop runs. Without a command for
   ``command_timeout_s`` (wall) it counts a timeout, warns (throttled) and re-publishes state k
   so that a late-joining observer and controller can pick up.
-* ``mode: realtime`` -- a dedicated thread steps at 1/dt_s against absolute monotonic deadlines
-  (no drift) with zero-order hold on the latest valid command; stamps are wall time. Without a
-  valid command for ``command_timeout_s`` (and before the first one) it applies the safe torque
-  ``clip(G_c(q) - D qd)``.
+* ``mode: realtime`` -- a dedicated thread (:mod:`fara_sim.nodes.pacing`) steps at 1/dt_s
+  against absolute monotonic deadlines (no drift) with zero-order hold on the latest valid
+  command. Without a valid command for ``command_timeout_s`` (and before the first one) it
+  applies the safe torque ``clip(G_c(q) - D qd)``.
+
+  Stamps are ``t_k = t_start + k dt_s``: the wall-clock time at start plus the simulated time.
+  While the plant keeps up they are the wall-clock deadlines. When it falls behind (a step
+  starts more than one period after its deadline: the process was not scheduled, or a step
+  took too long), it does *not* integrate the missed time open loop with the held torque and
+  then jump: the missed deadlines are given up and the next step is one period of simulated
+  time, as always. The simulated time is stretched: the arm stands still while the plant does
+  not run, every consumer sees states exactly ``dt_s`` apart (the observer's and controller's
+  time base stays the physics'), and the stamps lag the wall clock by the time given up. Each
+  such event counts in ``/diagnostics`` (``stretches``, ``stretched_s``, WARN).
+
+  A fault in the loop thread (an exception from a step; the plant core itself does not raise)
+  ends the node: the next ``/diagnostics`` report is ERROR ``realtime loop died``, the error is
+  logged and :class:`~fara_sim.nodes.pacing.LoopFault` (a ``SystemExit``) is raised in the
+  executor's thread, so the process exits with status 1 and that message, never staying up
+  without its loop.
 
 Invalid commands (NaN/Inf, not three values) are rejected and counted; the last valid torque
-is kept. The state logic is in :mod:`fara_sim.nodes.plant_core`; this class only moves data.
+is kept. More than one publisher on the command topic (two controllers) is warned about once
+and reported as ERROR while it lasts. No callback raises (a publish during shutdown is skipped).
+The state logic is in :mod:`fara_sim.nodes.plant_core`, the status in
+:mod:`fara_sim.nodes.plant_status`; this class only moves data.
 """
 
 from __future__ import annotations
@@ -24,7 +43,7 @@ import threading
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -33,10 +52,11 @@ from std_msgs.msg import Float64MultiArray, String
 
 from fara_common.model.robot import urdf_text
 from fara_common.ros import messages as m
-from fara_common.ros.executor import run_node
+from fara_common.ros.executor import freeze_heap, run_node
 from fara_common.ros.ros_params import ParameterBinding
-from fara_sim.nodes.pacing import FixedRateThread
+from fara_sim.nodes.pacing import FixedRateThread, LoopFault, set_switch_interval
 from fara_sim.nodes.plant_core import PlantCore
+from fara_sim.nodes.plant_status import HARDWARE_ID, Counters, LoopState, PlantHealth
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import (
     PLANT_READ_ONLY,
@@ -49,6 +69,7 @@ from fara_sim.plant.node_config import (
 
 WATCHDOG_PERIOD_S = 0.01
 """Lockstep: how often (wall) the plant checks for a missing command."""
+COMMAND_TOPIC = 'effort_controller/commands'
 
 
 class PlantNode(Node):
@@ -74,9 +95,12 @@ class PlantNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._desc_pub = self.create_publisher(String, 'robot_description', m.LATCHED_QOS)
         self._desc_pub.publish(String(data=urdf_text()))
-        self.create_subscription(
-            Float64MultiArray, 'effort_controller/commands', self._on_command, m.LATEST_QOS
+        self._command_sub = self.create_subscription(
+            Float64MultiArray, COMMAND_TOPIC, self._on_command, m.LATEST_QOS
         )
+        self._health = PlantHealth()
+        self._publishers_warned = False
+        self._fault_logged = False
         self.create_timer(m.DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self._loop: FixedRateThread | None = None
         self._started = False
@@ -88,6 +112,10 @@ class PlantNode(Node):
         else:
             self._wall_origin_ns = time.time_ns()
             self._publish_state()
+            # Realtime: the loop thread must get the interpreter lock within a fraction of a
+            # period, and the full collection of freeze_heap must not run beside it.
+            set_switch_interval()
+            freeze_heap()
             self._loop = FixedRateThread(self.core.plant.dt_ns, self._tick, name='fara_plant')
             self._loop.start()
         mode = self.core.node_config.mode
@@ -121,8 +149,13 @@ class PlantNode(Node):
         with self._lock:
             ok = self.core.step(tau)
         if not ok:
-            self.get_logger().error('non-finite state refused', throttle_duration_sec=1.0)
+            self._log_refusal()
         self._publish_state()
+
+    def _log_refusal(self) -> None:
+        self.get_logger().error(
+            f'plant step refused ({self.core.last_refusal}); state kept '
+            f'({self.core.non_finite_states} refused)', throttle_duration_sec=1.0)
 
     def _finished(self) -> bool:
         """Lockstep: the simulated time has reached ``stop_after_s`` (if set)."""
@@ -159,11 +192,13 @@ class PlantNode(Node):
             self._publish_state()
 
     def _tick(self) -> None:
+        if not self.context.ok():  # shutting down: nothing to publish to
+            return
         with self._lock:
             tau, change = self.core.realtime_torque(time.monotonic_ns())
             ok = self.core.step(tau)
         if not ok:
-            self.get_logger().error('non-finite state refused', throttle_duration_sec=1.0)
+            self._log_refusal()
         if change is True:
             self.get_logger().warn('command timeout: applying the safe torque G_c(q) - D qd')
         elif change is False:
@@ -172,12 +207,22 @@ class PlantNode(Node):
 
     # --- publishing -----------------------------------------------------------------------
     def _stamp_ns(self) -> int:
+        """t_k: simulated time (lockstep), wall time at start + simulated time (realtime)."""
         if self.lockstep:
             return self.core.plant.time_ns
-        skipped = self._loop.skipped_ns if self._loop is not None else 0
-        return self._wall_origin_ns + self.core.plant.time_ns + skipped
+        return self._wall_origin_ns + self.core.plant.time_ns
 
     def _publish_state(self) -> None:
+        try:
+            self._publish_state_now()
+        except Exception:
+            if self.context.ok():
+                raise
+            # the context went down between the check and the publish (SIGINT): nothing to do
+
+    def _publish_state_now(self) -> None:
+        if not self.context.ok():
+            return
         with self._lock:
             p, ns = self.core.plant, self._stamp_ns()
             m.fill_joint_state(self._js, ns, p.q_meas, p.qd_meas, p.applied_torque_nm)
@@ -195,28 +240,52 @@ class PlantNode(Node):
         self._last_publish_ns = time.monotonic_ns()
 
     def _publish_diagnostics(self) -> None:
-        c = self.core
-        values: dict[str, object] = {
-            'mode': c.node_config.mode,
-            'rejected_commands': c.rejected_commands,
-            'timeouts': c.timeouts,
-            'steps': c.plant.step_count,
-            'non_finite_states': c.non_finite_states,
-        }
-        level, text = DiagnosticStatus.OK, 'ok'
-        if c.non_finite_states > 0:
-            level, text = DiagnosticStatus.WARN, 'non-finite states refused'
-        if c.timed_out:
-            level, text = DiagnosticStatus.WARN, 'safe torque (command timeout)'
-        if self._loop is not None:
-            values['safe_torque_active'] = c.timed_out
-            values['overruns'] = self._loop.overruns
-            if self._loop.error is not None:
-                level, text = DiagnosticStatus.ERROR, f'realtime loop died: {self._loop.error!r}'
-                self.get_logger().error(text, throttle_duration_sec=10.0)
+        """10 Hz: the status of :mod:`fara_sim.nodes.plant_status`; ends the node (raises
+        :class:`LoopFault`) once the realtime loop has died."""
+        if not self.context.ok():
+            return
+        c, loop = self.core, self._loop
+        publishers = self._command_publishers()
+        counters = Counters(c.node_config.mode, c.plant.step_count, c.rejected_commands,
+                            c.timeouts, c.non_finite_states, len(publishers),
+                            c.timed_out and loop is not None)
+        state = None
+        if loop is not None:
+            last = loop.last_tick_ns
+            state = LoopState(
+                loop.stretches, loop.stretched_ns, loop.max_late_ns,
+                None if last is None else time.monotonic_ns() - last,
+                loop.running or loop.stopping,
+                None if loop.error is None else f'{type(loop.error).__name__}: {loop.error}')
+        report = self._health.report(counters, state)
         ns = c.plant.time_ns if self.lockstep else time.time_ns()
-        msg = m.diagnostics(ns, self.get_name(), 'fara_at2_sim', values, level, text)
-        self._diag_pub.publish(msg)
+        msg = m.diagnostics(ns, f'{self.get_name()}: loop', HARDWARE_ID, report.values,
+                            bytes([report.level]), report.message)
+        try:
+            self._diag_pub.publish(msg)
+        except Exception:
+            if self.context.ok():
+                raise
+            return
+        if state is not None and state.error is not None:
+            text = f'{self.get_name()}: realtime loop died: {state.error}'
+            if not self._fault_logged:
+                self._fault_logged = True
+                self.get_logger().fatal(text)
+            raise LoopFault(text)
+
+    def _command_publishers(self) -> list[str]:
+        """Nodes publishing on the command topic; warns once when there are several."""
+        infos = self.get_publishers_info_by_topic(self._command_sub.topic_name)
+        names = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in infos]
+        if len(names) > 1 and not self._publishers_warned:
+            self._publishers_warned = True
+            self.get_logger().warn(
+                f'{len(names)} publishers on {self._command_sub.topic_name}: '
+                f'{", ".join(sorted(names))}; only one controller may drive the plant')
+        elif len(names) <= 1:
+            self._publishers_warned = False  # warn again if it happens again
+        return names
 
     def destroy_node(self) -> None:
         """Stop the realtime thread, then destroy the node."""

@@ -1,0 +1,128 @@
+"""The realtime plant's fixed-rate loop: absolute deadlines, stretching instead of catching up,
+faults handed to the owner. A simulated clock makes every test exact and speed-independent."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+import sys
+import threading
+
+import pytest
+
+from fara_sim.nodes.pacing import FixedRateThread, LoopFault, set_switch_interval
+
+P = 1_000_000  # period, ns
+
+
+class FakeClock:
+    """Monotonic time that only moves when the loop sleeps or a tick "works"."""
+
+    def __init__(self) -> None:
+        self.ns = 10 * P
+
+    def __call__(self) -> int:
+        return self.ns
+
+    def sleep(self, seconds: float) -> None:
+        self.ns += round(seconds * 1e9)
+
+
+def run_loop(work_ns: Callable[[int], int], ticks: int) -> tuple[FixedRateThread, list[int]]:
+    """Run ``ticks`` ticks; tick ``i`` (0-based) takes ``work_ns(i)`` of clock time. Returns the
+    loop and the clock time at which each tick started."""
+    clock = FakeClock()
+    starts: list[int] = []
+    loop: FixedRateThread | None = None
+
+    def tick() -> None:
+        starts.append(clock.ns)
+        clock.ns += work_ns(len(starts) - 1)
+        if len(starts) == ticks:
+            assert loop is not None
+            loop.stop()
+
+    loop = FixedRateThread(P, tick, clock_ns=clock, sleep_s=clock.sleep)
+    loop.start()
+    loop._thread.join(10.0)  # noqa: SLF001 - the last tick stopped it
+    assert not loop.running and loop.error is None
+    return loop, starts
+
+
+def test_ticks_on_absolute_deadlines_without_drift() -> None:
+    loop, starts = run_loop(lambda i: 300_000, 50)  # each tick takes 0.3 periods
+    first = starts[0]
+    assert starts == [first + k * P for k in range(50)]  # sleeping to deadlines, not a period
+    assert loop.stretches == 0 and loop.stretched_ns == 0 and loop.max_late_ns == 0
+    assert loop.ticks == 50
+
+
+def test_late_by_less_than_a_period_keeps_the_grid() -> None:
+    # tick 3 overruns by 0.6 periods: tick 4 starts late, tick 5 is back on its deadline
+    loop, starts = run_loop(lambda i: int(1.6 * P) if i == 3 else 100_000, 8)
+    first = starts[0]
+    assert starts[4] == first + 3 * P + int(1.6 * P)
+    assert starts[5] == first + 5 * P
+    assert loop.stretches == 0 and loop.max_late_ns == int(0.6 * P)
+
+
+def test_falling_behind_gives_up_the_missed_deadlines_instead_of_a_burst() -> None:
+    # tick 2 stalls for 7.5 periods: the loop neither runs the missed ticks back to back nor
+    # loses its grid; it gives up 6 whole periods and goes on
+    stall = int(7.5 * P)
+    loop, starts = run_loop(lambda i: stall if i == 2 else 100_000, 10)
+    first = starts[0]
+    assert starts[3] == first + 2 * P + stall  # right after the stall, once
+    gaps = [b - a for a, b in zip(starts[3:], starts[4:])]
+    assert min(gaps) >= P // 2  # no catch-up burst
+    assert all((s - first) % P == 0 for s in starts[4:])  # back on the original grid
+    assert loop.stretches == 1 and loop.stretched_ns == 6 * P
+    assert loop.max_late_ns == stall - P
+    # every period is either ticked or given up: ticks + stretched periods = elapsed periods
+    elapsed = (starts[-1] - first) // P + 1
+    assert loop.ticks + loop.stretched_ns // P == elapsed
+
+
+def test_a_raising_tick_ends_the_loop_and_reaches_the_owner() -> None:
+    seen: list[BaseException] = []
+    done = threading.Event()
+    count = [0]
+
+    def tick() -> None:
+        count[0] += 1
+        if count[0] == 3:
+            raise ZeroDivisionError('injected')
+
+    def on_error(exc: BaseException) -> None:
+        seen.append(exc)
+        done.set()
+
+    clock = FakeClock()
+    loop = FixedRateThread(P, tick, on_error=on_error, clock_ns=clock, sleep_s=clock.sleep)
+    loop.start()
+    assert done.wait(10.0)
+    loop._thread.join(10.0)  # noqa: SLF001
+    assert not loop.running and isinstance(loop.error, ZeroDivisionError)
+    assert seen == [loop.error] and loop.ticks == 2
+
+
+def test_loop_fault_is_a_system_exit_with_its_message() -> None:
+    with pytest.raises(SystemExit) as info:
+        raise LoopFault('fara_plant: realtime loop died: boom')
+    assert info.value.code == 'fara_plant: realtime loop died: boom'  # exit status 1, message
+
+
+def test_switch_interval_is_lowered_never_raised() -> None:
+    old = sys.getswitchinterval()
+    try:
+        sys.setswitchinterval(0.005)
+        set_switch_interval(2e-4)
+        assert sys.getswitchinterval() == pytest.approx(2e-4)
+        set_switch_interval(1e-3)
+        assert sys.getswitchinterval() == pytest.approx(2e-4)
+    finally:
+        sys.setswitchinterval(old)
+
+
+def test_period_must_be_positive() -> None:
+    with pytest.raises(ValueError):
+        FixedRateThread(0, lambda: None)
