@@ -7,11 +7,14 @@ from the records (:mod:`fara_bringup.study.report`).
 
 from __future__ import annotations
 
+from fara_bringup.study.ablation import AblationStudy
 from fara_bringup.study.common import Study
+from fara_bringup.study.epsilon import EpsilonStudy
 from fara_bringup.study.robustness import RobustnessStudy
 from fara_bringup.study.settling import SettlingStudy
 
-STUDIES: dict[str, Study] = {s.name: s for s in (SettlingStudy(), RobustnessStudy())}
+STUDIES: dict[str, Study] = {s.name: s for s in (
+    SettlingStudy(), RobustnessStudy(), EpsilonStudy(), AblationStudy())}
 """Studies by name, in the order ``fara study --help`` lists them."""
 
 __all__ = ['STUDIES', 'Study']
