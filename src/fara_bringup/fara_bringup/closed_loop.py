@@ -64,9 +64,13 @@ class ClosedLoop:
         self.reference = controller.config.reference()
 
     def run(
-        self, duration_s: float, progress: Callable[[float], None] | None = None
+        self, duration_s: float, progress: Callable[[float], None] | None = None,
+        final_state: bool = False,
     ) -> RunRecord:
-        """Run ``round(duration_s / h)`` control steps; ``progress(t_s)`` is called every 0.1 s."""
+        """Run N = ``round(duration_s / h)`` control steps; ``progress(t_s)`` is called every
+        0.1 s. ``final_state``: also record state N (observer and controller step on it, its
+        command not applied), as a lockstep ROS run records states 0..N (``fara offline`` and
+        ``fara analyze`` of such a bag then use the same samples)."""
         plant, obs, ctl, ref = self.plant, self.observer, self.controller, self.reference
         n = int(round(duration_s / plant.dt_s))
         names = ('t', 'q', 'qd', 'qr', 'qdr', 'tau', 'psi', 'guard', 'sat')
@@ -75,7 +79,7 @@ class ClosedLoop:
         every = max(1, int(round(0.1 / plant.dt_s)))
         dt = plant.dt_s
         start = time.perf_counter()
-        for k in range(n):
+        for k in range(n + 1 if final_state else n):
             tk = plant.time_s
             q_true, qd_true = plant.q, plant.qd
             q, qd = plant.q_meas, plant.qd_meas
@@ -83,7 +87,8 @@ class ClosedLoop:
             psi_hat = obs.disturbance_torque_nm()
             r = ref.sample(tk)
             step = ctl.step(q, qd, r, psi_hat)
-            plant.step(step.tau_nm)
+            if k < n:
+                plant.step(step.tau_nm)
             for append, value in zip(add, (tk, q_true, qd_true, r.q, r.qd, step.tau_nm, psi_hat,
                                            step.guard_active, step.saturated)):
                 append(value)
@@ -91,7 +96,7 @@ class ClosedLoop:
                 progress(tk)
         wall = time.perf_counter() - start
         arr = {k: np.array(v) for k, v in rows.items()}
-        if n == 0:
+        if not rows['t']:
             for k in names[1:]:
                 arr[k] = np.empty((0, N_JOINTS))
         return RunRecord(

@@ -18,6 +18,10 @@ PAPER_TABLE3_RMSE_RAD: dict[str, tuple[float, float, float]] = {
 """Table 3 of the paper: RMSE (rad) per joint over t in [2, 30] s."""
 
 
+TABLE3_WINDOW_S: tuple[float, float | None] = (2.0, None)
+"""RMSE window of eq 31 / Table 3: [2 s, end of the run]."""
+
+
 def window_mask(t: FloatArray, t0: float, t1: float | None = None) -> FloatArray:
     """Boolean mask of the samples with ``t0 <= t <= t1`` (``t1 = None``: to the end)."""
     t = np.asarray(t, dtype=float)
@@ -27,6 +31,13 @@ def window_mask(t: FloatArray, t0: float, t1: float | None = None) -> FloatArray
     if not mask.any():
         raise DomainError(f'no samples in the window [{t0}, {t1 if t1 is not None else "end"}] s')
     return mask
+
+
+def window_bounds(t: FloatArray, t0: float, t1: float | None = None) -> list[float]:
+    """``[t0, time of the last sample in the window]`` (s): the window as reported by both
+    ``fara offline`` and ``fara analyze`` (same samples, same numbers)."""
+    t = np.asarray(t, dtype=float)
+    return [float(t0), float(t[window_mask(t, t0, t1)][-1])]
 
 
 def rmse(t: FloatArray, err: FloatArray, t0: float = 2.0, t1: float | None = None) -> FloatArray:

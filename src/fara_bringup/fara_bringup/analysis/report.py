@@ -21,8 +21,8 @@ from fara_bringup.errors import AnalysisError
 from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray
 
-DEFAULT_WINDOW_S: tuple[float, float | None] = (2.0, None)
-"""RMSE window of eq 31 / Table 3: [2 s, end]."""
+DEFAULT_WINDOW_S = metrics.TABLE3_WINDOW_S
+"""RMSE window of eq 31 / Table 3: [2 s, end] (the one ``fara offline`` uses)."""
 DEFAULT_TOLERANCE_RAD = 1e-3
 """Settling tolerance on |e| (rad)."""
 OBSERVER_WINDOW_START_S = 1.0
@@ -168,7 +168,7 @@ def analyze_run(
         'samples': int(t.size),
         'duration_s': float(t[-1] - t[0]),
         'dt_s': _period_s(t),
-        'window_s': [t0, float(t[-1]) if t1 is None else t1],
+        'window_s': metrics.window_bounds(t, t0, t1),
         'rmse_rad': rmse,
         'paper_rmse_rad': list(paper) if paper else None,
         'rmse_ratio': rmse / np.asarray(paper) if paper else None,

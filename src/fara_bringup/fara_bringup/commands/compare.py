@@ -83,7 +83,7 @@ def _offline_check(cfg, law: str, duration_s: float, bag_q: np.ndarray) -> dict[
     """Run the offline loop for ``law`` and compare its trajectory with the bag's."""
     c = with_controller(cfg, law)
     loop = ClosedLoop(c.plant, c.observer, c.controller)
-    rec = loop.run(duration_s)
+    rec = loop.run(duration_s, final_state=True)  # states 0..N, as the bag
     n = min(rec.q_rad.shape[0], bag_q.shape[0])
     from fara_bringup.analysis import metrics
 

@@ -16,7 +16,7 @@ from fara_bringup.runs import load_run_config
 from fara_common.errors import DomainError
 from fara_controller.laws import LAWS
 
-RMSE_WINDOW_START_S = 2.0
+RMSE_WINDOW_START_S = metrics.TABLE3_WINDOW_S[0]
 OBSERVER_WINDOW_START_S = 1.0
 
 
@@ -57,11 +57,12 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
     return {
         'controller': record.controller,
         'duration_s': duration_s,
-        'steps': int(t.size),
+        'steps': int(round(duration_s / loop.plant.dt_s)),
+        'samples': int(t.size),
         'dt_s': loop.plant.dt_s,
         'q0_rad': list(loop.plant_config.q0_rad),
         'encoder_bits': loop.plant_config.encoder_bits,
-        'rmse_window_s': [RMSE_WINDOW_START_S, float(t[-1])],
+        'rmse_window_s': metrics.window_bounds(t, RMSE_WINDOW_START_S),
         'rmse_rad': metrics.rmse(t, err, RMSE_WINDOW_START_S).tolist(),
         'paper_rmse_rad': list(
             metrics.PAPER_TABLE3_RMSE_RAD.get(record.controller, [math.nan] * 3)),
@@ -77,7 +78,7 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
         'saturated_fraction': sat_frac.tolist(),
         'non_finite_steps': record.non_finite_steps,
         'wall_time_s': record.wall_time_s,
-        'us_per_step': record.wall_time_s / t.size * 1e6,
+        'us_per_step': record.wall_time_s / max(round(duration_s / loop.plant.dt_s), 1) * 1e6,
     }
 
 
@@ -110,7 +111,7 @@ def format_summary(s: dict[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     cfg = load_run_config(args.controller, args.q0, args.config_dir, args.encoder_bits)
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
-    record = loop.run(args.duration)
+    record = loop.run(args.duration, final_state=True)  # states 0..N, as a lockstep bag
     summary = summarise(loop, record, args.duration)
     print(format_summary(summary))
     if args.json:
