@@ -31,10 +31,9 @@ No loss at 1 kHz
     subscription is made again with the compatible policy and a warning is logged.
 
 Shutdown
-    SIGINT and SIGTERM end the spin (rclpy's signal handlers shut the context down;
-    ``fara_common.ros.executor.spin`` polls the context, as ``rclpy.spin`` on its own missed the
-    wake-up now and then here); :meth:`RecorderNode.close` then writes what is queued,
-    the MCAP summary and ``metadata.yaml``. An in-process bringup calls
+    SIGINT and SIGTERM end the spin (``fara_common.ros.executor.run_node``: the signal only
+    requests the stop, the spin loop sees it); :meth:`RecorderNode.close` then writes what is
+    queued, the MCAP summary and ``metadata.yaml``. An in-process bringup calls
     :meth:`RecorderNode.close` itself. The open MCAP chunk is written out every
     ``flush_period_s``, so a recorder killed with SIGKILL loses at most that much;
     ``fara analyze`` reads such a bag with a warning.
@@ -56,9 +55,7 @@ import threading
 import time
 from typing import Any
 
-import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import (
     DurabilityPolicy,
@@ -74,11 +71,10 @@ from fara_bringup.analysis.topics import (
     PUBLISHERS_KEY,
     TOPIC_TYPES,
 )
-from fara_common.errors import DomainError, FaraError
+from fara_common.errors import DomainError
 from fara_common.parameters import build, param, specs
-from fara_common.ros.executor import spin
+from fara_common.ros.executor import run_node
 from fara_common.ros.ros_params import ParameterBinding
-from fara_common.ros.usage import exit_on_help
 
 NODE_NAME = 'fara_recorder'
 LATCHED_TOPICS = frozenset({'/robot_description'})
@@ -474,31 +470,10 @@ class RecorderNode(Node):
             super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
-    """Entry point (``ros2 run fara_bringup fara_recorder``); exit status 0, or 2 on bad
-    parameters or a failed bag."""
-    exit_on_help(args, 'fara_recorder', __doc__, specs(RecorderConfig))
-    rclpy.init(args=args)
-    try:
-        node = RecorderNode()
-    except FaraError as exc:
-        print(f'{NODE_NAME}: error: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    status = 0
-    try:
-        spin(node)  # EventsExecutor in a spin_once loop that polls the context
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        try:
-            node.close()
-        except FaraError as exc:
-            print(f'{NODE_NAME}: error: {exc}', file=sys.stderr)
-            status = 2
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+def main(args: list[str] | None = None) -> None:
+    """Entry point (``ros2 run fara_bringup fara_recorder``): exit status 0 (also after SIGINT
+    or SIGTERM, with the bag closed), or 2 with one line on bad parameters or a failed bag."""
+    run_node(RecorderNode, NODE_NAME, args, __doc__, specs(RecorderConfig))
 
 
 if __name__ == '__main__':

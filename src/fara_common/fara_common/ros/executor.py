@@ -7,7 +7,8 @@ selects the default executor instead (e.g. to rule the experimental one out).
 
 With rclpy 7.1.6 ``EventsExecutor.spin()`` ran no callback at all here and ignored SIGINT, so
 :func:`spin` loops over ``spin_once`` instead: the main thread returns to Python at least every
-``poll_s``, where SIGINT raises ``KeyboardInterrupt`` as usual.
+``poll_s``, where it looks at the stop request that SIGINT/SIGTERM recorded
+(:mod:`fara_common.ros.signals`).
 """
 
 from __future__ import annotations
@@ -15,14 +16,15 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 import gc
 import os
+import sys
 
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from fara_common.errors import DomainError
 from fara_common.parameters import ParamSpec
+from fara_common.ros.signals import StopRequest, die_with_parent
 from fara_common.ros.usage import exit_on_help
 
 
@@ -47,18 +49,29 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
-def spin(node: Node, executor: Executor | None = None, poll_s: float = 0.1) -> None:
-    """Like ``rclpy.spin(node)`` on :func:`make_executor`: until the context shuts down.
+def spin(node: Node, executor: Executor | None = None, poll_s: float = 0.1,
+         stop: StopRequest | None = None) -> None:
+    """Like ``rclpy.spin(node)`` on :func:`make_executor`: until the context shuts down or
+    ``stop`` has recorded SIGINT/SIGTERM (checked between two ``spin_once``, at least every
+    ``poll_s``).
 
-    Raises ``KeyboardInterrupt`` on SIGINT and ``ExternalShutdownException`` if the context is
-    shut down from elsewhere, like ``rclpy.spin``.
+    An exception from a callback once the context is shut down or a stop was requested is the
+    shutdown itself (a publisher of a context that is gone) and ends the spin quietly; any
+    other propagates, like ``rclpy.spin``.
     """
     executor = executor if executor is not None else make_executor(node.context)
     executor.add_node(node)
     freeze_heap()
     try:
-        while node.context.ok():
-            executor.spin_once(timeout_sec=poll_s)
+        while node.context.ok() and not (stop is not None and stop.requested):
+            try:
+                executor.spin_once(timeout_sec=poll_s)
+            except ExternalShutdownException:
+                break
+            except Exception:
+                if node.context.ok() and not (stop is not None and stop.requested):
+                    raise
+                break
     finally:
         executor.remove_node(node)
         executor.shutdown()
@@ -68,22 +81,51 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
              specs: Sequence[ParamSpec]) -> None:
     """The ``main()`` of a node executable, as in ros2/examples, written once.
 
-    ``--help`` prints the node's docstring and parameters; otherwise ``rclpy.init``, build the
-    node (invalid parameters end the process with the reason), :func:`spin` until Ctrl-C,
-    SIGTERM or an external shutdown, then ``destroy_node()`` and ``try_shutdown()``.
+    ``--help`` prints the node's docstring and parameters. Otherwise: SIGINT and SIGTERM only
+    request a stop (:class:`~fara_common.ros.signals.StopRequest`; rclpy's own handlers are not
+    installed, so the context is never shut down under a running callback); a child of
+    ``fara run`` also stops when its parent dies (``signals.die_with_parent``);
+    ``rclpy.init``, build the node, :func:`spin` until a signal or an external shutdown, then
+    ``destroy_node()`` and ``try_shutdown()`` on this thread, in that order. Exit status 0 after
+    a signal; a start-up error (bad parameter, parameters file) or an error while closing
+    (e.g. the recorder's bag) ends the process with one line on stderr and status 2.
     """
-    exit_on_help(args, name, doc or '', specs)
-    rclpy.init(args=args)
-    try:
-        node = make_node()
-    except DomainError as exc:
-        rclpy.try_shutdown()
-        raise SystemExit(f'{name}: invalid parameters: {exc}') from None
-    try:
-        spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    from rclpy.signals import SignalHandlerOptions
 
+    from fara_common.errors import FaraError
+    from fara_common.ros.startup import check_ros_args, describe_startup_error
+
+    exit_on_help(args, name, doc or '', specs)
+    with StopRequest() as stop:
+        if not die_with_parent():
+            return
+        try:
+            check_ros_args(sys.argv if args is None else args)
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        except Exception as exc:
+            line = describe_startup_error(exc)
+            if line is None:
+                raise
+            print(f'{name}: error: {line}', file=sys.stderr)
+            raise SystemExit(2) from None
+        try:
+            node = make_node()
+        except Exception as exc:
+            rclpy.try_shutdown()
+            line = describe_startup_error(exc)
+            if line is None:
+                raise
+            print(f'{name}: error: {line}', file=sys.stderr)
+            raise SystemExit(2) from None
+        status = 0
+        try:
+            spin(node, stop=stop)
+        finally:
+            try:
+                node.destroy_node()
+            except FaraError as exc:
+                print(f'{name}: error: {exc}', file=sys.stderr)
+                status = 2
+            rclpy.try_shutdown()
+    if status:
+        raise SystemExit(status)
