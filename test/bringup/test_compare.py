@@ -45,14 +45,45 @@ def test_compare_writes_report_results_and_figures(tmp_path: Path, monkeypatch, 
 
 def test_compare_refuses_to_overwrite(tmp_path: Path, capsys) -> None:
     (tmp_path / 'x').write_text('keep me')
-    assert main(['compare', '--duration', '1', '--out', str(tmp_path)]) == 2
+    assert main(['compare', '--duration', '3', '--out', str(tmp_path)]) == 2
     assert 'exists' in capsys.readouterr().err
     assert (tmp_path / 'x').read_text() == 'keep me'
-    assert main(['compare', '--duration', '1', '--out', str(tmp_path), '--force']) == 2
+    assert main(['compare', '--duration', '3', '--out', str(tmp_path), '--force']) == 2
     assert 'not a fara compare output' in capsys.readouterr().err
-    assert main(['compare', '--duration', '1', '--out', str(tmp_path / 'n'),
+    assert main(['compare', '--duration', '3', '--out', str(tmp_path / 'n'),
                  '--controllers', 'pid']) == 2
     assert 'unknown controller' in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['x']
+
+
+def status(argv: list[str]) -> int:
+    """Exit status of ``fara ARGV`` (argparse's usage errors exit 2 through SystemExit)."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['--duration', '1'], 'RMSE window start (2 s)'),        # used to run all three laws first
+    (['--duration', '2'], 'RMSE window start (2 s)'),
+    (['--duration', '1e10'], 'at most 600 s'),               # used to end in a traceback
+    (['--duration', 'nan'], 'expected a number > 0'),
+])
+def test_compare_refuses_a_duration_before_any_run(tmp_path: Path, capsys, argv, message) -> None:
+    out = tmp_path / 'deep' / 'cmp'
+    assert status(['compare', '--out', str(out), *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and 'Traceback' not in err
+    assert list(tmp_path.iterdir()) == []  # not even the parent folder
+
+
+def test_compare_out_that_is_a_file_is_refused_before_any_run(tmp_path: Path, capsys) -> None:
+    target = tmp_path / 'results'
+    target.write_text('a file')
+    assert status(['compare', '--duration', '3', '--out', str(target), '--force']) == 2
+    assert 'is a file, not a directory' in capsys.readouterr().err  # was NotADirectoryError
+    assert target.read_text() == 'a file'
 
 
 def test_readme_states_every_deviation() -> None:

@@ -86,6 +86,8 @@ def test_offline_cli_writes_the_documented_json(tmp_path: Path, capsys) -> None:
     (['offline', '--duration', '-1'], 'expected a number > 0'),
     (['offline', '--q0', '0.1,0.2'], 'expected three'),
     (['offline', '--controller', 'pid'], 'invalid choice'),
+    (['offline', '--duration', '1e9'], 'at most 600 s'),  # used to run with memory growing
+    (['offline', '--duration', 'inf'], 'expected a number > 0'),
 ])
 def test_offline_cli_rejects_bad_arguments(argv: list[str], needle: str, capsys) -> None:
     with pytest.raises(SystemExit) as exc:
@@ -101,3 +103,22 @@ def test_offline_cli_reports_domain_errors_in_one_line() -> None:
     assert proc.returncode == 2
     assert 'Traceback' not in proc.stderr
     assert proc.stderr.strip().count('\n') == 0 and 'RMSE window' in proc.stderr
+
+
+@pytest.mark.parametrize('duration', ['1e-4', '0.0005', '2'])
+def test_offline_refuses_a_run_too_short_for_its_window_before_running(
+        duration: str, capsys) -> None:
+    assert main(['offline', '--duration', duration]) == 2  # 1e-4 was an IndexError
+    out, err = capsys.readouterr()
+    assert 'RMSE window start (2 s) and one control step (0.001 s)' in err
+    assert out == ''  # nothing was simulated
+
+
+def test_offline_checks_the_json_path_before_simulating(tmp_path: Path, capsys) -> None:
+    blocker = tmp_path / 'file'
+    blocker.write_text('x')
+    for target in (blocker / 'metrics.json', tmp_path):
+        assert main(['offline', '--duration', '2.5', '--json', str(target)]) == 2
+        out, err = capsys.readouterr()
+        assert out == '' and '--json' in err  # refused before the simulation
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['file']

@@ -7,7 +7,19 @@ as ``ros2 run <pkg> <exe> --ros-args --params-file config/<node>.yaml -p name:=v
   executor (rclpy's EventsExecutor, see :mod:`fara_common.ros.executor`) in one Context;
 * ``processes``: the four executables as child processes (``lib/<pkg>/<exe>`` of a colcon
   install when the ament index knows the package, else the console scripts beside this
-  Python), watched from a small monitor node; stopped with SIGINT, plant first, recorder last.
+  Python), each in a process group of its own and told to die with this process
+  (``PR_SET_PDEATHSIG``, :func:`fara_common.ros.signals.die_with_parent`), watched from a small
+  monitor node; stopped with SIGINT, plant first, recorder last.
+
+The node list is :data:`fara_bringup.registry.NODES`; one supervision loop (:func:`_supervise`)
+watches both kinds of run: progress, a stalled lockstep loop, a node process that died, and
+SIGINT/SIGTERM, which only record a stop request (:class:`fara_common.ros.signals.StopRequest`)
+that the loop turns into :class:`~fara_common.ros.signals.Interrupted` between two spins; the
+nodes are then stopped in order and the bag closed with its ``metadata.yaml``.
+
+Before any node starts, the run's domain is probed for a second system
+(:func:`probe_foreign_publishers`): a plant, observer or controller that already publishes on
+the loop's topics would mix its messages into this run, so the run is refused.
 
 Lockstep: the plant publishes step 0 only once joint_states has ``min_subscribers = 4``
 subscribers: observer, controller, recorder and a gate subscription of the bringup itself,
@@ -29,16 +41,9 @@ import sys
 import time
 
 from fara_bringup.config_files import config_dir as default_config_dir
+from fara_bringup.registry import BY_STEM, NODES, STOP_ORDER
 from fara_common.errors import FaraError
-
-NODES = (
-    ('fara_bringup', 'fara_recorder', 'recorder'),
-    ('fara_observer', 'fara_observer', 'observer'),
-    ('fara_controller', 'fara_controller', 'controller'),
-    ('fara_sim', 'fara_plant', 'plant'),
-)
-"""(package, executable = node name, config file stem), in start order; stopped in reverse
-order except the recorder, which is stopped last."""
+from fara_common.ros.signals import PARENT_PID_ENV, StopRequest, blocked_signals
 
 GATE_SUBSCRIBERS = 4
 """joint_states subscribers the lockstep plant waits for: observer, controller, recorder and
@@ -52,6 +57,17 @@ SPIN_BATCH = 32
 
 STALL_S = 20.0
 """Lockstep: give up if the simulated time does not advance for this long (wall s)."""
+
+MAX_DURATION_S = 600.0
+"""Longest run accepted (simulated s in lockstep, wall s in realtime): 20 times the paper's
+30 s. The bag grows by ~1 MB per simulated second, the offline loop keeps every step."""
+
+PROBE_S = 1.0
+"""How long the domain is watched for a second system before the nodes start (wall s)."""
+
+LOOP_TOPICS = ('/joint_states', '/effort_controller/commands', '/disturbance_estimate',
+               '/clock')
+"""Topics a second plant, controller or observer would publish into this run."""
 
 
 class RunError(FaraError):
@@ -90,33 +106,51 @@ class RunOutcome:
         return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float('nan')
 
 
-def node_arguments(req: RunRequest, stem: str) -> list[str]:
-    """``--ros-args`` of one node for this run."""
-    cfg = Path(req.config_dir) if req.config_dir is not None else default_config_dir()
-    params: dict[str, str] = {}
+def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float | str]:
+    """The parameters a run sets on node ``stem`` on top of its parameter file (typed values;
+    the launch file passes the same dict). Overrides of ``req`` are not included."""
     lockstep = req.mode == 'lockstep'
+    params: dict[str, bool | int | float | str] = {}
     if stem == 'plant':
         params['mode'] = req.mode
         if lockstep:
-            params['stop_after_s'] = repr(float(req.duration_s))
-            params['min_subscribers'] = str(GATE_SUBSCRIBERS)
+            params['stop_after_s'] = float(req.duration_s)
+            params['min_subscribers'] = GATE_SUBSCRIBERS
     elif stem == 'recorder':
         # Its log time is the system clock at reception unless log_time = clock: only then
         # does it need the simulated clock (one /clock callback less per step otherwise).
         from fara_common.parameters import load_ros_params
 
+        cfg = _config_dir(req)
         log_time = req.overrides.get('recorder', {}).get(
             'log_time', load_ros_params(cfg / 'recorder.yaml').get('log_time'))
-        clock = log_time == 'clock'
-        params['use_sim_time'] = 'true' if lockstep and clock else 'false'
+        params['use_sim_time'] = lockstep and log_time == 'clock'
+        params['bag_path'] = str(req.bag)
     else:
-        params['use_sim_time'] = 'true' if lockstep else 'false'
+        params['use_sim_time'] = lockstep and BY_STEM[stem].sim_time
     if stem == 'controller':
         params['controller'] = req.controller
-    if stem == 'recorder':
-        params['bag_path'] = str(req.bag)
+    return params
+
+
+def _ros_value(value: bool | int | float | str) -> str:
+    """A parameter value as ``-p name:=VALUE`` text (YAML, as rcl parses it)."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _config_dir(req: RunRequest) -> Path:
+    return Path(req.config_dir) if req.config_dir is not None else default_config_dir()
+
+
+def node_arguments(req: RunRequest, stem: str) -> list[str]:
+    """``--ros-args`` of one node for this run."""
+    params = {k: _ros_value(v) for k, v in run_parameters(req, stem).items()}
     params.update(req.overrides.get(stem, {}))
-    args = ['--ros-args', '--params-file', str(cfg / f'{stem}.yaml')]
+    args = ['--ros-args', '--params-file', str(_config_dir(req) / BY_STEM[stem].config_file)]
     for name, value in params.items():
         args += ['-p', f'{name}:={value}']
     return args
@@ -126,90 +160,210 @@ def check_request(req: RunRequest) -> None:
     """Refuse a run that cannot start, before any node does."""
     if req.mode not in ('lockstep', 'realtime'):
         raise RunError(f'mode must be lockstep or realtime, got {req.mode!r}')
-    if not req.duration_s > 0:
-        raise RunError(f'duration must be > 0 s, got {req.duration_s}')
+    if not 0 < req.duration_s <= MAX_DURATION_S:  # also refuses NaN
+        raise RunError(f'duration must lie in (0, {MAX_DURATION_S:g}] s, got {req.duration_s}')
+    dt_s = control_period_s(req)
+    if req.duration_s < dt_s:
+        raise RunError(f'duration must be at least one control step (dt_s = {dt_s:g} s), got '
+                       f'{req.duration_s:g} s')
     if req.bag.exists():
         raise RunError(f'bag directory {req.bag} already exists; choose a new one')
+    for parent in req.bag.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise RunError(f'cannot create {req.bag}: {parent} is not a directory')
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise RunError(f'cannot create {req.bag}: {parent} is not writable')
+            break
+
+
+def _make_parents(bag: Path) -> Path | None:
+    """Create the missing parents of ``bag``; returns the topmost one created (or None)."""
+    missing = [p for p in bag.parents if not p.exists()]
     try:
-        req.bag.parent.mkdir(parents=True, exist_ok=True)
+        bag.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise RunError(f'cannot create the parent of {req.bag}: {exc}') from exc
+        raise RunError(f'cannot create the parent of {bag}: {exc.strerror}') from None
+    return missing[-1] if missing else None
 
 
-def run_in_process(req: RunRequest, progress: Callable[[float], None] | None = None) -> RunOutcome:
+class _Spinner:
+    """What the supervision loop needs from a kind of run."""
+
+    def spin(self) -> None:
+        """Handle pending events (returns within ~0.05 s)."""
+        raise NotImplementedError
+
+    def sim_ns(self) -> int | None:
+        """Lockstep: simulated time of the latest state (ns), None before the first."""
+        raise NotImplementedError
+
+    def check(self) -> None:
+        """Raise RunError if a node failed."""
+
+
+@dataclass
+class _Started:
+    """Set once the loop has made its first step (before that, a failed run leaves nothing)."""
+
+    value: bool = False
+
+
+def _supervise(req: RunRequest, loop: _Spinner, stop: StopRequest,
+               progress: Callable[[float], None] | None,
+               started_flag: _Started) -> tuple[float, float]:
+    """Spin until the run is done; returns (simulated s, wall s from the first step on).
+
+    The one supervision loop of both kinds of run: a stop request (SIGINT/SIGTERM) raises
+    :class:`Interrupted`, a lockstep loop that does not advance for :data:`STALL_S` raises
+    RunError, and so does a failed node (``loop.check``).
+    """
+    lockstep = req.mode == 'lockstep'
+    stop_ns = round(req.duration_s * 1e9)
+    start = time.monotonic()
+    started = not lockstep  # lockstep: discovery is not part of the run, time from step 1 on
+    started_flag.value = started
+    last_ns: int | None = None
+    last_change, last_report, sim_s = start, 0.0, 0.0
+    while True:
+        loop.spin()
+        stop.check()
+        loop.check()
+        now = time.monotonic()
+        if lockstep:
+            ns = loop.sim_ns()
+            if ns is not None and ns != last_ns:
+                if not started and ns > 0:
+                    start, started = now, True
+                    started_flag.value = True
+                last_ns, last_change = ns, now
+            elif now - last_change > STALL_S:
+                raise RunError(f'lockstep run stalled at t = {sim_s:.3f} s: no new state for '
+                               f'{STALL_S:g} s')
+            sim_s = (last_ns or 0) / 1e9
+            done = last_ns is not None and last_ns >= stop_ns
+        else:
+            sim_s = now - start
+            done = sim_s >= req.duration_s
+        if progress is not None and (done or now - last_report >= 0.1):
+            last_report = now
+            progress(min(sim_s, req.duration_s))
+        if done:
+            return sim_s, time.monotonic() - start
+
+
+def _wait(spin: Callable[[], None], ready: Callable[[], bool], why: Callable[[], str],
+          stop: StopRequest, timeout_s: float = READY_TIMEOUT_S) -> None:
+    """Spin until ``ready()``; RunError with ``why()`` after ``timeout_s``."""
+    end = time.monotonic() + timeout_s
+    while not ready():
+        stop.check()
+        if time.monotonic() > end:
+            raise RunError(f'the nodes did not connect within {timeout_s:g} s: {why()}')
+        spin()
+
+
+def probe_foreign_publishers(node, spin: Callable[[], None], stop: StopRequest,
+                             topics: Iterable[str] = LOOP_TOPICS,
+                             duration_s: float = PROBE_S) -> None:
+    """Watch the graph of ``node``'s domain for ``duration_s``; RunError naming the topics if
+    anyone already publishes on ``topics`` (another plant, observer or controller)."""
+    end = time.monotonic() + duration_s
+    topics = list(topics)
+    while True:
+        found = {t: n for t in topics if (n := node.count_publishers(t))}
+        if found or time.monotonic() >= end:
+            break
+        stop.check()
+        spin()
+    if found:
+        domain = node.context.get_domain_id()
+        listing = ', '.join(f'{t} ({n} publisher{"s" if n > 1 else ""})'
+                            for t, n in found.items())
+        raise RunError(f'another ROS system already publishes in ROS domain {domain}: '
+                       f'{listing}; stop it, or run with --isolated (a domain of its own) or '
+                       f'another ROS_DOMAIN_ID')
+
+
+class _InProcess(_Spinner):
+    def __init__(self, executor, plant) -> None:
+        self.executor, self.plant = executor, plant
+
+    def spin(self) -> None:
+        # spin_once returns after each event, so the supervisor's checks run once per batch
+        # of SPIN_BATCH events (a lockstep step is ~14). (With rclpy 7.1.6 a wall timer +
+        # spin_until_future_complete on the EventsExecutor stalled.)
+        for _ in range(SPIN_BATCH):
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def sim_ns(self) -> int | None:
+        return self.plant.core.plant.time_ns
+
+
+def control_period_s(req: RunRequest) -> float:
+    """The plant's ``dt_s`` in this run (parameter file and overrides)."""
+    from fara_common.parameters import load_ros_params
+
+    raw = req.overrides.get('plant', {}).get(
+        'dt_s', load_ros_params(_config_dir(req) / 'plant.yaml').get('dt_s', 0.001))
+    try:
+        return float(raw)
+    except (TypeError, ValueError):
+        raise RunError(f'plant dt_s must be a number, got {raw!r}') from None
+
+
+def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
+                   stop: StopRequest, started: _Started) -> RunOutcome:
     """All four nodes on one executor in this process."""
     import rclpy
     from rclpy.context import Context
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from fara_bringup.nodes.recorder_node import RecorderNode
     from fara_common.errors import DomainError
     from fara_common.ros.executor import freeze_heap, make_executor
-    from fara_controller.nodes.controller_node import ControllerNode
-    from fara_observer.nodes.observer_node import ObserverNode
-    from fara_sim.nodes.plant_node import PlantNode
+    from fara_common.ros.startup import describe_startup_error
 
-    check_request(req)
-    classes = {'plant': PlantNode, 'observer': ObserverNode, 'controller': ControllerNode,
-               'recorder': RecorderNode}
     context = Context()
     rclpy.init(context=context, args=[], domain_id=req.domain_id)
     executor = make_executor(context)
     nodes: list = []
-    recorder = plant = None
-    start = time.monotonic()
-    sim_s = 0.0
+    recorder = None
+    sim_s = wall = 0.0
     try:
-        for _, _, stem in NODES:
+        probe = Node('fara_run_probe', context=context)
+        nodes.append(probe)
+        executor.add_node(probe)
+        probe_foreign_publishers(probe, lambda: executor.spin_once(timeout_sec=0.05), stop)
+        for info in NODES:
             try:
-                node = classes[stem](context=context, cli_args=node_arguments(req, stem))
-            except DomainError as exc:
-                raise RunError(f'{stem}: invalid parameters: {exc}') from exc
+                node = info.load_class()(context=context,
+                                         cli_args=node_arguments(req, info.stem))
+            except Exception as exc:
+                line = describe_startup_error(exc)
+                if line is None:
+                    raise
+                raise RunError(f'{info.executable}: {line}') from None
             nodes.append(node)
             executor.add_node(node)
-        recorder, plant = nodes[0], nodes[-1]
+        by_stem = dict(zip([n.stem for n in NODES], nodes[1:]))
+        recorder, plant = by_stem['recorder'], by_stem['plant']
         freeze_heap()
         expected = set(published_topics(req, recorder.matched_publishers()))
-        _wait(executor, lambda: not unmatched(nodes, expected),
-              lambda: 'no matched publisher for ' + ', '.join(unmatched(nodes, expected)))
+        _wait(lambda: executor.spin_once(timeout_sec=0.02),
+              lambda: not unmatched(nodes, expected),
+              lambda: 'no matched publisher for ' + ', '.join(unmatched(nodes, expected)), stop)
         gate = Node('fara_run_gate', context=context)
         gate.create_subscription(JointState, 'joint_states', lambda _msg: None, 1)
         nodes.insert(0, gate)
         executor.add_node(gate)
-        start = time.monotonic()
-        last_ns, last_change, last_report = -1, start, 0.0
-        stop_ns = round(req.duration_s * 1e9)
-        while context.ok():
-            # spin_once returns after each event, so the checks below run once per batch of
-            # SPIN_BATCH events (a lockstep step is ~14). (With rclpy 7.1.6 a wall timer +
-            # spin_until_future_complete on the EventsExecutor stalled.)
-            for _ in range(SPIN_BATCH):
-                executor.spin_once(timeout_sec=0.01)
-            now = time.monotonic()
-            if req.mode == 'lockstep':
-                ns = plant.core.plant.time_ns
-                sim_s = ns / 1e9
-                if ns != last_ns:
-                    if last_ns <= 0 < ns:
-                        start = now  # discovery is not part of the run: time from step 1 on
-                    last_ns, last_change = ns, now
-                elif now - last_change > STALL_S:
-                    raise RunError(f'lockstep run stalled at t = {sim_s:.3f} s: no command for '
-                                   f'{STALL_S:g} s')
-                done = ns >= stop_ns
-            else:
-                sim_s = now - start
-                done = sim_s >= req.duration_s
-            if progress is not None and (done or now - last_report >= 0.1):
-                last_report = now
-                progress(min(sim_s, req.duration_s))
-            if done:
-                break
-        wall = time.monotonic() - start
+        sim_s, wall = _supervise(req, _InProcess(executor, plant), stop, progress,
+                                started)
         if req.mode == 'lockstep':  # realtime: the plant keeps publishing; nothing to wait for
             _drain(executor, recorder)
     finally:
+        # In order, on this thread: close the bag, destroy the nodes (the plant's realtime
+        # thread stops first), then the executor and the context.
         closing_error = None
         if recorder is not None:
             try:
@@ -234,16 +388,6 @@ def unmatched(nodes: Iterable, topics: set[str]) -> list[str]:
     publishers = Counter(p.topic_name for n in nodes for p in n.publishers)
     return [f'{n.get_name()}: {s.topic_name}' for n in nodes for s in n.subscriptions
             if s.topic_name in topics and s.get_publisher_count() < publishers[s.topic_name]]
-
-
-def _wait(executor, ready: Callable[[], bool], why: Callable[[], str],
-          timeout_s: float = READY_TIMEOUT_S) -> None:
-    """Spin until ``ready()``; RunError with ``why()`` after ``timeout_s``."""
-    end = time.monotonic() + timeout_s
-    while not ready():
-        if time.monotonic() > end:
-            raise RunError(f'the nodes did not connect within {timeout_s:g} s: {why()}')
-        executor.spin_once(timeout_sec=0.02)
 
 
 def _drain(executor, recorder, quiet_s: float = 0.3, limit_s: float = 5.0) -> None:
@@ -279,7 +423,49 @@ def executable(package: str, name: str) -> Path:
     return path
 
 
-def run_processes(req: RunRequest, progress: Callable[[float], None] | None = None) -> RunOutcome:
+class _Processes(_Spinner):
+    def __init__(self, executor, procs: dict[str, subprocess.Popen]) -> None:
+        self.executor, self.procs = executor, procs
+        self.first_ns: int | None = None
+        self.last_ns: int | None = None
+        self.count = 0
+
+    def on_state(self, msg) -> None:
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self.first_ns is None:
+            self.first_ns = ns
+        self.last_ns = ns
+        self.count += 1
+
+    def spin(self) -> None:
+        self.executor.spin_once(timeout_sec=0.05)
+
+    def sim_ns(self) -> int | None:
+        return self.last_ns
+
+    def check(self) -> None:
+        for stem, proc in self.procs.items():
+            if proc.poll() is not None:
+                raise RunError(f'{stem} exited early with status {proc.returncode}')
+
+
+def start_node_process(req: RunRequest, stem: str, env: dict[str, str],
+                       **popen: object) -> subprocess.Popen:
+    """One node executable of the run, in a process group of its own (a Ctrl-C on the
+    terminal reaches only ``fara run``, which stops the nodes in order), told to die with this
+    process (``$FARA_PARENT_PID``: the node sets ``PR_SET_PDEATHSIG``). It starts with SIGINT
+    and SIGTERM blocked until its handlers are installed, so a stop sent while it is still
+    importing is handled, not a KeyboardInterrupt traceback."""
+    info = BY_STEM[stem]
+    cmd = [str(executable(info.package, info.executable)), *node_arguments(req, stem)]
+    env = dict(env, **{PARENT_PID_ENV: str(os.getpid())})
+    with blocked_signals():  # the child unblocks them once its handlers are installed
+        return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, env=env, process_group=0,
+                                **popen)  # type: ignore[call-overload]
+
+
+def run_processes(req: RunRequest, progress: Callable[[float], None] | None,
+                  stop: StopRequest, started: _Started) -> RunOutcome:
     """The four executables as separate processes, watched by a monitor node here."""
     import rclpy
     from rclpy.context import Context
@@ -288,7 +474,6 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
 
-    check_request(req)
     procs: dict[str, subprocess.Popen] = {}
     context = Context()
     rclpy.init(context=context, args=[], domain_id=req.domain_id)
@@ -296,21 +481,14 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
     if req.domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(req.domain_id)
     monitor = Node('fara_run_monitor', context=context)
-    seen: dict = {'first_ns': None, 'first_wall': None, 'last_ns': None, 'count': 0}
-
-    def on_state(msg: JointState) -> None:
-        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if seen['first_ns'] is None:
-            seen['first_ns'], seen['first_wall'] = ns, time.monotonic()
-        seen['last_ns'] = ns
-        seen['count'] += 1
-
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(monitor)
+    watch = _Processes(executor, procs)
+    failures: list[str] = []
     try:
-        for package, name, stem in NODES:
-            cmd = [str(executable(package, name)), *node_arguments(req, stem)]
-            procs[stem] = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, env=env)
+        probe_foreign_publishers(monitor, watch.spin, stop)
+        for info in NODES:
+            procs[info.stem] = start_node_process(req, info.stem, env)
         topics = published_topics(req, recorded_topics(req))
 
         # The graph, not the matching, is visible from here: every recorded topic needs its
@@ -323,40 +501,15 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
                     if not monitor.count_publishers(t)
                     or monitor.count_subscribers(t) < loop_subscribers.get(t, 1)]
 
-        def alive() -> bool:
-            for stem, proc in procs.items():
-                if proc.poll() is not None:
-                    raise RunError(f'{stem} exited early with status {proc.returncode}')
+        def ready() -> bool:
+            watch.check()
             return not missing()
 
-        _wait(executor, alive, lambda: 'no publisher or no recorder on ' + ', '.join(missing()))
-        monitor.create_subscription(JointState, 'joint_states', on_state, qos_profile_sensor_data)
-        start = time.monotonic()
-        last_ns, last_change = None, start
-        sim_s = 0.0
-        while True:
-            executor.spin_once(timeout_sec=0.05)
-            now = time.monotonic()
-            for stem, proc in procs.items():
-                if proc.poll() is not None:
-                    raise RunError(f'{stem} exited early with status {proc.returncode}')
-            if req.mode == 'lockstep':
-                if seen['last_ns'] is not None:
-                    sim_s = seen['last_ns'] / 1e9
-                if seen['last_ns'] != last_ns:
-                    last_ns, last_change = seen['last_ns'], now
-                elif now - last_change > STALL_S:
-                    raise RunError(f'lockstep run stalled at t = {sim_s:.3f} s')
-                done = sim_s >= req.duration_s - 1e-9
-            else:
-                sim_s = now - start
-                done = sim_s >= req.duration_s
-            if progress is not None:
-                progress(min(sim_s, req.duration_s))
-            if done:
-                break
-        # Wall time from the first state on (process start-up is not part of the run).
-        wall = time.monotonic() - (seen['first_wall'] or start)
+        _wait(watch.spin, ready, lambda: 'no publisher or no recorder on ' + ', '.join(missing()),
+              stop)
+        monitor.create_subscription(JointState, 'joint_states', watch.on_state,
+                                    qos_profile_sensor_data)
+        sim_s, wall = _supervise(req, watch, stop, progress, started)
         time.sleep(0.5)  # let the recorder take what is in flight
         cpu = {stem: _cpu_seconds(proc.pid) for stem, proc in procs.items()}
     finally:
@@ -367,7 +520,7 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None = No
         rclpy.try_shutdown(context=context)
     if failures:
         raise RunError('; '.join(failures))
-    return RunOutcome(req.bag, sim_s, wall, {'/joint_states (seen by the monitor)': seen['count']},
+    return RunOutcome(req.bag, sim_s, wall, {'/joint_states (seen by the monitor)': watch.count},
                       cpu)
 
 
@@ -381,8 +534,7 @@ def recorded_topics(req: RunRequest) -> list[str]:
     from fara_bringup.nodes.recorder_node import topic_type
     from fara_common.parameters import load_ros_params
 
-    cfg = Path(req.config_dir) if req.config_dir is not None else default_config_dir()
-    values = load_ros_params(cfg / 'recorder.yaml')
+    values = load_ros_params(_config_dir(req) / 'recorder.yaml')
     return [topic_type(e)[0] for e in values.get('topics', [])]
 
 
@@ -396,12 +548,10 @@ def _cpu_seconds(pid: int) -> float:
 
 
 def _stop(procs: dict[str, subprocess.Popen], timeout_s: float = 10.0) -> list[str]:
-    """SIGINT every process (plant first, recorder last), wait, kill what hangs; returns the
-    failures."""
+    """SIGINT every process (plant first, recorder last, :data:`STOP_ORDER`), wait, kill what
+    hangs; returns the failures. A node asked to stop exits 0."""
     failures = []
-    order = [s for s in ('plant', 'controller', 'observer') if s in procs]
-    order += [s for s in ('recorder',) if s in procs]
-    for stem in order:
+    for stem in (s for s in STOP_ORDER if s in procs):
         proc = procs[stem]
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
@@ -412,16 +562,32 @@ def _stop(procs: dict[str, subprocess.Popen], timeout_s: float = 10.0) -> list[s
             proc.wait()
             failures.append(f'{stem} did not stop on SIGINT within {timeout_s:g} s (killed)')
             continue
-        if proc.returncode not in (0, -signal.SIGINT):
+        if proc.returncode != 0:
             failures.append(f'{stem} exited with status {proc.returncode}')
     return failures
 
 
 def run(req: RunRequest, processes: bool = False,
         progress: Callable[[float], None] | None = None) -> RunOutcome:
-    """Carry out one run (see module docstring)."""
+    """Carry out one run (see module docstring). SIGINT or SIGTERM during the run stop it in
+    order and raise :class:`~fara_common.ros.signals.Interrupted` (the bag is closed). A run
+    that fails or is stopped before its first step leaves no bag (nor the parents it made)."""
     os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
-    out = (run_processes if processes else run_in_process)(req, progress)
+    check_request(req)
+    created = _make_parents(req.bag)
+    started = _Started()
+    try:
+        with StopRequest() as stop:
+            out = (run_processes if processes else run_in_process)(req, progress, stop,
+                                                                   started)
+    except BaseException:
+        if not started.value:  # failed or stopped before the first step: leave nothing
+            import shutil
+
+            shutil.rmtree(req.bag, ignore_errors=True)
+            if created is not None:
+                shutil.rmtree(created, ignore_errors=True)
+        raise
     from fara_bringup.analysis.integrity import bag_problems
 
     found = bag_problems(req.bag)  # a bag mixing systems is no success (issue 8)

@@ -2,7 +2,9 @@
 
 Each sub-command lives in its own module under :mod:`fara_bringup.commands` with
 ``add_parser(subparsers)`` and ``run(args) -> int``. Errors a user can fix (a bad path, a bad
-value) end with one line on stderr and exit status 2; no traceback.
+value) end with one line on stderr and exit status 2; no traceback. A ROS run cut short by
+SIGINT or SIGTERM stops its nodes in order, closes its bag and exits 128 + the signal number
+(130, 143).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import sys
 
 from fara_common import __version__
 from fara_common.errors import FaraError
+from fara_common.ros.signals import Interrupted
 
 COMMANDS = ('offline', 'run', 'compare', 'analyze', 'study')
 """Sub-command modules, in the order ``fara --help`` lists them."""
@@ -33,13 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--version', action='version', version=f'fara {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
     for name in COMMANDS:
-        try:
-            module = importlib.import_module(f'fara_bringup.commands.{name}')
-        except ModuleNotFoundError as exc:
-            if exc.name != f'fara_bringup.commands.{name}':
-                raise
-            continue
-        module.add_parser(sub)
+        importlib.import_module(f'fara_bringup.commands.{name}').add_parser(sub)
     return parser
 
 
@@ -52,6 +49,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FaraError as exc:
         print(f'fara {args.command}: error: {exc}', file=sys.stderr)
         return 2
+    except Interrupted as exc:  # SIGINT/SIGTERM during a ROS run: stopped in order
+        print(f'fara {args.command}: {exc}', file=sys.stderr)
+        return exc.exit_status
     except KeyboardInterrupt:
         print(f'fara {args.command}: interrupted', file=sys.stderr)
         return 130

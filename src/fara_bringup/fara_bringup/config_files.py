@@ -5,16 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from fara_bringup.registry import NODES
 from fara_common.errors import DomainError
 from fara_common.parameters import load_ros_params
 
-CONFIG_FILES = {
-    'plant': 'plant.yaml',
-    'observer': 'observer.yaml',
-    'controller': 'controller.yaml',
-    'recorder': 'recorder.yaml',
-}
-"""Parameter file of each node, in the config directory."""
+CONFIG_FILES = {n.stem: n.config_file for n in NODES}
+"""Parameter file of each node, in the config directory (from the node registry)."""
 
 
 def config_dir() -> Path:

@@ -17,6 +17,19 @@ def positive_float(text: str) -> float:
     return v
 
 
+def duration(text: str) -> float:
+    """A run length in s: finite, > 0 and at most ``bringup.MAX_DURATION_S`` (argparse type;
+    the command checks the lower bound of one control step once it knows ``dt_s``)."""
+    from fara_bringup.bringup import MAX_DURATION_S
+
+    v = positive_float(text)
+    if v > MAX_DURATION_S:
+        raise argparse.ArgumentTypeError(
+            f'expected at most {MAX_DURATION_S:g} s (a longer run holds too much in memory and '
+            f'on disk), got {text!r}')
+    return v
+
+
 def parse_triple(text: str) -> list[float]:
     """``'0.1,0.1,0.1'`` -> three floats (argparse type)."""
     parts = text.split(',')

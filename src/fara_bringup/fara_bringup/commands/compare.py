@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 from datetime import UTC, datetime
 import json
+import os
 from pathlib import Path
 import platform
 import shlex
 import shutil
 import sys
+import tempfile
 import time
 from typing import Any
 
@@ -18,10 +20,11 @@ import numpy as np
 from fara_bringup import deviations
 from fara_bringup.analysis import report
 from fara_bringup.analysis.bag import read_bag
-from fara_bringup.bringup import RunRequest
+from fara_bringup.bringup import MAX_DURATION_S, RunRequest
 from fara_bringup.bringup import run as run_suite
 from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.commands.argtypes import positive_float
+from fara_bringup.commands.argtypes import duration
+from fara_bringup.domains import lease_domain
 from fara_bringup.errors import BringupError
 from fara_bringup.progress import ProgressBar
 from fara_bringup.runs import load_run_config, with_controller
@@ -40,10 +43,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         'write OUT/report.md (Table 3 beside the paper: values and ratios; the gains used; the '
         'deviations from the printed paper; Figs 4-10 embedded), OUT/results.json and '
         'OUT/figures/*.png, then print the table. The offline loop is run too, as a check that '
-        'the ROS runs reproduce it.',
+        'the ROS runs reproduce it. The runs use a ROS domain of their own (leased on this '
+        'host); everything is written into a staging directory beside OUT and renamed to OUT '
+        'at the end, so a failed or interrupted comparison (SIGINT: exit 130, SIGTERM: 143) '
+        'leaves nothing behind.',
     )
-    p.add_argument('--duration', type=positive_float, default=30.0, metavar='SECONDS',
-                   help='length of each run (default 30 s, as in the paper)')
+    p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS',
+                   help='length of each run, more than the RMSE window start (2 s) and at most '
+                   f'{MAX_DURATION_S:g} s (default 30 s, as in the paper)')
     p.add_argument('--out', required=True, metavar='DIR', help='output directory')
     p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
                    help='plant mode (default lockstep: deterministic, as fast as possible)')
@@ -66,17 +73,41 @@ def _controllers(text: str) -> list[str]:
     return [c for c in ORDER if c in names]
 
 
-def _prepare_out(out: Path, force: bool) -> None:
-    if out.exists():
+def _check_out(out: Path, force: bool) -> None:
+    """Refuse an --out that cannot be written or replaced, before any work."""
+    if out.exists() or out.is_symlink():
+        if not out.is_dir():
+            raise BringupError(f'--out {out} is a file, not a directory; choose another --out')
         if not force:
             raise BringupError(f'{out} exists; pass --force to replace it or choose another --out')
         if not (out / 'results.json').is_file() and any(out.iterdir()):
             raise BringupError(f'{out} exists and is not a fara compare output; not replacing it')
-        shutil.rmtree(out)
-    try:
-        (out / 'bags').mkdir(parents=True)
-    except OSError as exc:
-        raise BringupError(f'cannot create {out}: {exc.strerror}') from exc
+    parent = next((p for p in out.parents if p.exists()), Path('.'))
+    if not parent.is_dir():
+        raise BringupError(f'cannot create {out}: {parent} is not a directory')
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise BringupError(f'cannot create {out}: {parent} is not writable')
+
+
+def _check_duration(duration_s: float, cfg) -> None:
+    """At least one control step, and past the start of the RMSE window (else the analysis of
+    the bags would fail after all three runs)."""
+    t0 = report.DEFAULT_WINDOW_S[0]
+    dt = cfg.plant.dt_s
+    if duration_s < dt or duration_s <= t0:
+        raise BringupError(f'--duration must exceed the RMSE window start ({t0:g} s) and one '
+                           f'control step ({dt:g} s), got {duration_s:g} s')
+
+
+def _publish(staging: Path, out: Path) -> None:
+    """Move the finished output from ``staging`` to ``out`` (replacing an old one)."""
+    old = None
+    if out.exists():
+        old = out.with_name(f'.{out.name}.old-{os.getpid()}')
+        out.rename(old)
+    staging.rename(out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
 
 
 def _offline_check(cfg, law: str, duration_s: float, bag_q: np.ndarray) -> dict[str, Any]:
@@ -200,7 +231,33 @@ def run(args: argparse.Namespace) -> int:
     laws = _controllers(args.controllers)
     out = Path(args.out)
     cfg = load_run_config(config_dir=args.config_dir)  # validate before anything starts
-    _prepare_out(out, args.force)
+    _check_duration(args.duration, cfg)
+    _check_out(out, args.force)
+    created = next((p for p in reversed(out.parents) if not p.exists()), None)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    # Everything is written into a staging directory beside OUT and renamed at the end: a
+    # failed or interrupted comparison leaves nothing half-written.
+    staging = Path(tempfile.mkdtemp(prefix=f'.{out.name}.partial-', dir=out.parent))
+    lease = lease_domain()  # a ROS domain of its own: no other fara run can mix in
+    try:
+        print(f'fara compare: ROS domain {lease.domain_id} (a domain of its own)',
+              file=sys.stderr)
+        _compare(args, laws, cfg, staging, out, lease.domain_id)
+        _publish(staging, out)
+    except BaseException:
+        shutil.rmtree(created or staging, ignore_errors=True)
+        raise
+    finally:
+        lease.release()
+    print(f'\nfara compare: wrote {out / "report.md"}, {out / "results.json"} and the figures '
+          f'in {out / "figures"}')
+    return 0
+
+
+def _compare(args: argparse.Namespace, laws: list[str], cfg, out: Path, final: Path,
+             domain_id: int) -> None:
+    """The three runs, their analysis and the report, written into ``out``."""
+    (out / 'bags').mkdir()
     runs_info: dict[str, dict[str, float]] = {}
     bags = []
     for i, law in enumerate(laws, start=1):
@@ -208,7 +265,8 @@ def run(args: argparse.Namespace) -> int:
         bar = ProgressBar(f'fara compare [{i}/{len(laws)}] {law:<8}', args.duration)
         try:
             outcome = run_suite(RunRequest(law, args.mode, args.duration, bag,
-                                           Path(args.config_dir) if args.config_dir else None),
+                                           Path(args.config_dir) if args.config_dir else None,
+                                           domain_id=domain_id),
                                 processes=args.processes, progress=bar)
         finally:
             bar.finish()
@@ -221,6 +279,8 @@ def run(args: argparse.Namespace) -> int:
         for w in d.warnings:
             print(f'fara compare: warning: {w}', file=sys.stderr)
     summaries = [report.analyze_run(d) for d in data]
+    for s, law in zip(summaries, laws):
+        s['bag'] = str(final / 'bags' / law)  # where it will be, not the staging directory
     checks = {}
     if args.mode == 'lockstep':
         print('fara compare: offline check', file=sys.stderr)
@@ -240,6 +300,3 @@ def run(args: argparse.Namespace) -> int:
     (out / 'report.md').write_text(
         _report(args, summaries, checks, cfg, figures, runs_info, out), encoding='utf-8')
     print(report.table3_markdown(summaries))
-    print(f'\nfara compare: wrote {out / "report.md"}, {out / "results.json"} and '
-          f'{len(figures)} figures in {out / "figures"}')
-    return 0

@@ -10,8 +10,9 @@ import sys
 from typing import Any
 
 from fara_bringup.analysis import metrics
+from fara_bringup.bringup import MAX_DURATION_S
 from fara_bringup.closed_loop import ClosedLoop, RunRecord
-from fara_bringup.commands.argtypes import parse_triple, positive_float
+from fara_bringup.commands.argtypes import duration, parse_triple
 from fara_bringup.runs import load_run_config
 from fara_common.errors import DomainError
 from fara_controller.laws import LAWS
@@ -30,8 +31,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         'observer figures.',
     )
     p.add_argument('--controller', choices=sorted(LAWS), default='proposed', help='control law')
-    p.add_argument('--duration', type=positive_float, default=30.0, metavar='SECONDS',
-                   help='simulated time (default 30 s, as in the paper)')
+    p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS',
+                   help=f'simulated time, more than the RMSE window start '
+                   f'({RMSE_WINDOW_START_S:g} s), at most {MAX_DURATION_S:g} s (default 30 s, '
+                   'as in the paper)')
     p.add_argument('--q0', type=parse_triple, metavar='Q1,Q2,Q3',
                    help='initial joint positions in rad (default: q0_rad of config/plant.yaml)')
     p.add_argument('--encoder-bits', type=int, metavar='BITS',
@@ -108,8 +111,34 @@ def format_summary(s: dict[str, Any]) -> str:
     return '\n'.join(lines)
 
 
+def check_json_path(path: Path) -> None:
+    """Refuse a --json path that cannot be written, before the simulation (by opening it for
+    appending; a file made for the test is removed again)."""
+    if path.is_dir():
+        raise DomainError(f'--json {path} is a directory')
+    parent = next((p for p in path.parents if p.exists()), Path('.'))
+    if not parent.is_dir():
+        raise DomainError(f'--json {path}: {parent} is not a directory')
+    existed = path.exists()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open('a', encoding='utf-8'):
+            pass
+    except OSError as exc:
+        raise DomainError(f'--json {path}: cannot write it: {exc.strerror}') from None
+    if not existed:
+        path.unlink()
+
+
 def run(args: argparse.Namespace) -> int:
     cfg = load_run_config(args.controller, args.q0, args.config_dir, args.encoder_bits)
+    dt = cfg.plant.dt_s
+    if args.duration < dt or args.duration <= RMSE_WINDOW_START_S:
+        raise DomainError(f'--duration must exceed the RMSE window start '
+                          f'({RMSE_WINDOW_START_S:g} s) and one control step ({dt:g} s), got '
+                          f'{args.duration:g} s')
+    if args.json:
+        check_json_path(Path(args.json))
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
     record = loop.run(args.duration, final_state=True)  # states 0..N, as a lockstep bag
     summary = summarise(loop, record, args.duration)

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
+import sys
 
-from fara_bringup.bringup import RunRequest
+from fara_bringup.bringup import MAX_DURATION_S, RunRequest
 from fara_bringup.bringup import run as run_suite
-from fara_bringup.commands.argtypes import positive_float
+from fara_bringup.commands.argtypes import duration
+from fara_bringup.domains import lease_domain
 from fara_bringup.progress import ProgressBar
+from fara_common.ros.signals import Interrupted
 from fara_controller.laws import LAWS
 
 
@@ -20,19 +24,26 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         'the parameter files of config/ (as ros2 run would, with --ros-args --params-file), '
         'run for DURATION seconds (simulated in lockstep, wall clock in realtime), record '
         'every topic to a rosbag2 bag in MCAP storage and stop cleanly. Uses ROS_DOMAIN_ID '
-        'from the environment.',
+        'from the environment (so outside tools can watch) and refuses to start if another '
+        'plant, observer or controller already publishes there; --isolated takes a domain no '
+        'other fara run on this host holds. SIGINT or SIGTERM stop the run in order and close '
+        'the bag; the exit status is then 130 or 143.',
     )
     p.add_argument('--controller', choices=sorted(LAWS), default='proposed', help='control law')
     p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
                    help='lockstep: deterministic, /clock from the plant, as fast as possible; '
                    'realtime: 1 kHz wall clock (default: lockstep)')
-    p.add_argument('--duration', type=positive_float, default=30.0, metavar='SECONDS',
-                   help='length of the run (default 30 s)')
+    p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS',
+                   help=f'length of the run, one control step to {MAX_DURATION_S:g} s '
+                   '(default 30 s)')
     p.add_argument('--bag', required=True, metavar='DIR',
                    help='bag directory to create (must not exist)')
     p.add_argument('--processes', action='store_true',
                    help='start the four executables as separate OS processes instead of one '
                    'process with one executor')
+    p.add_argument('--isolated', action='store_true',
+                   help='run in a ROS domain of its own (leased on this host), not '
+                   'ROS_DOMAIN_ID')
     p.add_argument('--config-dir', metavar='DIR',
                    help="directory with plant/observer/controller/recorder.yaml (default: the "
                    "suite's config/)")
@@ -40,13 +51,26 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
-                     Path(args.config_dir) if args.config_dir else None)
-    bar = ProgressBar(f'fara run {args.controller} ({args.mode})', args.duration)
+    lease = lease_domain() if args.isolated else None
     try:
-        out = run_suite(req, processes=args.processes, progress=bar)
+        domain = lease.domain_id if lease else int(os.environ.get('ROS_DOMAIN_ID') or 0)
+        how = 'a domain of its own' if lease else 'ROS_DOMAIN_ID'
+        print(f'fara run: ROS domain {domain} ({how})', file=sys.stderr)
+        req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
+                         Path(args.config_dir) if args.config_dir else None,
+                         domain_id=lease.domain_id if lease else None)
+        bar = ProgressBar(f'fara run {args.controller} ({args.mode})', args.duration)
+        try:
+            out = run_suite(req, processes=args.processes, progress=bar)
+        except Interrupted as exc:
+            closed = 'closed' if (req.bag / 'metadata.yaml').is_file() else 'not written'
+            print(f'fara run: {exc}: stopped; bag {req.bag} {closed}', file=sys.stderr)
+            return exc.exit_status
+        finally:
+            bar.finish()
     finally:
-        bar.finish()
+        if lease is not None:
+            lease.release()
     how = 'as 4 processes' if args.processes else 'in one process'
     print(f'fara run: {args.controller}, {args.mode} {how}: {out.sim_time_s:.3f} s simulated in '
           f'{out.wall_time_s:.2f} s wall (real-time factor {out.real_time_factor:.2f})')
