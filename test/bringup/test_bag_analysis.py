@@ -358,3 +358,39 @@ def test_two_runs_mixed_in_one_bag_are_flagged_by_their_stamps(tmp_path: Path) -
     found = analyze_run(run)['integrity_problems']
     assert any(p.startswith('/joint_states: ') and 'backwards' in p for p in found), found
     assert any(p.startswith('/clock: ') for p in found), found
+
+
+# --- realtime loop figures -----------------------------------------------------------------
+def test_loop_timing_from_stamps_log_times_and_plant_counters(tmp_path: Path) -> None:
+    """2000 states, 1 in 10 without a command, command 0.3 ms after its state (2.5 ms for one
+    state in 100), one 40 ms stall before state 1500; plant counters on /diagnostics."""
+    from bag_support import _writer
+    from bag_writer import diagnostics_message
+
+    n, dt = 2000, 1_000_000
+    stamp = 1_700_000_000 * 10**9 + np.arange(n, dtype=np.int64) * dt
+    log_js = stamp + 200_000 + np.where(np.arange(n) >= 1500, 39_000_000, 0)
+    acted = np.arange(n) % 10 != 3
+    latency = np.where(np.arange(n) % 100 == 7, 2_500_000, 300_000)
+    z = np.zeros((n, 3))
+    js, ref = joint_state_rows(stamp, z, z, z), joint_state_rows(stamp, z + 1, z, z)
+    w, conns = _writer(tmp_path / 'rt', ['/joint_states', '/reference', '/diagnostics'])
+    for k in range(n):
+        w.write(conns['/joint_states'], int(log_js[k]), js[k].tobytes())
+        if acted[k]:
+            w.write(conns['/reference'], int(log_js[k] + latency[k]), ref[k].tobytes())
+    w.write(conns['/diagnostics'], int(log_js[-1]) + 1, diagnostics_message(int(stamp[-1]), {
+        'fara_plant: loop': {'mode': 'realtime', 'steps': str(n), 'stretches': '2',
+                             'stretched_s': '0.039', 'max_late_ms': '40.125'}}))
+    w.close()
+    s = analyze_run(read_bag(tmp_path / 'rt'), (0.0, None))['loop']
+    assert s['states'] == n and s['states_acted_on'] == acted.sum() == 1800
+    assert s['acted_on_fraction'] == pytest.approx(0.9)
+    lat = latency[acted] * 1e-6
+    assert s['latency_ms_p50'] == pytest.approx(0.3)
+    assert s['latency_ms_p99'] == pytest.approx(np.percentile(lat, 99))
+    assert s['latency_ms_max'] == pytest.approx(2.5)
+    assert s['largest_stall_ms'] == pytest.approx(40.0)
+    assert s['largest_stall_at_s'] == pytest.approx(1.5)
+    assert (s['plant_stretches'], s['plant_stretched_s'], s['plant_max_late_ms']) == \
+        (2, 0.039, 40.125)

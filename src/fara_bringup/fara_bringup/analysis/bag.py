@@ -107,6 +107,12 @@ class Diagnostics:
     rejected_commands: int | None = None
     timeouts: int | None = None
     mode: str | None = None
+    stretches: int | None = None
+    """Realtime plant: times its loop fell more than one period behind (``stretches``)."""
+    stretched_s: float | None = None
+    """Realtime plant: simulated time given up in all, s (``stretched_s``)."""
+    max_late_ms: float | None = None
+    """Realtime plant: largest delay of a step behind its deadline, ms (``max_late_ms``)."""
     raw: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
     """Last key/values of every status, by status name."""
 
@@ -232,6 +238,13 @@ def _parse_ints(text: str) -> tuple[int, ...] | None:
         return None
 
 
+def _float(text: str | None) -> float | None:
+    try:
+        return None if text is None else float(text)
+    except ValueError:
+        return None
+
+
 def _diagnostics(r: Raw | None, warns: list[str]) -> Diagnostics:
     if r is None or not r.data:
         return Diagnostics()
@@ -274,6 +287,9 @@ def _diagnostics(r: Raw | None, warns: list[str]) -> Diagnostics:
         rejected_commands=one_int(plant, 'rejected_commands'),
         timeouts=one_int(plant, 'timeouts'),
         mode=plant.get('mode'),
+        stretches=one_int(plant, 'stretches'),
+        stretched_s=_float(plant.get('stretched_s')),
+        max_late_ms=_float(plant.get('max_late_ms')),
         raw=last,
     )
 

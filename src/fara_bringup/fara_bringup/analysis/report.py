@@ -17,6 +17,7 @@ import numpy as np
 
 from fara_bringup.analysis import integrity, metrics
 from fara_bringup.analysis.bag import RunData, align
+from fara_bringup.analysis.loop_timing import format_loop_timing, loop_timing
 from fara_bringup.errors import AnalysisError
 from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray
@@ -215,6 +216,7 @@ def analyze_run(
         'plant_mode': d.mode,
     })
     out.update(timing(run))
+    out['loop'] = loop_timing(run)
     out['message_counts'] = dict(run.message_counts)
     out['integrity_problems'] = integrity.problems(run)
     out['warnings'] = list(run.warnings)
@@ -255,6 +257,8 @@ def format_summary(s: dict[str, Any]) -> str:
         f"({s['log_time_source']}) {_fmt(s['joint_states_log_rate_hz'], '{:.1f}')} Hz, "
         f"largest gap {_fmt(s['max_log_gap_ms'], '{:.3g}')} ms",
     ]
+    if s.get('loop'):
+        lines.append(format_loop_timing(s['loop']))
     for problem in s.get('integrity_problems') or ():
         lines.append(f'  FLAGGED (not one run of one system): {problem}')
     if s['non_finite_steps'] or s['rejected_commands'] or s['timeouts']:
@@ -280,4 +284,43 @@ def table3_markdown(summaries: Sequence[dict[str, Any]]) -> str:
     span = '; '.join(f'[{a:g}, {b:g}] s' for a, b in windows)
     lines.append('')
     lines.append(f'RMSE of eq 31 over {span} (ours) and over [2, 30] s (paper, Table 3).')
+    return '\n'.join(lines)
+
+
+def table3_beside_markdown(realtime: Sequence[dict[str, Any]],
+                           lockstep: dict[str, list[float] | None]) -> str:
+    """Table 3 of realtime runs beside the lockstep figures of the same laws (``lockstep``:
+    controller -> RMSE per joint; the offline loop, which a lockstep run reproduces to the
+    last digit) and the paper (Markdown)."""
+    head = ['controller']
+    for j in (1, 2, 3):
+        head += [f'realtime E{j} (rad)', f'lockstep E{j} (rad)', 'realtime / lockstep']
+    head += ['paper E1, E2, E3 (rad)']
+    lines = ['| ' + ' | '.join(head) + ' |', '|---|' + '---:|' * 10]
+    for s in realtime:
+        lock = lockstep.get(s['controller'] or '') or [None] * 3
+        cells = [s['controller'] or s['name']]
+        for j in range(3):
+            rt, ls = s['rmse_rad'][j], lock[j]
+            ratio = rt / ls if rt is not None and ls else None
+            cells += [_fmt(rt), _fmt(ls), _fmt(ratio, '{:.3g}')]
+        paper = s['paper_rmse_rad']
+        cells.append(', '.join(_fmt(v, '{:.3g}') for v in paper) if paper else '-')
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def loop_timing_markdown(summaries: Sequence[dict[str, Any]]) -> str:
+    """The loop figures of :mod:`fara_bringup.analysis.loop_timing`, one row per bag."""
+    lines = ['| controller | states acted on | latency p50 / p99 / max (ms) | largest stall (ms) '
+             '| plant fell behind: times, s given up, max late (ms) |', '|---|---|---|---|---|']
+    for s in summaries:
+        t = s['loop']
+        acted = _fmt(t['acted_on_fraction'] and 100 * t['acted_on_fraction'], '{:.2f} %')
+        lines.append(
+            f"| {s['controller'] or s['name']} | {acted} of {t['states']} "
+            f"| {_fmt(t['latency_ms_p50'], '{:.3f}')} / {_fmt(t['latency_ms_p99'], '{:.3f}')} / "
+            f"{_fmt(t['latency_ms_max'], '{:.3f}')} | {_fmt(t['largest_stall_ms'], '{:.3g}')} "
+            f"| {_fmt(t['plant_stretches'], '{:d}')}, {_fmt(t['plant_stretched_s'], '{:.3f}')}, "
+            f"{_fmt(t['plant_max_late_ms'], '{:.3g}')} |")
     return '\n'.join(lines)

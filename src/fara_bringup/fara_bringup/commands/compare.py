@@ -152,6 +152,31 @@ def _fmt3(values: Any, fmt: str = '{:.3g}') -> str:
     return ', '.join('-' if v is None else fmt.format(v) for v in values)
 
 
+def _realtime_sections(mode: str, summaries, checks) -> list[str]:
+    """In realtime: Table 3 beside the lockstep one (the offline loop, which a lockstep run
+    reproduces to the last digit) and how well the loop kept up."""
+    if mode != 'realtime':
+        return []
+    lockstep = {law: c['rmse_rad'] for law, c in checks.items()}
+    return [
+        '## Table 3 in realtime beside lockstep',
+        '',
+        report.table3_beside_markdown(summaries, lockstep),
+        '',
+        'Lockstep: the offline loop of the same configuration (a lockstep ROS run reproduces '
+        'it to the last digit, `test/bringup/test_one_number.py`).',
+        '',
+        '## Realtime loop: states acted on, latency, stalls',
+        '',
+        report.loop_timing_markdown(summaries),
+        '',
+        'Latency: log time of /reference k minus log time of /joint_states k at the recorder. '
+        'Largest stall: largest interval between /joint_states log times. Plant: its '
+        '/diagnostics counters (stretches, stretched_s, max_late_ms).',
+        '',
+    ]
+
+
 def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
     now = datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')
     cmd = ('fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:]
@@ -169,6 +194,7 @@ def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
         '',
         report.table3_markdown(summaries),
         '',
+        *_realtime_sections(args.mode, summaries, checks),
         '## Chattering, saturation, observer and timing',
         '',
         '| controller | mean \\|dtau\\| per step (N m) | max \\|tau\\| (N m) | guard active '
@@ -282,7 +308,7 @@ def _compare(args: argparse.Namespace, laws: list[str], cfg, out: Path, final: P
     for s, law in zip(summaries, laws):
         s['bag'] = str(final / 'bags' / law)  # where it will be, not the staging directory
     checks = {}
-    if args.mode == 'lockstep':
+    if args.mode in ('lockstep', 'realtime'):  # realtime: the lockstep figures beside
         print('fara compare: offline check', file=sys.stderr)
         for law, d in zip(laws, data):
             checks[law] = _offline_check(cfg, law, args.duration, d.q)
