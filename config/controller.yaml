@@ -15,6 +15,14 @@
     reference_amplitude_rad: [0.5, 0.3, 0.2]
     # reference of eq 28: w in q_d = A (cos(w t) - 1) [rad/s]
     reference_omega_rad_s: [0.5, 1.0, 1.0]
+    # joint names, in model order (joint i of the model is joints[i]); joint_states may list them in any order, with extra joints; commands are sent in this order
+    joints: [joint1, joint2, joint3]
+    # which estimate a state is controlled with: exact = only the estimate of the same stamp (lockstep, bit-exact with the offline loop); newest = act on every state at once with the newest estimate not newer than it (realtime); auto = exact with use_sim_time, else newest (one of: auto, exact, newest)
+    pairing: auto
+    # newest pairing: an estimate older than this (or none) is not used, the observer term is dropped for that step (WARN, counted) [s]
+    max_estimate_age_s: 0.01
+    # a state this far behind the last one acted on (replayed bag, restarted plant) re-initialises the controller (time origin); one less far back is ignored (counted) [s]
+    stamp_reset_s: 0.1
     proposed:
       # FxSTSS gain psi1 of eq 13 (> 0) [rad^(1-mu1)/s]
       psi1: 0.2

@@ -9,3 +9,13 @@
     xi2: 40.0
     # USOSMDO weight gamma of eq 9 (> 0; Table 2: 2 sqrt(20)) [(rad/s)^-1]
     gamma: 8.94427190999916
+    # joint names, in model order (joint i of the model is joints[i]); joint_states may list them in any order, with extra joints
+    joints: [joint1, joint2, joint3]
+    # nominal sample period: a longer interval is integrated in sub-steps no longer than this (> 0) [s]
+    period_s: 0.001
+    # a sample interval longer than this re-initialises the observer (WARN, counted; beyond ~0.25 s the interpolated state is no better than starting over) [s]
+    max_gap_s: 0.25
+    # a stamp this far behind the last one (replayed bag, restarted plant) re-initialises the observer; one less far back is ignored (counted) [s]
+    stamp_reset_s: 0.1
+    # bound on the magnitude of psi_hat per joint: an estimate beyond it (or non-finite) is never published, the observer re-initialises (ERROR, counted) [N m]
+    max_estimate_nm: 1000.0

@@ -119,7 +119,7 @@ def test_live_controller_swap_through_parameter_service(ros, lockstep):
         Float64MultiArray, 'effort_controller/commands',
         lambda msg: commands.append(list(msg.data)), m.STATE_QOS,
     )
-    diag = watch_diagnostics(probe, 'fara_controller')
+    diag = watch_diagnostics(probe, 'fara_controller: law')
     lockstep(cfg)
     assert ros.spin_until(lambda: references.count() >= 200 and diag, 30.0)
     assert diag['controller'] == 'proposed'

@@ -11,11 +11,25 @@ loop exactly). For k = 0, 1, ..., N-1, with t_k = k h:
                                                                 (ROS: /effort_controller/commands)
 4. the plant holds tau_k over [t_k, t_(k+1)] and integrates.
 
+Steps 2 and 3 are :class:`fara_observer.core.ObserverCore` and
+:class:`fara_controller.core.ControllerCore`, the same objects the ROS nodes run (stamps
+t_k = k h in integer ns, deduplication, resets, time origin), so the step order is written
+once.
+
+Loop delays (``estimate_delay_steps`` d_e, ``command_delay_steps`` d_c, integers >= 0)
+reproduce what realtime does to this order: the controller at sample k gets the estimate of
+sample k - d_e (``newest`` pairing, as the realtime controller node; none before sample d_e)
+and the plant holds tau_(k-d_c) over [t_k, t_(k+1)] (zero before). The realtime suite is
+d_e = 1 (the controller answers state k before the observer's estimate k arrives) and
+d_c = 1 (the plant applies the newest command at its next deadline); d_e = d_c = 0 is
+lockstep.
+
 No ROS import here.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 import time
@@ -25,7 +39,10 @@ import numpy as np
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_controller.config import ControllerSetup
-from fara_observer.observer import ObserverGains, Usosmdo
+from fara_controller.core import EXACT, NEWEST, ControllerCore
+from fara_observer.config import ObserverCoreConfig, ObserverSetup
+from fara_observer.core import ObserverCore
+from fara_observer.observer import ObserverGains
 from fara_sim.plant.config import PlantConfig
 
 
@@ -48,20 +65,36 @@ class RunRecord:
     saturated: FloatArray
     non_finite_steps: int
     wall_time_s: float
+    stale_estimate_steps: int = 0
+    """Steps whose observer term was dropped (estimate older than max_estimate_age_s)."""
 
 
 class ClosedLoop:
-    """Plant + USOSMDO + tracking controller, stepped in the documented order."""
+    """Plant + observer core + controller core, stepped in the documented order.
+
+    ``observer`` is the gains (default input handling) or a whole :class:`ObserverSetup`;
+    ``estimate_delay_steps`` and ``command_delay_steps`` are the loop delays of the module
+    docstring (0, 0: lockstep).
+    """
 
     def __init__(
-        self, plant: PlantConfig, observer: ObserverGains, controller: ControllerSetup
+        self, plant: PlantConfig, observer: ObserverGains | ObserverSetup,
+        controller: ControllerSetup, estimate_delay_steps: int = 0,
+        command_delay_steps: int = 0,
     ) -> None:
+        if isinstance(observer, ObserverGains):
+            observer = ObserverSetup(observer, ObserverCoreConfig())
+        if min(estimate_delay_steps, command_delay_steps) < 0:
+            raise ValueError('loop delays must be >= 0 steps')
         self.nominal = RobotModel()
         self.plant_config = plant
         self.plant = plant.build(self.nominal)
-        self.observer = Usosmdo(self.nominal, observer)
-        self.controller = controller.make_controller(self.nominal)
-        self.reference = controller.config.reference()
+        self.observer = ObserverCore(self.nominal, observer.gains, observer.core)
+        pairing = NEWEST if estimate_delay_steps else EXACT
+        self.core = ControllerCore(controller, self.nominal, pairing)
+        self.controller = self.core.controller
+        self.estimate_delay_steps = int(estimate_delay_steps)
+        self.command_delay_steps = int(command_delay_steps)
 
     def run(
         self, duration_s: float, progress: Callable[[float], None] | None = None,
@@ -71,24 +104,40 @@ class ClosedLoop:
         0.1 s. ``final_state``: also record state N (observer and controller step on it, its
         command not applied), as a lockstep ROS run records states 0..N (``fara offline`` and
         ``fara analyze`` of such a bag then use the same samples)."""
-        plant, obs, ctl, ref = self.plant, self.observer, self.controller, self.reference
+        plant, obs, core = self.plant, self.observer, self.core
         n = int(round(duration_s / plant.dt_s))
         names = ('t', 'q', 'qd', 'qr', 'qdr', 'tau', 'psi', 'guard', 'sat')
         rows: dict[str, list] = {k: [] for k in names}
         add = [rows[k].append for k in names]  # list appends: the cheapest per-step record
         every = max(1, int(round(0.1 / plant.dt_s)))
-        dt = plant.dt_s
+        d_e, d_c = self.estimate_delay_steps, self.command_delay_steps
+        estimates: deque[tuple[int, FloatArray]] = deque()
+        commands: deque[FloatArray] = deque([np.zeros(N_JOINTS)] * d_c)
         start = time.perf_counter()
         for k in range(n + 1 if final_state else n):
-            tk = plant.time_s
+            ns = plant.time_ns
             q_true, qd_true = plant.q, plant.qd
             q, qd = plant.q_meas, plant.qd_meas
-            obs.update(q, qd, plant.applied_torque_nm, dt)
-            psi_hat = obs.disturbance_torque_nm()
-            r = ref.sample(tk)
-            step = ctl.step(q, qd, r, psi_hat)
-            if k < n:
+            obs.update(ns, q, qd, plant.applied_torque_nm)
+            psi_hat = obs.psi_hat_nm
+            if d_e:
+                estimates.append((ns, psi_hat))
+                if len(estimates) > d_e:
+                    core.on_estimate(*estimates.popleft())
+            else:
+                core.on_estimate(ns, psi_hat)
+            core.on_state(ns, q, qd)
+            out = core.step()
+            assert out is not None  # one fresh state per sample: every pairing acts on it
+            r, step = out.ref, out.step
+            if k == n:
+                pass  # the final state: recorded, its command not applied
+            elif d_c:
+                commands.append(step.tau_nm)
+                plant.step(commands.popleft())
+            else:
                 plant.step(step.tau_nm)
+            tk = ns / 1e9
             for append, value in zip(add, (tk, q_true, qd_true, r.q, r.qd, step.tau_nm, psi_hat,
                                            step.guard_active, step.saturated)):
                 append(value)
@@ -99,10 +148,11 @@ class ClosedLoop:
         if not rows['t']:
             for k in names[1:]:
                 arr[k] = np.empty((0, N_JOINTS))
+        ctl = self.controller
         return RunRecord(
             ctl.law.name, arr['t'], arr['q'], arr['qd'], arr['qr'], arr['qdr'], arr['tau'],
             arr['psi'], arr['guard'].astype(bool), arr['sat'].astype(bool),
-            ctl.counters.non_finite, wall,
+            ctl.counters.non_finite, wall, core.stale_estimate_steps,
         )
 
     def true_disturbance(self, record: RunRecord) -> FloatArray:

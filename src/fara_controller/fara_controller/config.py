@@ -11,10 +11,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+import math
 from typing import Any
 
+from fara_common import JOINT_NAMES
 from fara_common.errors import DomainError
-from fara_common.mathutil import as_vector
+from fara_common.mathutil import as_vector, require_positive
 from fara_common.model.robot import DEFAULT_TORQUE_LIMITS_NM, N_JOINTS, RobotModel
 from fara_common.parameters import ParamSpec, build, param, specs
 from fara_common.trajectory import CosineReference
@@ -27,6 +29,9 @@ from fara_controller.laws import (
     SmcGains,
     TrackingController,
 )
+
+PAIRINGS = ('auto', 'exact', 'newest')
+"""Values of the ``pairing`` parameter (see :mod:`fara_controller.core`)."""
 
 GAIN_GROUPS: dict[str, type] = {
     'proposed': ProposedGains, 'smc': SmcGains, 'nftsmc': NftsmcGains, 'ctc': CtcGains,
@@ -54,6 +59,26 @@ class ControllerConfig:
     reference_omega_rad_s: list[float] = param(
         [0.5, 1.0, 1.0], 'reference of eq 28: w in q_d = A (cos(w t) - 1)', unit='rad/s'
     )
+    joints: list[str] = param(
+        list(JOINT_NAMES), 'joint names, in model order (joint i of the model is joints[i]); '
+        'joint_states may list them in any order, with extra joints; commands are sent in '
+        'this order', read_only=True,
+    )
+    pairing: str = param(
+        'auto', 'which estimate a state is controlled with: exact = only the estimate of the '
+        'same stamp (lockstep, bit-exact with the offline loop); newest = act on every state '
+        'at once with the newest estimate not newer than it (realtime); auto = exact with '
+        'use_sim_time, else newest', choices=PAIRINGS, read_only=True,
+    )
+    max_estimate_age_s: float = param(
+        0.01, 'newest pairing: an estimate older than this (or none) is not used, the observer '
+        'term is dropped for that step (WARN, counted)', unit='s', low=0.0, high=3600.0,
+    )
+    stamp_reset_s: float = param(
+        0.1, 'a state this far behind the last one acted on (replayed bag, restarted plant) '
+        're-initialises the controller (time origin); one less far back is ignored (counted)',
+        unit='s', low=0.0, high=3600.0,
+    )
 
     def __post_init__(self) -> None:
         if self.controller not in LAWS:
@@ -64,6 +89,16 @@ class ControllerConfig:
             raise DomainError('torque_limits_nm must be > 0 for every joint')
         as_vector(self.reference_amplitude_rad, N_JOINTS, 'reference_amplitude_rad')
         as_vector(self.reference_omega_rad_s, N_JOINTS, 'reference_omega_rad_s')
+        if len(self.joints) != N_JOINTS or len(set(self.joints)) != N_JOINTS or not all(
+                self.joints):
+            raise DomainError(f'joints must be {N_JOINTS} distinct non-empty names, got '
+                              f'{self.joints}')
+        if self.pairing not in PAIRINGS:
+            raise DomainError(f'pairing must be one of {", ".join(PAIRINGS)}, got '
+                              f'{self.pairing!r}')
+        require_positive('stamp_reset_s', self.stamp_reset_s)
+        if not (math.isfinite(self.max_estimate_age_s) and self.max_estimate_age_s >= 0):
+            raise DomainError('max_estimate_age_s must be finite and >= 0')
 
     def reference(self) -> CosineReference:
         """The reference trajectory generator."""

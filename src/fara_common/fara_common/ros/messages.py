@@ -49,6 +49,14 @@ CLOCK_QOS = QoSProfile(
 DIAGNOSTICS_PERIOD_S = 0.1
 """/diagnostics at 10 Hz."""
 
+HARDWARE_ID = 'fara_at2'
+"""``hardware_id`` of every fara status: the arm the suite controls (simulated or real)."""
+
+
+def status_name(node_name: str, task: str) -> str:
+    """A status name as diagnostic_updater makes it: ``"<node>: <task>"``."""
+    return f'{node_name}: {task}'
+
 
 def stamp_ns(stamp: Time) -> int:
     """A ``builtin_interfaces/Time`` as integer nanoseconds."""
@@ -60,13 +68,14 @@ def set_stamp(stamp: Time, ns: int) -> None:
     stamp.sec, stamp.nanosec = divmod(ns, NS_PER_S)
 
 
-def joint_state() -> JointState:
-    """A JointState with the three joint names and zero position, velocity and effort."""
+def joint_state(names: Sequence[str] = JOINT_NAMES) -> JointState:
+    """A JointState with joint ``names`` (default the URDF's three) and zero position,
+    velocity and effort."""
     msg = JointState()
-    msg.name = list(JOINT_NAMES)
-    msg.position = [0.0] * len(JOINT_NAMES)
-    msg.velocity = [0.0] * len(JOINT_NAMES)
-    msg.effort = [0.0] * len(JOINT_NAMES)
+    msg.name = list(names)
+    msg.position = [0.0] * len(names)
+    msg.velocity = [0.0] * len(names)
+    msg.effort = [0.0] * len(names)
     return msg
 
 
@@ -106,6 +115,20 @@ def diagnostics(
 def ints(values: Sequence[int]) -> str:
     """Integers as the comma-separated string of the diagnostics contract."""
     return ','.join(str(int(v)) for v in values)
+
+
+def counts(values: Mapping[str, int]) -> str:
+    """Counters by name as ``name=count,...`` (sorted; ``none`` if empty)."""
+    return ','.join(f'{k}={v}' for k, v in sorted(values.items())) or 'none'
+
+
+def command_vector(data: Sequence[float], n: int) -> FloatArray | str:
+    """A ``Float64MultiArray.data`` of ``n`` finite torques as a vector (N m), or the drop
+    reason ``length`` / ``non_finite``."""
+    if len(data) != n:
+        return 'length'
+    arr = np.array(data, dtype=np.float64)
+    return arr if np.isfinite(arr).all() else 'non_finite'
 
 
 def finite3(values: Sequence[float]) -> bool:

@@ -1,11 +1,14 @@
 """ROS 2 node ``fara_observer``: the USOSMDO of eq 9 on ``joint_states`` (docs/interfaces.md).
 
-On ``joint_states`` k: ``Usosmdo.update(q_k, qd_k, effort_k, dt)`` with ``dt`` from the stamp
-difference (ns / 1e9), then ``disturbance_estimate`` k with position = q_k, velocity = y2_hat and
-effort = psi_hat = -M_c(q_k) y3_hat (N m). A state whose stamp is not newer than the last one
-is not used; if it repeats the last stamp (the lockstep plant re-publishing for a late joiner)
-the last estimate is re-sent unchanged. The gains ``xi1``, ``xi2``, ``gamma`` are parameters,
-live-reconfigurable with validation.
+On ``joint_states`` k the configured ``joints`` are picked by name (any order, extra joints
+ignored; a missing joint, a length mismatch or a non-finite position/velocity drops the
+message, counted per reason, throttled warning), then
+:meth:`fara_observer.core.ObserverCore.update` (stamps, gaps, resets; see there) and
+``disturbance_estimate`` k: position = q_k, velocity = y2_hat and effort = psi_hat =
+-M_c(q_k) y3_hat (N m), names = ``joints``. A duplicate stamp re-sends the last estimate.
+An empty or NaN effort is replaced by the last torque seen on ``effort_controller/commands``
+(so a robot without effort sensing works). ``/diagnostics`` at 10 Hz: status
+"fara_observer: estimate". The gains ``xi1``, ``xi2``, ``gamma`` are live-reconfigurable.
 """
 
 from __future__ import annotations
@@ -14,13 +17,16 @@ from typing import Any
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
+from fara_common.joints import JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
+from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.ros_params import ParameterBinding
-from fara_observer.config import observer_gains, observer_specs
-from fara_observer.observer import ObserverGains, Usosmdo
+from fara_observer.config import ObserverSetup, observer_setup, observer_specs
+from fara_observer.core import NEW, REPEAT, ObserverCore
 
 
 class ObserverNode(Node):
@@ -28,41 +34,71 @@ class ObserverNode(Node):
 
     def __init__(self, node_name: str = 'fara_observer', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        self._params = ParameterBinding(self, observer_specs(), observer_gains, self._set_gains)
-        self.observer = Usosmdo(RobotModel(), self._params.config)
-        self.last_ns: int | None = None
-        self.resets = 0
-        self._msg = m.joint_state()
+        self._params = ParameterBinding(self, observer_specs(), observer_setup, self._set,
+                                        read_only=('joints',))
+        setup = self._params.config
+        self.core = ObserverCore(RobotModel(), setup.gains, setup.core)
+        self.joints = JointSelector(setup.core.joints)
+        self._msg = m.joint_state(self.joints.joints)
         self._pub = self.create_publisher(JointState, 'disturbance_estimate', m.STATE_QOS)
         self.create_subscription(JointState, 'joint_states', self._on_state, m.LATEST_QOS)
+        self.create_subscription(
+            Float64MultiArray, 'effort_controller/commands', self._on_command, m.LATEST_QOS
+        )
+        self.diagnostics = NodeDiagnostics(
+            self, 'estimate', {'joint_states': 1}, self._diagnostic_values)
 
-    def _set_gains(self, gains: ObserverGains) -> None:
-        self.observer.set_gains(gains)
-        self.get_logger().info(f'observer gains: {gains}')
+    def _set(self, setup: ObserverSetup) -> None:
+        self.core.set_gains(setup.gains)
+        self.core.configure(setup.core)
+        self.get_logger().info(f'observer: {setup}')
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        tau = m.command_vector(msg.data, self.joints.n)
+        if isinstance(tau, str):
+            self._drop('command_' + tau)
+        else:
+            self.core.on_command(tau)
+
+    def _drop(self, reason: str) -> None:
+        self.core.drop(reason)
+        self.diagnostics.warn(f'message dropped: {reason}', reason)
 
     def _on_state(self, msg: JointState) -> None:
+        sel = self.joints.state(msg.name, msg.position, msg.velocity, msg.effort)
+        if isinstance(sel, str):
+            self._drop('state_' + sel)
+            return
+        core = self.core
         ns = m.stamp_ns(msg.header.stamp)
-        last = self.last_ns
-        if last is not None and ns <= last:
-            if ns == last:
-                self._pub.publish(self._msg)
+        kind = core.update(ns, sel.position, sel.velocity, sel.effort)
+        if core.notice is not None:
+            self.diagnostics.notice(core.notice)
+            core.notice = None
+        if kind == NEW:
+            m.fill_joint_state(self._msg, ns, core.q_rad, core.y2_hat, core.psi_hat_nm)
+        elif kind != REPEAT:
             return
-        if len(msg.position) != 3 or len(msg.velocity) != 3 or len(msg.effort) != 3:
-            self.get_logger().warn('joint_states without 3 values', throttle_duration_sec=1.0)
-            return
-        q, qd = m.as_vector(msg.position), m.as_vector(msg.velocity)
-        obs = self.observer
-        tau = m.as_vector(msg.effort)
-        obs.update(q, qd, tau, 0.0 if last is None else (ns - last) / m.NS_PER_S)
-        psi_hat = obs.disturbance_torque_nm()
-        if not (m.finite3(psi_hat) and m.finite3(obs.y2_hat)):
-            self.resets += 1
-            self.get_logger().error('non-finite estimate: reset', throttle_duration_sec=1.0)
-            obs.reset()
-            obs.update(q, qd, tau, 0.0)
-            psi_hat = obs.disturbance_torque_nm()
-        self.last_ns = ns
-        self._pub.publish(m.fill_joint_state(self._msg, ns, q, obs.y2_hat, psi_hat))
+        self._pub.publish(self._msg)
+
+    def _diagnostic_values(self) -> tuple[dict[str, object], int, str]:
+        c = self.core
+        values: dict[str, object] = {
+            'estimates': c.estimates,
+            'duplicate_stamps': c.duplicates,
+            'older_stamps': c.older,
+            'stamp_restarts': c.stamp_restarts,
+            'gap_resets': c.gap_resets,
+            'estimate_resets': c.resets,
+            'substeps': c.substeps,
+            'effort_from_command': c.effort_from_command,
+            'dropped_messages': m.counts(c.dropped),
+        }
+        return values, *self.diagnostics.level_from(
+            error={'estimate_resets': c.resets},
+            warn={'gap_resets': c.gap_resets, 'stamp_restarts': c.stamp_restarts,
+                  'dropped_messages': sum(c.dropped.values())},
+        )
 
 
 def main(args: list[str] | None = None) -> None:

@@ -134,6 +134,11 @@ class Usosmdo:
         self._e = self._qd - self.y2_hat
         return self.y3_hat
 
+    @property
+    def sample(self) -> tuple[FloatArray, FloatArray]:
+        """``(q, qd)`` of the last sample taken (rad, rad/s)."""
+        return self._q, self._qd
+
     def disturbance_torque_nm(self) -> FloatArray:
         """Estimated lumped uncertainty torque ``psi_hat = -M_c(q) y3_hat`` (N m) at sample k."""
         return -self.model.mass_matrix(self._q) @ self.y3_hat

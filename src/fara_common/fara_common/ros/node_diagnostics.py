@@ -1,0 +1,140 @@
+"""/diagnostics of a fara node per diagnostic_updater conventions, and its input watch.
+
+:class:`NodeDiagnostics` publishes one ``DiagnosticStatus`` at 10 Hz of wall (steady) time,
+named ``"<node>: <task>"`` with ``hardware_id`` :data:`~fara_common.ros.messages.HARDWARE_ID`,
+stamped with the node clock (sim time in lockstep). Its level:
+
+* ERROR while a watched input topic has more publishers than allowed (a second plant,
+  observer or controller on the same topics: warned once per episode, key ``publishers``), or
+  when an error counter grew since the last status;
+* WARN when a warning counter grew since the last status (e.g. stale estimates, dropped
+  messages, saturation bursts);
+* OK otherwise.
+
+It also rate-limits the node's warnings per key (one line per key per second, with the count
+of lines suppressed), so a flood of one bad message cannot hide another.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from fara_common.ros import messages as m
+
+Values = dict[str, object]
+Report = tuple[Values, bytes, str]
+"""``(key/values, level, message)`` of one status."""
+
+WARN_PERIOD_S = 1.0
+
+
+class NodeDiagnostics:
+    """Status ``"<node>: <task>"`` at 10 Hz (see module docstring).
+
+    Args:
+        node: the node.
+        task: the task part of the status name ("estimate", "law", ...).
+        inputs: watched topics and the number of publishers each may have.
+        report: called at each publication; returns the status ``(values, level, message)``,
+            usually through :meth:`level_from`.
+    """
+
+    def __init__(
+        self, node: Node, task: str, inputs: Mapping[str, int], report: Callable[[], Report]
+    ) -> None:
+        self.node = node
+        self.name = m.status_name(node.get_name(), task)
+        self.inputs = dict(inputs)
+        self.report = report
+        self.publishers: dict[str, int] = {}
+        """Watched topics with too many publishers now, and how many."""
+        self._last: dict[str, int] = {}
+        self._warned_at: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
+        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        # Wall (steady) 10 Hz: a timer on the sim-time clock costs ~0.1 ms per /clock message.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = node.create_timer(m.DIAGNOSTICS_PERIOD_S, self.publish, clock=steady)
+
+    # --- warnings ---------------------------------------------------------------------
+    def warn(self, text: str, key: str | None = None) -> None:
+        """Log ``text`` at WARN, at most once per second per ``key`` (default ``text``)."""
+        key = key or text
+        now = time.monotonic()
+        if now - self._warned_at.get(key, -1e9) < WARN_PERIOD_S:
+            self._suppressed[key] = self._suppressed.get(key, 0) + 1
+            return
+        self._warned_at[key] = now
+        hidden = self._suppressed.pop(key, 0)
+        more = f' ({hidden} more like it in the last {WARN_PERIOD_S:g} s)' if hidden else ''
+        self.node.get_logger().warning(text + more)
+
+    def notice(self, notice: tuple[str, str]) -> None:
+        """Log a core's ``(level, text)`` notice (info, warn or error; warn/error rate-limited
+        by their first words)."""
+        level, text = notice
+        if level == 'info':
+            self.node.get_logger().info(text)
+        elif level == 'error':
+            key = 'error:' + ' '.join(text.split()[:2])
+            if self._ready(key):
+                self.node.get_logger().error(text)
+        else:
+            self.warn(text, 'warn:' + ' '.join(text.split()[:2]))
+
+    def _ready(self, key: str) -> bool:
+        now = time.monotonic()
+        if now - self._warned_at.get(key, -1e9) < WARN_PERIOD_S:
+            return False
+        self._warned_at[key] = now
+        return True
+
+    # --- level ------------------------------------------------------------------------
+    def level_from(
+        self, error: Mapping[str, int] | None = None, warn: Mapping[str, int] | None = None
+    ) -> tuple[bytes, str]:
+        """Level and message from cumulative counters: ERROR if an ``error`` counter grew since
+        the last call, else WARN if a ``warn`` counter grew, else OK."""
+        grown: dict[str, list[str]] = {'error': [], 'warn': []}
+        for kind, counters in (('error', error or {}), ('warn', warn or {})):
+            for key, value in counters.items():
+                if value > self._last.get(key, 0):
+                    grown[kind].append(f'{key} +{value - self._last.get(key, 0)}')
+                self._last[key] = value
+        if grown['error']:
+            return DiagnosticStatus.ERROR, ', '.join(grown['error'] + grown['warn'])
+        if grown['warn']:
+            return DiagnosticStatus.WARN, ', '.join(grown['warn'])
+        return DiagnosticStatus.OK, 'ok'
+
+    def _check_publishers(self) -> dict[str, int]:
+        counts = {t: self.node.count_publishers(t) for t in self.inputs}
+        for topic, allowed in self.inputs.items():
+            n = counts[topic]
+            if n > allowed:
+                if topic not in self.publishers:
+                    self.node.get_logger().error(
+                        f'{n} publishers on {topic} (at most {allowed} expected): another '
+                        'system on this ROS domain? Its messages mix with ours.')
+                self.publishers[topic] = n
+            else:
+                self.publishers.pop(topic, None)
+        return counts
+
+    def publish(self) -> None:
+        """Publish the status now (also called by the timer)."""
+        counts = self._check_publishers()
+        values, level, message = self.report()
+        values = dict(values)
+        values['publishers'] = m.counts(counts)
+        if self.publishers:
+            level = DiagnosticStatus.ERROR
+            crowd = ', '.join(f'{n} publishers on {t}' for t, n in self.publishers.items())
+            message = crowd if message == 'ok' else f'{crowd}; {message}'
+        now = self.node.get_clock().now().nanoseconds
+        self._pub.publish(m.diagnostics(now, self.name, m.HARDWARE_ID, values, level, message))

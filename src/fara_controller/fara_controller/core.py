@@ -1,0 +1,198 @@
+"""One control step with its bookkeeping, shared by the node and the offline loop (no ROS).
+
+:class:`ControllerCore` holds the newest state (integer-ns stamp t_k, q_k rad, qd_k rad/s) and
+the newest estimates (stamp, psi_hat N m), and :meth:`ControllerCore.step` takes the step of
+docs/interfaces.md (step 3) once the pairing allows it:
+
+* ``exact`` (lockstep): only when it holds the state k and the estimate k with the same stamp;
+  with the lockstep plant this is the offline loop's order, to the bit;
+* ``newest`` (realtime): on every new state at once, with the newest estimate whose stamp is
+  not newer than the state's (the previous sample's when the observer has not answered yet).
+  Its age ``t_k - t_est`` is reported; an estimate older than ``max_estimate_age_s``, or none
+  at all, is not used: the observer term is dropped for that step (``stale_estimate_steps``,
+  WARN notice), i.e. the law runs as without observer until a fresh estimate arrives.
+
+Stamps: each state stamp is acted on once. A state with the stamp already acted on is a
+duplicate (counted, ignored); an older one within ``stamp_reset_s`` is ignored (counted);
+farther back (a replayed bag, a restarted plant) the core re-initialises (time origin,
+estimates; ``stamp_restarts``, WARN notice) and acts on it. Estimates not newer than the last
+state acted on are ignored in exact pairing (the observer re-sends estimate k for a duplicate
+state k); in newest pairing an estimate counts if newer than the one held (estimate k
+usually arrives after state k was acted on, and serves state k+1).
+
+The reference is sampled at ``t = (t_k - t_0) / 1e9`` s, t_0 the first state acted on (0 in
+lockstep; the start of control with wall stamps). A staged parameter set (:meth:`stage`) is
+applied at the start of the next step (law swap, gains, limits, reference).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from fara_common.mathutil import FloatArray
+from fara_common.model.robot import N_JOINTS, RobotModel
+from fara_common.trajectory import ReferenceSample
+from fara_controller.config import ControllerSetup
+from fara_controller.laws import ControlStep
+
+NS_PER_S = 1_000_000_000
+EXACT, NEWEST = 'exact', 'newest'
+
+
+class ControlOutput(NamedTuple):
+    """What one step produced."""
+
+    ns: int
+    """Stamp t_k of the state acted on (ns)."""
+    ref: ReferenceSample
+    step: ControlStep
+    estimate_age_ns: int | None
+    """Age t_k - t_est of the estimate used (ns); None if the observer term was dropped."""
+
+
+class ControllerCore:
+    """Tracking controller with stamps, pairing, staleness and counters (module docstring)."""
+
+    def __init__(self, setup: ControllerSetup, model: RobotModel, pairing: str) -> None:
+        if pairing not in (EXACT, NEWEST):
+            raise ValueError(f'pairing must be exact or newest, got {pairing!r}')
+        self.pairing = pairing
+        self.model = model
+        self.setup = setup
+        self.controller = setup.make_controller(model)
+        self.reference = setup.config.reference()
+        self._configure(setup)
+        self._pending: ControllerSetup | None = None
+        self._zero = np.zeros(N_JOINTS)
+        self.steps = 0
+        self.duplicates = 0
+        self.older = 0
+        self.stamp_restarts = 0
+        self.stale_estimate_steps = 0
+        self.dropped: dict[str, int] = {}
+        """Messages dropped before reaching the core, per reason (see :meth:`drop`)."""
+        self.last_age_ns: int | None = None
+        """Age of the estimate used in the last step (ns; None: observer term dropped)."""
+        self.max_age_ns = 0
+        """Largest estimate age used since :meth:`take_max_age` (ns)."""
+        self.notice: tuple[str, str] | None = None
+        """``(level, text)`` of the last noteworthy event; the node logs and clears it."""
+        self._reinit()
+
+    def _configure(self, setup: ControllerSetup) -> None:
+        cfg = setup.config
+        self._max_age_ns = int(round(cfg.max_estimate_age_s * NS_PER_S))
+        self._back_ns = int(round(cfg.stamp_reset_s * NS_PER_S))
+
+    def _reinit(self) -> None:
+        self.done_ns: int | None = None
+        """Stamp of the last state acted on."""
+        self.origin_ns: int | None = None
+        self._state_ns: int | None = None
+        self._q: FloatArray = self._zero
+        self._qd: FloatArray = self._zero
+        self._est_ns: int | None = None
+        self._psi: FloatArray = self._zero
+        self._prev_ns: int | None = None
+        self._prev_psi: FloatArray = self._zero
+
+    def stage(self, setup: ControllerSetup) -> None:
+        """Apply ``setup`` at the start of the next step."""
+        self._pending = setup
+
+    def drop(self, reason: str) -> None:
+        """Count a message dropped for ``reason`` (by the node's input validation)."""
+        self.dropped[reason] = self.dropped.get(reason, 0) + 1
+
+    def take_max_age(self) -> int:
+        """The largest estimate age (ns) since the last call, and restart the window."""
+        age, self.max_age_ns = self.max_age_ns, 0
+        return age
+
+    def on_state(self, ns: int, q: FloatArray, qd: FloatArray) -> bool:
+        """Hold state ``ns``; False if it is a duplicate or older (ignored, counted)."""
+        held = self._state_ns
+        if held is not None and ns <= held:
+            if ns == held:
+                if ns == self.done_ns:
+                    self.duplicates += 1
+                    return False
+                return True  # the held state again, not acted on yet: keep the first copy
+            if held - ns <= self._back_ns:
+                self.older += 1
+                return False
+            self.stamp_restarts += 1
+            self.notice = ('warn', f'state stamp went back {(held - ns) / 1e9:.3f} s '
+                           '(replayed bag or restarted plant?): controller re-initialised')
+            self._reinit()
+        self._state_ns, self._q, self._qd = ns, q, qd
+        return True
+
+    def on_estimate(self, ns: int, psi_hat_nm: FloatArray) -> bool:
+        """Hold estimate ``ns`` (N m); False if not newer than the one held (or, exact pairing,
+        than the last state acted on)."""
+        done = self.done_ns
+        if self.pairing == EXACT and done is not None and ns <= done:
+            return False
+        est = self._est_ns
+        if est is not None and ns <= est:
+            return False
+        self._prev_ns, self._prev_psi = est, self._psi
+        self._est_ns, self._psi = ns, psi_hat_nm
+        return True
+
+    def _estimate(self, ns: int) -> tuple[FloatArray, int | None]:
+        """Estimate to use for state ``ns`` and its age (ns), or zeros and None."""
+        if self.pairing == EXACT:
+            return self._psi, 0
+        est_ns, psi = self._est_ns, self._psi
+        if est_ns is not None and est_ns > ns:
+            est_ns, psi = self._prev_ns, self._prev_psi
+        if est_ns is None or ns - est_ns > self._max_age_ns:
+            self.stale_estimate_steps += 1
+            age = 'none' if est_ns is None else f'{(ns - est_ns) / 1e6:.1f} ms old'
+            self.notice = ('warn', f'estimate {age} (> max_estimate_age_s): observer term '
+                           'dropped')
+            return self._zero, None
+        return psi, ns - est_ns
+
+    def ready(self) -> bool:
+        """True if :meth:`step` would act now."""
+        ns = self._state_ns
+        if ns is None or ns == self.done_ns:
+            return False
+        return self.pairing == NEWEST or ns == self._est_ns
+
+    def step(self) -> ControlOutput | None:
+        """Act on the held state if the pairing allows it (see module docstring)."""
+        if not self.ready():
+            return None
+        ns = self._state_ns
+        assert ns is not None
+        psi, age = self._estimate(ns)
+        if self._pending is not None:
+            self._apply(self._pending)
+            self._pending = None
+        if self.origin_ns is None:
+            self.origin_ns = ns
+        ref = self.reference.sample((ns - self.origin_ns) / NS_PER_S)
+        step = self.controller.step(self._q, self._qd, ref, psi)
+        self.done_ns = ns
+        self.steps += 1
+        self.last_age_ns = age
+        if age is not None and age > self.max_age_ns:
+            self.max_age_ns = age
+        return ControlOutput(ns, ref, step, age)
+
+    def _apply(self, setup: ControllerSetup) -> None:
+        old = self.controller.law.name
+        ctl, cfg = self.controller, setup.config
+        ctl.law = setup.make_law()
+        ctl.use_observer = cfg.use_observer
+        ctl.set_torque_limits(cfg.torque_limits_nm)
+        self.reference = cfg.reference()
+        self.setup = setup
+        self._configure(setup)
+        self.notice = ('info', f'controller: {old} -> {ctl.law.name} (applied)')

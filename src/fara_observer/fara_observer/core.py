@@ -1,0 +1,163 @@
+"""One observer step with its bookkeeping, shared by the node and the offline loop (no ROS).
+
+:meth:`ObserverCore.update` takes state sample k (integer-ns stamp ``t_k``, q_k rad, qd_k
+rad/s, the effort tau_(k-1) applied over [t_(k-1), t_k] in N m) and decides, in this order:
+
+1. ``t_k == t_last``: a duplicate (the lockstep plant re-publishing for a late joiner):
+   :data:`REPEAT`, the last estimate is to be re-sent unchanged (counted);
+2. ``t_k < t_last``: older; within ``stamp_reset_s`` of ``t_last`` it is ignored
+   (:data:`IGNORED`, counted); farther back (a replayed bag, a restarted plant) the observer
+   re-initialises on it (WARN notice, ``stamp_restarts``);
+3. ``t_k - t_last > max_gap_s``: the observer re-initialises on it (WARN, ``gap_resets``);
+4. otherwise Euler over ``dt = t_k - t_last`` (exactly ``(t_k - t_last) / 1e9`` s, so a
+   lockstep run equals the offline loop to the bit), split into ``n = ceil(dt / period_s)``
+   equal sub-steps when longer than the nominal period; sub-step j uses q, qd interpolated
+   linearly between samples k-1 and k (the last one is sample k itself) and the same effort
+   (the plant held one torque over the interval);
+5. effort missing, or NaN/Inf on a joint (a robot without effort sensing): the last torque
+   commanded on ``effort_controller/commands`` (:meth:`on_command`) is used for that joint;
+6. the estimate psi_hat = -M_c(q_k) y3_hat must be finite with ``|psi_hat| <=
+   max_estimate_nm`` on every joint and y2_hat finite; otherwise the observer re-initialises
+   on sample k (psi_hat = 0, ERROR notice, ``resets``): no non-finite or absurd value is ever
+   published.
+
+Re-initialising means y2_hat = qd_k, y3_hat = y3_hat0 (zero): the estimate then converges
+again in the observer's fixed time (Lemma 3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fara_common.mathutil import FloatArray
+from fara_common.model.robot import N_JOINTS, RobotModel
+from fara_observer.config import ObserverCoreConfig
+from fara_observer.observer import ObserverGains, Usosmdo
+
+NS_PER_S = 1_000_000_000
+NEW, REPEAT, IGNORED = 'new', 'repeat', 'ignored'
+"""What :meth:`ObserverCore.update` did: a new estimate, re-send the last one, nothing."""
+
+
+class ObserverCore:
+    """The USOSMDO with stamps, deduplication, gap handling and resets (module docstring)."""
+
+    def __init__(
+        self, model: RobotModel, gains: ObserverGains, config: ObserverCoreConfig | None = None
+    ) -> None:
+        self.observer = Usosmdo(model, gains)
+        self.configure(config or ObserverCoreConfig())
+        self.last_ns: int | None = None
+        self.psi_hat_nm: FloatArray = np.zeros(N_JOINTS)
+        """Last estimate psi_hat (N m)."""
+        self.q_rad: FloatArray = np.zeros(N_JOINTS)
+        """q of the last estimate's sample (rad)."""
+        self.last_command_nm: FloatArray = np.zeros(N_JOINTS)
+        """Last torque seen on the command topic (N m), the fallback for a missing effort."""
+        self.estimates = 0
+        self.duplicates = 0
+        self.older = 0
+        self.stamp_restarts = 0
+        self.gap_resets = 0
+        self.resets = 0
+        self.effort_from_command = 0
+        self.substeps = 0
+        """Sub-steps taken beyond one per sample (intervals longer than ``period_s``)."""
+        self.dropped: dict[str, int] = {}
+        """Messages dropped before reaching the core, per reason (see :meth:`drop`)."""
+        self.notice: tuple[str, str] | None = None
+        """``(level, text)`` of the last noteworthy event ('warn' or 'error'); the node logs
+        and clears it."""
+
+    def configure(self, config: ObserverCoreConfig) -> None:
+        """Use ``config`` from the next sample on."""
+        self.config = config
+        self._period_ns = int(round(config.period_s * NS_PER_S))
+        self._gap_ns = int(round(config.max_gap_s * NS_PER_S))
+        self._back_ns = int(round(config.stamp_reset_s * NS_PER_S))
+        self._bound = config.max_estimate_nm
+
+    def set_gains(self, gains: ObserverGains) -> None:
+        """New gains from the next sample on, keeping the estimate."""
+        self.observer.set_gains(gains)
+
+    def drop(self, reason: str) -> None:
+        """Count a message dropped for ``reason`` (by the node's input validation)."""
+        self.dropped[reason] = self.dropped.get(reason, 0) + 1
+
+    def on_command(self, tau_nm: FloatArray) -> None:
+        """Remember the last commanded torque (N m, model order, finite)."""
+        self.last_command_nm = tau_nm
+
+    def update(
+        self, ns: int, q: FloatArray, qd: FloatArray, effort: FloatArray | None
+    ) -> str:
+        """Take sample ``ns``; returns :data:`NEW`, :data:`REPEAT` or :data:`IGNORED`."""
+        last = self.last_ns
+        if last is not None:
+            if ns == last:
+                self.duplicates += 1
+                return REPEAT
+            if ns < last:
+                if last - ns <= self._back_ns:
+                    self.older += 1
+                    return IGNORED
+                self.stamp_restarts += 1
+                self.notice = ('warn', f'stamp went back {(last - ns) / 1e9:.3f} s (replayed '
+                               'bag or restarted plant?): observer re-initialised')
+                last = None
+            elif ns - last > self._gap_ns:
+                self.gap_resets += 1
+                self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state '
+                               f'(> max_gap_s): observer re-initialised')
+                last = None
+        tau = self._effort(effort)
+        obs = self.observer
+        if last is None:
+            obs.reset()
+            obs.update(q, qd, tau, 0.0)
+        else:
+            self._integrate(ns - last, q, qd, tau)
+        psi_hat = obs.disturbance_torque_nm()
+        if not ((np.abs(psi_hat) <= self._bound).all() and np.isfinite(obs.y2_hat).all()):
+            self.resets += 1
+            self.notice = ('error', f'estimate {psi_hat.tolist()} N m non-finite or beyond '
+                           f'max_estimate_nm: observer re-initialised')
+            obs.reset()
+            obs.update(q, qd, tau, 0.0)
+            psi_hat = obs.disturbance_torque_nm()
+        self.last_ns = ns
+        self.psi_hat_nm = psi_hat
+        self.q_rad = q
+        self.estimates += 1
+        return NEW
+
+    @property
+    def y2_hat(self) -> FloatArray:
+        """The observer's velocity estimate y2_hat (rad/s) of the last sample."""
+        return self.observer.y2_hat
+
+    def _effort(self, effort: FloatArray | None) -> FloatArray:
+        if effort is None:
+            self.effort_from_command += 1
+            return self.last_command_nm
+        ok = np.isfinite(effort)
+        if ok.all():
+            return effort
+        self.effort_from_command += 1
+        return np.where(ok, effort, self.last_command_nm)
+
+    def _integrate(self, dt_ns: int, q: FloatArray, qd: FloatArray, tau: FloatArray) -> None:
+        obs = self.observer
+        n = -(-dt_ns // self._period_ns)
+        if n <= 1:
+            obs.update(q, qd, tau, dt_ns / NS_PER_S)
+            return
+        self.substeps += n - 1
+        h = dt_ns / n / NS_PER_S
+        q0, qd0 = obs.sample  # sample k-1
+        dq, dqd = q - q0, qd - qd0
+        for j in range(1, n):
+            f = j / n
+            obs.update(q0 + f * dq, qd0 + f * dqd, tau, h)
+        obs.update(q, qd, tau, h)

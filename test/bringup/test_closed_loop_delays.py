@@ -1,0 +1,46 @@
+"""The offline loop's realtime pairing: integer estimate and command delays."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.runs import load_run_config
+
+PAPER_TABLE3 = {'proposed': (2.74e-6, 7.78e-6, 1.991e-5)}
+
+
+def rmse(record, t0: float = 2.0) -> np.ndarray:
+    w = record.t_s >= t0
+    return np.sqrt(np.mean((record.q_rad[w] - record.q_ref_rad[w]) ** 2, axis=0))
+
+
+def test_delays_shift_the_estimate_and_the_applied_command() -> None:
+    cfg = load_run_config('proposed')
+    loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller, estimate_delay_steps=2,
+                      command_delay_steps=3)
+    rec = loop.run(0.2)
+    dt_ns = loop.plant.dt_ns
+    assert loop.core.pairing == 'newest' and loop.core.last_age_ns == 2 * dt_ns
+    assert rec.stale_estimate_steps == 2  # samples 0 and 1 had no estimate yet
+    # the torque the plant holds over the last period is the command of three samples before
+    np.testing.assert_array_equal(loop.plant.applied_torque_nm, rec.tau_nm[-4])
+    lockstep = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(0.2)
+    assert not np.array_equal(lockstep.q_rad, rec.q_rad)
+    np.testing.assert_array_equal(lockstep.q_rad[0], rec.q_rad[0])
+    assert ClosedLoop(cfg.plant, cfg.observer, cfg.controller).core.pairing == 'exact'
+    with pytest.raises(ValueError):
+        ClosedLoop(cfg.plant, cfg.observer, cfg.controller, command_delay_steps=-1)
+
+
+@pytest.mark.slow
+def test_one_sample_realtime_pairing_keeps_the_ordering_and_the_paper_bound() -> None:
+    # The realtime loop delay (estimate and command one sample late) costs the proposed law
+    # accuracy but it stays below the paper's Table 3, and SMC > NFTSMC > proposed holds.
+    out = {}
+    for law in ('smc', 'nftsmc', 'proposed'):
+        cfg = load_run_config(law)
+        out[law] = rmse(ClosedLoop(cfg.plant, cfg.observer, cfg.controller, 1, 1).run(4.0))
+    assert (out['smc'] > out['nftsmc']).all() and (out['nftsmc'] > out['proposed']).all()
+    assert (out['proposed'] < np.array(PAPER_TABLE3['proposed'])).all()

@@ -1,0 +1,129 @@
+"""The controller core: exact and newest pairing, staleness, stamps, staged parameters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fara_common.model import RobotModel
+from fara_controller.config import controller_setup
+from fara_controller.core import EXACT, NEWEST, ControllerCore
+
+MS = 1_000_000
+Q, QD = np.array([0.1, 0.2, 0.3]), np.array([0.01, -0.02, 0.03])
+PSI = np.array([4.0, -5.0, 6.0])
+
+
+@pytest.fixture(scope='module')
+def model() -> RobotModel:
+    return RobotModel()
+
+
+def core(model: RobotModel, pairing: str, **values) -> ControllerCore:
+    return ControllerCore(controller_setup(values), model, pairing)
+
+
+def torque(model: RobotModel, t_s: float, psi: np.ndarray, **values) -> np.ndarray:
+    """What a fresh TrackingController gives for (Q, QD) at reference time t_s with psi."""
+    setup = controller_setup(values)
+    return setup.make_controller(model).step(Q, QD, setup.config.reference().sample(t_s),
+                                             psi).tau_nm
+
+
+def test_exact_pairing_waits_for_the_estimate_of_the_same_stamp(model) -> None:
+    c = core(model, EXACT)
+    c.on_state(0, Q, QD)
+    assert c.step() is None  # no estimate yet
+    c.on_estimate(0, PSI)
+    out = c.step()
+    assert out is not None and out.ns == 0 and out.estimate_age_ns == 0
+    np.testing.assert_array_equal(out.step.tau_nm, torque(model, 0.0, PSI))
+    c.on_state(MS, Q, QD)
+    c.on_estimate(0, PSI)  # the observer re-sending estimate 0: not for state 1
+    assert c.step() is None
+    c.on_estimate(MS, 2 * PSI)
+    assert c.step() is not None and c.steps == 2
+
+
+def test_newest_pairing_acts_on_every_state_with_the_previous_estimate(model) -> None:
+    c = core(model, NEWEST)
+    c.on_estimate(0, PSI)
+    c.on_state(0, Q, QD)
+    assert c.step().estimate_age_ns == 0
+    c.on_state(MS, Q, QD)  # estimate 1 not there yet: act at once with estimate 0
+    out = c.step()
+    assert out is not None and out.estimate_age_ns == MS
+    np.testing.assert_array_equal(out.step.tau_nm, torque(model, 1e-3, PSI))
+    c.on_estimate(2 * MS, 3 * PSI)  # estimate 2 before state 2 ...
+    c.on_state(2 * MS, Q, QD)
+    assert c.step().estimate_age_ns == 0  # ... is used, age 0
+    c.on_estimate(4 * MS, PSI)  # newer than the state: the previous one (2) serves
+    c.on_state(3 * MS, Q, QD)
+    assert c.step().estimate_age_ns == MS
+    assert c.stale_estimate_steps == 0 and c.take_max_age() == MS and c.take_max_age() == 0
+
+
+def test_stale_estimate_drops_the_observer_term_with_a_warning(model) -> None:
+    c = core(model, NEWEST, max_estimate_age_s=0.005)
+    c.on_state(0, Q, QD)
+    out = c.step()  # no estimate at all
+    assert out.estimate_age_ns is None and c.stale_estimate_steps == 1
+    np.testing.assert_array_equal(out.step.tau_nm, torque(model, 0.0, np.zeros(3)))
+    c.on_estimate(0, PSI)
+    c.on_state(5 * MS, Q, QD)  # 5 ms old: still within the bound
+    assert c.step().estimate_age_ns == 5 * MS
+    c.on_state(6 * MS, Q, QD)  # 6 ms: dropped
+    out = c.step()
+    assert out.estimate_age_ns is None and c.stale_estimate_steps == 2
+    assert c.notice is not None and c.notice[0] == 'warn'
+    np.testing.assert_array_equal(out.step.tau_nm, torque(model, 6e-3, np.zeros(3)))
+
+
+@pytest.mark.parametrize('pairing', [EXACT, NEWEST])
+def test_each_stamp_is_acted_on_once_older_ignored_far_back_restarts(model, pairing) -> None:
+    c = core(model, pairing)
+    for k in range(300):
+        c.on_estimate(k * MS, PSI)
+        c.on_state(k * MS, Q, QD)
+        assert c.step() is not None
+    assert not c.on_state(299 * MS, Q, QD) and c.step() is None  # duplicate
+    assert not c.on_state(250 * MS, Q, QD) and c.step() is None  # older, within 0.1 s
+    assert (c.duplicates, c.older) == (1, 1)
+    # far back (a restarted plant): re-initialised, time origin on the new first state
+    c.on_estimate(0, PSI)
+    assert c.on_state(0, Q, QD)
+    c.on_estimate(0, PSI)
+    out = c.step()
+    assert c.stamp_restarts == 1 and out is not None and out.ns == 0 and c.origin_ns == 0
+
+
+def test_time_origin_is_the_first_state_acted_on(model) -> None:
+    c = core(model, NEWEST)
+    t0 = 1_800_000_000_000_000_000  # wall stamps
+    c.on_estimate(t0, PSI)
+    c.on_state(t0, Q, QD)
+    c.step()
+    c.on_state(t0 + 250 * MS, Q, QD)
+    c.on_estimate(t0 + 250 * MS, PSI)
+    out = c.step()
+    np.testing.assert_array_equal(out.step.tau_nm, torque(model, 0.25, PSI))
+
+
+def test_staged_parameters_apply_at_the_next_step(model) -> None:
+    c = core(model, EXACT)
+    c.stage(controller_setup({'controller': 'smc'}))
+    assert c.controller.law.name == 'proposed'
+    c.on_estimate(0, PSI)
+    c.on_state(0, Q, QD)
+    out = c.step()
+    assert c.controller.law.name == 'smc' and c.notice[0] == 'info'
+    np.testing.assert_array_equal(out.step.tau_nm, torque(model, 0.0, PSI, controller='smc'))
+
+
+def test_new_parameters_are_declared_and_validated() -> None:
+    cfg = controller_setup({'joints': ['a', 'b', 'c'], 'pairing': 'newest'}).config
+    assert cfg.joints == ['a', 'b', 'c'] and cfg.pairing == 'newest'
+    for bad in ({'joints': ['a', 'a', 'b']}, {'pairing': 'nearest'},
+                {'max_estimate_age_s': float('inf')}, {'stamp_reset_s': 0.0}):
+        with pytest.raises(Exception, match=next(iter(bad))):
+            controller_setup(bad)

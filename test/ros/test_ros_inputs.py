@@ -1,0 +1,168 @@
+"""Observer and controller nodes against an outside publisher: joints by name, every bad
+message dropped and counted, the node alive after each, a second publisher flagged."""
+
+from __future__ import annotations
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import numpy as np
+import pytest
+from ros_support import RosHarness, StateCollector
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from fara_common.ros import messages as m
+from fara_controller.nodes.controller_node import ControllerNode
+from fara_observer.nodes.observer_node import ObserverNode
+
+MS = 1_000_000
+NAMES = ['joint3', 'gripper_joint', 'joint1', 'joint2']  # a joint_state_broadcaster's order
+Q = {'joint1': 0.1, 'joint2': -0.2, 'joint3': 0.3, 'gripper_joint': 0.04}
+
+
+def state(ns: int, names=NAMES, position=None, velocity=None, effort=None) -> JointState:
+    msg = JointState(name=list(names))
+    m.set_stamp(msg.header.stamp, ns)
+    msg.position = position if position is not None else [Q.get(n, 0.0) for n in names]
+    msg.velocity = velocity if velocity is not None else [0.01] * len(names)
+    msg.effort = effort if effort is not None else [math.nan] * len(names)  # no effort sensing
+    return msg
+
+
+class Rig:
+    """Observer and controller (realtime pairing) fed by an outside publisher."""
+
+    def __init__(self, ros: RosHarness, estimates: bool = False) -> None:
+        self.ros = ros
+        self.obs = ros.add(ObserverNode(context=ros.context))
+        self.ctl = ros.add(ControllerNode(context=ros.context))
+        out = ros.node('outside')
+        self.states = out.create_publisher(JointState, 'joint_states', m.STATE_QOS)
+        # an outside estimate publisher is a second one beside the observer (an ERROR)
+        self.estimates_pub = out.create_publisher(
+            JointState, 'disturbance_estimate', m.STATE_QOS) if estimates else None
+        self.commands_pub = out.create_publisher(Float64MultiArray,
+                                                 'effort_controller/commands', m.STATE_QOS)
+        probe = ros.node('probe')
+        self.estimates = StateCollector(probe, 'disturbance_estimate')
+        self.references = StateCollector(probe, 'reference')
+        self.commands: list[list[float]] = []
+        probe.create_subscription(Float64MultiArray, 'effort_controller/commands',
+                                  lambda msg: self.commands.append(list(msg.data)),
+                                  m.STATE_QOS)
+        self.status: dict[str, DiagnosticStatus] = {}
+        probe.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
+        assert ros.spin_until(lambda: (
+            self.states.get_subscription_count() >= 2
+            and self.ctl.count_subscribers('effort_controller/commands') >= 2
+            and (self.estimates_pub is None
+                 or self.estimates_pub.get_subscription_count() >= 2)), 10.0)
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            self.status[s.name] = s
+
+    def dropped(self) -> int:
+        return sum(self.obs.core.dropped.values()) + sum(self.ctl.core.dropped.values())
+
+    def send(self, pub, msg, until) -> None:
+        pub.publish(msg)
+        assert self.ros.spin_until(until, 10.0), msg
+
+    def good(self, ns: int) -> None:
+        """A valid state ns: both nodes answer it."""
+        self.send(self.states, state(ns), lambda: ns in self.references.by_ns
+                  and ns in self.estimates.by_ns)
+
+
+@pytest.mark.ros
+def test_joints_by_name_from_a_broadcaster_with_a_gripper_and_no_effort(ros) -> None:
+    rig = Rig(ros)
+    rig.commands_pub.publish(Float64MultiArray(data=[1.0, 2.0, 3.0]))
+    assert ros.spin_until(lambda: rig.obs.core.last_command_nm.tolist() == [1.0, 2.0, 3.0],
+                          10.0)
+    for k in range(20):
+        rig.good(k * MS)
+    stamps = [k * MS for k in range(20)]
+    q = rig.estimates.field(0, stamps)
+    np.testing.assert_array_equal(q, np.tile([0.1, -0.2, 0.3], (20, 1)))  # model order
+    assert rig.obs.core.effort_from_command == 20  # NaN effort: the command stood in
+    assert len(rig.commands) >= 20 and np.isfinite(rig.commands).all()
+    assert rig.ctl.core.pairing == 'newest' and rig.ctl.core.steps == 20
+    # a state missing joint2: dropped, counted, no step
+    steps = rig.ctl.core.steps
+    rig.send(rig.states, state(20 * MS, names=['joint3', 'joint1']),
+             lambda: rig.ctl.core.dropped.get('state_missing_joint') == 1
+             and rig.obs.core.dropped.get('state_missing_joint') == 1)
+    assert rig.ctl.core.steps == steps
+    rig.good(21 * MS)
+    assert ros.spin_until(lambda: 'state_missing_joint=1' in {
+        kv.value for s in rig.status.values() for kv in s.values}, 5.0)
+
+
+BAD_STATES = [
+    ('two positions', dict(position=[0.1, 0.2])),  # issue 11.1: a ValueError before
+    ('two names', dict(names=['joint1', 'joint2'])),
+    ('NaN position', dict(position=[0.1, 0.1, math.nan, 0.1])),  # joint1
+    ('Inf velocity', dict(velocity=[math.inf, 0.0, 0.0, 0.0])),
+    ('effort of two', dict(effort=[1.0, 2.0])),
+    ('empty', dict(names=[], position=[], velocity=[], effort=[])),
+]
+
+
+@pytest.mark.ros
+def test_every_bad_message_is_dropped_counted_and_the_nodes_keep_working(ros) -> None:
+    rig = Rig(ros, estimates=True)
+    ns = 0
+    rig.good(ns)
+    for label, fields in BAD_STATES:
+        print(label)
+        # the bad state, then a valid one with the same stamp (issue 11.1's sequence)
+        ns += MS
+        before = rig.dropped()
+        rig.send(rig.states, state(ns, **fields), lambda b=before: rig.dropped() >= b + 2)
+        rig.good(ns)
+    for label, effort in [('two efforts', [1.0, 2.0]), ('NaN effort', [math.nan] * 4)]:
+        print(label)
+        ns += MS
+        bad = state(ns, effort=effort)
+        before = rig.ctl.core.dropped.copy()
+        rig.send(rig.estimates_pub, bad, lambda b=before: rig.ctl.core.dropped != b)
+        rig.good(ns)
+    for data in ([1.0, 2.0], [math.nan, 0.0, 0.0], []):
+        before = sum(rig.obs.core.dropped.values())
+        rig.send(rig.commands_pub, Float64MultiArray(data=data),
+                 lambda b=before: sum(rig.obs.core.dropped.values()) == b + 1)
+    ns += MS
+    rig.good(ns)
+    assert rig.ctl.core.dropped == {'state_length': 3, 'state_missing_joint': 1,
+                                    'state_non_finite': 2, 'estimate_length': 1,
+                                    'estimate_non_finite': 1}, rig.ctl.core.dropped
+    assert rig.obs.core.dropped == {'state_length': 3, 'state_missing_joint': 1,
+                                    'state_non_finite': 2, 'command_length': 2,
+                                    'command_non_finite': 1}, rig.obs.core.dropped
+    tau = rig.references.field(2, rig.references.stamps())  # what the controller commanded
+    assert len(tau) == ns // MS + 1 and np.isfinite(tau).all()
+    assert ros.spin_until(lambda: all(
+        n in rig.status for n in ('fara_controller: law', 'fara_observer: estimate')), 5.0)
+    for name in ('fara_controller: law', 'fara_observer: estimate'):
+        s = rig.status[name]
+        assert s.hardware_id == m.HARDWARE_ID
+        values = {kv.key: kv.value for kv in s.values}
+        assert 'state_length=3' in values['dropped_messages'], values
+
+
+@pytest.mark.ros
+def test_a_second_publisher_on_the_inputs_is_an_error(ros) -> None:
+    rig = Rig(ros)
+    rig.good(0)
+    ok = ('fara_controller: law', 'fara_observer: estimate')
+    assert ros.spin_until(lambda: all(
+        n in rig.status and rig.status[n].level == DiagnosticStatus.OK for n in ok), 5.0)
+    second = ros.node('second_plant').create_publisher(JointState, 'joint_states',
+                                                       m.STATE_QOS)
+    assert ros.spin_until(lambda: all(
+        rig.status[n].level == DiagnosticStatus.ERROR and 'publishers' in rig.status[n].message
+        for n in ok), 5.0)
+    assert second.get_subscription_count() >= 2
