@@ -2,7 +2,9 @@
 
 Prints, measured in this one run, the cost of one control step of each law (plant RK4 +
 observer + controller), the cost of one bare Pinocchio ABA call on the same model, and their
-ratio. Goal (issue 2): a whole 30 s proposed-law run in under 1.5 s (<= 50 us per step).
+ratio. Goal (issues 2 and 10): a whole 30 s proposed-law run in under 1.5 s (<= 50 us per
+step). Both wall time and this process's CPU time are shown: on a shared machine the CPU time
+is the steadier figure (another process on the same core inflates the wall time only).
 
     .venv/bin/python bench/offline_bench.py [--duration 30] [--repeat 3]
 """
@@ -37,19 +39,21 @@ def main() -> None:
     base = load_run_config()
     aba = bare_aba_us(args.repeat)
     print(f'bare pinocchio ABA call: {aba:.2f} us')
-    print(f"{'law':<10}{'us/step':>10}{'x ABA':>8}{'30 s run (s)':>14}{'goal':>8}")
-    for law in ('proposed', 'smc', 'nftsmc'):
+    print(f"{'law':<10}{'us/step':>10}{'cpu us':>10}{'x ABA':>8}{'30 s run (s)':>14}"
+          f"{'goal':>8}")
+    for law in ('proposed', 'smc', 'nftsmc', 'ctc'):
         cfg = with_controller(base, law)
-        best = np.inf
+        best, best_cpu = np.inf, np.inf
         for _ in range(args.repeat):
             loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             rec = loop.run(args.duration)
             best = min(best, (time.perf_counter() - t0) / rec.t_s.size)
-        us = best * 1e6
+            best_cpu = min(best_cpu, (time.process_time() - c0) / rec.t_s.size)
+        us, cpu = best * 1e6, best_cpu * 1e6
         run30 = best * 30000
         goal = 'ok' if us <= 50 else 'miss'
-        print(f'{law:<10}{us:>10.1f}{us / aba:>8.1f}{run30:>14.2f}{goal:>8}')
+        print(f'{law:<10}{us:>10.1f}{cpu:>10.1f}{us / aba:>8.1f}{run30:>14.2f}{goal:>8}')
 
 
 if __name__ == '__main__':

@@ -245,3 +245,28 @@ def test_ctc_command_is_the_pd_term_by_term(gains: CtcGains) -> None:
             assert out.v[j] == pytest.approx(QDD_REF[j] - gains.kd * ed[j] - gains.kp * e[j],
                                              rel=REL)
             assert out.s[j] == pytest.approx(ed[j] + gains.kp / gains.kd * e[j], rel=REL)
+
+
+@pytest.mark.parametrize('gains', PROPOSED_GAINS, ids=['table2', 'distinct'])
+def test_proposed_fast_path_equals_the_vectorised_terms(gains: ProposedGains) -> None:
+    # command() evaluates eq 17 on floats, terms() on arrays: the same expressions.
+    law = ProposedLaw(gains)
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        scale = 10.0 ** rng.uniform(-9, 0)
+        e, ed = rng.normal(0, scale, 3), rng.normal(0, 10 * scale, 3)
+        qdd = rng.normal(0, 1, 3)
+        out = law.command(e, ed, qdd)
+        t = law.terms(e, ed)
+        assert out.v == pytest.approx(qdd - t.a - t.b - t.r, rel=1e-13, abs=1e-18)
+        assert out.s == pytest.approx(t.s, rel=1e-13, abs=1e-300)
+        assert out.guard_active.tolist() == t.guard.tolist()
+    # (N, 3) arrays (the studies) and floats whose powers overflow take the vector path.
+    e, ed, qdd = rng.normal(0, 1e-2, (3, 4, 3))
+    batch = law.command(e, ed, qdd)
+    for i in range(4):
+        row = law.command(e[i], ed[i], qdd[i])
+        assert batch.v[i] == pytest.approx(row.v, rel=1e-13)
+        assert batch.s[i] == pytest.approx(row.s, rel=1e-13)
+    huge = law.command(np.array([1e300, 0.0, 0.0]), np.zeros(3), np.zeros(3))
+    assert not np.isfinite(huge.v[0]) and np.isfinite(huge.v[1:]).all()

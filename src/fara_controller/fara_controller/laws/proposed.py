@@ -43,6 +43,7 @@ Deviations from the printed paper, and why:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from math import copysign
 from typing import ClassVar, NamedTuple
 
 import numpy as np
@@ -134,6 +135,40 @@ class ProposedLaw:
         return ProposedTerms(y, s, guard, a, b, r)
 
     def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
-        """Acceleration command (rad/s^2) of eq 17; see the module docstring."""
-        t = self.terms(e, e_dot)
-        return LawOutput(qdd_ref - t.a - t.b - t.r, t.s, t.guard)
+        """Acceleration command (rad/s^2) of eq 17; see the module docstring.
+
+        The same expressions as :meth:`terms`, evaluated joint by joint on Python floats: at
+        1 kHz a NumPy call on a 3-vector costs 0.3-1.2 us (a fractional power the most), a
+        float operation ~0.05 us, so this is ~4x cheaper. Arrays of another shape, and values
+        whose powers overflow a float, go through :meth:`terms`; a test keeps both equal.
+        """
+        if np.shape(e) != (3,):
+            return self._vector_command(e, e_dot, qdd_ref)
+        g = self.gains
+        psi1, mu1, eps, k1_inv = g.psi1, g.mu1, g.epsilon, self._k1_inv_pow
+        inv_rho1, mu1m1, c_a, c_b, exp_b = (self._inv_rho1, g.mu1 - 1.0, self._c_a, self._c_b,
+                                            self._exp_b)
+        kappa2, psi2_sq, exp_r, rho2 = g.kappa2, self._psi2_sq, self._exp_r, g.rho2
+        v, s_out, guard = [], [], []
+        try:
+            for ej, edj, qdd in zip(e.tolist(), e_dot.tolist(), qdd_ref.tolist()):
+                ae = abs(ej)
+                y = psi1 * copysign(ae**mu1, ej) + edj
+                ay = abs(y)
+                sj = ej + k1_inv * copysign(ay**inv_rho1, y)
+                a = c_a * ae**mu1m1 * edj
+                b = c_b * (ay if ay >= eps else eps) ** exp_b * edj
+                asj = abs(sj)
+                r = kappa2 * (1.0 + psi2_sq * asj**exp_r) * copysign(asj**rho2, sj)
+                v.append(qdd - a - b - r)
+                s_out.append(sj)
+                guard.append(ay < eps)
+        except (OverflowError, ValueError):
+            return self._vector_command(e, e_dot, qdd_ref)
+        return LawOutput(np.array(v), np.array(s_out), np.array(guard))
+
+    def _vector_command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray
+                        ) -> LawOutput:
+        with np.errstate(over='ignore', invalid='ignore'):
+            t = self.terms(e, e_dot)
+            return LawOutput(qdd_ref - t.a - t.b - t.r, t.s, t.guard)

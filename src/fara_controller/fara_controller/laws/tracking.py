@@ -14,6 +14,7 @@ no NaN ever reaches an actuator) the step returns the previous torque and counts
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from math import isfinite
 from typing import NamedTuple
 
 import numpy as np
@@ -72,14 +73,14 @@ class TrackingController:
         self.law = law
         self.use_observer = use_observer
         self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
-        self._neg_limits = -self.torque_limits_nm
+        self._limits_list = self.torque_limits_nm.tolist()
         self.counters = StepCounters()
         self._last_tau = np.zeros(N_JOINTS)
 
     def set_torque_limits(self, torque_limits_nm: FloatArray) -> None:
         """Saturate at ``torque_limits_nm`` (N m) from the next step on (live reconfiguration)."""
         self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
-        self._neg_limits = -self.torque_limits_nm
+        self._limits_list = self.torque_limits_nm.tolist()
 
     def step(
         self, q: FloatArray, qd: FloatArray, ref: ReferenceSample, psi_hat_nm: FloatArray
@@ -94,12 +95,15 @@ class TrackingController:
             tau_raw = tau_raw + psi_hat_nm
         c = self.counters
         c.steps += 1
-        if not np.isfinite(tau_raw).all():
+        raw = tau_raw.tolist()
+        if not all(map(isfinite, raw)):
             c.non_finite += 1
             tau_raw = self._last_tau.copy()
-        lim = self.torque_limits_nm
-        saturated = np.abs(tau_raw) > lim
-        tau = np.minimum(np.maximum(tau_raw, self._neg_limits), lim)
+            raw = tau_raw.tolist()
+        # Saturation on floats (NumPy calls on 3-vectors cost more than the comparisons).
+        lim = self._limits_list
+        saturated = np.array([abs(x) > m for x, m in zip(raw, lim)])
+        tau = np.array([(m if x > m else -m if x < -m else x) for x, m in zip(raw, lim)])
         c.guard_active += out.guard_active
         c.saturated += saturated
         self._last_tau = tau

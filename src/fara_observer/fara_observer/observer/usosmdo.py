@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+from math import sqrt
 
 import numpy as np
 
@@ -119,16 +120,23 @@ class Usosmdo:
         else:
             h = require_positive('dt', dt)
             g = self.gains
-            e = self._e
-            # Psi1 and Psi2 of eq 9 from |e| and sign(e) computed once (same values as
-            # psi1()/psi2() above; a test checks they agree).
-            abs_e, sign_e = np.abs(e), np.sign(e)
-            root = np.sqrt(abs_e)
-            p1 = sign_e * root * (1.0 + g.gamma * abs_e)
-            p2 = 0.5 * sign_e + self._two_gamma * e + self._c_sq * e * abs_e
-            y2_dot = self.model.forward_dynamics(self._q, self._qd, tau_prev) + self.y3_hat
-            self.y2_hat = self.y2_hat + h * (y2_dot + g.xi1 * p1)
-            self.y3_hat = self.y3_hat + (h * self._sign * g.xi2) * p2
+            # Psi1 and Psi2 of eq 9 joint by joint on floats (same values as psi1()/psi2()
+            # above; a test checks they agree): NumPy calls on 3-vectors cost more than the
+            # arithmetic at 1 kHz.
+            gamma, two_gamma, c_sq = g.gamma, self._two_gamma, self._c_sq
+            xi1, k2 = g.xi1, h * self._sign * g.xi2
+            y2_dot = self.model.forward_dynamics(self._q, self._qd, tau_prev).tolist()
+            y2_new, y3_new = [], []
+            for ej, y2, y3, acc in zip(self._e.tolist(), self.y2_hat.tolist(),
+                                       self.y3_hat.tolist(), y2_dot):
+                abs_e = abs(ej)
+                sign_e = (ej > 0.0) - (ej < 0.0)
+                p1 = sign_e * sqrt(abs_e) * (1.0 + gamma * abs_e)
+                p2 = 0.5 * sign_e + two_gamma * ej + c_sq * ej * abs_e
+                y2_new.append(y2 + h * (acc + y3 + xi1 * p1))
+                y3_new.append(y3 + k2 * p2)
+            self.y2_hat = np.array(y2_new)
+            self.y3_hat = np.array(y3_new)
         self._q = np.array(q, dtype=float)
         self._qd = np.array(qd, dtype=float)
         self._e = self._qd - self.y2_hat
@@ -141,4 +149,6 @@ class Usosmdo:
 
     def disturbance_torque_nm(self) -> FloatArray:
         """Estimated lumped uncertainty torque ``psi_hat = -M_c(q) y3_hat`` (N m) at sample k."""
-        return -self.model.mass_matrix(self._q) @ self.y3_hat
+        m = self.model.mass_matrix(self._q).tolist()
+        y = self.y3_hat.tolist()
+        return np.array([-(row[0] * y[0] + row[1] * y[1] + row[2] * y[2]) for row in m])

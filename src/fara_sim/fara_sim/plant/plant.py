@@ -122,16 +122,21 @@ class Plant:
         hh, h6 = 0.5 * h, h / 6.0
         q, qd = self.q, self.qd
         t = self.time_s
-        f = self.acceleration
+        # Hot path (4 accelerations per step): acceleration() written out, with the
+        # disturbance at t + h/2 evaluated once for stages 2 and 3; same operations in the
+        # same order, so the same bits.
+        fric, dist = self.friction.torque, self.disturbance.torque
+        fd = self.true_model.forward_dynamics
         for i in range(self.substeps):
             ti = t + i * h
-            a1 = f(q, qd, ti, tau)
+            d_mid = dist(ti + hh)
+            a1 = fd(q, qd, tau - fric(qd) - dist(ti))
             v2 = qd + hh * a1
-            a2 = f(q + hh * qd, v2, ti + hh, tau)
+            a2 = fd(q + hh * qd, v2, tau - fric(v2) - d_mid)
             v3 = qd + hh * a2
-            a3 = f(q + hh * v2, v3, ti + hh, tau)
+            a3 = fd(q + hh * v2, v3, tau - fric(v3) - d_mid)
             v4 = qd + h * a3
-            a4 = f(q + h * v3, v4, ti + h, tau)
+            a4 = fd(q + h * v3, v4, tau - fric(v4) - dist(ti + h))
             q = q + h6 * (qd + 2.0 * (v2 + v3) + v4)
             qd = qd + h6 * (a1 + 2.0 * (a2 + a3) + a4)
         self.q, self.qd = q, qd
