@@ -63,6 +63,9 @@ class Rig:
         for s in msg.status:
             self.status[s.name] = s
 
+    def values(self, name: str) -> dict[str, str]:
+        return {kv.key: kv.value for kv in self.status[name].values}
+
     def dropped(self) -> int:
         return sum(self.obs.core.dropped.values()) + sum(self.ctl.core.dropped.values())
 
@@ -97,8 +100,8 @@ def test_joints_by_name_from_a_broadcaster_with_a_gripper_and_no_effort(ros) -> 
              and rig.obs.core.dropped.get('state_missing_joint') == 1)
     assert rig.ctl.core.steps == steps
     rig.good(21 * MS)
-    assert ros.spin_until(lambda: 'state_missing_joint=1' in {
-        kv.value for s in rig.status.values() for kv in s.values}, 5.0)
+    assert ros.spin_until(lambda: 'fara_controller: law' in rig.status and 'state_missing_joint=1'
+                          in rig.values('fara_controller: law')['dropped_messages'], 5.0)
 
 
 BAD_STATES = [
@@ -130,6 +133,10 @@ def test_every_bad_message_is_dropped_counted_and_the_nodes_keep_working(ros) ->
         before = rig.ctl.core.dropped.copy()
         rig.send(rig.estimates_pub, bad, lambda b=before: rig.ctl.core.dropped != b)
         rig.good(ns)
+    # the controller's last command reached the observer first (depth 1: a later one would
+    # replace the bad one in its queue)
+    last = rig.references.by_ns[ns][2].tolist()
+    assert ros.spin_until(lambda: rig.obs.core.last_command_nm.tolist() == last, 5.0)
     for data in ([1.0, 2.0], [math.nan, 0.0, 0.0], []):
         before = sum(rig.obs.core.dropped.values())
         rig.send(rig.commands_pub, Float64MultiArray(data=data),
@@ -144,13 +151,14 @@ def test_every_bad_message_is_dropped_counted_and_the_nodes_keep_working(ros) ->
                                     'command_non_finite': 1}, rig.obs.core.dropped
     tau = rig.references.field(2, rig.references.stamps())  # what the controller commanded
     assert len(tau) == ns // MS + 1 and np.isfinite(tau).all()
-    assert ros.spin_until(lambda: all(
-        n in rig.status for n in ('fara_controller: law', 'fara_observer: estimate')), 5.0)
-    for name in ('fara_controller: law', 'fara_observer: estimate'):
-        s = rig.status[name]
-        assert s.hardware_id == m.HARDWARE_ID
-        values = {kv.key: kv.value for kv in s.values}
-        assert 'state_length=3' in values['dropped_messages'], values
+    names = ('fara_controller: law', 'fara_observer: estimate')
+
+    def dropped_shown() -> bool:
+        return all(n in rig.status and 'state_length=3' in rig.values(n)['dropped_messages']
+                   for n in names)
+
+    assert ros.spin_until(dropped_shown, 5.0), rig.status
+    assert all(rig.status[n].hardware_id == m.HARDWARE_ID for n in names)
 
 
 @pytest.mark.ros
