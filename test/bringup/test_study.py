@@ -128,3 +128,37 @@ def test_record_has_no_nan(specs: list[RunSpec], serial: list[dict]) -> None:
     text = json.dumps(serial, allow_nan=False)  # NaN would raise
     assert 'rmse_rad' in text
     assert np.all(np.isfinite([v for r in serial for v in r['rmse_rad']]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(('name', 'extra', 'runs', 'figure'), [
+    ('robustness', ['--runs', '1'], 1, 'robustness_distributions'),
+    ('delay', ['--max-delay', '1'], 3, 'delay'),
+    ('sensing', ['--bits', '16', '--noise', '1e-6', '--velocity-bits', '16'], 4, 'sensing'),
+    ('epsilon', ['--epsilons', '2e-4', '--periods', '1e-3'], 2, 'epsilon_period'),
+    ('ablation', [], 4, 'ablation_rmse'),
+])
+def test_every_study_writes_its_outputs(tmp_path: Path, name: str, extra: list[str],
+                                        runs: int, figure: str) -> None:
+    out = tmp_path / name
+    assert main(['study', name, '--out', str(out), '--duration', str(DURATION), '--laws',
+                 'proposed', '--jobs', '2', *extra]) == 0
+    data = json.loads((out / 'results.json').read_text())
+    assert data['study'] == name and len(data['runs']) == runs
+    assert all(r['controller'] == 'proposed' and len(r['rmse_rad']) == 3 for r in data['runs'])
+    assert all(set(r['settings']) <= set(r) for r in data['runs'])
+    assert (out / 'figures' / f'{figure}.png').stat().st_size > 1000
+    assert f'figures/{figure}.png' in (out / 'report.md').read_text()
+
+
+def test_delay_and_velocity_source_change_the_run() -> None:
+    base = execute(RunSpec('t', 0, 'proposed', DURATION))
+    delayed = execute(RunSpec('t', 0, 'proposed', DURATION, command_delay_steps=1))
+    observed = execute(RunSpec('t', 0, 'proposed', DURATION, velocity='observer'))
+    assert delayed['rmse_rad'] != base['rmse_rad'] and observed['rmse_rad'] != base['rmse_rad']
+    # A one-sample delay on a loop whose guarded velocity gain is K h ~ 1.1 costs accuracy.
+    assert worst_of(delayed) > worst_of(base)
+
+
+def worst_of(record: dict) -> float:
+    return max(record['rmse_rad'])

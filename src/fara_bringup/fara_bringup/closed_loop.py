@@ -22,7 +22,8 @@ sample k - d_e (``newest`` pairing, as the realtime controller node; none before
 and the plant holds tau_(k-d_c) over [t_k, t_(k+1)] (zero before). The realtime suite is
 d_e = 1 (the controller answers state k before the observer's estimate k arrives) and
 d_c = 1 (the plant applies the newest command at its next deadline); d_e = d_c = 0 is
-lockstep.
+lockstep. ``controller_velocity = 'observer'`` (studies only; the nodes have no such option)
+gives the controller the observer's y2_hat_k instead of the measured velocity.
 
 No ROS import here.
 """
@@ -80,12 +81,16 @@ class ClosedLoop:
     def __init__(
         self, plant: PlantConfig, observer: ObserverGains | ObserverSetup,
         controller: ControllerSetup, estimate_delay_steps: int = 0,
-        command_delay_steps: int = 0,
+        command_delay_steps: int = 0, controller_velocity: str = 'measured',
     ) -> None:
         if isinstance(observer, ObserverGains):
             observer = ObserverSetup(observer, ObserverCoreConfig())
         if min(estimate_delay_steps, command_delay_steps) < 0:
             raise ValueError('loop delays must be >= 0 steps')
+        if controller_velocity not in ('measured', 'observer'):
+            raise ValueError(f'controller_velocity must be measured or observer, got '
+                             f'{controller_velocity!r}')
+        self.velocity_from_observer = controller_velocity == 'observer'
         self.nominal = RobotModel()
         self.plant_config = plant
         self.plant = plant.build(self.nominal)
@@ -126,7 +131,7 @@ class ClosedLoop:
                     core.on_estimate(*estimates.popleft())
             else:
                 core.on_estimate(ns, psi_hat)
-            core.on_state(ns, q, qd)
+            core.on_state(ns, q, obs.y2_hat if self.velocity_from_observer else qd)
             out = core.step()
             assert out is not None  # one fresh state per sample: every pairing acts on it
             r, step = out.ref, out.step

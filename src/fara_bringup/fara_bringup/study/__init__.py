@@ -9,12 +9,15 @@ from __future__ import annotations
 
 from fara_bringup.study.ablation import AblationStudy
 from fara_bringup.study.common import Study
+from fara_bringup.study.delay import DelayStudy
 from fara_bringup.study.epsilon import EpsilonStudy
 from fara_bringup.study.robustness import RobustnessStudy
+from fara_bringup.study.sensing import SensingStudy
 from fara_bringup.study.settling import SettlingStudy
 
 STUDIES: dict[str, Study] = {s.name: s for s in (
-    SettlingStudy(), RobustnessStudy(), EpsilonStudy(), AblationStudy())}
+    SettlingStudy(), RobustnessStudy(), DelayStudy(), SensingStudy(), EpsilonStudy(),
+    AblationStudy())}
 """Studies by name, in the order ``fara study --help`` lists them."""
 
 __all__ = ['STUDIES', 'Study']
