@@ -174,3 +174,23 @@ def test_a_second_publisher_on_the_inputs_is_an_error(ros) -> None:
         rig.status[n].level == DiagnosticStatus.ERROR and 'publishers' in rig.status[n].message
         for n in ok), 5.0)
     assert second.get_subscription_count() >= 2
+
+
+@pytest.mark.ros
+def test_an_exception_in_a_step_is_caught_counted_and_the_node_goes_on(ros) -> None:
+    rig = Rig(ros)
+    rig.good(0)
+    real_step, real_update = rig.ctl.core.step, rig.obs.core.update
+
+    def boom(*args, **kwargs):
+        raise OverflowError('injected')
+
+    rig.ctl.core.step = boom
+    rig.obs.core.update = boom
+    rig.send(rig.states, state(MS), lambda: rig.ctl.diagnostics.callback_errors >= 1
+             and rig.obs.diagnostics.callback_errors >= 1)
+    rig.ctl.core.step, rig.obs.core.update = real_step, real_update
+    rig.good(2 * MS)  # both nodes still answer
+    names = ('fara_controller: law', 'fara_observer: estimate')
+    assert ros.spin_until(lambda: all(
+        n in rig.status and rig.values(n).get('callback_errors') == '1' for n in names), 5.0)

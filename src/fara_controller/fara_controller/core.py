@@ -172,9 +172,9 @@ class ControllerCore:
         ns = self._state_ns
         assert ns is not None
         psi, age = self._estimate(ns)
-        if self._pending is not None:
-            self._apply(self._pending)
-            self._pending = None
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            self._apply(pending)  # cleared first: a set that fails to apply is not retried
         if self.origin_ns is None:
             self.origin_ns = ns
         ref = self.reference.sample((ns - self.origin_ns) / NS_PER_S)

@@ -81,6 +81,10 @@ class ObserverCore:
         """New gains from the next sample on, keeping the estimate."""
         self.observer.set_gains(gains)
 
+    def restart(self) -> None:
+        """Forget the last sample: the next one re-initialises the observer."""
+        self.last_ns = None
+
     def drop(self, reason: str) -> None:
         """Count a message dropped for ``reason`` (by the node's input validation)."""
         self.dropped[reason] = self.dropped.get(reason, 0) + 1

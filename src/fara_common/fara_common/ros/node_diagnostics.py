@@ -11,6 +11,10 @@ stamped with the node clock (sim time in lockstep). Its level:
   messages, saturation bursts);
 * OK otherwise.
 
+:meth:`NodeDiagnostics.guarded` wraps a subscription callback so that no exception ever
+ends the node: it is logged (rate-limited), counted in ``callback_errors`` (an ERROR) and
+handed to the node's ``on_error`` (which resets what the failed step may have left half-done).
+
 It also rate-limits the node's warnings per key (one line per key per second, with the count
 of lines suppressed), so a flood of one bad message cannot hide another.
 """
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 import time
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
@@ -51,6 +56,8 @@ class NodeDiagnostics:
         self.name = m.status_name(node.get_name(), task)
         self.inputs = dict(inputs)
         self.report = report
+        self.callback_errors = 0
+        """Exceptions caught by :meth:`guarded` callbacks."""
         self.publishers: dict[str, int] = {}
         """Watched topics with too many publishers now, and how many."""
         self._last: dict[str, int] = {}
@@ -60,6 +67,22 @@ class NodeDiagnostics:
         # Wall (steady) 10 Hz: a timer on the sim-time clock costs ~0.1 ms per /clock message.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = node.create_timer(m.DIAGNOSTICS_PERIOD_S, self.publish, clock=steady)
+
+    def guarded(
+        self, callback: Callable[[Any], None], on_error: Callable[[Exception], None]
+    ) -> Callable[[Any], None]:
+        """``callback`` that never raises (see module docstring)."""
+        def run(msg: Any) -> None:
+            try:
+                callback(msg)
+            except Exception as exc:  # noqa: BLE001 - last line of defence of the node
+                self.callback_errors += 1
+                on_error(exc)
+                if self._ready('callback:' + callback.__name__):
+                    self.node.get_logger().error(
+                        f'{callback.__name__}: {type(exc).__name__}: {exc} (message dropped, '
+                        f'{self.callback_errors} so far)')
+        return run
 
     # --- warnings ---------------------------------------------------------------------
     def warn(self, text: str, key: str | None = None) -> None:
@@ -132,6 +155,13 @@ class NodeDiagnostics:
         values, level, message = self.report()
         values = dict(values)
         values['publishers'] = m.counts(counts)
+        values['callback_errors'] = self.callback_errors
+        new_errors = self.callback_errors - self._last.get('callback_errors', 0)
+        if new_errors > 0:
+            grew = f'callback_errors +{new_errors}'
+            level = DiagnosticStatus.ERROR
+            message = grew if message == 'ok' else f'{grew}, {message}'
+        self._last['callback_errors'] = self.callback_errors
         if self.publishers:
             level = DiagnosticStatus.ERROR
             crowd = ', '.join(f'{n} publishers on {t}' for t, n in self.publishers.items())

@@ -62,14 +62,14 @@ class ControllerNode(Node):
             Float64MultiArray, 'effort_controller/commands', m.STATE_QOS
         )
         self._ref_pub = self.create_publisher(JointState, 'reference', m.STATE_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_state, m.LATEST_QOS)
-        self.create_subscription(
-            JointState, 'disturbance_estimate', self._on_estimate, m.LATEST_QOS
-        )
         self._window = (0, np.zeros(n, dtype=np.int64))
         self._bursts = 0
-        self.diagnostics = NodeDiagnostics(
+        self.diagnostics = d = NodeDiagnostics(
             self, 'law', {'joint_states': 1, 'disturbance_estimate': 1}, self._report)
+        self.create_subscription(JointState, 'joint_states', d.guarded(
+            self._on_state, self._on_error), m.LATEST_QOS)
+        self.create_subscription(JointState, 'disturbance_estimate', d.guarded(
+            self._on_estimate, self._on_error), m.LATEST_QOS)
         self.get_logger().info(f'pairing: {pairing}')
 
     @property
@@ -79,6 +79,9 @@ class ControllerNode(Node):
 
     def _stage(self, setup: ControllerSetup) -> None:
         self.core.stage(setup)
+
+    def _on_error(self, exc: Exception) -> None:
+        pass  # the core marks a state done only after a complete step: nothing half-done
 
     def _drop(self, reason: str) -> None:
         self.core.drop(reason)

@@ -41,17 +41,20 @@ class ObserverNode(Node):
         self.joints = JointSelector(setup.core.joints)
         self._msg = m.joint_state(self.joints.joints)
         self._pub = self.create_publisher(JointState, 'disturbance_estimate', m.STATE_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_state, m.LATEST_QOS)
-        self.create_subscription(
-            Float64MultiArray, 'effort_controller/commands', self._on_command, m.LATEST_QOS
-        )
-        self.diagnostics = NodeDiagnostics(
+        self.diagnostics = d = NodeDiagnostics(
             self, 'estimate', {'joint_states': 1}, self._diagnostic_values)
+        self.create_subscription(JointState, 'joint_states', d.guarded(
+            self._on_state, self._on_error), m.LATEST_QOS)
+        self.create_subscription(Float64MultiArray, 'effort_controller/commands', d.guarded(
+            self._on_command, self._on_error), m.LATEST_QOS)
 
     def _set(self, setup: ObserverSetup) -> None:
         self.core.set_gains(setup.gains)
         self.core.configure(setup.core)
         self.get_logger().info(f'observer: {setup}')
+
+    def _on_error(self, exc: Exception) -> None:
+        self.core.restart()  # the failed update may have left the estimate half-done
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         tau = m.command_vector(msg.data, self.joints.n)
