@@ -3,19 +3,19 @@
 # Use: ros2 run fara_observer fara_observer --ros-args --params-file config/observer.yaml
 /**:
   ros__parameters:
-    # USOSMDO gain xi1 of eq 9 (> 0) [(rad/s)^(1/2)/s]
+    # USOSMDO gain xi1 of eq 9 [(rad/s)^(1/2)/s] (in (0, 100])
     xi1: 3.0
-    # USOSMDO gain xi2 of eq 9 (> 0) [rad/s^3]
+    # USOSMDO gain xi2 of eq 9 [rad/s^3] (in (0, 100])
     xi2: 40.0
-    # USOSMDO weight gamma of eq 9 (> 0; Table 2: 2 sqrt(20)) [(rad/s)^-1]
+    # USOSMDO weight gamma of eq 9 (Table 2: 2 sqrt(20)) [(rad/s)^-1] (in (0, 100])
     gamma: 8.94427190999916
-    # joint names, in model order (joint i of the model is joints[i]); joint_states may list them in any order, with extra joints
+    # joint names, in model order (joint i of the model is joints[i]); joint_states may list them in any order, with extra joints (3 values)
     joints: [joint1, joint2, joint3]
-    # nominal sample period: a longer interval is integrated in sub-steps no longer than this (> 0) [s]
+    # nominal sample period: a longer interval is integrated in sub-steps no longer than this [s] (in [1e-06, 1])
     period_s: 0.001
-    # a sample interval longer than this re-initialises the observer (WARN, counted; beyond ~0.25 s the interpolated state is no better than starting over) [s]
+    # a sample interval longer than this re-initialises the observer (WARN, counted; beyond ~0.25 s the interpolated state is no better than starting over) [s] (in [0, 3600])
     max_gap_s: 0.25
-    # a stamp this far behind the last one (replayed bag, restarted plant) re-initialises the observer; one less far back is ignored (counted) [s]
+    # a stamp this far behind the last one (replayed bag, restarted plant) re-initialises the observer; one less far back is ignored (counted) [s] (in (0, 3600])
     stamp_reset_s: 0.1
-    # bound on the magnitude of psi_hat per joint: an estimate beyond it (or non-finite) is never published, the observer re-initialises (ERROR, counted) [N m]
+    # bound on the magnitude of psi_hat per joint: an estimate beyond it (or non-finite) is never published, the observer re-initialises (ERROR, counted) [N m] (in [1, 1000000])
     max_estimate_nm: 1000.0

@@ -3,37 +3,37 @@
 # Use: ros2 run fara_sim fara_plant --ros-args --params-file config/plant.yaml
 /**:
   ros__parameters:
-    # initial joint positions (the reference starts at 0) [rad]
+    # initial joint positions (the reference starts at 0) [rad] (3 values, each in [-3.141592653589793, 3.141592653589793])
     q0_rad: [0.1, 0.1, 0.1]
-    # initial joint velocities [rad/s]
+    # initial joint velocities [rad/s] (3 values, each in [-10, 10])
     qd0_rad_s: [0.0, 0.0, 0.0]
-    # control period: plant step, zero-order-hold interval, 1/publish rate [s]
+    # control period: plant step, zero-order-hold interval, 1/publish rate [s] (in [1e-05, 0.1])
     dt_s: 0.001
-    # RK4 sub-steps per control period (>= 1)
+    # RK4 sub-steps per control period (in [1, 1000])
     substeps: 1
-    # Coulomb friction level f_c of Section 4.1 (>= 0) [N m]
+    # Coulomb friction level f_c of Section 4.1 [N m] (3 values, each in [0, 100])
     coulomb_nm: [0.1, 0.1, 0.1]
-    # viscous friction coefficient f_v of Section 4.1 (>= 0) [N m s/rad]
+    # viscous friction coefficient f_v of Section 4.1 [N m s/rad] (3 values, each in [0, 1000])
     viscous_nms: [2.0, 2.0, 2.0]
-    # external disturbance amplitude a in a sin(w t), Section 4.1 [N m]
+    # external disturbance amplitude a in a sin(w t), Section 4.1 [N m] (3 values, each in [-100, 100])
     disturbance_amplitude_nm: [4.0, 5.0, 6.0]
-    # external disturbance frequency w in a sin(w t) [rad/s]
+    # external disturbance frequency w in a sin(w t) [rad/s] (in [0, 1000])
     disturbance_omega_rad_s: 1.0
-    # relative mass/inertia error of each true link against the nominal model (> -1)
+    # relative mass/inertia error of each true link against the nominal model (3 values, each in [-0.99, 10])
     mass_error: [0.0, 0.0, 0.0]
-    # actuator torque limit per joint (> 0) [N m]
+    # actuator torque limit per joint [N m] (3 values, each in (0, 10000])
     torque_limits_nm: [300.0, 300.0, 150.0]
-    # position encoder resolution in bits per revolution, velocity by backward difference; 0 = ideal sensing (the paper)
+    # position encoder resolution in bits per revolution (0 or 8 to 32), velocity by backward difference; 0 = ideal sensing (the paper) (in [0, 32])
     encoder_bits: 0
     # lockstep: step k -> k+1 once the command for step k arrived, publishes /clock; realtime: wall-clock fixed rate with zero-order hold on the latest command (one of: lockstep, realtime)
     mode: lockstep
-    # wall time without a valid command after which the plant reports a timeout (lockstep: re-publishes the current state; realtime: applies the safe torque) [s]
+    # wall time without a valid command after which the plant reports a timeout (lockstep: re-publishes the current state; realtime: applies the safe torque) [s] (in [0.001, 3600])
     command_timeout_s: 0.1
     # publish the ground-truth lumped uncertainty on /disturbance_truth
     publish_truth: true
-    # lockstep: publish step 0 only once joint_states has at least this many subscribers (fara run sets it to the number of nodes it starts, so nothing misses step 0)
+    # lockstep: publish step 0 only once joint_states has at least this many subscribers (fara run sets it to the number of nodes it starts, so nothing misses step 0) (in [0, 1000])
     min_subscribers: 0
-    # lockstep: stop stepping once the simulated time reaches this (0: run until shut down); the last state stays published [s]
+    # lockstep: stop stepping once the simulated time reaches this (0: run until shut down); the last state stays published [s] (in [0, 1000000000])
     stop_after_s: 0.0
-    # joint damping D of the safe torque G_c(q) - D qd applied after a timeout (>= 0) [N m s/rad]
+    # joint damping D of the safe torque G_c(q) - D qd applied after a timeout [N m s/rad] (3 values, each in [0, 1000])
     safe_damping_nms: [5.0, 5.0, 5.0]

@@ -1,28 +1,19 @@
-# Parameters of fara_recorder: records the suite's topics (docs/interfaces.md) into a rosbag2
-# bag with MCAP storage. All parameters are read-only (they fix the bag at start-up).
+# Parameters of fara_recorder: records the suite's topics (docs/interfaces.md) into a rosbag2 bag
+# with MCAP storage. All parameters are read-only (they fix the bag at start-up).
+# Generated: python -m fara_bringup.param_docs --write-config
 # Use: ros2 run fara_bringup fara_recorder --ros-args --params-file config/recorder.yaml \
 #        -p bag_path:=runs/proposed
 /**:
   ros__parameters:
     # output bag directory (rosbag2, MCAP storage); required, must not exist yet
     bag_path: ''
-    # topics to record: the suite's (types of docs/interfaces.md) or NAME:pkg/msg/Type
-    topics:
-      - /joint_states
-      - /effort_controller/commands
-      - /disturbance_estimate
-      - /disturbance_truth
-      - /reference
-      - /diagnostics
-      - /robot_description
-      - /clock
-    # log time of each message: receive = middleware reception time (system clock);
-    # clock = node clock in the callback (sim time with use_sim_time) (one of: receive, clock)
+    # topics to record: the suite's (types of docs/interfaces.md) or NAME:pkg/msg/Type (1 to 64 values)
+    topics: ['/joint_states', '/effort_controller/commands', '/disturbance_estimate', '/disturbance_truth', '/reference', '/diagnostics', '/robot_description', '/clock']
+    # log time of each message: receive = system clock when the recorder takes it; clock = node clock in the callback (sim time with use_sim_time) (one of: receive, clock)
     log_time: receive
     # MCAP chunk compression (one of: none, zstd)
     compression: none
-    # history depth of each subscription: messages held while the writer catches up (0 = keep all)
+    # history depth of each subscription: messages held while the writer catches up (0 = keep all) (in [0, 1000000])
     queue_depth: 10000
-    # the open MCAP chunk is written out at least this often, bounding what a killed recorder
-    # loses (0: only when it reaches 1 MiB) [s]
+    # the open MCAP chunk is written out at least this often, bounding what a killed recorder loses (0: only when it reaches 1 MiB) [s] (in [0, 3600])
     flush_period_s: 1.0

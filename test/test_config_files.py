@@ -7,8 +7,9 @@ from pathlib import Path
 import pytest
 
 from fara_bringup import param_docs
-from fara_bringup.config_files import config_dir, read_config
-from fara_common.parameters import specs
+from fara_bringup.config_files import CONFIG_FILES, config_dir, read_config
+from fara_bringup.nodes.recorder_node import RecorderConfig
+from fara_common.parameters import ROS_BUILTIN, specs
 from fara_controller.config import controller_specs
 from fara_observer.config import observer_specs
 from fara_sim.plant import PlantConfig
@@ -19,14 +20,20 @@ DECLARED = {
     'plant': specs(PlantConfig) + specs(PlantNodeConfig),
     'observer': observer_specs(),
     'controller': controller_specs(),
+    'recorder': specs(RecorderConfig),
 }
+
+
+def test_every_config_file_is_generated() -> None:
+    assert set(CONFIG_FILES) == set(DECLARED) == set(param_docs.CONFIG_HEADERS)
 
 
 @pytest.mark.parametrize('node', sorted(DECLARED))
 def test_config_file_holds_exactly_the_declared_parameters(node: str) -> None:
     values = read_config(node)
     declared = {s.name: s for s in DECLARED[node]}
-    assert set(values) - {'use_sim_time'} == set(declared)
+    assert set(values) - ROS_BUILTIN == set(declared)
+    assert values == {name: spec.default for name, spec in declared.items()}
 
 
 @pytest.mark.parametrize('node', sorted(DECLARED))

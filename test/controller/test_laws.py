@@ -160,8 +160,9 @@ def test_controller_parameters_declared_once_and_validated() -> None:
 
 
 def test_huge_finite_torque_saturates_instead_of_holding(model: RobotModel) -> None:
-    ctl = TrackingController(model, SmcLaw(SmcGains(kappa3=1e160)), LIMITS)
+    # the largest declared gain on an absurd error: ~1e155 N m, finite
+    ctl = TrackingController(model, SmcLaw(SmcGains(kappa3=1e4)), LIMITS)
     r = CosineReference().sample(0.0)
-    step = ctl.step(np.array([0.1, -0.1, 0.1]), np.zeros(3), r, np.zeros(3))
+    step = ctl.step(np.array([1e150, -1e150, 1e150]), np.zeros(3), r, np.zeros(3))
     assert ctl.counters.non_finite == 0
     assert np.all(np.abs(step.tau_nm) == LIMITS)

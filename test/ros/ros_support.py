@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 
 from fara_bringup.domains import lease_domain
 from fara_common.ros import messages as m
-from fara_common.ros.ros_params import to_overrides
+from fara_common.ros.ros_params import to_overrides, to_python
 
 
 def make_executor(context: Context) -> Executor:
@@ -158,3 +158,51 @@ def watch_diagnostics(node: Node, name: str) -> dict[str, str]:
 
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
     return latest
+
+
+class ParamClient:
+    """Raw SetParameters / GetParameters clients of a remote node (what ``ros2 param`` does)."""
+
+    def __init__(self, ros: RosHarness, client_node: Node, target: str) -> None:
+        from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
+
+        self.ros = ros
+        self.set_cli = client_node.create_client(SetParameters, f'/{target}/set_parameters')
+        self.atomic_cli = client_node.create_client(
+            SetParametersAtomically, f'/{target}/set_parameters_atomically'
+        )
+        self.get_cli = client_node.create_client(GetParameters, f'/{target}/get_parameters')
+
+    def _call(self, client: Any, request: Any) -> Any:
+        assert self.ros.spin_until(client.service_is_ready, 10.0), client.srv_name
+        future = client.call_async(request)
+        assert self.ros.spin_until(future.done, 10.0), client.srv_name
+        return future.result()
+
+    def set(self, name: str, value: Any) -> Any:
+        """Set one parameter; the ``SetParametersResult``."""
+        return self.set_many({name: value})[0]
+
+    def set_many(self, values: dict[str, Any]) -> list[Any]:
+        """One SetParameters request: each parameter set on its own, in order; the results."""
+        req = self.set_cli.srv_type.Request(
+            parameters=[Parameter(k, value=v).to_parameter_msg() for k, v in values.items()])
+        return list(self._call(self.set_cli, req).results)
+
+    def set_atomically(self, values: dict[str, Any]) -> Any:
+        """Set ``values`` all or none; the ``SetParametersResult``."""
+        params = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+        req = self.atomic_cli.srv_type.Request(parameters=params)
+        return self._call(self.atomic_cli, req).result
+
+    def get(self, name: str) -> Any:
+        """The value of one parameter (arrays as lists)."""
+        return self.get_many([name])[name]
+
+    def get_many(self, names: list[str]) -> dict[str, Any]:
+        """The values of ``names`` in one GetParameters request (arrays as lists)."""
+        from rcl_interfaces.msg import Parameter as ParameterMsg
+
+        reply = self._call(self.get_cli, self.get_cli.srv_type.Request(names=names))
+        msgs = [ParameterMsg(name=n, value=v) for n, v in zip(names, reply.values)]
+        return {m.name: to_python(Parameter.from_parameter_msg(m).value) for m in msgs}

@@ -2,70 +2,32 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import pytest
-from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-from ros_support import RosHarness, StateCollector, watch_diagnostics
+from ros_support import ParamClient, StateCollector, watch_diagnostics
 from std_msgs.msg import Float64MultiArray
 
 from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
-from fara_common.ros.ros_params import to_python
 from fara_common.trajectory import ReferenceSample
 from fara_controller.config import controller_setup
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
 from fara_sim.nodes.plant_node import PlantNode
 
-
-class ParamClient:
-    """Raw SetParameters / GetParameters clients of a remote node (what ``ros2 param`` does)."""
-
-    def __init__(self, ros: RosHarness, client_node: Node, target: str) -> None:
-        self.ros = ros
-        self.set_cli = client_node.create_client(SetParameters, f'/{target}/set_parameters')
-        self.atomic_cli = client_node.create_client(
-            SetParametersAtomically, f'/{target}/set_parameters_atomically'
-        )
-        self.get_cli = client_node.create_client(GetParameters, f'/{target}/get_parameters')
-
-    def _call(self, client: Any, request: Any) -> Any:
-        assert self.ros.spin_until(client.service_is_ready, 10.0), client.srv_name
-        future = client.call_async(request)
-        assert self.ros.spin_until(future.done, 10.0)
-        return future.result()
-
-    def set(self, name: str, value: Any) -> Any:
-        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-        return self._call(self.set_cli, req).results[0]
-
-    def set_atomically(self, values: dict[str, Any]) -> Any:
-        params = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
-        req = SetParametersAtomically.Request(parameters=params)
-        return self._call(self.atomic_cli, req).result
-
-    def get(self, name: str) -> Any:
-        value = self._call(self.get_cli, GetParameters.Request(names=[name])).values[0]
-        return to_python(Parameter.from_parameter_msg(ParameterMsg(name=name, value=value)).value)
-
-
 REJECTED = [
     ('proposed.rho1', 0.4, ['proposed.rho1', 'out of range', '0.5']),
-    ('proposed.rho1', 1.0, ['0.5 < rho1 < 1.0']),
+    ('proposed.rho1', 1.0, ['proposed.rho1 must be > 0.5 and < 1, got 1']),
     ('proposed.mu1', 1.0, ['mu1 must be > 1']),
-    ('proposed.kappa2', 0.0, ['kappa2 must be > 0']),
+    ('proposed.kappa2', 0.0, ['proposed.kappa2', 'out of range']),
+    ('proposed.kappa1', 1e308, ['proposed.kappa1', 'out of range']),
     ('nftsmc.q', 4, ['odd']),
     ('nftsmc.q', 9, ['1 < q/p < 2']),
     ('smc.kappa3', -1.0, ['smc.kappa3', 'out of range']),
     ('controller', 'pid', ['controller must be one of proposed, smc, nftsmc']),
     ('torque_limits_nm', [100.0, 100.0], ['torque_limits_nm']),
-    ('torque_limits_nm', [100.0, 100.0, -1.0], ['torque_limits_nm must be >= 0']),
+    ('torque_limits_nm', [100.0, 100.0, -1.0], ['torque_limits_nm must be > 0 and <= 10000']),
     ('smc.psi3', 5, ['Wrong parameter type']),
 ]
 
@@ -94,7 +56,7 @@ def test_invalid_parameters_are_rejected_with_reasons(ros):
 
     obs = ParamClient(ros, client_node, 'fara_observer')
     result = obs.set('xi1', 0.0)
-    assert not result.successful and 'xi1 must be > 0' in result.reason
+    assert not result.successful and 'xi1 out of range' in result.reason
     assert obs.set('xi2', 50.0).successful
 
     plant = ParamClient(ros, client_node, 'fara_plant')

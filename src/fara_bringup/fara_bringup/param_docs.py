@@ -2,7 +2,7 @@
 
     .venv/bin/python -m fara_bringup.param_docs             # the README block
     .venv/bin/python -m fara_bringup.param_docs --write-config   # rewrite config/{plant,
-                                                            # observer,controller}.yaml
+                                                    # observer,controller,recorder}.yaml
 """
 
 from __future__ import annotations
@@ -27,16 +27,10 @@ SOURCES: tuple[tuple[str, str, str], ...] = (
 
 
 def node_specs() -> list[tuple[str, list[ParamSpec]]]:
-    """``(node, specs)`` for each available source (a missing module is skipped)."""
+    """``(node, specs)`` of each source, in :data:`SOURCES` order."""
     out: list[tuple[str, list[ParamSpec]]] = []
     for node, module_name, attr in SOURCES:
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError:
-            continue
-        obj = getattr(module, attr, None)
-        if obj is None:
-            continue
+        obj = getattr(importlib.import_module(module_name), attr)
         found = obj() if callable(obj) and not isinstance(obj, type) else specs(obj)
         out.append((node, found))
     return out
@@ -57,13 +51,12 @@ def markdown() -> str:
     for node, found in node_specs():
         merged.setdefault(node, []).extend(found)
     for node, found in merged.items():
-        lines += ['', f'**{node}**', '', '| parameter | default | unit | description |',
-                  '|---|---|---|---|']
+        lines += ['', f'**{node}**', '',
+                  '| parameter | default | unit | range | description |', '|---|---|---|---|---|']
         for s in found:
-            desc = s.description + (f' (one of: {", ".join(s.choices)})' if s.choices else '')
-            if s.read_only:
-                desc += ' (read-only)'
-            lines.append(f'| `{s.name}` | `{_fmt(s.default)}` | {s.unit} | {desc} |')
+            desc = s.description + (' (read-only)' if s.read_only else '')
+            lines.append(
+                f'| `{s.name}` | `{_fmt(s.default)}` | {s.unit} | {s.rule_text()} | {desc} |')
     lines += ['', END]
     return '\n'.join(lines)
 
@@ -79,6 +72,12 @@ CONFIG_HEADERS = {
                 ' --write-config\n'
                 '# Use: ros2 run fara_observer fara_observer --ros-args --params-file'
                 ' config/observer.yaml\n',
+    'recorder': '# Parameters of fara_recorder: records the suite\'s topics (docs/interfaces.md)'
+                ' into a rosbag2 bag\n# with MCAP storage. All parameters are read-only (they'
+                ' fix the bag at start-up).\n# Generated: python -m fara_bringup.param_docs'
+                ' --write-config\n'
+                '# Use: ros2 run fara_bringup fara_recorder --ros-args --params-file'
+                ' config/recorder.yaml \\\n#        -p bag_path:=runs/proposed\n',
     'controller': '# Parameters of fara_controller. proposed.*: Table 2 (epsilon is our'
                   ' singularity guard);\n# smc.* and nftsmc.*: the paper gives none, see README'
                   ' "Baseline gains".\n# ctc.*: not in the paper, the computed-torque PD'
@@ -90,7 +89,8 @@ CONFIG_HEADERS = {
 """Header comment of each generated parameter file."""
 
 NODE_OF_CONFIG = {
-    'plant': 'fara_plant', 'observer': 'fara_observer', 'controller': 'fara_controller'
+    'plant': 'fara_plant', 'observer': 'fara_observer', 'controller': 'fara_controller',
+    'recorder': 'fara_recorder',
 }
 
 
@@ -102,7 +102,7 @@ def _yaml_value(v: object) -> str:
     if isinstance(v, list):
         return '[' + ', '.join(_yaml_value(x) for x in v) + ']'
     if isinstance(v, str):
-        return v if v else "''"
+        return v if v.isidentifier() else "'" + v.replace("'", "''") + "'"
     return str(v)
 
 

@@ -38,11 +38,3 @@ def require_positive(name: str, value: float) -> float:
     if not np.isfinite(v) or v <= 0.0:
         raise DomainError(f'{name} must be > 0, got {value}')
     return v
-
-
-def require_open_interval(name: str, value: float, low: float, high: float) -> float:
-    """Return ``value`` as float, or raise :class:`DomainError` unless ``low < value < high``."""
-    v = float(value)
-    if not (low < v < high):
-        raise DomainError(f'{name} must satisfy {low} < {name} < {high}, got {value}')
-    return v

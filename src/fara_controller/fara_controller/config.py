@@ -11,14 +11,21 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-import math
 from typing import Any
 
 from fara_common import JOINT_NAMES
 from fara_common.errors import DomainError
-from fara_common.mathutil import as_vector, require_positive
-from fara_common.model.robot import DEFAULT_TORQUE_LIMITS_NM, N_JOINTS, RobotModel
-from fara_common.parameters import ParamSpec, build, param, specs
+from fara_common.limits import FREQUENCY_MAX_RAD_S, POSITION_MAX_RAD, TORQUE_MAX_NM
+from fara_common.model.robot import DEFAULT_TORQUE_LIMITS_NM, RobotModel
+from fara_common.parameters import (
+    ParamSpec,
+    build,
+    check_fields,
+    derived,
+    param,
+    reject_unknown,
+    specs,
+)
 from fara_common.trajectory import CosineReference
 from fara_controller.laws import (
     LAWS,
@@ -46,18 +53,20 @@ class ControllerConfig:
         'proposed', 'control law in use; may be changed at run time', choices=tuple(LAWS)
     )
     torque_limits_nm: list[float] = param(
-        DEFAULT_TORQUE_LIMITS_NM, 'saturation of the torque command per joint (> 0)',
-        unit='N m', low=0.0,
+        DEFAULT_TORQUE_LIMITS_NM, 'saturation of the torque command per joint',
+        unit='N m', gt=0.0, high=TORQUE_MAX_NM,
     )
     use_observer: bool = param(
         True, "add the observer's psi_hat (tau_ob of eq 17) for laws that use it; false only "
         'for ablation studies',
     )
     reference_amplitude_rad: list[float] = param(
-        [0.5, 0.3, 0.2], 'reference of eq 28: A in q_d = A (cos(w t) - 1)', unit='rad'
+        [0.5, 0.3, 0.2], 'reference of eq 28: A in q_d = A (cos(w t) - 1)', unit='rad',
+        low=-POSITION_MAX_RAD, high=POSITION_MAX_RAD,
     )
     reference_omega_rad_s: list[float] = param(
-        [0.5, 1.0, 1.0], 'reference of eq 28: w in q_d = A (cos(w t) - 1)', unit='rad/s'
+        [0.5, 1.0, 1.0], 'reference of eq 28: w in q_d = A (cos(w t) - 1)', unit='rad/s',
+        low=0.0, high=FREQUENCY_MAX_RAD_S,
     )
     joints: list[str] = param(
         list(JOINT_NAMES), 'joint names, in model order (joint i of the model is joints[i]); '
@@ -77,28 +86,13 @@ class ControllerConfig:
     stamp_reset_s: float = param(
         0.1, 'a state this far behind the last one acted on (replayed bag, restarted plant) '
         're-initialises the controller (time origin); one less far back is ignored (counted)',
-        unit='s', low=0.0, high=3600.0,
+        unit='s', gt=0.0, high=3600.0,
     )
 
     def __post_init__(self) -> None:
-        if self.controller not in LAWS:
-            raise DomainError(
-                f'controller must be one of {", ".join(LAWS)}, got {self.controller!r}')
-        lim = as_vector(self.torque_limits_nm, N_JOINTS, 'torque_limits_nm')
-        if min(lim) <= 0:
-            raise DomainError('torque_limits_nm must be > 0 for every joint')
-        as_vector(self.reference_amplitude_rad, N_JOINTS, 'reference_amplitude_rad')
-        as_vector(self.reference_omega_rad_s, N_JOINTS, 'reference_omega_rad_s')
-        if len(self.joints) != N_JOINTS or len(set(self.joints)) != N_JOINTS or not all(
-                self.joints):
-            raise DomainError(f'joints must be {N_JOINTS} distinct non-empty names, got '
-                              f'{self.joints}')
-        if self.pairing not in PAIRINGS:
-            raise DomainError(f'pairing must be one of {", ".join(PAIRINGS)}, got '
-                              f'{self.pairing!r}')
-        require_positive('stamp_reset_s', self.stamp_reset_s)
-        if not (math.isfinite(self.max_estimate_age_s) and self.max_estimate_age_s >= 0):
-            raise DomainError('max_estimate_age_s must be finite and >= 0')
+        check_fields(self)
+        if len(set(self.joints)) != len(self.joints) or not all(self.joints):
+            raise DomainError(f'joints must be distinct non-empty names, got {self.joints}')
 
     def reference(self) -> CosineReference:
         """The reference trajectory generator."""
@@ -134,10 +128,9 @@ class ControllerSetup:
 
 def controller_setup(values: Mapping[str, Any]) -> ControllerSetup:
     """Validate flat parameter ``values`` (missing ones take defaults); raises DomainError."""
-    known = {s.name for s in controller_specs()}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise DomainError(f'unknown controller parameter(s): {", ".join(unknown)}')
+    reject_unknown(values, controller_specs(), 'controller')
     config = build(ControllerConfig, values)
     gains = {group: build(cls, values, group + '.') for group, cls in GAIN_GROUPS.items()}
+    for name, law in LAWS.items():  # every law is built on a swap: its constants must be finite
+        derived(name, lambda law=law, name=name: law(gains[name]))
     return ControllerSetup(config, gains)

@@ -5,13 +5,22 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 from fara_common import JOINT_NAMES
 from fara_common.errors import DomainError
-from fara_common.mathutil import require_positive
-from fara_common.parameters import ParamSpec, build, param, specs
-from fara_observer.observer import ObserverGains
+from fara_common.model.robot import RobotModel
+from fara_common.parameters import (
+    ParamSpec,
+    build,
+    check_fields,
+    derived,
+    param,
+    reject_unknown,
+    specs,
+)
+from fara_observer.observer import ObserverGains, Usosmdo
 
 
 @dataclass(frozen=True)
@@ -24,7 +33,7 @@ class ObserverCoreConfig:
     )
     period_s: float = param(
         0.001, 'nominal sample period: a longer interval is integrated in sub-steps no longer '
-        'than this (> 0)', unit='s', low=1e-6, high=1.0,
+        'than this', unit='s', low=1e-6, high=1.0,
     )
     max_gap_s: float = param(
         0.25, 'a sample interval longer than this re-initialises the observer (WARN, counted; '
@@ -34,7 +43,7 @@ class ObserverCoreConfig:
     stamp_reset_s: float = param(
         0.1, 'a stamp this far behind the last one (replayed bag, restarted plant) '
         're-initialises the observer; one less far back is ignored (counted)',
-        unit='s', low=0.0, high=3600.0,
+        unit='s', gt=0.0, high=3600.0,
     )
     max_estimate_nm: float = param(
         1000.0, 'bound on the magnitude of psi_hat per joint: an estimate beyond it (or '
@@ -43,13 +52,11 @@ class ObserverCoreConfig:
     )
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if len(set(self.joints)) != len(self.joints) or not all(self.joints):
             raise DomainError(f'joints must be distinct non-empty names, got {self.joints}')
-        require_positive('period_s', self.period_s)
         if not self.max_gap_s > self.period_s:
             raise DomainError('max_gap_s must be > period_s')
-        require_positive('stamp_reset_s', self.stamp_reset_s)
-        require_positive('max_estimate_nm', self.max_estimate_nm)
 
 
 @dataclass(frozen=True)
@@ -65,12 +72,19 @@ def observer_specs() -> list[ParamSpec]:
     return specs(ObserverGains) + specs(ObserverCoreConfig)
 
 
+@cache
+def _nominal() -> RobotModel:
+    return RobotModel()
+
+
 def observer_setup(values: Mapping[str, Any]) -> ObserverSetup:
-    """Validate flat parameter ``values`` (missing ones take defaults); raises DomainError."""
-    unknown = sorted(set(values) - {s.name for s in observer_specs()})
-    if unknown:
-        raise DomainError(f'unknown observer parameter(s): {", ".join(unknown)}')
-    return ObserverSetup(build(ObserverGains, values), build(ObserverCoreConfig, values))
+    """Validate flat parameter ``values`` (missing ones take defaults; the observer is built
+    once with the gains, so the constants it caches, e.g. ``1.5 gamma^2``, are checked
+    finite); raises DomainError."""
+    reject_unknown(values, observer_specs(), 'observer')
+    gains = build(ObserverGains, values)
+    derived('observer', lambda: Usosmdo(_nominal(), gains))
+    return ObserverSetup(gains, build(ObserverCoreConfig, values))
 
 
 def observer_gains(values: Mapping[str, Any]) -> ObserverGains:

@@ -42,7 +42,6 @@ Shutdown
 from __future__ import annotations
 
 from collections.abc import Mapping
-import dataclasses
 from dataclasses import dataclass
 import importlib
 import json
@@ -72,7 +71,7 @@ from fara_bringup.analysis.topics import (
     TOPIC_TYPES,
 )
 from fara_common.errors import DomainError
-from fara_common.parameters import build, param, specs
+from fara_common.parameters import build, check_fields, param, reject_unknown, specs
 from fara_common.ros.executor import run_node
 from fara_common.ros.ros_params import ParameterBinding
 
@@ -101,6 +100,8 @@ def topic_type(entry: str) -> tuple[str, str]:
     return name, TOPIC_TYPES[name]
 
 
+MAX_TOPICS = 64
+"""Most topics one recorder records (the suite has 8)."""
 WRITE_BATCH_S = 0.02
 """The writer thread writes what was queued every this many seconds."""
 PUBLISHER_SAMPLE_PERIOD_S = 0.5
@@ -118,7 +119,7 @@ class RecorderConfig:
         read_only=True)
     topics: list[str] = param(
         list(TOPIC_TYPES), "topics to record: the suite's (types of docs/interfaces.md) or "
-        'NAME:pkg/msg/Type', read_only=True)
+        'NAME:pkg/msg/Type', length=(1, MAX_TOPICS), read_only=True)
     log_time: str = param(
         'receive', 'log time of each message: receive = system clock when the recorder takes '
         'it; clock = node clock in the callback (sim time with use_sim_time)',
@@ -127,17 +128,17 @@ class RecorderConfig:
                              read_only=True)
     queue_depth: int = param(
         10000, 'history depth of each subscription: messages held while the writer catches up '
-        '(0 = keep all)', low=0, read_only=True)
+        '(0 = keep all)', low=0, high=1_000_000, read_only=True)
     flush_period_s: float = param(
         1.0, 'the open MCAP chunk is written out at least this often, bounding what a killed '
-        'recorder loses (0: only when it reaches 1 MiB)', unit='s', low=0.0, read_only=True)
+        'recorder loses (0: only when it reaches 1 MiB)', unit='s', low=0.0, high=3600.0,
+        read_only=True)
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if not self.bag_path.strip():
             raise DomainError('bag_path is required: the output bag directory, e.g. '
                               '-p bag_path:=runs/proposed')
-        if not self.topics:
-            raise DomainError('topics must name at least one topic')
         names = [topic_type(e)[0] for e in self.topics]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
@@ -149,23 +150,9 @@ class RecorderConfig:
 
 
 def recorder_config(values: Mapping[str, Any]) -> RecorderConfig:
-    """Validated :class:`RecorderConfig` from flat parameter values (DomainError if invalid).
-
-    ``topics`` may have any length (``fara_common.parameters.build`` checks list parameters
-    against the default's length, which suits vectors of three joints, not topic lists).
-    """
-    vals = dict(values)
-    topics = vals.pop('topics', None)
-    if topics is not None and (
-        not isinstance(topics, (list, tuple)) or not all(isinstance(t, str) for t in topics)
-    ):
-        raise DomainError(f'topics: expected a list of topic names, got {topics!r}')
-    known = {f.name for f in dataclasses.fields(RecorderConfig)}
-    unknown = sorted(set(vals) - known - {'use_sim_time'})
-    if unknown:
-        raise DomainError(f'unknown recorder parameter(s): {", ".join(unknown)}')
-    cfg = build(RecorderConfig, vals)
-    return cfg if topics is None else dataclasses.replace(cfg, topics=list(topics))
+    """Validated :class:`RecorderConfig` from flat parameter values (DomainError if invalid)."""
+    reject_unknown(values, specs(RecorderConfig), 'recorder')
+    return build(RecorderConfig, values)
 
 
 def _message_class(msgtype: str) -> type:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import array
 from collections.abc import Callable, Collection, Mapping, Sequence
+import math
 import sys
 from typing import Any, Generic, TypeVar
 
@@ -39,7 +40,8 @@ from fara_common.parameters import ParamSpec
 T = TypeVar('T')
 
 FLOAT_BOUND = sys.float_info.max
-"""Bound used for the missing side of a one-sided double range (rclpy needs both)."""
+"""Bound used for the missing side of a one-sided double range (rclpy needs both); infinity
+for a parameter declared ``finite=False``."""
 INT_BOUND = 2**63 - 1
 """Bound used for the missing side of a one-sided integer range."""
 
@@ -47,39 +49,34 @@ INT_BOUND = 2**63 - 1
 def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
     """The ROS descriptor of ``spec``: description with unit, range, constraints, read-only.
 
-    Ranges are set only on scalar doubles and integers (rclpy checks them only there); for
-    arrays the bounds are stated in ``additional_constraints``.
+    Everything comes from the spec: ``additional_constraints`` is its rule text (e.g. ``3
+    values, each in (0, 10000]``); scalar doubles and integers also get a range (rclpy checks
+    ranges only there; its ranges are inclusive, so an exclusive bound is the next
+    representable value inside it). The project's validation (``check_spec``) is what decides:
+    rclpy's range also accepts values within a relative 1e-6 of an edge.
     """
     d = ParameterDescriptor(
-        description=spec.full_description, read_only=bool(read_only or spec.read_only)
+        description=spec.full_description,
+        read_only=bool(read_only or spec.read_only),
+        additional_constraints=spec.rule_text(),
     )
-    has_bounds = spec.low is not None or spec.high is not None
-    constraints = []
-    if has_bounds:
-        low = '-inf' if spec.low is None else repr(spec.low)
-        high = 'inf' if spec.high is None else repr(spec.high)
-        each = 'each value ' if isinstance(spec.default, list) else ''
-        constraints.append(f'{each}in [{low}, {high}]')
-    if spec.choices:
-        constraints.append('one of: ' + ', '.join(spec.choices))
-    d.additional_constraints = '; '.join(constraints)
-    value = spec.default
-    if has_bounds and isinstance(value, float):
-        d.floating_point_range = [
-            FloatingPointRange(
-                from_value=-FLOAT_BOUND if spec.low is None else float(spec.low),
-                to_value=FLOAT_BOUND if spec.high is None else float(spec.high),
-                step=0.0,
-            )
-        ]
-    elif has_bounds and isinstance(value, int) and not isinstance(value, bool):
-        d.integer_range = [
-            IntegerRange(
-                from_value=-INT_BOUND if spec.low is None else int(spec.low),
-                to_value=INT_BOUND if spec.high is None else int(spec.high),
-                step=0,
-            )
-        ]
+    if spec.is_list or spec.low is None and spec.high is None:
+        return d
+    if spec.kind == 'float':
+        side = math.inf if not spec.finite else FLOAT_BOUND
+        low = -side if spec.low is None else float(spec.low)
+        high = side if spec.high is None else float(spec.high)
+        d.floating_point_range = [FloatingPointRange(
+            from_value=math.nextafter(low, math.inf) if spec.low_open else low,
+            to_value=math.nextafter(high, -math.inf) if spec.high_open else high,
+            step=0.0,
+        )]
+    elif spec.kind == 'int':
+        ilow = -INT_BOUND if spec.low is None else math.floor(spec.low) + 1 if spec.low_open \
+            else math.ceil(spec.low)
+        ihigh = INT_BOUND if spec.high is None else math.ceil(spec.high) - 1 if spec.high_open \
+            else math.floor(spec.high)
+        d.integer_range = [IntegerRange(from_value=ilow, to_value=ihigh, step=0)]
     return d
 
 
@@ -147,7 +144,9 @@ class ParameterBinding(Generic[T]):
             return SetParametersResult(successful=True)
         try:
             config = self._validate(candidate)
-        except DomainError as exc:
+        except (DomainError, ValueError, TypeError, ArithmeticError) as exc:
+            # DomainError is the validators' answer; anything else is a validator that missed a
+            # case, still a rejected set rather than an exception in the parameter service
             return SetParametersResult(successful=False, reason=str(exc))
         self._candidate = (candidate, config)
         return SetParametersResult(successful=True)

@@ -28,7 +28,6 @@ def exit_on_help(argv: Sequence[str] | None, name: str, doc: str,
              '', 'parameters (ros2 param describe /' + name + ' NAME for ranges):']
     width = max((len(s.name) for s in specs), default=0)
     for s in specs:
-        unit = f' [{s.unit}]' if s.unit else ''
-        lines.append(f'  {s.name:<{width}}  default {s.default!r}{unit}: {s.description}')
+        lines.append(f'  {s.name:<{width}}  default {s.default!r}: {s.full_description}')
     print('\n'.join(lines))
     raise SystemExit(0)

@@ -20,8 +20,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from fara_common.mathutil import FloatArray, require_positive
-from fara_common.parameters import param
+from fara_common.limits import GAIN_MAX, POSITION_GAIN_MAX
+from fara_common.mathutil import FloatArray
+from fara_common.parameters import check_fields, param
 from fara_controller.laws.base import LawOutput
 
 
@@ -29,12 +30,13 @@ from fara_controller.laws.base import LawOutput
 class CtcGains:
     """kp (1/s^2) and kd (1/s) of the PD; defaults: double pole at -30 rad/s."""
 
-    kp: float = param(900.0, 'CTC position gain kp (> 0)', unit='1/s^2', low=0.0)
-    kd: float = param(60.0, 'CTC velocity gain kd (> 0)', unit='1/s', low=0.0)
+    kp: float = param(
+        900.0, 'CTC position gain kp', unit='1/s^2', gt=0.0, high=POSITION_GAIN_MAX
+    )
+    kd: float = param(60.0, 'CTC velocity gain kd', unit='1/s', gt=0.0, high=GAIN_MAX)
 
     def __post_init__(self) -> None:
-        for name in ('kp', 'kd'):
-            require_positive(name, getattr(self, name))
+        check_fields(self)
 
 
 class CtcLaw:

@@ -24,8 +24,9 @@ from typing import ClassVar
 import numpy as np
 
 from fara_common.errors import DomainError
-from fara_common.mathutil import FloatArray, require_positive, sig
-from fara_common.parameters import param
+from fara_common.limits import GAIN_MAX
+from fara_common.mathutil import FloatArray, sig
+from fara_common.parameters import check_fields, param
 from fara_controller.laws.base import LawOutput
 
 
@@ -33,22 +34,25 @@ from fara_controller.laws.base import LawOutput
 class NftsmcGains:
     """psi4 (s^(q/p) rad^(1-q/p)), kappa5 (1/s^2), kappa6 (switching gain, rad/s^2), odd q, p."""
 
-    psi4: float = param(0.1, 'NFTSMC surface gain psi4 (> 0)', unit='s^(q/p) rad^(1-q/p)', low=0.0)
+    psi4: float = param(
+        0.1, 'NFTSMC surface gain psi4 (1/psi4 enters the command)', unit='s^(q/p) rad^(1-q/p)',
+        low=1e-6, high=GAIN_MAX,
+    )
     kappa5: float = param(
-        10.0, 'NFTSMC proportional reaching gain kappa5 (> 0)', unit='1/s^2', low=0.0
+        10.0, 'NFTSMC proportional reaching gain kappa5', unit='1/s^2', gt=0.0, high=GAIN_MAX
     )
     kappa6: float = param(
-        10.0, 'NFTSMC switching gain kappa6 (> 0; same as smc.kappa4)', unit='rad/s^2', low=0.0
+        10.0, 'NFTSMC switching gain kappa6 (same as smc.kappa4)', unit='rad/s^2', gt=0.0,
+        high=GAIN_MAX,
     )
-    q: int = param(5, 'NFTSMC exponent numerator q (odd, 1 < q/p < 2)', low=1)
-    p: int = param(3, 'NFTSMC exponent denominator p (odd, 1 < q/p < 2)', low=1)
+    q: int = param(5, 'NFTSMC exponent numerator q (odd, 1 < q/p < 2)', low=1, high=99)
+    p: int = param(3, 'NFTSMC exponent denominator p (odd, 1 < q/p < 2)', low=1, high=99)
 
     def __post_init__(self) -> None:
-        for name in ('psi4', 'kappa5', 'kappa6'):
-            require_positive(name, getattr(self, name))
+        check_fields(self)
         q, p = self.q, self.p
-        if int(q) != q or int(p) != p or q <= 0 or p <= 0 or q % 2 == 0 or p % 2 == 0:
-            raise DomainError(f'q and p must be positive odd integers, got q={q}, p={p}')
+        if q % 2 == 0 or p % 2 == 0:
+            raise DomainError(f'q and p must be odd integers, got q={q}, p={p}')
         if not 1.0 < q / p < 2.0:
             raise DomainError(f'q/p must satisfy 1 < q/p < 2, got {q}/{p}')
 

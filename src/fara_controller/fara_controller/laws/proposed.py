@@ -48,9 +48,9 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-from fara_common.errors import DomainError
-from fara_common.mathutil import FloatArray, require_open_interval, require_positive, sig
-from fara_common.parameters import param
+from fara_common.limits import GAIN_MAX
+from fara_common.mathutil import FloatArray, sig
+from fara_common.parameters import check_fields, param
 from fara_controller.laws.base import LawOutput
 
 
@@ -72,29 +72,30 @@ class ProposedGains:
     """Gains of the FxSTSS (psi1, kappa1, mu1, rho1), the FxPRRL (psi2, kappa2, rho2) and the
     singularity guard epsilon (rad/s). Defaults: Table 2."""
 
-    psi1: float = param(0.2, 'FxSTSS gain psi1 of eq 13 (> 0)', unit='rad^(1-mu1)/s', low=0.0)
-    kappa1: float = param(3.0, 'FxSTSS gain kappa1 of eq 13 (> 0)', unit='rad^(1-rho1)/s', low=0.0)
-    mu1: float = param(1.4, 'FxSTSS exponent mu1 of eq 13 (> 1)', low=1.0)
-    rho1: float = param(0.6, 'FxSTSS exponent rho1 of eq 13 (1/2 < rho1 < 1)', low=0.5, high=1.0)
-    psi2: float = param(10.0, 'FxPRRL gain psi2 of eq 17 (> 0)', unit='rad^(rho2-1)', low=0.0)
-    kappa2: float = param(
-        40.0, 'FxPRRL gain kappa2 of eq 17 (> 0)', unit='rad^(1-rho2)/s^2', low=0.0
+    psi1: float = param(
+        0.2, 'FxSTSS gain psi1 of eq 13', unit='rad^(1-mu1)/s', gt=0.0, high=GAIN_MAX
     )
-    rho2: float = param(0.6, 'FxPRRL exponent rho2 of eq 17 (0 < rho2 < 1)', low=0.0, high=1.0)
+    kappa1: float = param(
+        3.0, 'FxSTSS gain kappa1 of eq 13', unit='rad^(1-rho1)/s', gt=0.0, high=GAIN_MAX
+    )
+    mu1: float = param(1.4, 'FxSTSS exponent mu1 of eq 13', gt=1.0, high=3.0)
+    rho1: float = param(0.6, 'FxSTSS exponent rho1 of eq 13', gt=0.5, lt=1.0)
+    psi2: float = param(10.0, 'FxPRRL gain psi2 of eq 17', unit='rad^(rho2-1)', gt=0.0,
+                        high=GAIN_MAX)
+    kappa2: float = param(
+        40.0, 'FxPRRL gain kappa2 of eq 17', unit='rad^(1-rho2)/s^2', gt=0.0, high=GAIN_MAX
+    )
+    rho2: float = param(0.6, 'FxPRRL exponent rho2 of eq 17', gt=0.0, lt=1.0)
     epsilon: float = param(
         2e-4,
-        'singularity guard of tau_eq: |Y| is replaced by max(|Y|, epsilon) (> 0)',
+        'singularity guard of tau_eq: |Y| is replaced by max(|Y|, epsilon)',
         unit='rad/s',
-        low=0.0,
+        low=1e-9,
+        high=1.0,
     )
 
     def __post_init__(self) -> None:
-        for name in ('psi1', 'kappa1', 'psi2', 'kappa2', 'epsilon'):
-            require_positive(name, getattr(self, name))
-        if not self.mu1 > 1.0:
-            raise DomainError(f'mu1 must be > 1, got {self.mu1}')
-        require_open_interval('rho1', self.rho1, 0.5, 1.0)
-        require_open_interval('rho2', self.rho2, 0.0, 1.0)
+        check_fields(self)
 
 
 class ProposedLaw:

@@ -15,8 +15,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from fara_common.mathutil import FloatArray, require_positive
-from fara_common.parameters import param
+from fara_common.limits import GAIN_MAX
+from fara_common.mathutil import FloatArray
+from fara_common.parameters import check_fields, param
 from fara_controller.laws.base import LawOutput
 
 
@@ -24,18 +25,19 @@ from fara_controller.laws.base import LawOutput
 class SmcGains:
     """psi3 (1/s), kappa3 (1/s), kappa4 (switching gain, rad/s^2)."""
 
-    psi3: float = param(10.0, 'SMC surface slope psi3 of eq 29 (> 0)', unit='1/s', low=0.0)
+    psi3: float = param(10.0, 'SMC surface slope psi3 of eq 29', unit='1/s', gt=0.0,
+                        high=GAIN_MAX)
     kappa3: float = param(
-        10.0, 'SMC proportional reaching gain kappa3 of eq 29 (> 0)', unit='1/s', low=0.0
+        10.0, 'SMC proportional reaching gain kappa3 of eq 29', unit='1/s', gt=0.0,
+        high=GAIN_MAX,
     )
     kappa4: float = param(
-        10.0, 'SMC switching gain kappa4 of eq 29 (> 0; same as nftsmc.kappa6)',
-        unit='rad/s^2', low=0.0
+        10.0, 'SMC switching gain kappa4 of eq 29 (same as nftsmc.kappa6)',
+        unit='rad/s^2', gt=0.0, high=GAIN_MAX,
     )
 
     def __post_init__(self) -> None:
-        for name in ('psi3', 'kappa3', 'kappa4'):
-            require_positive(name, getattr(self, name))
+        check_fields(self)
 
 
 class SmcLaw:

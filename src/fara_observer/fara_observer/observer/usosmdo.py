@@ -33,25 +33,29 @@ from math import sqrt
 
 import numpy as np
 
+from fara_common.limits import OBSERVER_GAIN_MAX
 from fara_common.mathutil import FloatArray, as_vector, require_positive, sig
 from fara_common.model.robot import N_JOINTS, RobotModel
-from fara_common.parameters import param
+from fara_common.parameters import check_fields, param
 
 
 @dataclass(frozen=True)
 class ObserverGains:
     """Observer gains of eq 9 (Table 2 defaults)."""
 
-    xi1: float = param(3.0, 'USOSMDO gain xi1 of eq 9 (> 0)', unit='(rad/s)^(1/2)/s', low=0.0)
-    xi2: float = param(40.0, 'USOSMDO gain xi2 of eq 9 (> 0)', unit='rad/s^3', low=0.0)
+    xi1: float = param(
+        3.0, 'USOSMDO gain xi1 of eq 9', unit='(rad/s)^(1/2)/s', gt=0.0, high=OBSERVER_GAIN_MAX
+    )
+    xi2: float = param(
+        40.0, 'USOSMDO gain xi2 of eq 9', unit='rad/s^3', gt=0.0, high=OBSERVER_GAIN_MAX
+    )
     gamma: float = param(
-        2.0 * math.sqrt(20.0), 'USOSMDO weight gamma of eq 9 (> 0; Table 2: 2 sqrt(20))',
-        unit='(rad/s)^-1', low=0.0,
+        2.0 * math.sqrt(20.0), 'USOSMDO weight gamma of eq 9 (Table 2: 2 sqrt(20))',
+        unit='(rad/s)^-1', gt=0.0, high=OBSERVER_GAIN_MAX,
     )
 
     def __post_init__(self) -> None:
-        for name in ('xi1', 'xi2', 'gamma'):
-            require_positive(name, getattr(self, name))
+        check_fields(self)
 
 
 def psi1(e: FloatArray, gamma: float) -> FloatArray:

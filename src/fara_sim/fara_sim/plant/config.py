@@ -4,10 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fara_common.errors import DomainError
-from fara_common.mathutil import as_vector
-from fara_common.model.robot import DEFAULT_TORQUE_LIMITS_NM, N_JOINTS, RobotModel
-from fara_common.parameters import param
+from fara_common.limits import (
+    DAMPING_MAX_NMS,
+    DISTURBANCE_MAX_NM,
+    FREQUENCY_MAX_RAD_S,
+    FRICTION_MAX_NM,
+    POSITION_MAX_RAD,
+    TORQUE_MAX_NM,
+    VELOCITY_MAX_RAD_S,
+)
+from fara_common.model.robot import DEFAULT_TORQUE_LIMITS_NM, RobotModel
+from fara_common.parameters import check_fields, param
 from fara_sim.plant.plant import Plant
 from fara_sim.plant.sensor import Encoder
 from fara_sim.plant.uncertainty import Disturbance, Friction
@@ -23,47 +30,52 @@ class PlantConfig:
     """
 
     q0_rad: list[float] = param(
-        [0.1, 0.1, 0.1], 'initial joint positions (the reference starts at 0)', unit='rad'
+        [0.1, 0.1, 0.1], 'initial joint positions (the reference starts at 0)', unit='rad',
+        low=-POSITION_MAX_RAD, high=POSITION_MAX_RAD, read_only=True,
     )
-    qd0_rad_s: list[float] = param([0.0, 0.0, 0.0], 'initial joint velocities', unit='rad/s')
+    qd0_rad_s: list[float] = param(
+        [0.0, 0.0, 0.0], 'initial joint velocities', unit='rad/s',
+        low=-VELOCITY_MAX_RAD_S, high=VELOCITY_MAX_RAD_S, read_only=True,
+    )
     dt_s: float = param(
         0.001, 'control period: plant step, zero-order-hold interval, 1/publish rate', unit='s',
-        low=1e-5, high=0.1,
+        low=1e-5, high=0.1, read_only=True,
     )
-    substeps: int = param(1, 'RK4 sub-steps per control period (>= 1)', low=1, high=1000)
+    substeps: int = param(1, 'RK4 sub-steps per control period', low=1, high=1000)
     coulomb_nm: list[float] = param(
-        [0.1, 0.1, 0.1], 'Coulomb friction level f_c of Section 4.1 (>= 0)', unit='N m'
+        [0.1, 0.1, 0.1], 'Coulomb friction level f_c of Section 4.1', unit='N m',
+        low=0.0, high=FRICTION_MAX_NM,
     )
     viscous_nms: list[float] = param(
-        [2.0, 2.0, 2.0], 'viscous friction coefficient f_v of Section 4.1 (>= 0)', unit='N m s/rad'
+        [2.0, 2.0, 2.0], 'viscous friction coefficient f_v of Section 4.1', unit='N m s/rad',
+        low=0.0, high=DAMPING_MAX_NMS,
     )
     disturbance_amplitude_nm: list[float] = param(
-        [4.0, 5.0, 6.0], 'external disturbance amplitude a in a sin(w t), Section 4.1', unit='N m'
+        [4.0, 5.0, 6.0], 'external disturbance amplitude a in a sin(w t), Section 4.1', unit='N m',
+        low=-DISTURBANCE_MAX_NM, high=DISTURBANCE_MAX_NM,
     )
     disturbance_omega_rad_s: float = param(
-        1.0, 'external disturbance frequency w in a sin(w t)', unit='rad/s'
+        1.0, 'external disturbance frequency w in a sin(w t)', unit='rad/s',
+        low=0.0, high=FREQUENCY_MAX_RAD_S,
     )
     mass_error: list[float] = param(
         [0.0, 0.0, 0.0],
-        'relative mass/inertia error of each true link against the nominal model (> -1)',
+        'relative mass/inertia error of each true link against the nominal model',
         low=-0.99,
         high=10.0,
     )
     torque_limits_nm: list[float] = param(
-        DEFAULT_TORQUE_LIMITS_NM, 'actuator torque limit per joint (> 0)', unit='N m', low=0.0
+        DEFAULT_TORQUE_LIMITS_NM, 'actuator torque limit per joint', unit='N m',
+        gt=0.0, high=TORQUE_MAX_NM,
     )
     encoder_bits: int = param(
-        0, 'position encoder resolution in bits per revolution, velocity by backward '
-        'difference; 0 = ideal sensing (the paper)', low=0, high=32,
+        0, 'position encoder resolution in bits per revolution (0 or 8 to 32), velocity by '
+        'backward difference; 0 = ideal sensing (the paper)', low=0, high=32,
     )
 
     def __post_init__(self) -> None:
-        for name in ('q0_rad', 'qd0_rad_s', 'coulomb_nm', 'viscous_nms',
-                     'disturbance_amplitude_nm', 'mass_error', 'torque_limits_nm'):
-            as_vector(getattr(self, name), N_JOINTS, name)
-        Encoder(self.encoder_bits, self.dt_s)  # validates the resolution
-        if min(self.torque_limits_nm) <= 0:
-            raise DomainError('torque_limits_nm must be > 0 for every joint')
+        check_fields(self)
+        Encoder(self.encoder_bits, self.dt_s)  # validates the resolution (0 or 8 to 32)
 
     def build(self, nominal: RobotModel | None = None) -> Plant:
         """The plant this configuration describes (``nominal`` defaults to Table 1)."""

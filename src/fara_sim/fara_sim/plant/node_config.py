@@ -10,16 +10,23 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from fara_common.errors import DomainError
-from fara_common.mathutil import as_vector, require_positive
-from fara_common.model.robot import N_JOINTS
-from fara_common.parameters import ParamSpec, build, param, specs
+from fara_common.limits import DAMPING_MAX_NMS
+from fara_common.parameters import (
+    ParamSpec,
+    build,
+    check_fields,
+    derived,
+    param,
+    reject_unknown,
+    specs,
+)
 from fara_sim.plant.config import PlantConfig
 
 MODES = ('lockstep', 'realtime')
 
-PLANT_READ_ONLY = ('dt_s', 'q0_rad', 'qd0_rad_s')
-"""Plant parameters fixed for the life of the node: the time base and the initial state."""
+PLANT_READ_ONLY = tuple(s.name for s in specs(PlantConfig) if s.read_only)
+"""Plant parameters fixed for the life of the node: the time base and the initial state
+(declared ``read_only`` in :class:`PlantConfig`)."""
 
 
 @dataclass(frozen=True)
@@ -53,17 +60,12 @@ class PlantNodeConfig:
     )
     safe_damping_nms: list[float] = param(
         [5.0, 5.0, 5.0],
-        'joint damping D of the safe torque G_c(q) - D qd applied after a timeout (>= 0)',
-        unit='N m s/rad', low=0.0,
+        'joint damping D of the safe torque G_c(q) - D qd applied after a timeout',
+        unit='N m s/rad', low=0.0, high=DAMPING_MAX_NMS,
     )
 
     def __post_init__(self) -> None:
-        if self.mode not in MODES:
-            raise DomainError(f'mode must be one of {", ".join(MODES)}, got {self.mode!r}')
-        require_positive('command_timeout_s', self.command_timeout_s)
-        d = as_vector(self.safe_damping_nms, N_JOINTS, 'safe_damping_nms')
-        if min(d) < 0:
-            raise DomainError('safe_damping_nms must be >= 0 for every joint')
+        check_fields(self)
 
 
 def plant_specs() -> list[ParamSpec]:
@@ -72,11 +74,12 @@ def plant_specs() -> list[ParamSpec]:
 
 
 def plant_config(values: Mapping[str, Any]) -> PlantConfig:
-    """Validate flat plant parameter ``values``; raises DomainError with the reason."""
-    unknown = sorted(set(values) - {s.name for s in plant_specs()})
-    if unknown:
-        raise DomainError(f'unknown plant parameter(s): {", ".join(unknown)}')
-    return build(PlantConfig, values)
+    """Validate flat plant parameter ``values`` (the plant is built once with them, so every
+    rule of :class:`~fara_sim.plant.plant.Plant` holds too); raises DomainError."""
+    reject_unknown(values, plant_specs(), 'plant')
+    config = build(PlantConfig, values)
+    derived('plant', config.build)
+    return config
 
 
 def plant_node_specs() -> list[ParamSpec]:
