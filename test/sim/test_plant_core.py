@@ -9,6 +9,7 @@ import numpy as np
 from fara_sim.nodes.plant_core import PlantCore
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
+from fara_sim.plant.uncertainty import Disturbance
 
 
 def test_commands_are_validated_and_held() -> None:
@@ -21,8 +22,10 @@ def test_commands_are_validated_and_held() -> None:
 
 
 def test_a_step_that_raises_is_refused_counted_and_never_propagates() -> None:
-    # omega t overflows to inf from t = 1.8 s on, and math.sin(inf) raises ValueError
-    core = PlantCore(PlantConfig(disturbance_omega_rad_s=1e308), PlantNodeConfig())
+    # omega t overflows to inf from t = 1.8 s on, and math.sin(inf) raises ValueError (the
+    # declared bounds refuse such an omega; the disturbance is swapped in behind them)
+    core = PlantCore(PlantConfig(), PlantNodeConfig())
+    core.plant.disturbance = Disturbance((4.0, 5.0, 6.0), 1e308)
     assert core.step(np.zeros(3))  # t = 0: omega t = 0, fine
     core.plant.step_count = 1800
     q, count = core.plant.q.copy(), core.plant.step_count
