@@ -18,6 +18,7 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
   <exec_depend version_gte="0.11.0">python3-rosbags-pip</exec_depend>
   <exec_depend version_gte="0.5.0">mcap-ros2-support</exec_depend>
 

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from fara_bringup.analysis.bag import TOPIC_TYPES, read_bag
+from fara_bringup.nodes.derived_topics import DERIVED_TYPES
 from fara_common.errors import DomainError
 
 pytestmark = pytest.mark.ros
@@ -130,8 +131,54 @@ def test_round_trip_keeps_every_message_at_1khz(ros: Ros, tmp_path: Path) -> Non
     span_s = (run.joint_states.log_time_ns[-1] - run.joint_states.log_time_ns[0]) * 1e-9
     assert 0.5 * N * 1e-3 < span_s < 10.0
 
-    _check_interoperable(bag, sum(expected.values()))
+    derived = {'/tf': N // 10, '/tf_static': 1, '/tracking_error': N}  # /tf at 100 Hz
+    _check_interoperable(bag, sum(expected.values()) + sum(derived.values()))
     _check_rosbag2_conventions(bag, pub_node)
+    _check_derived_topics(bag, run, derived)
+
+
+def _check_derived_topics(bag: Path, run: object, counts: dict[str, int]) -> None:
+    """/tf, /tf_static and /tracking_error decode with mcap_ros2; chaining the transforms of
+    each /tf message (and /tf_static) gives the model's tool position at that state; e = q - q_d
+    of the recorded topics."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from fara_common.model.robot import RobotModel
+
+    model = RobotModel()
+    got: dict[str, list] = {t: [] for t in counts}
+    with next(bag.glob('*.mcap')).open('rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages(topics=list(counts)):
+            got[channel.topic].append(msg)
+    assert {t: len(v) for t, v in got.items()} == counts
+
+    def matrix(tr) -> np.ndarray:
+        x, y, z, w = (tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w)
+        m = np.eye(4)
+        m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+        m[:3, 3] = (tr.translation.x, tr.translation.y, tr.translation.z)
+        return m
+
+    (static,) = got['/tf_static']
+    assert [(t.header.frame_id, t.child_frame_id) for t in static.transforms] == \
+        [('link3', 'tool')]
+    stamps = run.joint_states.stamp_ns
+    for msg in got['/tf']:
+        chain = [(t.header.frame_id, t.child_frame_id) for t in msg.transforms]
+        assert chain == [('base_link', 'link1'), ('link1', 'link2'), ('link2', 'link3')]
+        st = msg.transforms[0].header.stamp
+        k = int(np.flatnonzero(stamps == st.sec * 10**9 + st.nanosec)[0])
+        assert k % 10 == 0  # the first state of every 10 ms
+        m = np.eye(4)
+        for t in (*msg.transforms, *static.transforms):
+            m = m @ matrix(t.transform)
+        np.testing.assert_allclose(m[:3, 3], model.tool_position(run.q[k]), atol=1e-12)
+    e = np.array([m.position for m in got['/tracking_error']])
+    np.testing.assert_array_equal(e, run.truth.position - run.reference.position)
 
 
 def _check_rosbag2_conventions(bag: Path, pub_node: object) -> None:
@@ -150,7 +197,8 @@ def _check_rosbag2_conventions(bag: Path, pub_node: object) -> None:
     assert all(h.startswith('RIHS01_') and len(h) == 71 for h in hashes.values()), hashes
     meta = {m['topic_metadata']['name']: m['topic_metadata']['type_description_hash']
             for m in info['topics_with_message_count']}
-    assert meta == hashes
+    assert {t: h for t, h in meta.items() if t in TOPIC_TYPES} == hashes
+    assert meta['/tf'] == meta['/tf_static'] and meta['/tf'].startswith('RIHS01_')
     seen = json.loads(info['custom_data']['fara.publishers'])
     for t, pubs in graph.items():
         assert seen[t] == [{'node': '/test_suite_publisher',
@@ -159,10 +207,11 @@ def _check_rosbag2_conventions(bag: Path, pub_node: object) -> None:
         reader = make_reader(f)
         summary = reader.get_summary()
         assert {c.topic: c.metadata['topic_type_hash'] for c in summary.channels.values()} \
-            == hashes
+            == meta
         assert all('offered_qos_profiles' in c.metadata for c in summary.channels.values())
         stamped = {'/joint_states', '/disturbance_truth', '/disturbance_estimate', '/reference',
-                   '/clock', '/diagnostics'}
+                   '/clock', '/diagnostics', '/tracking_error'}
+        derived_stamped = {'/tf', '/tf_static'}
         n_stamped = 0
         for _, channel, message in reader.iter_messages():
             if channel.topic in stamped:
@@ -170,9 +219,12 @@ def _check_rosbag2_conventions(bag: Path, pub_node: object) -> None:
                 assert message.publish_time == int(sec) * 10**9 + int(nsec)
                 assert message.publish_time < 10**10 < message.log_time  # stamps from 0 s
                 n_stamped += 1
+            elif channel.topic in derived_stamped:  # stamp of the first transform
+                sec, nsec = np.frombuffer(message.data[8:16], '<u4')
+                assert message.publish_time == int(sec) * 10**9 + int(nsec)
             else:
                 assert message.publish_time == message.log_time
-        assert n_stamped == 5 * N + N // 100  # four JointState topics, /clock, /diagnostics
+        assert n_stamped == 6 * N + N // 100  # 5 JointState topics, /clock, /diagnostics
 
 
 def _check_interoperable(bag: Path, total: int) -> None:
@@ -195,7 +247,7 @@ def _check_interoperable(bag: Path, total: int) -> None:
         summary = reader.get_summary()
         assert summary is not None and summary.statistics.message_count == total
         for schema, channel, _, decoded in reader.iter_decoded_messages():
-            assert schema.name == TOPIC_TYPES[channel.topic]
+            assert schema.name == {**TOPIC_TYPES, **DERIVED_TYPES}[channel.topic]
             if channel.topic == '/joint_states':
                 assert list(decoded.name) == ['joint1', 'joint2', 'joint3']
             n += 1

@@ -15,11 +15,11 @@ from pathlib import Path
 import struct
 from typing import Any, NamedTuple
 
-from fara_bringup.analysis.topics import TF_TOPICS, TOPIC_TYPES
+from fara_bringup.analysis.topics import TOPIC_TYPES
 from fara_bringup.errors import BagError
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
-WANTED_TYPES = {**TOPIC_TYPES, **TF_TOPICS}
+WANTED_TYPES = TOPIC_TYPES
 
 
 class Raw:

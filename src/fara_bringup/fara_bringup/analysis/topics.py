@@ -15,10 +15,6 @@ TOPIC_TYPES: dict[str, str] = {
 }
 """The suite's topics and their types (docs/interfaces.md), in the contract's order."""
 
-TF_TOPICS: dict[str, str] = {'/tf': 'tf2_msgs/msg/TFMessage',
-                             '/tf_static': 'tf2_msgs/msg/TFMessage'}
-"""Topics the recorder derives itself (the links' transforms, see ``analysis.tf``)."""
-
 JOINT_STATE_TOPICS = ('/joint_states', '/reference', '/disturbance_estimate', '/disturbance_truth')
 COMMAND_TOPIC = '/effort_controller/commands'
 SINGLE_PUBLISHER_TOPICS = frozenset(TOPIC_TYPES) - {'/diagnostics'}

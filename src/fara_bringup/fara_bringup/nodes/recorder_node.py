@@ -70,6 +70,8 @@ from fara_bringup.analysis.topics import (
     PUBLISHERS_KEY,
     TOPIC_TYPES,
 )
+from fara_bringup.nodes.derived_topics import DERIVED_TYPES, derived_messages
+from fara_bringup.nodes.derived_topics import SOURCES as DERIVED_SOURCES
 from fara_common.errors import DomainError
 from fara_common.parameters import build, check_fields, param, reject_unknown, specs
 from fara_common.ros.executor import run_node
@@ -217,8 +219,8 @@ class RecorderNode(Node):
             QosTime,
         )
         from rosbags.rosbag2 import CompressionFormat, CompressionMode
-        from rosbags.typesys import Stores, get_typestore
 
+        from fara_bringup.analysis.tf import register_tf2
         from fara_bringup.nodes.rosbag2_writer import Rosbag2Writer
 
         path = self.bag_path
@@ -239,10 +241,12 @@ class RecorderNode(Node):
         except Exception as exc:  # noqa: BLE001 - WriterError, OSError
             raise DomainError(f'cannot create the bag {path}: {exc}') from exc
         self._writer = writer
-        typestore = get_typestore(Stores.ROS2_JAZZY)
+        typestore = register_tf2()  # the Jazzy store, with tf2_msgs/msg/TFMessage
+        self._typestore = typestore
         zero = QosTime(sec=0, nsec=0)
         self._conns = {}
         self._stamped: set[int] = set()
+        self._kept: dict[int, tuple[list[int], list[bytes]]] = {}
         try:
             for topic, msgtype in types.items():
                 # the profile the contract's publishers offer (used by a later replay)
@@ -255,6 +259,8 @@ class RecorderNode(Node):
                     topic, msgtype, typestore=typestore, offered_qos_profiles=offered)
                 if msgtype in HEADER_STAMPED_TYPES:
                     self._stamped.add(self._conns[topic].id)
+                if topic in DERIVED_SOURCES:
+                    self._kept[self._conns[topic].id] = ([], [])
         except Exception as exc:  # noqa: BLE001 - unknown type in the typestore
             self._abort_bag()
             raise DomainError(f'cannot record {topic} ({msgtype}): {exc}') from exc
@@ -297,8 +303,12 @@ class RecorderNode(Node):
                 items.pop()
             if items and self._write_error is None:
                 try:
+                    kept = self._kept
                     for conn, log_ns, data in items:
                         write(conn, log_ns, data, self._publish_time(conn, log_ns, data))
+                        if conn.id in kept:
+                            kept[conn.id][0].append(log_ns)
+                            kept[conn.id][1].append(data)
                     dirty = True
                 except Exception as exc:  # noqa: BLE001 - disk full etc.: report, keep draining
                     self._write_error = exc
@@ -322,6 +332,43 @@ class RecorderNode(Node):
             if sec >= 0 and nsec < 10**9:
                 return sec * 10**9 + nsec
         return log_ns
+
+    def _write_derived(self) -> None:
+        """/tf, /tf_static and /tracking_error from what was recorded (derived_topics)."""
+        kept = {c.topic: self._kept[c.id] for c in self._conns.values() if c.id in self._kept}
+        try:
+            conns: dict[str, Any] = {}
+            for topic, log_ns, data, publish_ns in derived_messages(kept):
+                if topic not in conns:
+                    conns[topic] = self._writer.add_connection(
+                        topic, DERIVED_TYPES[topic], typestore=self._typestore,
+                        offered_qos_profiles=self._derived_qos(topic))
+                self._writer.write(conns[topic], log_ns, data, publish_ns)
+        except Exception as exc:  # noqa: BLE001 - the recorded topics are complete anyway
+            self._log_after_close(f'could not derive /tf and /tracking_error: {exc}', 'warning')
+        self._kept.clear()
+
+    def _derived_qos(self, topic: str) -> list[Any]:
+        from rosbags.interfaces import (
+            Qos,
+            QosDurability,
+            QosHistory,
+            QosLiveliness,
+            QosReliability,
+            QosTime,
+        )
+
+        zero = QosTime(sec=0, nsec=0)
+        latched = topic == '/tf_static'  # as tf2_ros' static broadcaster offers it
+        return [Qos(QosHistory.KEEP_LAST, 1 if latched else 100, QosReliability.RELIABLE,
+                    QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+                    zero, zero, QosLiveliness.AUTOMATIC, zero, False)]
+
+    def _log_after_close(self, text: str, level: str = 'info') -> None:
+        if self.context.ok():
+            getattr(self.get_logger(), level)(text)
+        else:  # after SIGINT/SIGTERM: /rosout is gone, the console is not
+            print(f'[{level.upper()}] [{NODE_NAME}]: {text}', file=sys.stderr)
 
     # --- publishers seen on the graph ---------------------------------------------------
     def _sample_publishers(self, final: bool = False) -> None:
@@ -434,6 +481,8 @@ class RecorderNode(Node):
                                                                 sort_keys=True))
         self._queue.put(_STOP)
         self._thread.join()
+        if self._write_error is None:
+            self._write_derived()
         counts = {c.topic: self._writer.counts.get(c.id, 0) for c in self._conns.values()}
         try:
             self._writer.close()
@@ -443,11 +492,7 @@ class RecorderNode(Node):
             raise DomainError(f'the bag {self.bag_path} is incomplete: {self._write_error}')
         total = sum(counts.values())
         listing = ', '.join(f'{t} {n}' for t, n in counts.items())
-        text = f'closed {self.bag_path}: {total} messages ({listing})'
-        if self.context.ok():
-            self.get_logger().info(text)
-        else:  # after SIGINT/SIGTERM: /rosout is gone, the console is not
-            print(f'[INFO] [{NODE_NAME}]: {text}', file=sys.stderr)
+        self._log_after_close(f'closed {self.bag_path}: {total} messages ({listing})')
 
     def destroy_node(self) -> None:
         """Finish the bag (if :meth:`close` was not called) and destroy the node."""

@@ -22,11 +22,25 @@
       q = 0 the forearm (l3 = 0.41 m) points horizontally forward (+x), its centre of mass
       54.6 mm along it and 80.5 mm above its axis;
     - the tool point (frame "tool") is at the forearm's end, l3 along +x.
+  * Visuals (for viewers only; Pinocchio ignores them, the dynamics come from <inertial>):
+    simple shapes from Table 1's lengths: a 0.02 m base plate and link1's column up to its
+    frame (together l1 = 0.15 m); link2 a cylinder of l2 = 0.255 m along -z; link3 a cylinder
+    of l3 = 0.41 m along +x; the tool a small sphere.
   * Gravity is -9.81 m/s^2 along the base z axis. Joint limits are not modelled (the reference
     of eq 28 stays within +-1 rad); effort limits are the actuator limits used for saturation.
 -->
 <robot name="fara_at2">
-  <link name="base_link"/>
+  <material name="base_grey"><color rgba="0.35 0.35 0.38 1"/></material>
+  <material name="arm_blue"><color rgba="0.12 0.36 0.70 1"/></material>
+  <material name="arm_orange"><color rgba="0.93 0.55 0.14 1"/></material>
+
+  <link name="base_link">
+    <visual>
+      <origin xyz="0 0 0.01" rpy="0 0 0"/>
+      <geometry><box size="0.30 0.30 0.02"/></geometry>
+      <material name="base_grey"/>
+    </visual>
+  </link>
 
   <joint name="joint1" type="revolute">
     <parent link="base_link"/>
@@ -41,6 +55,11 @@
       <mass value="56.5"/>
       <inertia ixx="0.39" ixy="0" ixz="0" iyy="0.59" iyz="0" izz="0.56"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.065" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.07" length="0.13"/></geometry>
+      <material name="base_grey"/>
+    </visual>
   </link>
 
   <joint name="joint2" type="revolute">
@@ -56,6 +75,11 @@
       <mass value="35.6"/>
       <inertia ixx="0.76" ixy="0" ixz="0" iyy="0.44" iyz="0" izz="0.39"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1275" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.255"/></geometry>
+      <material name="arm_blue"/>
+    </visual>
   </link>
 
   <joint name="joint3" type="revolute">
@@ -71,6 +95,11 @@
       <mass value="58.9"/>
       <inertia ixx="0.22" ixy="0" ixz="0" iyy="1.2" iyz="0" izz="1.2"/>
     </inertial>
+    <visual>
+      <origin xyz="0.205 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.035" length="0.41"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
   </link>
 
   <joint name="tool_joint" type="fixed">
@@ -78,5 +107,10 @@
     <child link="tool"/>
     <origin xyz="0.41 0 0" rpy="0 0 0"/>
   </joint>
-  <link name="tool"/>
+  <link name="tool">
+    <visual>
+      <geometry><sphere radius="0.025"/></geometry>
+      <material name="base_grey"/>
+    </visual>
+  </link>
 </robot>

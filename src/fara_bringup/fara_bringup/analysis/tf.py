@@ -1,0 +1,153 @@
+"""The arm's link transforms as ``tf2_msgs/msg/TFMessage``, from joint positions, vectorised.
+
+Forward kinematics: the URDF (``fara_common/urdf/fara_at2.urdf``) in Pinocchio; for every URDF
+joint from ``parent`` link to ``child`` link, the transform published is
+``T = oMf(parent)^-1 oMf(child)`` at the joint positions q (rad), as robot_state_publisher does
+(translation in m, rotation as a unit quaternion x, y, z, w). Revolute joints go to ``/tf``
+(one message per sample, one TransformStamped per joint, stamped with the sample's stamp),
+fixed joints (``tool_joint``) to ``/tf_static``.
+
+``tf2_msgs`` is not among the PyPI wheels here, so ``tf2_msgs/msg/TFMessage`` is registered in
+the ``rosbags`` typestore from its .msg text (``geometry_msgs/TransformStamped[] transforms``,
+as in ros2/geometry2) and serialised by ``rosbags``: one template message per layout, its stamps
+and numbers located with sentinels (as in :mod:`fara_bringup.analysis.layouts`) and overwritten
+for all samples at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+from xml.etree import ElementTree
+
+import numpy as np
+
+from fara_bringup.analysis.layouts import LayoutError, typestore
+from fara_common import JOINT_NAMES
+from fara_common.mathutil import FloatArray
+
+TFMESSAGE = 'tf2_msgs/msg/TFMessage'
+TFMESSAGE_MSG = 'geometry_msgs/TransformStamped[] transforms\n'
+"""tf2_msgs/msg/TFMessage.msg of ROS 2 Jazzy (ros2/geometry2)."""
+TF_PERIOD_NS = 10_000_000
+"""/tf is written for the first sample of every 10 ms (100 Hz; /joint_states is at 1 kHz)."""
+
+
+def register_tf2(ts: Any | None = None) -> Any:
+    """Register ``tf2_msgs/msg/TFMessage`` in the ``rosbags`` typestore (idempotent)."""
+    from rosbags.typesys import get_types_from_msg
+
+    ts = ts or typestore()
+    if TFMESSAGE not in ts.types:
+        ts.register(get_types_from_msg(TFMESSAGE_MSG, TFMESSAGE))
+    return ts
+
+
+@dataclass(frozen=True)
+class Edge:
+    joint: str
+    parent: str
+    child: str
+    fixed: bool
+
+
+class LinkTransforms:
+    """Forward kinematics of every URDF joint (see the module docstring)."""
+
+    def __init__(self, urdf: str | None = None) -> None:
+        import pinocchio as pin
+
+        from fara_common.model.robot import urdf_text
+
+        text = urdf if urdf is not None else urdf_text()
+        self._pin = pin
+        self.model = pin.buildModelFromXML(text)
+        self.data = self.model.createData()
+        root = ElementTree.fromstring(text)
+        self.edges = tuple(
+            Edge(j.get('name'), j.find('parent').get('link'), j.find('child').get('link'),
+                 j.get('type') == 'fixed')
+            for j in root.iter('joint'))
+        self._frames = {e.joint: (self.model.getFrameId(e.parent), self.model.getFrameId(e.child))
+                        for e in self.edges}
+        self._q_index = [self.model.joints[self.model.getJointId(n)].idx_q for n in JOINT_NAMES]
+
+    def moving(self) -> tuple[Edge, ...]:
+        return tuple(e for e in self.edges if not e.fixed)
+
+    def fixed(self) -> tuple[Edge, ...]:
+        return tuple(e for e in self.edges if e.fixed)
+
+    def compute(self, q: FloatArray, edges: tuple[Edge, ...]) -> tuple[FloatArray, FloatArray]:
+        """Translations (K, E, 3) in m and quaternions (K, E, 4) x, y, z, w of ``edges`` at the
+        joint positions ``q`` (K, 3) rad (joint1..3)."""
+        pin = self._pin
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        trans = np.empty((q.shape[0], len(edges), 3))
+        quat = np.empty((q.shape[0], len(edges), 4))
+        qv = np.zeros(self.model.nq)
+        for k, row in enumerate(q):
+            qv[self._q_index] = row
+            pin.framesForwardKinematics(self.model, self.data, qv)
+            for e, edge in enumerate(edges):
+                fp, fc = self._frames[edge.joint]
+                t = self.data.oMf[fp].actInv(self.data.oMf[fc])
+                trans[k, e] = t.translation
+                quat[k, e] = pin.Quaternion(t.rotation).coeffs()  # x, y, z, w
+        return trans, quat
+
+
+_SEC0 = 0x5A173C00
+_NSEC0 = 0x1B2C3D00
+
+
+def tf_rows(stamp_ns: np.ndarray, edges: tuple[Edge, ...], trans: FloatArray,
+            quat: FloatArray) -> np.ndarray:
+    """CDR bytes of K ``TFMessage`` (one TransformStamped per edge, header.frame_id = parent,
+    child_frame_id = child, stamped ``stamp_ns``), one message per row."""
+    ts = register_tf2()
+    T = ts.types  # noqa: N806
+    k, n = trans.shape[0], len(edges)
+    sentinel_vals = 1.0 + np.arange(1, 7 * n + 1).reshape(n, 7) * 2.0**-33 + np.pi * 2.0**-45
+
+    def message(i_stamp: bool) -> Any:
+        transforms = []
+        for e, edge in enumerate(edges):
+            v = sentinel_vals[e]
+            stamp = T['builtin_interfaces/msg/Time'](sec=_SEC0 + e if i_stamp else 0,
+                                                     nanosec=_NSEC0 + e if i_stamp else 0)
+            transforms.append(T['geometry_msgs/msg/TransformStamped'](
+                header=T['std_msgs/msg/Header'](stamp=stamp, frame_id=edge.parent),
+                child_frame_id=edge.child,
+                transform=T['geometry_msgs/msg/Transform'](
+                    translation=T['geometry_msgs/msg/Vector3'](x=v[0], y=v[1], z=v[2]),
+                    rotation=T['geometry_msgs/msg/Quaternion'](x=v[3], y=v[4], z=v[5], w=v[6]))))
+        return T[TFMESSAGE](transforms=transforms)
+
+    buf = bytes(ts.serialize_cdr(message(True), TFMESSAGE, little_endian=True))
+
+    def find(pattern: bytes, what: str) -> int:
+        pos = buf.find(pattern)
+        if pos < 0 or buf.find(pattern, pos + 1) >= 0:
+            raise LayoutError(f'TFMessage: the sentinel {what} does not occur exactly once')
+        return pos
+
+    rows = np.tile(np.frombuffer(buf, np.uint8), (k, 1))
+    sec, nsec = np.divmod(np.asarray(stamp_ns, dtype=np.int64), 10**9)
+    sec_b = sec.astype('<i4').view(np.uint8).reshape(-1, 4)
+    nsec_b = nsec.astype('<u4').view(np.uint8).reshape(-1, 4)
+    values = np.concatenate([trans, quat], axis=2)  # (K, E, 7)
+    for e in range(n):
+        s = find(np.array([_SEC0 + e, _NSEC0 + e], '<u4').tobytes(), f'stamp {e}')
+        rows[:, s:s + 4], rows[:, s + 4:s + 8] = sec_b, nsec_b
+        off = find(sentinel_vals[e].astype('<f8').tobytes(), f'transform {e}')
+        rows[:, off:off + 56] = np.ascontiguousarray(values[:, e], '<f8').view(np.uint8)
+    return rows
+
+
+def decimate(stamp_ns: np.ndarray, period_ns: int = TF_PERIOD_NS) -> np.ndarray:
+    """Indices of the first sample of every ``period_ns`` bin of the sorted ``stamp_ns``."""
+    bins = np.asarray(stamp_ns, dtype=np.int64) // period_ns
+    keep = np.ones(bins.size, dtype=bool)
+    keep[1:] = bins[1:] != bins[:-1]
+    return np.flatnonzero(keep)
