@@ -27,6 +27,7 @@ setup(
     entry_points={
         'console_scripts': [
             'fara_recorder = fara_bringup.nodes.recorder_node:main',
+            'fara_run_watch = fara_bringup.nodes.run_watch:main',
             'fara = fara_bringup.cli:main',
         ],
     },

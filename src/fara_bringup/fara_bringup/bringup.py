@@ -18,8 +18,9 @@ that the loop turns into :class:`~fara_common.ros.signals.Interrupted` between t
 nodes are then stopped in order and the bag closed with its ``metadata.yaml``.
 
 Before any node starts, the run's domain is probed for a second system
-(:func:`probe_foreign_publishers`): a plant, observer or controller that already publishes on
-the loop's topics would mix its messages into this run, so the run is refused.
+(:class:`ForeignWatch`, for :data:`PROBE_S`, then on while the nodes connect and once a second
+during the run): a plant, observer or controller that already publishes on the loop's topics
+would mix its messages into this run, so the run is refused.
 
 Lockstep: the plant publishes step 0 only once joint_states has ``min_subscribers = 4``
 subscribers: observer, controller, recorder and a gate subscription of the bringup itself,
@@ -47,7 +48,7 @@ from fara_common.ros.signals import PARENT_PID_ENV, StopRequest, blocked_signals
 
 GATE_SUBSCRIBERS = 4
 """joint_states subscribers the lockstep plant waits for: observer, controller, recorder and
-the bringup's gate."""
+the bringup's gate (one fewer without a recorder)."""
 
 READY_TIMEOUT_S = 30.0
 """How long the nodes may take to find each other before the run is abandoned (wall s)."""
@@ -62,8 +63,10 @@ MAX_DURATION_S = 600.0
 """Longest run accepted (simulated s in lockstep, wall s in realtime): 20 times the paper's
 30 s. The bag grows by ~1 MB per simulated second, the offline loop keeps every step."""
 
-PROBE_S = 1.0
-"""How long the domain is watched for a second system before the nodes start (wall s)."""
+PROBE_S = 1.5
+"""How long the domain is watched for a second system before the nodes start (wall s).
+Discovery of a participant in another process took 0-0.6 s here; the run goes on checking
+while its nodes connect and once a second while it runs."""
 
 LOOP_TOPICS = ('/joint_states', '/effort_controller/commands', '/disturbance_estimate',
                '/clock')
@@ -81,7 +84,9 @@ class RunRequest:
     controller: str
     mode: str
     duration_s: float
-    bag: Path
+    bag: Path | None
+    """Bag directory to create; None only for a run without recorder (the launch file's
+    ``bag:=''``)."""
     config_dir: Path | None = None
     overrides: dict[str, dict[str, str]] = field(default_factory=dict)
     """Extra ``-p name:=value`` per node stem ('plant', 'observer', 'controller', 'recorder')."""
@@ -115,7 +120,7 @@ def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float |
         params['mode'] = req.mode
         if lockstep:
             params['stop_after_s'] = float(req.duration_s)
-            params['min_subscribers'] = GATE_SUBSCRIBERS
+            params['min_subscribers'] = GATE_SUBSCRIBERS - int(req.bag is None)
     elif stem == 'recorder':
         # Its log time is the system clock at reception unless log_time = clock: only then
         # does it need the simulated clock (one /clock callback less per step otherwise).
@@ -158,6 +163,19 @@ def node_arguments(req: RunRequest, stem: str) -> list[str]:
 
 def check_request(req: RunRequest) -> None:
     """Refuse a run that cannot start, before any node does."""
+    check_settings(req)
+    _check_bag(req)
+
+
+def check_launch_request(req: RunRequest) -> None:
+    """What the launch file checks: the settings, and the bag if one is recorded."""
+    check_settings(req)
+    if req.bag is not None:
+        _check_bag(req)
+
+
+def check_settings(req: RunRequest) -> None:
+    """Mode and duration (one control step to :data:`MAX_DURATION_S`)."""
     if req.mode not in ('lockstep', 'realtime'):
         raise RunError(f'mode must be lockstep or realtime, got {req.mode!r}')
     if not 0 < req.duration_s <= MAX_DURATION_S:  # also refuses NaN
@@ -166,6 +184,11 @@ def check_request(req: RunRequest) -> None:
     if req.duration_s < dt_s:
         raise RunError(f'duration must be at least one control step (dt_s = {dt_s:g} s), got '
                        f'{req.duration_s:g} s')
+
+
+def _check_bag(req: RunRequest) -> None:
+    if req.bag is None:
+        raise RunError('a run of fara run records a bag: give its directory')
     if req.bag.exists():
         raise RunError(f'bag directory {req.bag} already exists; choose a new one')
     for parent in req.bag.parents:
@@ -211,12 +234,13 @@ class _Started:
 
 def _supervise(req: RunRequest, loop: _Spinner, stop: StopRequest,
                progress: Callable[[float], None] | None,
-               started_flag: _Started) -> tuple[float, float]:
+               started_flag: _Started, foreign: ForeignWatch) -> tuple[float, float]:
     """Spin until the run is done; returns (simulated s, wall s from the first step on).
 
     The one supervision loop of both kinds of run: a stop request (SIGINT/SIGTERM) raises
     :class:`Interrupted`, a lockstep loop that does not advance for :data:`STALL_S` raises
-    RunError, and so does a failed node (``loop.check``).
+    RunError, and so does a failed node (``loop.check``) and a second system publishing on
+    the loop's topics (``foreign``, checked once a second).
     """
     lockstep = req.mode == 'lockstep'
     stop_ns = round(req.duration_s * 1e9)
@@ -229,6 +253,7 @@ def _supervise(req: RunRequest, loop: _Spinner, stop: StopRequest,
         loop.spin()
         stop.check()
         loop.check()
+        foreign.check(every_s=1.0)
         now = time.monotonic()
         if lockstep:
             ns = loop.sim_ns()
@@ -253,36 +278,58 @@ def _supervise(req: RunRequest, loop: _Spinner, stop: StopRequest,
 
 
 def _wait(spin: Callable[[], None], ready: Callable[[], bool], why: Callable[[], str],
-          stop: StopRequest, timeout_s: float = READY_TIMEOUT_S) -> None:
+          stop: StopRequest, foreign: ForeignWatch,
+          timeout_s: float = READY_TIMEOUT_S) -> None:
     """Spin until ``ready()``; RunError with ``why()`` after ``timeout_s``."""
     end = time.monotonic() + timeout_s
     while not ready():
         stop.check()
+        foreign.check()
         if time.monotonic() > end:
             raise RunError(f'the nodes did not connect within {timeout_s:g} s: {why()}')
         spin()
 
 
-def probe_foreign_publishers(node, spin: Callable[[], None], stop: StopRequest,
-                             topics: Iterable[str] = LOOP_TOPICS,
-                             duration_s: float = PROBE_S) -> None:
-    """Watch the graph of ``node``'s domain for ``duration_s``; RunError naming the topics if
-    anyone already publishes on ``topics`` (another plant, observer or controller)."""
-    end = time.monotonic() + duration_s
-    topics = list(topics)
-    while True:
-        found = {t: n for t in topics if (n := node.count_publishers(t))}
-        if found or time.monotonic() >= end:
-            break
-        stop.check()
-        spin()
-    if found:
-        domain = node.context.get_domain_id()
-        listing = ', '.join(f'{t} ({n} publisher{"s" if n > 1 else ""})'
-                            for t, n in found.items())
-        raise RunError(f'another ROS system already publishes in ROS domain {domain}: '
-                       f'{listing}; stop it, or run with --isolated (a domain of its own) or '
-                       f'another ROS_DOMAIN_ID')
+class ForeignWatch:
+    """Publishers on the loop's topics that are not this run's (another plant, observer or
+    controller on the same domain): ``own()`` gives this run's count per topic, the graph of
+    ``node`` the total. :meth:`check` raises RunError naming them."""
+
+    def __init__(self, node, own: Callable[[], dict[str, int]],
+                 topics: Iterable[str] = LOOP_TOPICS) -> None:
+        self.node, self.own, self.topics = node, own, list(topics)
+        self._next = 0.0
+
+    def found(self) -> dict[str, int]:
+        own = self.own()
+        return {t: n for t in self.topics
+                if (n := self.node.count_publishers(t) - own.get(t, 0)) > 0}
+
+    def check(self, every_s: float = 0.0) -> None:
+        now = time.monotonic()
+        if now < self._next:
+            return
+        self._next = now + every_s
+        found = self.found()
+        if found:
+            domain = self.node.context.get_domain_id()
+            listing = ', '.join(f'{t} ({n} publisher{"s" if n > 1 else ""})'
+                                for t, n in found.items())
+            raise RunError(f'another ROS system already publishes in ROS domain {domain}: '
+                           f'{listing}; stop it, or run with --isolated (a domain of its own) '
+                           f'or another ROS_DOMAIN_ID')
+
+    def probe(self, spin: Callable[[], None], stop: StopRequest,
+              duration_s: float = PROBE_S) -> None:
+        """Watch the graph for ``duration_s`` before the run's nodes exist (discovery of what
+        is already there); the run keeps checking while its nodes connect and while it runs
+        (:func:`_wait`, :func:`_supervise`)."""
+        end = time.monotonic() + duration_s
+        while time.monotonic() < end:
+            self.check()
+            stop.check()
+            spin()
+        self.check()
 
 
 class _InProcess(_Spinner):
@@ -334,7 +381,11 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
         probe = Node('fara_run_probe', context=context)
         nodes.append(probe)
         executor.add_node(probe)
-        probe_foreign_publishers(probe, lambda: executor.spin_once(timeout_sec=0.05), stop)
+        from collections import Counter
+
+        foreign = ForeignWatch(probe, lambda: Counter(
+            p.topic_name for n in nodes for p in n.publishers))
+        foreign.probe(lambda: executor.spin_once(timeout_sec=0.05), stop)
         for info in NODES:
             try:
                 node = info.load_class()(context=context,
@@ -352,13 +403,14 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
         expected = set(published_topics(req, recorder.matched_publishers()))
         _wait(lambda: executor.spin_once(timeout_sec=0.02),
               lambda: not unmatched(nodes, expected),
-              lambda: 'no matched publisher for ' + ', '.join(unmatched(nodes, expected)), stop)
+              lambda: 'no matched publisher for ' + ', '.join(unmatched(nodes, expected)), stop,
+              foreign)
         gate = Node('fara_run_gate', context=context)
         gate.create_subscription(JointState, 'joint_states', lambda _msg: None, 1)
         nodes.insert(0, gate)
         executor.add_node(gate)
         sim_s, wall = _supervise(req, _InProcess(executor, plant), stop, progress,
-                                started)
+                                started, foreign)
         if req.mode == 'lockstep':  # realtime: the plant keeps publishing; nothing to wait for
             _drain(executor, recorder)
     finally:
@@ -464,6 +516,47 @@ def start_node_process(req: RunRequest, stem: str, env: dict[str, str],
                                 **popen)  # type: ignore[call-overload]
 
 
+def watch_graph(req: RunRequest, monitor, watch: _Processes, stop: StopRequest,
+                started: _Started, progress: Callable[[float], None] | None,
+                foreign: ForeignWatch) -> tuple[float, float]:
+    """Wait until the nodes (other processes) are connected, open the gate (the monitor's
+    joint_states subscription is the plant's last ``min_subscribers``) and supervise the run
+    (:func:`_supervise`). Shared by ``fara run --processes`` and ``fara_run_watch`` (the
+    launch file's supervisor)."""
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+
+    recording = req.bag is not None
+    loop = ['/joint_states', '/disturbance_estimate', '/effort_controller/commands', '/clock']
+    topics = published_topics(req, recorded_topics(req) if recording else loop)
+    # The graph, not the matching, is visible from here: every recorded topic needs its
+    # publisher and the recorder, and the loop's own links their subscribers too.
+    extra = int(recording)
+    loop_subscribers = {'/joint_states': 2 + extra, '/disturbance_estimate': 1 + extra,
+                        '/effort_controller/commands': 1 + extra}
+
+    def missing() -> list[str]:
+        return [t for t in topics
+                if not monitor.count_publishers(t)
+                or monitor.count_subscribers(t) < loop_subscribers.get(t, 1)]
+
+    def ready() -> bool:
+        watch.check()
+        return not missing()
+
+    _wait(watch.spin, ready, lambda: 'no publisher or no subscriber on ' + ', '.join(missing()),
+          stop, foreign)
+    monitor.create_subscription(JointState, 'joint_states', watch.on_state,
+                                qos_profile_sensor_data)
+    return _supervise(req, watch, stop, progress, started, foreign)
+
+
+def loop_publishers(req: RunRequest) -> dict[str, int]:
+    """Publishers this run's own nodes have on :data:`LOOP_TOPICS`."""
+    return {'/joint_states': 1, '/effort_controller/commands': 1, '/disturbance_estimate': 1,
+            '/clock': int(req.mode == 'lockstep')}
+
+
 def run_processes(req: RunRequest, progress: Callable[[float], None] | None,
                   stop: StopRequest, started: _Started) -> RunOutcome:
     """The four executables as separate processes, watched by a monitor node here."""
@@ -471,8 +564,6 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None,
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
-    from rclpy.qos import qos_profile_sensor_data
-    from sensor_msgs.msg import JointState
 
     procs: dict[str, subprocess.Popen] = {}
     context = Context()
@@ -486,30 +577,12 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None,
     watch = _Processes(executor, procs)
     failures: list[str] = []
     try:
-        probe_foreign_publishers(monitor, watch.spin, stop)
+        own = loop_publishers(req)
+        foreign = ForeignWatch(monitor, lambda: own if procs else {})
+        foreign.probe(watch.spin, stop)
         for info in NODES:
             procs[info.stem] = start_node_process(req, info.stem, env)
-        topics = published_topics(req, recorded_topics(req))
-
-        # The graph, not the matching, is visible from here: every recorded topic needs its
-        # publisher and the recorder, and the loop's own links their subscribers too.
-        loop_subscribers = {'/joint_states': 3, '/disturbance_estimate': 2,
-                            '/effort_controller/commands': 2}
-
-        def missing() -> list[str]:
-            return [t for t in topics
-                    if not monitor.count_publishers(t)
-                    or monitor.count_subscribers(t) < loop_subscribers.get(t, 1)]
-
-        def ready() -> bool:
-            watch.check()
-            return not missing()
-
-        _wait(watch.spin, ready, lambda: 'no publisher or no recorder on ' + ', '.join(missing()),
-              stop)
-        monitor.create_subscription(JointState, 'joint_states', watch.on_state,
-                                    qos_profile_sensor_data)
-        sim_s, wall = _supervise(req, watch, stop, progress, started)
+        sim_s, wall = watch_graph(req, monitor, watch, stop, started, progress, foreign)
         time.sleep(0.5)  # let the recorder take what is in flight
         cpu = {stem: _cpu_seconds(proc.pid) for stem, proc in procs.items()}
     finally:

@@ -1,48 +1,76 @@
-"""Launch the FARA-AT2 suite with a full ROS 2 install: plant, observer, controller, recorder.
+"""Launch the FARA-AT2 suite with a full ROS 2 install: the run of ``fara run --processes``.
 
-    ros2 launch fara_bringup fara.launch.py controller:=proposed mode:=lockstep bag:=/tmp/run1
+    ros2 launch fara_bringup fara.launch.py controller:=smc mode:=lockstep duration:=30 \\
+        bag:=/tmp/run1
 
-Arguments: ``controller`` (proposed | smc | nftsmc), ``mode`` (lockstep | realtime),
-``bag`` (output directory; empty: no recorder). Parameters come from
-``share/fara_bringup/config/*.yaml``, the same files ``fara run`` uses. In lockstep the plant
-publishes /clock and every other node runs with ``use_sim_time``.
+Arguments: ``controller`` (proposed | smc | nftsmc | ...), ``mode`` (lockstep | realtime),
+``duration`` (s: simulated in lockstep, wall in realtime), ``bag`` (output directory; empty:
+no recorder). The nodes, their order and their parameters come from the same place as
+``fara run``'s: :data:`fara_bringup.registry.NODES` and
+:func:`fara_bringup.bringup.run_parameters` (``mode``, ``stop_after_s = duration``,
+``min_subscribers``, ``use_sim_time``, ``controller``, ``bag_path``) on top of
+``share/fara_bringup/config/<node>.yaml``. ``fara_run_watch`` plays the part of ``fara run``'s
+monitor: it is the plant's last ``min_subscribers`` once every node is connected (so step 0 is
+not lost) and exits when the run is done; its exit, or any node's, shuts the launch down
+(SIGINT to every node at once, which they handle: the bag is closed).
 
-(Not exercised by the test suite: the PyPI ROS wheels this project builds on ship no
-``launch``. ``fara run --processes`` starts the same four executables the same way.)
+What the test suite exercises without ``launch`` (not on PyPI): the actions and parameters
+this description yields, with stand-in ``launch``/``launch_ros`` modules
+(test/bringup/test_launch.py). Not exercised here: a real ``ros2 launch``.
 """
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import (
+    DeclareLaunchArgument,
+    OpaqueFunction,
+    RegisterEventHandler,
+    Shutdown,
+)
+from launch.event_handlers import OnProcessExit
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from launch import LaunchDescription
 
+RECORDER_SIGTERM_TIMEOUT_S = '15'
+"""The recorder may need a few seconds to write a long bag's summary after the SIGINT."""
+
 
 def _nodes(context, *args, **kwargs):
+    from fara_bringup.bringup import RunRequest, check_launch_request, run_parameters
+    from fara_bringup.registry import NODES
+
     config = os.path.join(get_package_share_directory('fara_bringup'), 'config')
     mode = LaunchConfiguration('mode').perform(context)
     controller = LaunchConfiguration('controller').perform(context)
+    duration = LaunchConfiguration('duration').perform(context)
     bag = LaunchConfiguration('bag').perform(context)
-    sim_time = {'use_sim_time': mode == 'lockstep'}
-    nodes = [
-        Node(package='fara_sim', executable='fara_plant', name='fara_plant',
-             parameters=[os.path.join(config, 'plant.yaml'), {'mode': mode}]),
-        Node(package='fara_observer', executable='fara_observer', name='fara_observer',
-             parameters=[os.path.join(config, 'observer.yaml'), sim_time]),
-        Node(package='fara_controller', executable='fara_controller', name='fara_controller',
-             parameters=[os.path.join(config, 'controller.yaml'), sim_time,
-                         {'controller': controller}]),
-    ]
-    if bag:
-        nodes.append(Node(package='fara_bringup', executable='fara_recorder', name='fara_recorder',
-                          parameters=[os.path.join(config, 'recorder.yaml'), sim_time,
-                                      {'bag_path': bag}]))
-    return nodes
+    req = RunRequest(controller, mode, float(duration), Path(bag) if bag else None,
+                     config_dir=Path(config))
+    check_launch_request(req)
+    actions = []
+    for info in NODES:
+        if info.stem == 'recorder' and req.bag is None:
+            continue
+        extra = {'sigterm_timeout': RECORDER_SIGTERM_TIMEOUT_S} if info.stem == 'recorder' else {}
+        node = Node(package=info.package, executable=info.executable, name=info.executable,
+                    parameters=[os.path.join(config, info.config_file),
+                                run_parameters(req, info.stem)],
+                    output='screen', **extra)
+        actions += [node, RegisterEventHandler(OnProcessExit(
+            target_action=node, on_exit=[Shutdown(reason=f'{info.executable} exited')]))]
+    watch = Node(package='fara_bringup', executable='fara_run_watch', name='fara_run_watch',
+                 arguments=['--mode', mode, '--duration', duration]
+                 + ([] if req.bag is not None else ['--no-recorder']),
+                 output='screen')
+    actions += [watch, RegisterEventHandler(OnProcessExit(
+        target_action=watch, on_exit=[Shutdown(reason='the run is done')]))]
+    return actions
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -51,6 +79,8 @@ def generate_launch_description() -> LaunchDescription:
                               description='control law: proposed, smc or nftsmc'),
         DeclareLaunchArgument('mode', default_value='lockstep',
                               description='plant mode: lockstep (publishes /clock) or realtime'),
+        DeclareLaunchArgument('duration', default_value='30.0',
+                              description='length of the run in s (simulated in lockstep)'),
         DeclareLaunchArgument('bag', default_value='',
                               description='record a rosbag2 MCAP bag into this directory'),
         OpaqueFunction(function=_nodes),

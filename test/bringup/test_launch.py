@@ -1,0 +1,215 @@
+"""The launch file yields the run of ``fara run``: same nodes, same parameter files, same run
+parameters (min_subscribers, stop_after_s, use_sim_time, controller, bag_path), a supervisor
+whose exit shuts the launch down.
+
+``launch`` and ``launch_ros`` are not on PyPI, so the description is built against stand-in
+modules that record what it asks for (only the names and keywords the real modules take:
+``launch.actions.DeclareLaunchArgument/OpaqueFunction/RegisterEventHandler/Shutdown``,
+``launch.event_handlers.OnProcessExit(target_action=, on_exit=)``,
+``launch_ros.actions.Node(package=, executable=, name=, parameters=, arguments=, output=)``,
+checked against launch 3.x and launch_ros sources). Not exercised: a real ``ros2 launch``
+(process start, event dispatch, SIGINT escalation).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+import sys
+import types
+from typing import Any
+
+import pytest
+
+from fara_bringup.bringup import (
+    GATE_SUBSCRIBERS,
+    RunError,
+    RunRequest,
+    node_arguments,
+    run_parameters,
+)
+from fara_bringup.config_files import config_dir
+from fara_bringup.registry import NODES
+
+LAUNCH_FILE = Path(__file__).resolve().parents[2] / 'src/fara_bringup/launch/fara.launch.py'
+
+
+class Recorded:
+    """An action of the stand-in modules: its class name and keywords."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self.args, self.kwargs = args, kwargs
+
+
+def _stub_modules(share: Path) -> dict[str, types.ModuleType]:
+    def cls(name: str) -> type:
+        return type(name, (Recorded,), {})
+
+    class LaunchConfiguration:
+        def __init__(self, name: str) -> None:
+            self.name = name
+
+        def perform(self, context: dict[str, str]) -> str:
+            return context[self.name]
+
+    mods = {n: types.ModuleType(n) for n in (
+        'launch', 'launch.actions', 'launch.event_handlers', 'launch.substitutions',
+        'launch_ros', 'launch_ros.actions', 'ament_index_python',
+        'ament_index_python.packages')}
+    mods['launch'].LaunchDescription = cls('LaunchDescription')
+    for name in ('DeclareLaunchArgument', 'OpaqueFunction', 'RegisterEventHandler', 'Shutdown'):
+        setattr(mods['launch.actions'], name, cls(name))
+    mods['launch.event_handlers'].OnProcessExit = cls('OnProcessExit')
+    mods['launch.substitutions'].LaunchConfiguration = LaunchConfiguration
+    mods['launch_ros.actions'].Node = cls('Node')
+    mods['ament_index_python.packages'].get_package_share_directory = (
+        lambda package: str(share) if package == 'fara_bringup' else pytest.fail(package))
+    return mods
+
+
+@pytest.fixture
+def launch(monkeypatch, tmp_path: Path):
+    """``describe(**arguments)`` -> (declared argument defaults, actions of the run)."""
+    share = tmp_path / 'share'
+    share.mkdir()
+    (share / 'config').symlink_to(config_dir())
+    for name, module in _stub_modules(share).items():
+        monkeypatch.setitem(sys.modules, name, module)
+    spec = importlib.util.spec_from_file_location('fara_launch', LAUNCH_FILE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+
+    def describe(**arguments: str):
+        desc = module.generate_launch_description()
+        entities = desc.args[0]
+        declared = {e.args[0]: e.kwargs['default_value'] for e in entities
+                    if type(e).__name__ == 'DeclareLaunchArgument'}
+        (opaque,) = [e for e in entities if type(e).__name__ == 'OpaqueFunction']
+        context = {**declared, **arguments}
+        return declared, opaque.kwargs['function'](context), share / 'config'
+
+    return describe
+
+
+def _nodes(actions):
+    return [a for a in actions if type(a).__name__ == 'Node']
+
+
+def _parse_ros_args(args: list[str]) -> tuple[str, dict[str, str]]:
+    """(params file, {name: value text}) of ``fara run``'s ``--ros-args``."""
+    params = {}
+    for i, a in enumerate(args):
+        if a == '-p':
+            name, value = args[i + 1].split(':=', 1)
+            params[name] = value
+    return args[args.index('--params-file') + 1], params
+
+
+def _as_text(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def test_launch_declares_the_arguments_of_fara_run(launch) -> None:
+    declared, _, _ = launch()
+    assert declared == {'controller': 'proposed', 'mode': 'lockstep', 'duration': '30.0',
+                        'bag': ''}
+
+
+@pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
+def test_launch_starts_the_nodes_of_fara_run_with_its_parameters(launch, tmp_path: Path,
+                                                                 mode: str) -> None:
+    bag = tmp_path / 'runs' / 'smc'
+    _, actions, config = launch(controller='smc', mode=mode, duration='12.5', bag=str(bag))
+    nodes = _nodes(actions)
+    # the suite's nodes in the registry's order, then the supervisor
+    assert [n.kwargs['executable'] for n in nodes] == [
+        *(i.executable for i in NODES), 'fara_run_watch']
+    req = RunRequest('smc', mode, 12.5, bag, config_dir=config)
+    for info, node in zip(NODES, nodes):
+        assert node.kwargs['package'] == info.package
+        assert node.kwargs['name'] == info.executable
+        params_file, overrides = node.kwargs['parameters']
+        assert params_file == str(config / info.config_file)
+        assert overrides == run_parameters(req, info.stem)
+        # fara run --processes hands the same file and values to the same executable
+        run_file, run_values = _parse_ros_args(node_arguments(req, info.stem))
+        assert run_file == params_file
+        assert run_values == {k: _as_text(v) for k, v in overrides.items()}
+    plant = dict(nodes[[i.stem for i in NODES].index('plant')].kwargs['parameters'][1])
+    if mode == 'lockstep':
+        assert plant == {'mode': 'lockstep', 'stop_after_s': 12.5,
+                         'min_subscribers': GATE_SUBSCRIBERS}
+    else:
+        assert plant == {'mode': 'realtime'}
+    assert nodes[-1].kwargs['arguments'] == ['--mode', mode, '--duration', '12.5']
+
+
+def test_the_launch_ends_by_itself_when_the_watch_or_any_node_exits(launch, tmp_path) -> None:
+    _, actions, _ = launch(bag=str(tmp_path / 'b'))
+    handlers = [a.args[0] for a in actions if type(a).__name__ == 'RegisterEventHandler']
+    targets = [h.kwargs['target_action'] for h in handlers]
+    assert targets == _nodes(actions)  # every process, the watch included
+    for h in handlers:
+        assert type(h).__name__ == 'OnProcessExit'
+        (shutdown,) = h.kwargs['on_exit']
+        assert type(shutdown).__name__ == 'Shutdown'
+
+
+def test_without_a_bag_there_is_no_recorder_and_one_subscriber_fewer(launch) -> None:
+    _, actions, _ = launch(bag='')
+    nodes = _nodes(actions)
+    assert 'fara_recorder' not in [n.kwargs['executable'] for n in nodes]
+    plant = next(n for n in nodes if n.kwargs['executable'] == 'fara_plant')
+    assert plant.kwargs['parameters'][1]['min_subscribers'] == GATE_SUBSCRIBERS - 1
+    assert nodes[-1].kwargs['arguments'][-1] == '--no-recorder'
+
+
+@pytest.mark.parametrize('arguments, message', [
+    ({'mode': 'fast'}, 'mode must be lockstep or realtime'),
+    ({'duration': '1e9'}, 'duration must lie in'),
+    ({'duration': '0.0001'}, 'at least one control step'),
+])
+def test_the_launch_refuses_what_fara_run_refuses(launch, arguments, message) -> None:
+    with pytest.raises(RunError, match=message):
+        launch(**arguments)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_what_the_launch_starts_runs_ends_and_stops_like_fara_run(tmp_path: Path) -> None:
+    """The processes the description starts (the four nodes with the run's parameters, and
+    fara_run_watch), without launch: the watch opens the gate and exits 0 at the duration;
+    then every node gets SIGINT at once, as launch's Shutdown sends it. The bag holds states
+    0..N and the offline trajectory."""
+    import os
+    import signal
+    import subprocess
+
+    from test_run import check_bag_matches_offline
+
+    from fara_bringup.bringup import start_node_process
+    from fara_bringup.domains import lease_domain
+
+    bag = tmp_path / 'bag'
+    with lease_domain() as lease:
+        req = RunRequest('proposed', 'lockstep', 0.5, bag, domain_id=lease.domain_id)
+        env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
+        procs = [start_node_process(req, info.stem, env) for info in NODES]
+        try:
+            watch = subprocess.run(
+                [sys.executable, '-m', 'fara_bringup.nodes.run_watch', '--mode', 'lockstep',
+                 '--duration', '0.5', '--ros-args', '-p', 'use_sim_time:=false'],
+                env=env, capture_output=True, text=True, timeout=300)
+            assert watch.returncode == 0, watch.stderr
+            assert 'run done: 0.500 s' in watch.stderr
+            for p in procs:
+                p.send_signal(signal.SIGINT)
+            assert [p.wait(timeout=60) for p in procs] == [0] * len(procs)
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    p.kill()
+                    p.wait()
+    check_bag_matches_offline(bag, 'proposed', 0.5)
