@@ -40,10 +40,10 @@ def files(tmp_path_factory) -> dict[str, Path]:
 CASES = [
     # (executable, ROS arguments, what the line must say)
     ('fara_observer', ['-p', 'xi1:=3'], ['parameter xi1', 'integer', 'double', 'write 3.0']),
-    ('fara_observer', ['-p', 'xi1:=.nan'], ['parameter xi1 = nan rejected', 'must lie in']),
+    ('fara_observer', ['-p', 'xi1:=.nan'], ['xi1 must be finite, got nan']),
     ('fara_observer', ['-p', 'gamma:=[]'], ['parameter gamma has no value']),
     ('fara_plant', ['-p', 'encoder_bits:=9223372036854775807'],
-     ['parameter encoder_bits = 9223372036854775807 rejected', '[0, 32]']),
+     ['encoder_bits must be >= 0 and <= 32, got 9223372036854775807']),
     ('fara_controller', ['-p', 'controller:=pid'], ['controller must be one of']),
     ('fara_observer', ['-p', 'xi1'], ['-p xi1', 'NAME:=VALUE']),
     ('fara_recorder', [], ['bag_path is required']),

@@ -31,11 +31,12 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from fara_common.errors import DomainError
-from fara_common.parameters import ParamSpec
+from fara_common.parameters import ParamSpec, check_spec
 
 T = TypeVar('T')
 
@@ -80,6 +81,21 @@ def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
     return d
 
 
+def _declare(node: Node, spec: ParamSpec, desc: ParameterDescriptor) -> None:
+    """Declare ``spec`` on ``node``; an override outside the range raises the declaration's
+    :class:`~fara_common.parameters.ParamError` (``proposed.kappa1 must be > 0 and <= 10000,
+    got 1e+308``) rather than rclpy's text about the descriptor's edges (5e-324 for an
+    exclusive 0)."""
+    try:
+        node.declare_parameter(spec.name, spec.default, desc)
+    except InvalidParameterValueException:
+        loose = ParameterDescriptor(description=desc.description, read_only=desc.read_only,
+                                    additional_constraints=desc.additional_constraints)
+        node.declare_parameter(spec.name, spec.default, loose)  # to read the override
+        check_spec(spec, to_python(node.get_parameter(spec.name).value))
+        raise  # not reached: what rclpy's range refuses, the declaration refuses too
+
+
 def to_python(value: Any) -> Any:
     """A ROS parameter value as the plain Python value the validators expect (arrays -> list)."""
     if isinstance(value, (array.array, tuple)):
@@ -122,8 +138,7 @@ class ParameterBinding(Generic[T]):
         self._on_change = on_change
         self._names = frozenset(s.name for s in specs)
         for spec in specs:
-            desc = descriptor(spec, spec.name in read_only)
-            node.declare_parameter(spec.name, spec.default, desc)
+            _declare(node, spec, descriptor(spec, spec.name in read_only))
         self.values: dict[str, Any] = {
             s.name: to_python(node.get_parameter(s.name).value) for s in specs
         }
