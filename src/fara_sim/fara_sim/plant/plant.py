@@ -15,8 +15,10 @@ nanosecond stamps of the ROS nodes.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from math import sin
 
 import numpy as np
+from numpy import array
 
 from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray, as_vector, require_positive
@@ -74,6 +76,7 @@ class Plant:
         if np.any(self.torque_limits_nm <= 0):
             raise DomainError('torque limits must be > 0')
         self.encoder = Encoder(encoder_bits, self.dt_s)
+        self._coefficients_of: tuple[object, object] | None = None
         self.reset(q0_rad, qd0_rad_s)
 
     def reset(self, q0_rad: Sequence[float], qd0_rad_s: Sequence[float]) -> None:
@@ -111,36 +114,60 @@ class Plant:
         ext = tau - self.friction.torque(qd) - self.disturbance.torque(t_s)
         return self.true_model.forward_dynamics(q, qd, ext)
 
+    def _coefficients(self) -> tuple[list[float], list[float], list[float], float]:
+        """F_f and delta coefficients as floats (f_c, f_v, a per joint; w), for step()."""
+        src = (self.friction, self.disturbance)
+        if self._coefficients_of != src:
+            self._coefficients_of = src
+            self._coef = (
+                as_vector(self.friction.coulomb_nm, N_JOINTS, 'coulomb_nm').tolist(),
+                as_vector(self.friction.viscous_nms, N_JOINTS, 'viscous_nms').tolist(),
+                as_vector(self.disturbance.amplitude_nm, N_JOINTS, 'amplitude_nm').tolist(),
+                float(self.disturbance.omega_rad_s),
+            )
+        return self._coef
+
     def step(self, tau_nm: FloatArray) -> None:
         """Hold ``tau_nm`` (clipped to the limits) for one period and integrate with RK4.
 
         Classical RK4 on ``x = (q, qd)``, ``x' = (qd, qdd(q, qd, t, tau))``, written out so that
         the position stages reuse the velocity stages (k_iq = v_i).
+
+        Hot path: the stage arithmetic and the external torque of :meth:`acceleration`
+        (``tau - F_f(v) - delta(t)``, Section 4.1) are evaluated joint by joint on floats, with
+        the same operations in the same order as the NumPy expressions, so the same bits (a
+        test compares them with RK4 over :meth:`acceleration`); only ABA sees arrays.
         """
         tau = self.saturate(np.asarray(tau_nm, dtype=float))
         h = self.dt_s / self.substeps
         hh, h6 = 0.5 * h, h / 6.0
-        q, qd = self.q, self.qd
         t = self.time_s
-        # Hot path (4 accelerations per step): acceleration() written out, with the
-        # disturbance at t + h/2 evaluated once for stages 2 and 3; same operations in the
-        # same order, so the same bits.
-        fric, dist = self.friction.torque, self.disturbance.torque
+        fc, fv, amp, w = self._coefficients()
         fd = self.true_model.forward_dynamics
+        taus = tau.tolist()
+
+        def accel(q: list[float], v: list[float], t_s: float) -> list[float]:
+            sin_t = sin(w * t_s)
+            ext = [tj - (cj * ((vj > 0.0) - (vj < 0.0)) + bj * vj) - aj * sin_t
+                   for tj, cj, bj, vj, aj in zip(taus, fc, fv, v, amp)]
+            return fd(array(q), array(v), array(ext)).tolist()
+
+        q, qd = self.q.tolist(), self.qd.tolist()
         for i in range(self.substeps):
             ti = t + i * h
-            d_mid = dist(ti + hh)
-            a1 = fd(q, qd, tau - fric(qd) - dist(ti))
-            v2 = qd + hh * a1
-            a2 = fd(q + hh * qd, v2, tau - fric(v2) - d_mid)
-            v3 = qd + hh * a2
-            a3 = fd(q + hh * v2, v3, tau - fric(v3) - d_mid)
-            v4 = qd + h * a3
-            a4 = fd(q + h * v3, v4, tau - fric(v4) - dist(ti + h))
-            q = q + h6 * (qd + 2.0 * (v2 + v3) + v4)
-            qd = qd + h6 * (a1 + 2.0 * (a2 + a3) + a4)
-        self.q, self.qd = q, qd
-        self.q_meas, self.qd_meas = self.encoder.measure(q, qd)
+            a1 = accel(q, qd, ti)
+            v2 = [x + hh * a for x, a in zip(qd, a1)]
+            a2 = accel([x + hh * v for x, v in zip(q, qd)], v2, ti + hh)
+            v3 = [x + hh * a for x, a in zip(qd, a2)]
+            a3 = accel([x + hh * v for x, v in zip(q, v2)], v3, ti + hh)
+            v4 = [x + h * a for x, a in zip(qd, a3)]
+            a4 = accel([x + h * v for x, v in zip(q, v3)], v4, ti + h)
+            q = [x + h6 * (v1 + 2.0 * (b2 + b3) + b4)
+                 for x, v1, b2, b3, b4 in zip(q, qd, v2, v3, v4)]
+            qd = [x + h6 * (k1 + 2.0 * (k2 + k3) + k4)
+                  for x, k1, k2, k3, k4 in zip(qd, a1, a2, a3, a4)]
+        self.q, self.qd = array(q), array(qd)
+        self.q_meas, self.qd_meas = self.encoder.measure(self.q, self.qd)
         self.step_count += 1
         self.applied_torque_nm = tau
 

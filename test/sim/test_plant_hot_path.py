@@ -1,0 +1,49 @@
+"""The plant's float hot path gives RK4 over ``Plant.acceleration`` to the last bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fara_common.model import RobotModel
+from fara_sim.plant import Disturbance, Friction, Plant
+
+
+def reference_step(plant: Plant, tau_nm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Classical RK4 with NumPy over acceleration(), from the plant's current state."""
+    tau = plant.saturate(np.asarray(tau_nm, dtype=float))
+    h = plant.dt_s / plant.substeps
+    hh, h6 = 0.5 * h, h / 6.0
+    q, qd, t = plant.q, plant.qd, plant.time_s
+    f = plant.acceleration
+    for i in range(plant.substeps):
+        ti = t + i * h
+        a1 = f(q, qd, ti, tau)
+        v2 = qd + hh * a1
+        a2 = f(q + hh * qd, v2, ti + hh, tau)
+        v3 = qd + hh * a2
+        a3 = f(q + hh * v2, v3, ti + hh, tau)
+        v4 = qd + h * a3
+        a4 = f(q + h * v3, v4, ti + h, tau)
+        q = q + h6 * (qd + 2.0 * (v2 + v3) + v4)
+        qd = qd + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+    return q, qd
+
+
+@pytest.mark.parametrize('substeps', [1, 3])
+def test_step_is_rk4_over_acceleration_bit_for_bit(substeps: int) -> None:
+    true = RobotModel([0.2, -0.1, 0.3])
+    plant = Plant(true, RobotModel(), Friction((0.1, 0.3, 0.2), (2.0, 1.0, 4.0)),
+                  Disturbance((4.0, 5.0, 6.0), 1.3), (0.1, -0.2, 0.3), (0.0, 0.5, -1.0),
+                  substeps=substeps, torque_limits_nm=(300.0, 300.0, 150.0))
+    rng = np.random.default_rng(2)
+    for k in range(300):
+        tau = rng.normal(0, 60, 3) if k % 50 else np.array([400.0, -500.0, 0.0])  # saturates
+        q, qd = reference_step(plant, tau)
+        plant.step(tau)
+        assert plant.q.tolist() == q.tolist() and plant.qd.tolist() == qd.tolist(), k
+    # A friction or disturbance swapped in later is used from the next step on.
+    plant.friction = Friction((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    q, qd = reference_step(plant, np.ones(3))
+    plant.step(np.ones(3))
+    assert plant.q.tolist() == q.tolist() and plant.qd.tolist() == qd.tolist()
