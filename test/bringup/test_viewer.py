@@ -170,3 +170,38 @@ def test_the_foxglove_layout_shows_the_arm_and_the_figures() -> None:
                       f'/tracking_error.position[{j}]', f'/effort_controller/commands.data[{j}]',
                       f'/disturbance_estimate.effort[{j}]', f'/disturbance_truth.effort[{j}]'):
             assert value in plotted, value
+
+
+def test_the_registered_tfmessage_has_the_jazzy_type_hash() -> None:
+    """The RIHS01 hash rosbags computes for the registered definition is the one a Jazzy
+    ``ros2 topic info -v /tf`` reports (tf2_msgs is not installed here to ask rclpy)."""
+    assert register_tf2().hash_rihs01('tf2_msgs/msg/TFMessage') == \
+        'RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087'
+
+
+def test_batches_give_what_one_pass_gives_in_bounded_memory() -> None:
+    """The recorder derives once a second: a /reference whose state comes in the next batch
+    waits for it; the batches together give exactly the one-pass result."""
+    from fara_bringup.nodes.derived_topics import DerivedTopics
+
+    k = 1000
+    stamp = np.arange(k, dtype=np.int64) * 1_000_000
+    q = np.stack([np.sin(stamp * 1e-9), np.cos(stamp * 1e-9), stamp * 1e-9], axis=1)
+    z = np.zeros_like(q)
+    js = list(map(bytes, joint_state_rows(stamp, q, z, z)))
+    ref = list(map(bytes, joint_state_rows(stamp, q * 0.5, z, z + 2.0)))
+    one = derived_messages({'/joint_states': (list(stamp), js), '/reference': (list(stamp), ref)})
+    d = DerivedTopics()
+    out = []
+    for start in range(0, k, 137):  # the reference of a batch's last state arrives first
+        for i in range(start, min(start + 137, k)):
+            d.add('/reference', int(stamp[i]), ref[i])
+            if i < min(start + 137, k) - 1:
+                d.add('/joint_states', int(stamp[i]), js[i])
+        out += d.take()
+        held = sum(len(v[1]) for v in d._kept.values())
+        assert held <= 2, held  # only what still waits for its state
+        d.add('/joint_states', int(stamp[min(start + 137, k) - 1]), js[min(start + 137, k) - 1])
+    out += d.take(final=True)
+    key = sorted
+    assert key(out) == key(one)

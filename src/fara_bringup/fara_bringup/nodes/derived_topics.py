@@ -14,17 +14,20 @@ viewers (Foxglove, RViz, PlotJuggler):
     measured one of ``/joint_states``.
 
 Computed from the serialized messages with the vectorised decoding of
-:mod:`fara_bringup.analysis.layouts`; nothing is deserialized while recording.
+:mod:`fara_bringup.analysis.layouts`, by the recorder's writer thread about once a second
+(:class:`DerivedTopics`: bounded memory, whatever the length of the recording) and when it
+closes; nothing is deserialized in the subscription callbacks.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+import struct
 
 import numpy as np
 
 from fara_bringup.analysis.layouts import decode_topic, template_rows, typestore
-from fara_bringup.analysis.tf import LinkTransforms, decimate, tf_rows
+from fara_bringup.analysis.tf import TF_PERIOD_NS, LinkTransforms, decimate, tf_rows
 from fara_common import JOINT_NAMES
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -33,6 +36,7 @@ DERIVED_TYPES = {'/tf': 'tf2_msgs/msg/TFMessage', '/tf_static': 'tf2_msgs/msg/TF
 SOURCES = ('/joint_states', '/reference', '/disturbance_truth')
 """Recorded topics the derived ones are computed from (kept by the recorder until it closes)."""
 
+_STAMP = struct.Struct('<iI').unpack_from
 Kept = Mapping[str, tuple[Sequence[int], Sequence[bytes]]]
 """topic -> (log times ns, serialized messages)."""
 
@@ -75,37 +79,99 @@ def joint_state_rows(stamp_ns: np.ndarray, position: np.ndarray, velocity: np.nd
     return rows
 
 
-def derived_messages(kept: Kept) -> Iterator[tuple[str, int, bytes, int]]:
-    """``(topic, log time ns, CDR bytes, publish time ns)`` of every derived message."""
-    js = _series(kept, '/joint_states')
-    if js is None:
-        return
-    stamp, log, (q, _, _) = js
-    ok = np.all(np.isfinite(q), axis=1)
-    if ok.any():
-        kin = LinkTransforms()
-        idx = np.flatnonzero(ok)[decimate(stamp[ok])]
-        moving = kin.moving()
-        rows = tf_rows(stamp[idx], moving, *kin.compute(q[idx], moving))
-        fixed = kin.fixed()
-        if fixed:
-            i0 = idx[0]
-            static = tf_rows(stamp[i0:i0 + 1], fixed, *kin.compute(q[i0:i0 + 1], fixed))
-            yield '/tf_static', int(log[i0]), static[0].tobytes(), int(stamp[i0])
-        for r, i in zip(rows, idx, strict=True):
-            yield '/tf', int(log[i]), r.tobytes(), int(stamp[i])
-    ref = _series(kept, '/reference')
-    if ref is None:
-        return
+class DerivedTopics:
+    """Derives the topics of the module docstring from the recorded messages, a batch at a
+    time, in bounded memory: :meth:`add` takes each recorded message of :data:`SOURCES`,
+    :meth:`take` returns the derived messages of everything added so far that can be derived
+    (a ``/reference`` whose state has not arrived yet waits for the next call) and forgets what
+    it used."""
+
+    def __init__(self) -> None:
+        self._kept: dict[str, tuple[list[int], list[bytes]]] = {t: ([], []) for t in SOURCES}
+        self._last_tf_bin: int | None = None
+        self._static_done = False
+        self._kin: LinkTransforms | None = None
+
+    def add(self, topic: str, log_ns: int, data: bytes) -> None:
+        logs, datas = self._kept[topic]
+        logs.append(log_ns)
+        datas.append(data)
+
+    def take(self, final: bool = False) -> list[tuple[str, int, bytes, int]]:
+        """``(topic, log time ns, CDR bytes, publish time ns)`` of the derived messages."""
+        out: list[tuple[str, int, bytes, int]] = []
+        kept, self._kept = self._kept, {t: ([], []) for t in SOURCES}
+        js = _series(kept, '/joint_states')
+        if js is not None:
+            out += self._tf(js)
+        ref = _series(kept, '/reference')
+        if ref is None:
+            return out
+        truth = _series(kept, '/disturbance_truth')
+        base = truth if truth is not None else js
+        messages, waiting = _tracking_error(base, ref)
+        out += messages
+        if not final and waiting.size:  # keep them, and the states they may still pair with
+            wanted = set(ref[0][waiting].tolist())
+            first = min(wanted)
+            for topic in SOURCES:
+                logs, datas = kept[topic]
+                for i, st in enumerate(_stamps(datas)):
+                    if (st in wanted) if topic == '/reference' else (st >= first):
+                        self.add(topic, logs[i], datas[i])
+        return out
+
+    def _tf(self, js: tuple[np.ndarray, np.ndarray, list[np.ndarray]]
+            ) -> list[tuple[str, int, bytes, int]]:
+        stamp, log, (q, _, _) = js
+        ok = np.all(np.isfinite(q), axis=1)
+        idx = np.flatnonzero(ok)[decimate(stamp[ok])] if ok.any() else np.empty(0, int)
+        if self._last_tf_bin is not None:
+            idx = idx[stamp[idx] // TF_PERIOD_NS > self._last_tf_bin]
+        if idx.size == 0:
+            return []
+        self._last_tf_bin = int(stamp[idx[-1]] // TF_PERIOD_NS)
+        kin = self._kin = self._kin or LinkTransforms()
+        out = []
+        if not self._static_done and kin.fixed():
+            i0 = idx[:1]
+            static = tf_rows(stamp[i0], kin.fixed(), *kin.compute(q[i0], kin.fixed()))
+            out.append(('/tf_static', int(log[i0[0]]), static[0].tobytes(), int(stamp[i0[0]])))
+            self._static_done = True
+        rows = tf_rows(stamp[idx], kin.moving(), *kin.compute(q[idx], kin.moving()))
+        out += [('/tf', int(log[i]), r.tobytes(), int(stamp[i]))
+                for r, i in zip(rows, idx, strict=True)]
+        return out
+
+
+def _stamps(datas: Sequence[bytes]) -> list[int]:
+    """Header stamps (ns) of JointState messages (sec int32, nanosec uint32 at byte 4)."""
+    return [_STAMP(d, 4)[0] * 10**9 + _STAMP(d, 4)[1] if len(d) >= 12 else -1 for d in datas]
+
+
+def _tracking_error(base: tuple[np.ndarray, np.ndarray, list[np.ndarray]] | None,
+                    ref: tuple[np.ndarray, np.ndarray, list[np.ndarray]]
+                    ) -> tuple[list[tuple[str, int, bytes, int]], np.ndarray]:
+    """/tracking_error of the references whose state is in ``base``, and the indices (into
+    ``ref``) of those still waiting for their state."""
     r_stamp, r_log, (q_d, qd_d, tau) = ref
-    truth = _series(kept, '/disturbance_truth')
-    base = js
-    if truth is not None and np.isin(r_stamp, truth[0]).all():
-        base = truth
+    if base is None:
+        return [], np.arange(r_stamp.size)
     b_stamp, _, (bq, bqd, _) = base
     _, ib, ir = np.intersect1d(b_stamp, r_stamp, assume_unique=True, return_indices=True)
+    waiting = np.setdiff1d(np.arange(r_stamp.size), ir)
     if ir.size == 0:
-        return
+        return [], waiting
     rows = joint_state_rows(r_stamp[ir], bq[ib] - q_d[ir], bqd[ib] - qd_d[ir], tau[ir])
-    for r, i in zip(rows, ir, strict=True):
-        yield '/tracking_error', int(r_log[i]), r.tobytes(), int(r_stamp[i])
+    return ([('/tracking_error', int(r_log[i]), r.tobytes(), int(r_stamp[i]))
+             for r, i in zip(rows, ir, strict=True)], waiting)
+
+
+def derived_messages(kept: Kept) -> list[tuple[str, int, bytes, int]]:
+    """Every derived message of the recorded messages ``kept`` at once (one final batch)."""
+    d = DerivedTopics()
+    for topic in SOURCES:
+        if topic in kept:
+            for log_ns, data in zip(*kept[topic], strict=True):
+                d.add(topic, log_ns, data)
+    return d.take(final=True)

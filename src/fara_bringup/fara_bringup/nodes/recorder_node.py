@@ -70,7 +70,7 @@ from fara_bringup.analysis.topics import (
     PUBLISHERS_KEY,
     TOPIC_TYPES,
 )
-from fara_bringup.nodes.derived_topics import DERIVED_TYPES, derived_messages
+from fara_bringup.nodes.derived_topics import DERIVED_TYPES, DerivedTopics
 from fara_bringup.nodes.derived_topics import SOURCES as DERIVED_SOURCES
 from fara_common.errors import DomainError
 from fara_common.parameters import build, check_fields, param, reject_unknown, specs
@@ -109,6 +109,9 @@ WRITE_BATCH_S = 0.02
 PUBLISHER_SAMPLE_PERIOD_S = 0.5
 """The recorder samples the publishers of its topics on the ROS graph this often (and once more
 when it closes); every distinct one is written into metadata.yaml (``fara.publishers``)."""
+DERIVED_PERIOD_S = 1.0
+"""The writer thread adds the derived topics (/tf, /tracking_error) of what it wrote this
+often, so the recorder's memory stays bounded."""
 _STAMP = struct.Struct('<iI').unpack_from
 
 
@@ -246,7 +249,9 @@ class RecorderNode(Node):
         zero = QosTime(sec=0, nsec=0)
         self._conns = {}
         self._stamped: set[int] = set()
-        self._kept: dict[int, tuple[list[int], list[bytes]]] = {}
+        self._kept: dict[int, str] = {}
+        self._derived = DerivedTopics()
+        self._derived_conns: dict[str, Any] = {}
         try:
             for topic, msgtype in types.items():
                 # the profile the contract's publishers offer (used by a later replay)
@@ -260,7 +265,7 @@ class RecorderNode(Node):
                 if msgtype in HEADER_STAMPED_TYPES:
                     self._stamped.add(self._conns[topic].id)
                 if topic in DERIVED_SOURCES:
-                    self._kept[self._conns[topic].id] = ([], [])
+                    self._kept[self._conns[topic].id] = topic
         except Exception as exc:  # noqa: BLE001 - unknown type in the typestore
             self._abort_bag()
             raise DomainError(f'cannot record {topic} ({msgtype}): {exc}') from exc
@@ -288,7 +293,7 @@ class RecorderNode(Node):
         q = self._queue
         write = self._writer.write
         period = self.config.flush_period_s
-        last_flush = time.monotonic()
+        last_flush = last_derived = time.monotonic()
         dirty = False
         while True:
             time.sleep(WRITE_BATCH_S)
@@ -303,12 +308,14 @@ class RecorderNode(Node):
                 items.pop()
             if items and self._write_error is None:
                 try:
-                    kept = self._kept
+                    kept, add = self._kept, self._derived.add
                     for conn, log_ns, data in items:
                         write(conn, log_ns, data, self._publish_time(conn, log_ns, data))
                         if conn.id in kept:
-                            kept[conn.id][0].append(log_ns)
-                            kept[conn.id][1].append(data)
+                            add(kept[conn.id], log_ns, data)
+                    if time.monotonic() - last_derived >= DERIVED_PERIOD_S:
+                        self._write_derived(final=False)
+                        last_derived = time.monotonic()
                     dirty = True
                 except Exception as exc:  # noqa: BLE001 - disk full etc.: report, keep draining
                     self._write_error = exc
@@ -333,20 +340,22 @@ class RecorderNode(Node):
                 return sec * 10**9 + nsec
         return log_ns
 
-    def _write_derived(self) -> None:
-        """/tf, /tf_static and /tracking_error from what was recorded (derived_topics)."""
-        kept = {c.topic: self._kept[c.id] for c in self._conns.values() if c.id in self._kept}
+    def _write_derived(self, final: bool) -> None:
+        """/tf, /tf_static and /tracking_error of what was recorded since the last call
+        (``derived_topics``); a failure there is logged, the recorded topics stay complete."""
+        if not self._kept:
+            return
         try:
-            conns: dict[str, Any] = {}
-            for topic, log_ns, data, publish_ns in derived_messages(kept):
+            conns = self._derived_conns
+            for topic, log_ns, data, publish_ns in self._derived.take(final):
                 if topic not in conns:
                     conns[topic] = self._writer.add_connection(
                         topic, DERIVED_TYPES[topic], typestore=self._typestore,
                         offered_qos_profiles=self._derived_qos(topic))
                 self._writer.write(conns[topic], log_ns, data, publish_ns)
-        except Exception as exc:  # noqa: BLE001 - the recorded topics are complete anyway
+        except Exception as exc:  # noqa: BLE001
+            self._kept = {}
             self._log_after_close(f'could not derive /tf and /tracking_error: {exc}', 'warning')
-        self._kept.clear()
 
     def _derived_qos(self, topic: str) -> list[Any]:
         from rosbags.interfaces import (
@@ -482,7 +491,7 @@ class RecorderNode(Node):
         self._queue.put(_STOP)
         self._thread.join()
         if self._write_error is None:
-            self._write_derived()
+            self._write_derived(final=True)
         counts = {c.topic: self._writer.counts.get(c.id, 0) for c in self._conns.values()}
         try:
             self._writer.close()
