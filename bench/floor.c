@@ -4,21 +4,33 @@
  * deadline_(k+1) = deadline_k + period, and does nothing else: what it measures is what the
  * kernel and the other load on the machine do to a thread that only wants to wake every
  * period. It follows the same rule as the realtime plant (src/fara_sim/fara_sim/nodes/
- * pacing.py): a wake-up later than one whole period past its deadline gives up the missed
- * deadlines and restarts the schedule from the wake-up (counted as "stretches").
+ * pacing.py): when the next deadline is more than one period in the past, every passed
+ * deadline is given up and it sleeps to the next one of the grid (counted as "stretches").
+ * With PRIORITY > 0 it runs in the SCHED_FIFO class at that priority, like the plant's loop
+ * thread at its realtime_priority (exit 2 if that is not permitted).
  *
- *     floor DURATION_S [PERIOD_NS] [TRACE_FILE]
+ *     floor DURATION_S [PERIOD_NS] [TRACE_FILE] [PRIORITY]
  *
- * prints one JSON object: the wake-to-wake period p50 / p99 / max (ms), the wake-up latency
+ * runs for DURATION_S or until SIGINT / SIGTERM, then prints one JSON object: the wake-to-wake period p50 / p99 / max (ms), the wake-up latency
  * after each deadline p50 / p99 / max (ms), ticks and stretches. With TRACE_FILE it also
  * writes every wake-up time (int64 ns, native byte order) there.
  */
 #define _GNU_SOURCE
 #include <errno.h>
+#include <sched.h>
+#include <signal.h>
+#include <string.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
+
+static volatile sig_atomic_t stop_requested = 0;
+
+static void on_signal(int sig) {
+    (void)sig;
+    stop_requested = 1;
+}
 
 static int64_t now_ns(void) {
     struct timespec ts;
@@ -39,7 +51,7 @@ static double pct_ms(const int64_t *sorted, long n, double p) {
 
 int main(int argc, char **argv) {
     if (argc < 2) {
-        fprintf(stderr, "usage: floor DURATION_S [PERIOD_NS] [TRACE_FILE]\n");
+        fprintf(stderr, "usage: floor DURATION_S [PERIOD_NS] [TRACE_FILE] [PRIORITY]\n");
         return 2;
     }
     double duration_s = atof(argv[1]);
@@ -51,24 +63,49 @@ int main(int argc, char **argv) {
     long n = (long)(duration_s * 1e9 / (double)period);
     int64_t *wake = malloc(sizeof(int64_t) * (size_t)(n + 1));
     int64_t *late = malloc(sizeof(int64_t) * (size_t)(n + 1));
-    if (!wake || !late || n < 2) {
+    if (!wake || !late || n < 3) {
         fprintf(stderr, "floor: cannot allocate %ld samples\n", n);
         return 2;
     }
+    int priority = argc > 4 ? atoi(argv[4]) : 0;
+    if (priority > 0) {
+        struct sched_param sp = {.sched_priority = priority};
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+            fprintf(stderr, "floor: SCHED_FIFO %d: %s\n", priority, strerror(errno));
+            return 2;
+        }
+    }
+    struct sigaction sa = {0};
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
     long stretches = 0;
     int64_t deadline = now_ns() + period;
-    for (long k = 0; k < n; k++) {
+    long k = 0;
+    for (; k < n && !stop_requested; k++) {
+        int64_t now = now_ns();
+        if (now - deadline > period) { /* deadlines missed: give them up */
+            stretches++;
+            deadline += ((now - deadline) / period + 1) * period;
+        }
         struct timespec ts = {deadline / 1000000000LL, deadline % 1000000000LL};
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+            if (stop_requested) {
+                break;
+            }
+        }
+        if (stop_requested) {
+            break; /* woken by the signal, not by the deadline: not a sample */
         }
         int64_t t = now_ns();
         wake[k] = t;
         late[k] = t - deadline;
-        if (t - deadline > period) { /* a whole period missed: restart from now */
-            stretches++;
-            deadline = t;
-        }
         deadline += period;
+    }
+    n = k;
+    if (n < 3) {
+        fprintf(stderr, "floor: stopped before 3 wake-ups\n");
+        return 2;
     }
     if (argc > 3) {
         FILE *f = fopen(argv[3], "wb");

@@ -66,20 +66,61 @@ def test_late_by_less_than_a_period_keeps_the_grid() -> None:
 
 
 def test_falling_behind_gives_up_the_missed_deadlines_instead_of_a_burst() -> None:
-    # tick 2 stalls for 7.5 periods: the loop neither runs the missed ticks back to back nor
-    # loses its grid; it gives up 6 whole periods and goes on
+    # tick 2 stalls for 7.5 periods (until 9.5 P): the loop neither runs the missed ticks back
+    # to back nor loses its grid; it gives up the 7 deadlines 3 P .. 9 P and ticks at 10 P
     stall = int(7.5 * P)
     loop, starts = run_loop(lambda i: stall if i == 2 else 100_000, 10)
     first = starts[0]
-    assert starts[3] == first + 2 * P + stall  # right after the stall, once
+    assert starts[3] == first + 10 * P
     gaps = [b - a for a, b in zip(starts[3:], starts[4:])]
-    assert min(gaps) >= P // 2  # no catch-up burst
-    assert all((s - first) % P == 0 for s in starts[4:])  # back on the original grid
-    assert loop.stretches == 1 and loop.stretched_ns == 6 * P
+    assert gaps == [P] * len(gaps)  # no catch-up burst
+    assert loop.stretches == 1 and loop.stretched_ns == 7 * P
     assert loop.max_late_ns == stall - P
     # every period is either ticked or given up: ticks + stretched periods = elapsed periods
     elapsed = (starts[-1] - first) // P + 1
     assert loop.ticks + loop.stretched_ns // P == elapsed
+
+
+def test_a_loop_that_cannot_keep_up_still_sleeps_between_stretches() -> None:
+    # every tick takes 2.3 periods: after each one the missed deadlines are given up and the
+    # thread sleeps to the next deadline (never ticks back to back: no core held at priority)
+    loop, starts = run_loop(lambda i: int(2.3 * P), 6)
+    gaps = {b - a for a, b in zip(starts, starts[1:])}
+    assert gaps == {3 * P}
+    assert loop.stretches == 5 and loop.stretched_ns == 5 * 2 * P
+
+
+def test_priority_is_requested_for_the_loop_thread_and_a_refusal_is_reported(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    from fara_sim.nodes import pacing
+
+    calls: list[tuple[int, int, int, int]] = []
+
+    def allowed(pid: int, policy: int, param: os.sched_param) -> None:
+        calls.append((pid, policy, param.sched_priority, threading.get_native_id()))
+
+    def refused(pid: int, policy: int, param: os.sched_param) -> None:
+        raise PermissionError(1, 'Operation not permitted')
+
+    monkeypatch.setattr(pacing.os, 'sched_setscheduler', allowed)
+    loop = FixedRateThread(P, lambda: None, priority=0)
+    loop.start()
+    loop.stop()
+    assert loop.priority == 0 and loop.priority_error is None and not calls
+    loop = FixedRateThread(P, lambda: None, priority=50)
+    loop.start()
+    loop.stop()
+    assert loop.priority == 50 and loop.priority_error is None
+    # pid 0 = the calling thread, and that was the loop thread, not this one
+    assert calls[0][:3] == (0, os.SCHED_FIFO, 50)
+    assert calls[0][3] != threading.get_native_id()
+    monkeypatch.setattr(pacing.os, 'sched_setscheduler', refused)
+    loop = FixedRateThread(P, lambda: None, priority=50)
+    loop.start()
+    loop.stop()
+    assert loop.priority == 0 and 'Operation not permitted' in (loop.priority_error or '')
 
 
 def test_a_raising_tick_ends_the_loop_and_reaches_the_owner() -> None:

@@ -33,7 +33,8 @@ def test_ok_and_the_documented_keys() -> None:
     assert r.values == {
         'mode': 'realtime', 'steps': '100', 'rejected_commands': '0', 'timeouts': '0',
         'non_finite_states': '0', 'command_publishers': '1', 'safe_torque_active': 'False',
-        'stretches': '0', 'stretched_s': '0.000', 'max_late_ms': '0.200', 'loop': 'running'}
+        'stretches': '0', 'stretched_s': '0.000', 'max_late_ms': '0.200', 'loop_priority': '0',
+        'loop': 'running'}
     lockstep = PlantHealth().report(counters(mode='lockstep'))
     assert lockstep.level == OK and 'loop' not in lockstep.values
 

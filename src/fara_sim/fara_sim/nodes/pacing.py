@@ -4,14 +4,23 @@
 sleeping one period after the work) does not accumulate drift, and a tick that starts late by
 less than one period is followed by the next one on the original grid.
 
-Falling behind. A tick that starts more than one whole period after its deadline means that
-deadlines were missed (the process was not scheduled, or the tick itself took too long). The
-loop does not run the missed ticks back to back to catch up: it gives up the ``m`` missed
-deadlines (``m = floor(lateness / period)``), runs one tick now and continues on the grid.
-The owner therefore sees exactly one tick per period it actually got; for the plant this means
-its simulated time is *stretched* (it advances one step per tick, never several steps with a
-stale torque). Each such event counts in :attr:`FixedRateThread.stretches` and the periods given
-up in :attr:`FixedRateThread.stretched_ns`.
+Falling behind. A tick that would start more than one whole period after its deadline means
+that deadlines were missed (the thread was not scheduled, or the last tick took too long). The
+loop does not run the missed ticks back to back to catch up: it gives up every deadline that
+has passed (``m = floor(lateness / period) + 1`` of them), sleeps to the next deadline of the
+grid and ticks there. The owner therefore never sees a burst of ticks; for the plant this means
+that its simulated time is *stretched* (one step per tick, never several steps in a row with a
+stale torque), and the thread sleeps after every stretch (so at a realtime priority it can
+never hold a core). Each such event counts in :attr:`FixedRateThread.stretches` and the periods
+given up in :attr:`FixedRateThread.stretched_ns`.
+
+Scheduling. Most of the late ticks on a loaded machine come from the scheduler: a thread that
+uses a good part of a core competes with every other runnable thread (the floor of
+bench/floor.c, which only sleeps, is favoured by the same scheduler). ``priority > 0`` puts the
+loop thread in the ``SCHED_FIFO`` class at that priority, as ros2_control's controller manager
+does for its update loop, so it runs as soon as its deadline comes. Without the permission
+(CAP_SYS_NICE or an ``RLIMIT_RTPRIO`` limit) the loop stays on the normal scheduler and
+:attr:`FixedRateThread.priority_error` says why.
 
 A tick that raises ends the loop: the exception is kept in :attr:`FixedRateThread.error` and
 ``on_error`` (if given) is called with it from the loop thread; the owner must end loudly.
@@ -25,6 +34,7 @@ so :func:`set_switch_interval` is applied by the owner of a realtime loop (see
 from __future__ import annotations
 
 from collections.abc import Callable
+import os
 import sys
 import threading
 import time
@@ -61,7 +71,9 @@ class FixedRateThread:
     * ``stretches``: times the loop found itself more than one period late and gave up the
       missed deadlines; ``stretched_ns``: the time so given up (whole periods, ns);
     * ``max_late_ns``: the largest delay of a tick start behind its deadline (ns);
-    * ``last_tick_ns``: monotonic time of the last tick start (ns).
+    * ``last_tick_ns``: monotonic time of the last tick start (ns);
+    * ``priority``: the SCHED_FIFO priority in effect (0: the normal scheduler), set once the
+      thread runs; ``priority_error``: why the requested one could not be set.
     """
 
     def __init__(
@@ -73,6 +85,7 @@ class FixedRateThread:
         on_error: Callable[[BaseException], None] | None = None,
         clock_ns: Callable[[], int] = time.monotonic_ns,
         sleep_s: Callable[[float], None] = time.sleep,
+        priority: int = 0,
     ) -> None:
         if int(period_ns) <= 0:
             raise ValueError(f'period_ns must be > 0, got {period_ns}')
@@ -89,10 +102,26 @@ class FixedRateThread:
         self.max_late_ns = 0
         self.last_tick_ns: int | None = None
         self.error: BaseException | None = None
+        self.requested_priority = int(priority)
+        self.priority = 0
+        self.priority_error: str | None = None
+        self._started = threading.Event()
 
     def start(self) -> None:
-        """Start ticking; the first tick is one period from now."""
+        """Start ticking (the first tick is one period from now); returns once the thread runs
+        at its scheduling class (:attr:`priority`, :attr:`priority_error` are then set)."""
         self._thread.start()
+        self._started.wait(5.0)
+
+    def _set_priority(self) -> None:
+        if self.requested_priority <= 0:
+            return
+        try:  # pid 0: the calling thread
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.requested_priority))
+        except (OSError, AttributeError) as exc:  # EPERM without the permission; not Linux
+            self.priority_error = f'{type(exc).__name__}: {exc}'
+        else:
+            self.priority = self.requested_priority
 
     def stop(self, timeout_s: float = 2.0) -> None:
         """Stop and join the thread (idempotent)."""
@@ -111,11 +140,19 @@ class FixedRateThread:
         return self._stop.is_set()
 
     def _run(self) -> None:
+        self._set_priority()
+        self._started.set()
         period, stop, clock, sleep = self.period_ns, self._stop, self._clock_ns, self._sleep_s
         deadline = clock() + period
         try:
             while not stop.is_set():
                 now = clock()
+                if now - deadline > period:  # deadlines missed: give them up, see above
+                    self.max_late_ns = max(self.max_late_ns, now - deadline)
+                    missed = (now - deadline) // period + 1
+                    self.stretches += 1
+                    self.stretched_ns += missed * period
+                    deadline += missed * period
                 if now < deadline:
                     # time.sleep is clock_nanosleep to an absolute deadline on Linux; at most
                     # one period, so stop() is seen within a period
@@ -124,11 +161,6 @@ class FixedRateThread:
                 late = now - deadline
                 if late > self.max_late_ns:
                     self.max_late_ns = late
-                if late > period:
-                    missed = late // period
-                    self.stretches += 1
-                    self.stretched_ns += missed * period
-                    deadline += missed * period
                 self.last_tick_ns = now
                 self._tick()
                 self.ticks += 1

@@ -14,15 +14,17 @@ Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transi
   command. Without a valid command for ``command_timeout_s`` (and before the first one) it
   applies the safe torque ``clip(G_c(q) - D qd)``.
 
+  The loop thread runs at SCHED_FIFO ``realtime_priority`` where permitted (warns otherwise).
   Stamps are ``t_k = t_start + k dt_s``: the wall-clock time at start plus the simulated time.
   While the plant keeps up they are the wall-clock deadlines. When it falls behind (a step
-  starts more than one period after its deadline: the process was not scheduled, or a step
+  would start more than one period after its deadline: the thread was not scheduled, or a step
   took too long), it does *not* integrate the missed time open loop with the held torque and
-  then jump: the missed deadlines are given up and the next step is one period of simulated
-  time, as always. The simulated time is stretched: the arm stands still while the plant does
-  not run, every consumer sees states exactly ``dt_s`` apart (the observer's and controller's
-  time base stays the physics'), and the stamps lag the wall clock by the time given up. Each
-  such event counts in ``/diagnostics`` (``stretches``, ``stretched_s``, WARN).
+  then jump: the missed deadlines are given up, the next step comes at the next deadline and
+  is one period of simulated time, as always. The simulated time is stretched: the arm
+  stands still while the plant does not run, every consumer sees states exactly ``dt_s``
+  apart (the observer's and controller's time base stays the physics'), and the stamps lag
+  the wall clock by the time given up. Each such event counts in ``/diagnostics``
+  (``stretches``, ``stretched_s``, WARN).
 
   A fault in the loop thread (an exception from a step; the plant core itself does not raise)
   ends the node: the next ``/diagnostics`` report is ERROR ``realtime loop died``, the error is
@@ -116,10 +118,19 @@ class PlantNode(Node):
             # period, and the full collection of freeze_heap must not run beside it.
             set_switch_interval()
             freeze_heap()
-            self._loop = FixedRateThread(self.core.plant.dt_ns, self._tick, name='fara_plant')
+            self._loop = FixedRateThread(self.core.plant.dt_ns, self._tick, name='fara_plant',
+                                         priority=self.core.node_config.realtime_priority)
             self._loop.start()
+            if self._loop.priority_error is not None:
+                self.get_logger().warn(
+                    f'realtime_priority {self._loop.requested_priority}: not permitted '
+                    f'({self._loop.priority_error}); the loop runs on the normal scheduler')
         mode = self.core.node_config.mode
-        hold = ' (safe torque until the first valid command)' if self._loop is not None else ''
+        hold = ''
+        if self._loop is not None:
+            how = (f'SCHED_FIFO priority {self._loop.priority}' if self._loop.priority
+                   else 'the normal scheduler')
+            hold = f' on {how} (safe torque until the first valid command)'
         self.get_logger().info(f'plant running in {mode} mode{hold}')
 
     # --- parameters -----------------------------------------------------------------------
@@ -256,7 +267,8 @@ class PlantNode(Node):
                 loop.stretches, loop.stretched_ns, loop.max_late_ns,
                 None if last is None else time.monotonic_ns() - last,
                 loop.running or loop.stopping,
-                None if loop.error is None else f'{type(loop.error).__name__}: {loop.error}')
+                None if loop.error is None else f'{type(loop.error).__name__}: {loop.error}',
+                loop.priority)
         report = self._health.report(counters, state)
         ns = c.plant.time_ns if self.lockstep else time.time_ns()
         msg = m.diagnostics(ns, f'{self.get_name()}: loop', HARDWARE_ID, report.values,

@@ -19,7 +19,8 @@ cumulative since the node started unless said otherwise:
 ``safe_torque_active`` (True/False), ``stretches`` (times the loop fell more than one period
 behind its deadlines and gave them up), ``stretched_s`` (simulated time given up, s: how far
 the stamps lag the wall clock), ``max_late_ms`` (largest delay of a step behind its deadline,
-ms) and ``loop`` (``running``, ``stalled``, ``stopped`` or ``dead: <error>``).
+ms), ``loop_priority`` (SCHED_FIFO priority of the loop thread, 0: the normal scheduler) and
+``loop`` (``running``, ``stalled``, ``stopped`` or ``dead: <error>``).
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ class LoopState:
     """Wall ns since the last tick started; None before the first."""
     running: bool
     error: str | None = None
+    priority: int = 0
+    """SCHED_FIFO priority of the loop thread in effect (0: the normal scheduler)."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,7 @@ class PlantHealth:
                 'stretches': loop.stretches,
                 'stretched_s': f'{loop.stretched_ns / 1e9:.3f}',
                 'max_late_ms': f'{loop.max_late_ns / 1e6:.3f}',
+                'loop_priority': loop.priority,
             })
             if loop.error is not None:
                 state = f'dead: {loop.error}'

@@ -63,6 +63,12 @@ class PlantNodeConfig:
         'joint damping D of the safe torque G_c(q) - D qd applied after a timeout',
         unit='N m s/rad', low=0.0, high=DAMPING_MAX_NMS,
     )
+    realtime_priority: int = param(
+        50, 'realtime: SCHED_FIFO priority of the loop thread (as ros2_control\'s controller '
+        'manager); 0 = the normal scheduler; without the permission (CAP_SYS_NICE or an '
+        'rtprio limit) the loop warns and runs on the normal scheduler',
+        low=0, high=99, read_only=True,
+    )
 
     def __post_init__(self) -> None:
         check_fields(self)
