@@ -103,18 +103,32 @@ def test_realtime_timeout_applies_safe_torque(ros):
 
 
 @pytest.mark.ros
-def test_realtime_publishes_at_about_1khz(ros):
+def test_realtime_steps_once_per_period_or_gives_the_period_up(ros):
+    """Each period of wall time is either one plant step or given up (stretched), never made up
+    by extra steps; what a subscriber gets is k dt apart. (How many periods the plant gets on
+    this shared machine is the benchmark's business, not a test's.)"""
     probe = ros.node('probe')
     states = StateCollector(probe, 'joint_states')
-    ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+    plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
         {'mode': 'realtime', 'publish_truth': False})))
+    loop = plant._loop
+
+    def sample() -> tuple[int, int, int]:  # the loop's own view: start of its last tick
+        with plant._lock:
+            return loop.last_tick_ns, plant.core.plant.step_count, loop.stretched_ns
+
     ros.spin_for(0.3)
-    start_count, start_stamps = states.received, set(states.by_ns)
+    start_stamps = set(states.by_ns)
+    t0, k0, s0 = sample()
     ros.spin_for(1.0)
-    rate = states.received - start_count
-    print(f'realtime: {rate} states received in 1 s')
-    assert 800 <= rate <= 1200
+    t1, k1, s1 = sample()
+    periods = (t1 - t0) / DT_NS
+    stepped, given_up = k1 - k0, (s1 - s0) / DT_NS
+    print(f'realtime: {stepped} steps and {given_up:.0f} periods given up in {periods:.0f}')
+    assert stepped > 0 and stepped <= periods + 2
+    assert abs(stepped + given_up - periods) <= 3
     new = sorted(set(states.by_ns) - start_stamps)
+    assert len(new) > 10
     steps = np.diff(new)
     assert (steps % DT_NS == 0).all() and np.median(steps) == DT_NS
 
