@@ -394,3 +394,19 @@ def test_loop_timing_from_stamps_log_times_and_plant_counters(tmp_path: Path) ->
     assert s['largest_stall_at_s'] == pytest.approx(1.5)
     assert (s['plant_stretches'], s['plant_stretched_s'], s['plant_max_late_ms']) == \
         (2, 0.039, 40.125)
+
+
+def test_standby_controllers_are_not_a_second_system(run4: Synthetic, tmp_path: Path) -> None:
+    """Controller nodes of other laws on standby hold publishers on the command topic and
+    /reference under their own names: not flagged; two nodes of one name are."""
+    pubs = {'/reference': [{'node': '/fara_proposed', 'gid': '01'},
+                           {'node': '/fara_smc', 'gid': '02'}],
+            '/effort_controller/commands': [{'node': '/fara_proposed', 'gid': '03'},
+                                            {'node': '/fara_smc', 'gid': '04'}]}
+    bag = run4.write(tmp_path / 'standby', custom_data={'fara.publishers': json.dumps(pubs)})
+    assert analyze_run(read_bag(bag))['integrity_problems'] == []
+    pubs['/reference'] = [{'node': '/fara_controller', 'gid': '05'},
+                          {'node': '/fara_controller', 'gid': '06'}]
+    bag = run4.write(tmp_path / 'two', custom_data={'fara.publishers': json.dumps(pubs)})
+    assert analyze_run(read_bag(bag))['integrity_problems'] == [
+        '/reference had two publishers named /fara_controller']

@@ -3,10 +3,11 @@
 A bag mixes systems (two ``fara run`` on one ROS domain, a second plant or controller) or runs
 (a replayed bag, a restarted plant) when
 
-- a topic the contract gives one publisher (every recorded topic but ``/diagnostics``) had more
-  than one distinct publisher on the ROS graph during the recording (``fara.publishers``, the
-  publishers the recorder saw, node name and gid), or ``/diagnostics`` had two publishers with
-  the same node name;
+- a topic the contract gives one publisher (the plant's and the observer's) had more than one
+  distinct publisher on the ROS graph during the recording (``fara.publishers``, the publishers
+  the recorder saw, node name and gid), or a topic several nodes may publish (``/diagnostics``,
+  the controller's command and ``/reference``: standby controllers of other laws) had two
+  publishers with the same node name (two systems: two ``fara_controller``);
 - stamps go backwards in arrival (log time) order on ``/joint_states``, ``/reference``,
   ``/disturbance_estimate``, ``/disturbance_truth`` or ``/clock`` (one system's stamps only
   grow; the lockstep plant may repeat a stamp after a timeout, which is not flagged);
@@ -20,7 +21,7 @@ from collections import Counter
 from pathlib import Path
 
 from fara_bringup.analysis.bag import RunData, read_bag
-from fara_bringup.analysis.topics import SINGLE_PUBLISHER_TOPICS
+from fara_bringup.analysis.topics import SINGLE_PUBLISHER_TOPICS, TOPIC_TYPES
 
 
 def problems(run: RunData) -> list[str]:
@@ -30,7 +31,7 @@ def problems(run: RunData) -> list[str]:
         nodes = [node for node, _ in pubs]
         if topic in SINGLE_PUBLISHER_TOPICS and len(pubs) > 1:
             out.append(f'{topic} had {len(pubs)} publishers ({", ".join(nodes)})')
-        elif topic not in SINGLE_PUBLISHER_TOPICS:
+        elif topic in TOPIC_TYPES:
             twice = sorted(n for n, c in Counter(nodes).items() if c > 1)
             if twice:
                 out.append(f'{topic} had two publishers named {", ".join(twice)}')

@@ -17,8 +17,12 @@ TOPIC_TYPES: dict[str, str] = {
 
 JOINT_STATE_TOPICS = ('/joint_states', '/reference', '/disturbance_estimate', '/disturbance_truth')
 COMMAND_TOPIC = '/effort_controller/commands'
-SINGLE_PUBLISHER_TOPICS = frozenset(TOPIC_TYPES) - {'/diagnostics'}
-"""Topics the contract gives exactly one publisher; ``/diagnostics`` has one per node."""
+PER_NODE_TOPICS = frozenset({'/diagnostics', COMMAND_TOPIC, '/reference'})
+"""Topics several nodes may publish, each at most once: ``/diagnostics`` (one status per node)
+and the controller's topics (standby controller nodes of other laws, fara_smc beside
+fara_proposed, publish nothing but hold publishers)."""
+SINGLE_PUBLISHER_TOPICS = frozenset(TOPIC_TYPES) - PER_NODE_TOPICS
+"""Topics the contract gives exactly one publisher (the plant's and the observer's)."""
 
 HEADER_STAMPED_TYPES = frozenset({
     'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray',
