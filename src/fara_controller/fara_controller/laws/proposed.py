@@ -29,14 +29,25 @@ Deviations from the printed paper, and why:
    ``max(|Y|, epsilon)``; each step where that changes the value is counted (``guard_active``).
    At 1 kHz this factor is a velocity gain ``rho1 kappa1^(1/rho1) eps^(1-1/rho1)`` on e_dot, and
    explicit sampling is stable only while that gain is below about ``2/h``: epsilon is a
-   parameter and its default sits with margin on the stable side.
-5. FxPRRL scaling. Substituting eq 17 into eq 16 gives
-   ``s_dot = |Y|^(1/rho1-1) / (rho1 kappa1^(1/rho1)) (-kappa2 (...) sig(s)^rho2 - y3_tilde)``, not
-   eq 18: the printed tau_r lacks the inverse of that factor. The factor is >= 0, so
-   ``s s_dot <= 0`` still holds (up to the observer error) and s stays attracted to 0, but the
-   reaching-time bound of eq 27 is not exact. Multiplying tau_r by the inverse factor (to make
+   parameter and its default sits on the stable side (K h ~ 1.09, see 5).
+5. FxPRRL scaling. With ``F(Y) = |Y|^(1/rho1-1) / (rho1 kappa1^(1/rho1)) >= 0`` and the
+   command above, eq 16 gives (continuous time, observer error y3_tilde)
+
+       s_dot = (1 - (|Y| / max(|Y|, eps))^(1/rho1-1)) e_dot
+               - F(Y) (kappa2 (1 + psi2^2 |s|^(2(1-rho2))) sig(s)^rho2 + y3_tilde),
+
+   not eq 18: the printed tau_r lacks the factor 1/F(Y). Multiplying tau_r by 1/F(Y) (to make
    eq 18 exact) makes the gain unbounded as ``Y -> 0`` and diverges within milliseconds at
-   1 kHz. The printed tau_r is kept.
+   1 kHz, so the printed tau_r is kept, and eq 27's reaching-time bound does not follow.
+   While the guard is inactive the first term vanishes and ``s s_dot <= 0`` (up to the
+   observer error). While it is active (``|Y| < eps``) the first term is a fraction of e_dot
+   with no sign relation to s, so ``s s_dot <= 0`` does NOT hold, and sampling adds to that.
+   Measured (``fara study settling``, README "Results"): after the reaching phase the guard is
+   active on every step of the RMSE window and |s| grows from one step to the next on about
+   half of them. What acts in steady state is the guarded term, a fixed velocity gain
+   ``K = rho1 kappa1^(1/rho1) eps^(1-1/rho1)`` (~1.09e3 1/s for Table 2 and eps = 2e-4, i.e.
+   ``K h ~ 1.09`` at 1 kHz: a near-deadbeat discrete velocity loop); the accuracy is set by
+   epsilon and h, neither of them a paper parameter (``fara study epsilon``).
 6. ``V^+ = M_c`` (the nominal inertia matrix), as V is square and invertible.
 """
 
