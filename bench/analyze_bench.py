@@ -12,6 +12,11 @@ and, once per bag, the figures (:func:`fara_bringup.analysis.figures.make_figure
 Goal: reading + metrics of one 30 s bag in under 3 s.
 
     .venv/bin/python bench/analyze_bench.py [--durations 10,30,60] [--repeat 3] [--no-figures]
+
+``--against DIR`` also times the ``read_bag`` of another version of the package (DIR: the
+``src/fara_bringup`` of a checkout, e.g. ``git worktree add /tmp/old <commit>``), interleaved
+with this one on the same bag in the same process, and prints the ratio (a before/after on a
+shared machine).
 """
 
 from __future__ import annotations
@@ -50,6 +55,30 @@ def write_bag(path: Path, duration_s: float) -> Path:
                          saturated=guard, robot_description=urdf_text())
 
 
+def against(src: Path, durations: list[float], repeat: int) -> None:
+    """Best read_bag time of the version in ``src`` and of this one, interleaved."""
+    import importlib.util
+
+    name = 'fara_bringup_against_bag'
+    spec = importlib.util.spec_from_file_location(
+        name, src / 'fara_bringup' / 'analysis' / 'bag.py')
+    other = importlib.util.module_from_spec(spec)
+    sys.modules[name] = other
+    spec.loader.exec_module(other)
+    with tempfile.TemporaryDirectory(prefix='fara-analyze-ab-') as tmp:
+        for d in durations:
+            bag = write_bag(Path(tmp) / f'ab_{d:g}s', d)
+            best = {'this': float('inf'), 'other': float('inf')}
+            for i in range(repeat):
+                pair = [('this', read_bag), ('other', other.read_bag)]
+                for key, fn in pair if i % 2 else pair[::-1]:
+                    start = time.perf_counter()
+                    fn(bag)
+                    best[key] = min(best[key], time.perf_counter() - start)
+            print(f'read_bag {d:g} s bag: this {best["this"]:.3f} s, {src} {best["other"]:.3f} '
+                  f's, this / other = {best["this"] / best["other"]:.3f}')
+
+
 def best_of(repeat: int, fn):  # noqa: ANN001, ANN201
     """(best wall time in s, last result) of ``repeat`` calls."""
     best, result = float('inf'), None
@@ -65,6 +94,8 @@ def main() -> None:
     p.add_argument('--durations', default='10,30,60', help='bag lengths in s (default 10,30,60)')
     p.add_argument('--repeat', type=int, default=3, help='best of N for read and metrics')
     p.add_argument('--no-figures', action='store_true', help='skip timing the figures')
+    p.add_argument('--against', metavar='DIR', help="another version's src/fara_bringup: time "
+                   'its read_bag against this one (interleaved, best of --repeat x 2)')
     args = p.parse_args()
     durations = [float(d) for d in args.durations.split(',')]
     from matplotlib.figure import Figure
@@ -97,6 +128,8 @@ def main() -> None:
     for d, n, mb, tw, tr, tm, tf in rows:
         print(f'{d:>6g} {n:>9d} {mb:>6.1f} {tw:>8.2f} {tr:>7.3f} {tm:>9.3f} {tr + tm:>10.3f} '
               f'{(tr + tm) / d:>9.4f} {tf:>9.2f}')
+    if args.against:
+        against(Path(args.against), durations, 2 * args.repeat)
     by_d = {r[0]: r[4] + r[5] for r in rows}
     if 30.0 in by_d:
         verdict = 'met' if by_d[30.0] < 3.0 else 'NOT met'
