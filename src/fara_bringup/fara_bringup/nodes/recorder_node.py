@@ -203,6 +203,7 @@ class RecorderNode(Node):
             self._abort_bag()
             raise
         self._seen_publishers: dict[str, dict[str, str]] = {t: {} for t in types}
+        self._graph_lock = threading.Lock()
         self._graph_timer = self.create_timer(PUBLISHER_SAMPLE_PERIOD_S, self._sample_publishers)
         self._thread = threading.Thread(target=self._write_loop, name='fara_recorder_writer',
                                         daemon=True)
@@ -384,6 +385,10 @@ class RecorderNode(Node):
         """Add every publisher the ROS graph shows on each recorded topic (node, gid)."""
         if (self._closed and not final) or not self.context.ok():
             return
+        with self._graph_lock:
+            self._sample_locked()
+
+    def _sample_locked(self) -> None:
         for topic, seen in self._seen_publishers.items():
             try:
                 infos = self.get_publishers_info_by_topic(topic)
@@ -396,8 +401,9 @@ class RecorderNode(Node):
 
     def publishers_seen(self) -> dict[str, list[dict[str, str]]]:
         """Every distinct publisher seen per recorded topic so far: ``[{node, gid}]``."""
-        return {t: [{'node': n, 'gid': g} for g, n in seen.items()]
-                for t, seen in self._seen_publishers.items()}
+        with self._graph_lock:
+            return {t: [{'node': n, 'gid': g} for g, n in seen.items()]
+                    for t, seen in self._seen_publishers.items()}
 
     # --- subscriptions ----------------------------------------------------------------
     def _subscribe(self, topic: str, msg_class: type, reliable: bool, transient: bool) -> None:
