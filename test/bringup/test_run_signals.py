@@ -65,10 +65,16 @@ def children_of(pid: int) -> list[int]:
     return out
 
 
+def unexpected_warnings(data) -> list[str]:
+    """Warnings of a bag other than states re-published on the plant's command timeout (which
+    a loaded machine provokes; the analysis keeps the first of each stamp)."""
+    return [w for w in data.warnings if 'repeat an earlier stamp' not in w]
+
+
 def check_bag_closed(bag: Path) -> None:
     assert (bag / 'metadata.yaml').is_file()
     data = read_bag(bag)
-    assert not data.warnings
+    assert not unexpected_warnings(data)
     stamps = data.joint_states.stamp_ns
     assert stamps[0] == 0 and len(stamps) > 100
 
@@ -169,4 +175,4 @@ def test_all_nodes_signalled_at_once_under_load_exit_0_without_traceback(
     assert 'closed' in outputs['recorder'].text()
     assert (bag / 'metadata.yaml').is_file()
     data = read_bag(bag)
-    assert not data.warnings and len(data.joint_states) > 100
+    assert not unexpected_warnings(data) and len(data.joint_states) > 100
