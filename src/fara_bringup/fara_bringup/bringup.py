@@ -50,7 +50,7 @@ GATE_SUBSCRIBERS = 4
 """joint_states subscribers the lockstep plant waits for: observer, controller, recorder and
 the bringup's gate (one fewer without a recorder)."""
 
-READY_TIMEOUT_S = 30.0
+READY_TIMEOUT_S = 60.0
 """How long the nodes may take to find each other before the run is abandoned (wall s)."""
 
 SPIN_BATCH = 32
@@ -92,6 +92,9 @@ class RunRequest:
     """Extra ``-p name:=value`` per node stem ('plant', 'observer', 'controller', 'recorder')."""
     domain_id: int | None = None
     """ROS domain id; None: ``ROS_DOMAIN_ID`` of the environment (rclpy's default)."""
+    recorder_process: bool = True
+    """In-process runs: the recorder in a process of its own (its own interpreter and GIL,
+    beside the control loop on the other core); False: on the loop's executor too."""
 
 
 @dataclass
@@ -333,8 +336,13 @@ class ForeignWatch:
 
 
 class _InProcess(_Spinner):
-    def __init__(self, executor, plant) -> None:
-        self.executor, self.plant = executor, plant
+    def __init__(self, executor, plant, procs: dict[str, subprocess.Popen]) -> None:
+        self.executor, self.plant, self.procs = executor, plant, procs
+
+    def check(self) -> None:
+        for stem, proc in self.procs.items():
+            if proc.poll() is not None:
+                raise RunError(f'{stem} exited early with status {proc.returncode}')
 
     def spin(self) -> None:
         # spin_once returns after each event, so the supervisor's checks run once per batch
@@ -376,6 +384,7 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
     executor = make_executor(context)
     nodes: list = []
     recorder = None
+    procs: dict[str, subprocess.Popen] = {}
     sim_s = wall = 0.0
     try:
         probe = Node('fara_run_probe', context=context)
@@ -386,7 +395,14 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
         foreign = ForeignWatch(probe, lambda: Counter(
             p.topic_name for n in nodes for p in n.publishers))
         foreign.probe(lambda: executor.spin_once(timeout_sec=0.05), stop)
+        if req.recorder_process:
+            env = dict(os.environ)
+            if req.domain_id is not None:
+                env['ROS_DOMAIN_ID'] = str(req.domain_id)
+            procs['recorder'] = start_node_process(req, 'recorder', env)
         for info in NODES:
+            if info.stem in procs:
+                continue
             try:
                 node = info.load_class()(context=context,
                                          cli_args=node_arguments(req, info.stem))
@@ -397,22 +413,35 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
                 raise RunError(f'{info.executable}: {line}') from None
             nodes.append(node)
             executor.add_node(node)
-        by_stem = dict(zip([n.stem for n in NODES], nodes[1:]))
-        recorder, plant = by_stem['recorder'], by_stem['plant']
+        by_node = {n.get_name(): n for n in nodes}
+        recorder = by_node.get(BY_STEM['recorder'].executable)
+        plant = by_node[BY_STEM['plant'].executable]
         freeze_heap()
-        expected = set(published_topics(req, recorder.matched_publishers()))
-        _wait(lambda: executor.spin_once(timeout_sec=0.02),
-              lambda: not unmatched(nodes, expected),
-              lambda: 'no matched publisher for ' + ', '.join(unmatched(nodes, expected)), stop,
-              foreign)
+        loop = _InProcess(executor, plant, procs)
+        if recorder is not None:
+            expected = set(published_topics(req, recorder.matched_publishers()))
+
+            def not_ready() -> list[str]:
+                return unmatched(nodes, expected)
+        else:
+            expected = set(published_topics(req, recorded_topics(req)))
+
+            def not_ready() -> list[str]:
+                loop.check()
+                return unrecorded(nodes, expected)
+        _wait(lambda: executor.spin_once(timeout_sec=0.02), lambda: not not_ready(),
+              lambda: 'not connected: ' + ', '.join(not_ready()), stop, foreign)
         gate = Node('fara_run_gate', context=context)
         gate.create_subscription(JointState, 'joint_states', lambda _msg: None, 1)
         nodes.insert(0, gate)
         executor.add_node(gate)
-        sim_s, wall = _supervise(req, _InProcess(executor, plant), stop, progress,
-                                started, foreign)
-        if req.mode == 'lockstep':  # realtime: the plant keeps publishing; nothing to wait for
+        sim_s, wall = _supervise(req, loop, stop, progress, started, foreign)
+        if req.mode == 'lockstep' and recorder is not None:
             _drain(executor, recorder)
+        elif req.mode == 'lockstep':  # the last command and reference, then the recorder's share
+            end = time.monotonic() + 0.5
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.02)
     finally:
         # In order, on this thread: close the bag, destroy the nodes (the plant's realtime
         # thread stops first), then the executor and the context.
@@ -422,6 +451,7 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
                 recorder.close()
             except DomainError as exc:
                 closing_error = exc
+        failures = _stop(procs)
         for node in reversed(nodes):
             executor.remove_node(node)
             node.destroy_node()
@@ -429,7 +459,30 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
         rclpy.try_shutdown(context=context)
         if closing_error is not None:
             raise RunError(str(closing_error))
-    return RunOutcome(req.bag, sim_s, wall, recorder.received_counts())
+        if failures:
+            raise RunError('; '.join(failures))
+    counts = recorder.received_counts() if recorder is not None else bag_message_counts(req.bag)
+    return RunOutcome(req.bag, sim_s, wall, counts)
+
+
+def unrecorded(nodes: Iterable, topics: set[str]) -> list[str]:
+    """``topic`` for every publisher of ``nodes`` on one of ``topics`` that has not matched
+    the recorder's subscription yet (its subscriptions beyond those among ``nodes``)."""
+    from collections import Counter
+
+    local = Counter(s.topic_name for n in nodes for s in n.subscriptions)
+    return [p.topic_name for n in nodes for p in n.publishers
+            if p.topic_name in topics and p.get_subscription_count() < local[p.topic_name] + 1]
+
+
+def bag_message_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic from a closed bag's ``metadata.yaml``."""
+    import yaml
+
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text(encoding='utf-8'))
+    info = meta['rosbag2_bagfile_information']
+    return {t['topic_metadata']['name']: int(t['message_count'])
+            for t in info['topics_with_message_count']}
 
 
 def unmatched(nodes: Iterable, topics: set[str]) -> list[str]:
@@ -620,7 +673,7 @@ def _cpu_seconds(pid: int) -> float:
         return float('nan')
 
 
-def _stop(procs: dict[str, subprocess.Popen], timeout_s: float = 10.0) -> list[str]:
+def _stop(procs: dict[str, subprocess.Popen], timeout_s: float = 30.0) -> list[str]:
     """SIGINT every process (plant first, recorder last, :data:`STOP_ORDER`), wait, kill what
     hangs; returns the failures. A node asked to stop exits 0."""
     failures = []

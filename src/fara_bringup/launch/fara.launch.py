@@ -37,7 +37,7 @@ from launch_ros.actions import Node
 
 from launch import LaunchDescription
 
-RECORDER_SIGTERM_TIMEOUT_S = '15'
+RECORDER_SIGTERM_TIMEOUT_S = '30'
 """The recorder may need a few seconds to write a long bag's summary after the SIGINT."""
 
 

@@ -520,7 +520,13 @@ class RecorderNode(Node):
 def main(args: list[str] | None = None) -> None:
     """Entry point (``ros2 run fara_bringup fara_recorder``): exit status 0 (also after SIGINT
     or SIGTERM, with the bag closed), or 2 with one line on bad parameters or a failed bag."""
-    run_node(RecorderNode, NODE_NAME, args, __doc__, specs(RecorderConfig))
+    run_node(RecorderNode, NODE_NAME, args, __doc__, specs(RecorderConfig), drain=_taken)
+
+
+def _taken(node: RecorderNode) -> int:
+    """Messages taken so far, /diagnostics aside (it keeps coming while its publishers live):
+    on a stop the recorder first takes what its subscriptions hold."""
+    return sum(n for t, n in node.received_counts().items() if t != '/diagnostics')
 
 
 if __name__ == '__main__':

@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 import gc
 import os
 import sys
+import time
 
 import rclpy
 from rclpy.context import Context
@@ -77,8 +78,32 @@ def spin(node: Node, executor: Executor | None = None, poll_s: float = 0.1,
         executor.shutdown()
 
 
+def spin_until_quiet(node: Node, progress: Callable[[], int], quiet_s: float = 1.0,
+                     limit_s: float = 20.0) -> None:
+    """Spin ``node`` until ``progress()`` (e.g. messages taken so far) has not changed for
+    ``quiet_s``, at most ``limit_s``: what is already in its subscriptions' queues is taken
+    before the node goes. (0.3 s was too short with every core busy: a starved recorder
+    looked quiet with 70 states still queued.)"""
+    executor = make_executor(node.context)
+    executor.add_node(node)
+    try:
+        end = time.monotonic() + limit_s
+        count, since = progress(), time.monotonic()
+        while node.context.ok() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.02)
+            now, n = time.monotonic(), progress()
+            if n != count:
+                count, since = n, now
+            elif now - since >= quiet_s:
+                return
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
 def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, doc: str | None,
-             specs: Sequence[ParamSpec]) -> None:
+             specs: Sequence[ParamSpec],
+             drain: Callable[[Node], int] | None = None) -> None:
     """The ``main()`` of a node executable, as in ros2/examples, written once.
 
     ``--help`` prints the node's docstring and parameters. Otherwise: SIGINT and SIGTERM only
@@ -89,6 +114,10 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
     ``destroy_node()`` and ``try_shutdown()`` on this thread, in that order. Exit status 0 after
     a signal; a start-up error (bad parameter, parameters file) or an error while closing
     (e.g. the recorder's bag) ends the process with one line on stderr and status 2.
+
+    ``drain(node)`` (the recorder: messages taken so far) makes the node, once asked to stop,
+    first take what its subscriptions already hold (:func:`spin_until_quiet`): a recorder a
+    little behind a fast lockstep loop still records its last states.
     """
     from rclpy.signals import SignalHandlerOptions
 
@@ -120,6 +149,8 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
         status = 0
         try:
             spin(node, stop=stop)
+            if drain is not None and node.context.ok():
+                spin_until_quiet(node, lambda: drain(node))
         finally:
             try:
                 node.destroy_node()

@@ -20,11 +20,18 @@ from fara_common.mathutil import FloatArray
 
 NS_PER_S = 1_000_000_000
 
+PUBLISHER_DEPTH = 5000
+"""History of every data publisher: a reliable KEEP_LAST writer drops its oldest sample when
+its history is full, acknowledged or not, so a recorder process descheduled for 0.6 s on a
+loaded machine lost ~640 lockstep states with depth 10. 5000 samples are 5 s at 1 kHz (less in
+a fast lockstep run), a few MB per topic."""
+
 STATE_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
+    history=HistoryPolicy.KEEP_LAST, depth=PUBLISHER_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
 )
 """QoS of every data topic published (states, estimates, commands, reference): reliable,
-depth 10, so that a recorder can keep up."""
+depth :data:`PUBLISHER_DEPTH`, so that a recorder can fall behind and catch up."""
 
 LATEST_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE
@@ -42,9 +49,11 @@ LATCHED_QOS = QoSProfile(
 """QoS of /robot_description: transient local, depth 1."""
 
 CLOCK_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE
+    history=HistoryPolicy.KEEP_LAST, depth=PUBLISHER_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
 )
-"""QoS of /clock (rclpy's time source subscribes best effort, which matches)."""
+"""QoS of /clock (rclpy's time source subscribes best effort, which matches; the depth is for
+the recorder)."""
 
 DIAGNOSTICS_PERIOD_S = 0.1
 """/diagnostics at 10 Hz."""
