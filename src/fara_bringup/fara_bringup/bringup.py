@@ -476,13 +476,14 @@ def unrecorded(nodes: Iterable, topics: set[str]) -> list[str]:
 
 
 def bag_message_counts(bag: Path) -> dict[str, int]:
-    """Messages per topic from a closed bag's ``metadata.yaml``."""
-    import yaml
+    """Messages per topic of a closed bag (its ``metadata.yaml``, read by rosbags)."""
+    from rosbags.rosbag2 import Reader
 
-    meta = yaml.safe_load((bag / 'metadata.yaml').read_text(encoding='utf-8'))
-    info = meta['rosbag2_bagfile_information']
-    return {t['topic_metadata']['name']: int(t['message_count'])
-            for t in info['topics_with_message_count']}
+    counts: dict[str, int] = {}
+    with Reader(bag) as reader:
+        for conn in reader.connections:
+            counts[conn.topic] = counts.get(conn.topic, 0) + conn.msgcount
+    return counts
 
 
 def unmatched(nodes: Iterable, topics: set[str]) -> list[str]:
