@@ -30,6 +30,22 @@ No loss at 1 kHz
     If a publisher offers only best effort (or volatile for ``/robot_description``) the
     subscription is made again with the compatible policy and a warning is logged.
 
+What rosbag2 would write
+    ``ros_distro``, the RIHS01 ``topic_type_hash`` per channel and a publish time per message
+    (the header stamp where the message starts with one): see
+    :mod:`fara_bringup.nodes.rosbag2_writer` and docs/interfaces.md, "Bags".
+
+Publishers seen
+    Every 0.5 s (and when it closes) the recorder asks the ROS graph for the publishers of its
+    topics and writes every distinct one (node, gid) into ``metadata.yaml`` custom data
+    ``fara.publishers``; ``fara analyze`` flags, and ``fara run`` fails on, a bag with a second
+    system (:mod:`fara_bringup.analysis.integrity`). (The gid of each message's publisher would
+    come from the message info, which this rclpy's EventsExecutor cannot deliver, see above.)
+
+Derived topics
+    About once a second and when it closes, the writer thread adds ``/tf``, ``/tf_static`` and
+    ``/tracking_error``, derived from what it recorded (:mod:`fara_bringup.nodes.derived_topics`).
+
 Shutdown
     SIGINT and SIGTERM end the spin (``fara_common.ros.executor.run_node``: the signal only
     requests the stop, the spin loop sees it); :meth:`RecorderNode.close` then writes what is
