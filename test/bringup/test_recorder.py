@@ -127,7 +127,8 @@ def test_round_trip_keeps_every_message_at_1khz(ros: Ros, tmp_path: Path) -> Non
     assert run.diagnostics.controller == 'nftsmc'
     assert run.diagnostics.saturated_steps == (1, 2, 3)
     assert run.robot_description == URDF
-    # log times: the middleware's reception times, increasing with the publishing
+    # log times: system-clock times the recorder's callback took them, increasing with the
+    # publishing
     span_s = (run.joint_states.log_time_ns[-1] - run.joint_states.log_time_ns[0]) * 1e-9
     assert 0.5 * N * 1e-3 < span_s < 10.0
 

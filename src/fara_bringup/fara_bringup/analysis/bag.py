@@ -24,8 +24,8 @@ Times
 realtime) in s. Stamps of a simulated run start near 0 and are used as they are; wall-clock
 stamps (after 1970-01-12) are shifted so that the first ``/joint_states`` stamp is 0
 (:attr:`RunData.time_origin_ns`). ``log_time_ns`` are the bag's log times (ns): for bags of
-``fara_recorder`` the middleware's reception time on the system clock, or the recorder's node
-clock, as ``metadata.yaml`` custom data ``fara.log_time`` records
+``fara_recorder`` the system clock when the recorder's callback takes the message, or the
+recorder's node clock, as ``metadata.yaml`` custom data ``fara.log_time`` records
 (:attr:`RunData.log_time_source`).
 """
 
