@@ -8,8 +8,9 @@ recorder as four processes) for one law while, in the same run, two more process
   that wants to wake every millisecond; once on the normal scheduler (the floor of issue 7)
   and once in SCHED_FIFO at the plant's ``realtime_priority`` (the floor of a thread scheduled
   like the plant's loop);
-* an outside subscriber (bench/rt_probe.py) that notes when each ``/joint_states``,
-  ``/reference`` and command arrives.
+* an outside subscriber (bench/rt_probe.py, in SCHED_FIFO at the same priority as the second
+  floor, so that its receive times measure the suite, not its own scheduling) that notes when
+  each ``/joint_states``, ``/reference`` and command arrives.
 
 Both are judged over one window (from 1 s after the first ``/reference`` the probe saw to
 0.2 s before the last state) with the same statistics (NumPy percentiles of the intervals
@@ -47,7 +48,7 @@ import numpy as np
 from fara_bringup.analysis.bag import read_bag
 from fara_bringup.analysis.metrics import PAPER_TABLE3_RMSE_RAD
 from fara_bringup.analysis.report import analyze_run
-from fara_bringup.bringup import RunRequest, run
+from fara_bringup.bringup import RunError, RunRequest, run
 from fara_bringup.domains import lease_domain
 from fara_sim.plant.node_config import PlantNodeConfig
 import floor as floor_mod
@@ -76,6 +77,11 @@ class RealtimeResult:
     fifo_floor_p99: float
     fifo_floor_max: float
     priority: int
+    """SCHED_FIFO priority of the second floor and of the probe."""
+    plant_priority: int
+    """The plant loop's realtime_priority in this run (0: the normal scheduler)."""
+    node_priority: int
+    """SCHED_FIFO priority of the observer and controller processes (0: normal scheduler)."""
     js_p50: float
     js_p99: float
     js_max: float
@@ -91,6 +97,8 @@ class RealtimeResult:
     non_finite: list[str]
     plant: dict[str, str]
     cpu_percent: dict[str, float] = field(default_factory=dict)
+    run_error: str | None = None
+    """What ``fara run`` failed with (the bag was still written and is measured)."""
 
     @property
     def period_ratio(self) -> float:
@@ -130,26 +138,83 @@ def _bag_commanded(data: Any) -> float:
     return float(np.isin(win, rs).mean()) if win.size else float('nan')
 
 
-def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path) -> RealtimeResult:
-    """One realtime run of ``controller`` with the floor and the probe beside it."""
+class NodePriority:
+    """Puts every thread of the observer and controller processes this process started in
+    SCHED_FIFO at ``priority`` while it runs (an experiment of the benchmark: what the loop
+    does when those nodes are scheduled like the plant's loop; the nodes have no such option)."""
+
+    NAMES = ('fara_observer', 'fara_controller')
+
+    def __init__(self, priority: int) -> None:
+        self.priority = priority
+        self.applied: set[int] = set()
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        if priority > 0:
+            self._thread.start()
+
+    def _run(self) -> None:
+        while not self._done.wait(0.2):
+            for name, pid in _children().items():
+                if name not in self.NAMES:
+                    continue
+                try:
+                    tids = [int(t.name) for t in Path(f'/proc/{pid}/task').iterdir()]
+                except OSError:
+                    continue
+                for tid in tids:
+                    if tid in self.applied:
+                        continue
+                    try:
+                        os.sched_setscheduler(tid, os.SCHED_FIFO,
+                                              os.sched_param(self.priority))
+                        self.applied.add(tid)
+                    except OSError:
+                        pass
+
+    def stop(self) -> None:
+        self._done.set()
+        if self._thread.is_alive():
+            self._thread.join()
+
+
+def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path,
+            plant_priority: int | None = None, node_priority: int = 0) -> RealtimeResult:
+    """One realtime run of ``controller`` with the floors and the probe beside it; the plant's
+    ``realtime_priority`` is ``plant_priority`` (None: its parameter file's); with
+    ``node_priority > 0`` the observer and controller run in SCHED_FIFO at that priority
+    (:class:`NodePriority`)."""
     lease = lease_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
-    probe_out = tmp / f'probe_{controller}.npz'
-    probe = subprocess.Popen([sys.executable, str(Path(rt_probe.__file__)), str(probe_out)],
-                             env=env)
-    priority = PlantNodeConfig().realtime_priority
-    fl = floor_mod.Floor(floor_exe, tmp / f'floor_{controller}.bin')
-    fifo = floor_mod.Floor(floor_exe, tmp / f'fifo_floor_{controller}.bin', priority=priority)
-    bag = tmp / f'realtime_{controller}'
+    default = PlantNodeConfig().realtime_priority
+    priority = default if plant_priority is None else plant_priority
+    tag = f'{controller}_p{priority}'
+    probe_out = tmp / f'probe_{tag}.npz'
+    probe = subprocess.Popen([sys.executable, str(Path(rt_probe.__file__)), str(probe_out),
+                              str(max(priority, default))], env=env)
+    overrides = {} if plant_priority is None else {
+        'plant': {'realtime_priority': str(plant_priority)}}
+    fl = floor_mod.Floor(floor_exe, tmp / f'floor_{tag}.bin')
+    fifo = floor_mod.Floor(floor_exe, tmp / f'fifo_floor_{tag}.bin',
+                           priority=max(priority, default))
+    tag += f'_n{node_priority}'
+    bag = tmp / f'realtime_{tag}'
+    nodes = NodePriority(node_priority)
     try:
         time.sleep(2.0)  # the probe is up and subscribed before the plant starts
-        out = run(RunRequest(controller, 'realtime', duration_s, bag, domain_id=lease.domain_id),
-                  processes=True)
+        try:
+            out = run(RunRequest(controller, 'realtime', duration_s, bag, overrides=overrides,
+                                 domain_id=lease.domain_id), processes=True)
+            cpu = {k: 100 * v / out.wall_time_s for k, v in out.cpu_s.items()}
+            run_error = None
+        except RunError as exc:  # e.g. the bag's integrity check; the bag is still measured
+            cpu, run_error = {}, str(exc)
         probe.send_signal(signal.SIGINT)
         probe.wait(timeout=60)
         wakes = fl.stop()
         fifo_wakes = fifo.stop()
     finally:
+        nodes.stop()
         fl.kill()
         fifo.kill()
         if probe.poll() is None:
@@ -185,7 +250,8 @@ def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path) -> R
     return RealtimeResult(
         controller=controller, window_s=(t1 - t0) / 1e9,
         floor_p50=pct(fp, 50), floor_p99=pct(fp, 99), floor_max=float(fp.max()),
-        fifo_floor_p99=pct(ffp, 99), fifo_floor_max=float(ffp.max()), priority=priority,
+        fifo_floor_p99=pct(ffp, 99), fifo_floor_max=float(ffp.max()),
+        priority=max(priority, default), plant_priority=priority, node_priority=node_priority,
         js_p50=pct(jp, 50), js_p99=pct(jp, 99), js_max=float(jp.max()),
         states=int(win_stamps.size), commanded_probe=commanded,
         commanded_bag=_bag_commanded(data),
@@ -195,7 +261,7 @@ def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path) -> R
         rmse_rad=list(summary['rmse_rad']),
         observer_rms_10ms_nm=None if smooth is None else list(smooth),
         non_finite=_non_finite(data), plant=plant,
-        cpu_percent={k: 100 * v / out.wall_time_s for k, v in out.cpu_s.items()},
+        cpu_percent=cpu, run_error=run_error,
     )
 
 
@@ -206,8 +272,12 @@ def _verdict(ok: bool) -> str:
 def report(results: list[RealtimeResult]) -> None:
     """Print each run beside its floor, then the goals met or missed."""
     for r in results:
-        print(f'realtime, {r.controller}, 4 processes, window {r.window_s:.1f} s, '
-              f'{r.states} states at the probe:')
+        how = (f'plant loop SCHED_FIFO {r.plant_priority}' if r.plant_priority
+               else 'plant loop on the normal scheduler')
+        how += (f', observer and controller SCHED_FIFO {r.node_priority}' if r.node_priority
+                else '')
+        print(f'realtime, {r.controller}, 4 processes, {how}, window {r.window_s:.1f} s, '
+              f'{r.states} states at the probe (SCHED_FIFO {r.priority}):')
         print(f'  floor (C, 1 ms absolute deadlines): period p50 {r.floor_p50:.3f} p99 '
               f'{r.floor_p99:.3f} max {r.floor_max:.1f} ms; in SCHED_FIFO {r.priority}: p99 '
               f'{r.fifo_floor_p99:.3f} max {r.fifo_floor_max:.1f} ms')
@@ -244,10 +314,15 @@ def report(results: list[RealtimeResult]) -> None:
         if r.cpu_percent:
             print('  CPU per node (% of one core): ' + ', '.join(
                 f'{k} {v:.0f}' for k, v in r.cpu_percent.items()))
-    by = {r.controller: r.rmse_rad for r in results}
-    if all(c in by for c in ('smc', 'nftsmc', 'proposed')):
-        ok = all(s > n > p for s, n, p in zip(by['smc'], by['nftsmc'], by['proposed']))
-        print(f'ordering SMC > NFTSMC > proposed on every joint in realtime: {_verdict(ok)}')
+        if r.run_error:
+            print(f'  fara run failed: {r.run_error}')
+    for prio in sorted({(r.plant_priority, r.node_priority) for r in results}):
+        by = {r.controller: r.rmse_rad for r in results
+              if (r.plant_priority, r.node_priority) == prio}
+        if all(c in by for c in ('smc', 'nftsmc', 'proposed')):
+            ok = all(s > n > p for s, n, p in zip(by['smc'], by['nftsmc'], by['proposed']))
+            print(f'ordering SMC > NFTSMC > proposed on every joint in realtime (plant, node '
+                  f'priority {prio}): {_verdict(ok)}')
 
 
 # --- soak ------------------------------------------------------------------------------------

@@ -31,8 +31,10 @@ def realtime(args: argparse.Namespace, tmp: Path) -> None:
     """Parts 3 and 4 (bench/realtime_bench.py)."""
     if args.realtime > 0:
         exe = floor.build(tmp)
-        results = [realtime_bench.measure(law, args.realtime, tmp, exe)
-                   for law in args.laws.split(',') if law]
+        priorities = [None if p == 'config' else int(p)
+                      for p in args.plant_priority.split(',')]
+        results = [realtime_bench.measure(law, args.realtime, tmp, exe, prio, args.node_priority)
+                   for prio in priorities for law in args.laws.split(',') if law]
         realtime_bench.report(results)
     if args.soak > 0:
         realtime_bench.report_soak(realtime_bench.soak(args.controller, args.soak, tmp))
@@ -46,6 +48,12 @@ def main() -> None:
                         help='wall s per realtime run (0: none)')
     parser.add_argument('--laws', default='smc,nftsmc,proposed',
                         help='comma-separated laws of the realtime runs')
+    parser.add_argument('--plant-priority', default='config',
+                        help='comma-separated realtime_priority values of the plant loop, one '
+                             'set of realtime runs each (config: config/plant.yaml\'s)')
+    parser.add_argument('--node-priority', type=int, default=0,
+                        help='experiment: run the observer and controller processes in '
+                             'SCHED_FIFO at this priority (0: the normal scheduler)')
     parser.add_argument('--soak', type=float, default=0.0,
                         help='wall s of the realtime soak (600 = 10 min; 0: none)')
     parser.add_argument('--controller', default='proposed')

@@ -1,12 +1,14 @@
 """An outside subscriber for bench/ros_bench.py (run as its own process; not a test).
 
-    ROS_DOMAIN_ID=N .venv/bin/python bench/rt_probe.py OUT.npz
+    ROS_DOMAIN_ID=N .venv/bin/python bench/rt_probe.py OUT.npz [PRIORITY]
 
 Subscribes ``/joint_states``, ``/reference`` (reliable, deep history, like a recorder) and
 ``/effort_controller/commands``, notes the monotonic receive time (ns) of every message and
 the header stamp of the stamped ones, and on SIGINT or SIGTERM writes them to ``OUT.npz``:
 ``js_stamp``, ``js_recv``, ``ref_stamp``, ``ref_recv``, ``cmd_recv`` (int64 ns).
-:func:`load` reads them back.
+:func:`load` reads them back. With ``PRIORITY > 0`` the whole process (set before rclpy
+starts its middleware threads, which inherit it) runs in SCHED_FIFO at that priority, so that
+its receive times measure the publishers rather than its own scheduling.
 """
 
 from __future__ import annotations
@@ -37,7 +39,11 @@ def load(path: Path) -> ProbeData:
                            ('js_stamp', 'js_recv', 'ref_stamp', 'ref_recv', 'cmd_recv')))
 
 
-def main(out: str) -> None:
+def main(out: str, priority: int = 0) -> None:
+    if priority > 0:
+        import os
+
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -93,4 +99,4 @@ def main(out: str) -> None:
 
 
 if __name__ == '__main__':
-    main(sys.argv[1])
+    main(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 0)
