@@ -6,8 +6,8 @@ recorder as four processes) for one law while, in the same run, two more process
 * the floor (bench/floor.c, compiled with gcc at bench time): it only sleeps to absolute 1 ms
   deadlines, so its periods are what this machine, under its present load, does to a thread
   that wants to wake every millisecond; once on the normal scheduler (the floor of issue 7)
-  and once in SCHED_FIFO at the plant's ``realtime_priority`` (the floor of a thread scheduled
-  like the plant's loop);
+  and once in SCHED_FIFO at priority 50 (the floor of a thread scheduled like the plant's loop
+  with ``realtime_priority: 50``);
 * an outside subscriber (bench/rt_probe.py, in SCHED_FIFO at the same priority as the second
   floor, so that its receive times measure the suite, not its own scheduling) that notes when
   each ``/joint_states``, ``/reference`` and command arrives.
@@ -55,6 +55,8 @@ import floor as floor_mod
 import rt_probe
 
 NODE_NAMES = ('fara_plant', 'fara_observer', 'fara_controller', 'fara_recorder')
+INSTRUMENT_PRIORITY = 50
+"""SCHED_FIFO priority of the probe and of the second floor (ros2_control's default)."""
 GOAL_PERIOD_RATIO = 1.25
 GOAL_COMMANDED = 0.995
 GOAL_OBSERVER_NM = 1.0
@@ -186,17 +188,16 @@ def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path,
     (:class:`NodePriority`)."""
     lease = lease_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
-    default = PlantNodeConfig().realtime_priority
-    priority = default if plant_priority is None else plant_priority
+    priority = PlantNodeConfig().realtime_priority if plant_priority is None else plant_priority
     tag = f'{controller}_p{priority}'
     probe_out = tmp / f'probe_{tag}.npz'
     probe = subprocess.Popen([sys.executable, str(Path(rt_probe.__file__)), str(probe_out),
-                              str(max(priority, default))], env=env)
+                              str(INSTRUMENT_PRIORITY)], env=env)
     overrides = {} if plant_priority is None else {
         'plant': {'realtime_priority': str(plant_priority)}}
     fl = floor_mod.Floor(floor_exe, tmp / f'floor_{tag}.bin')
     fifo = floor_mod.Floor(floor_exe, tmp / f'fifo_floor_{tag}.bin',
-                           priority=max(priority, default))
+                           priority=INSTRUMENT_PRIORITY)
     tag += f'_n{node_priority}'
     bag = tmp / f'realtime_{tag}'
     nodes = NodePriority(node_priority)
@@ -251,7 +252,7 @@ def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path,
         controller=controller, window_s=(t1 - t0) / 1e9,
         floor_p50=pct(fp, 50), floor_p99=pct(fp, 99), floor_max=float(fp.max()),
         fifo_floor_p99=pct(ffp, 99), fifo_floor_max=float(ffp.max()),
-        priority=max(priority, default), plant_priority=priority, node_priority=node_priority,
+        priority=INSTRUMENT_PRIORITY, plant_priority=priority, node_priority=node_priority,
         js_p50=pct(jp, 50), js_p99=pct(jp, 99), js_max=float(jp.max()),
         states=int(win_stamps.size), commanded_probe=commanded,
         commanded_bag=_bag_commanded(data),
@@ -363,8 +364,10 @@ class SoakResult:
     error: str | None
 
 
-def soak(controller: str, duration_s: float, tmp: Path, settle_s: float = 10.0) -> SoakResult:
-    """The realtime suite for ``duration_s``, resident memory sampled every second."""
+def soak(controller: str, duration_s: float, tmp: Path, plant_priority: int | None = None,
+         settle_s: float = 10.0) -> SoakResult:
+    """The realtime suite for ``duration_s``, resident memory sampled every second; the plant's
+    ``realtime_priority`` is ``plant_priority`` (None: its parameter file's)."""
     lease = lease_domain()
     start: dict[str, float] = {}
     end: dict[str, float] = {}
@@ -389,8 +392,10 @@ def soak(controller: str, duration_s: float, tmp: Path, settle_s: float = 10.0) 
     bag = tmp / f'soak_{controller}'
     error = None
     try:
-        run(RunRequest(controller, 'realtime', duration_s, bag, domain_id=lease.domain_id),
-            processes=True)
+        overrides = {} if plant_priority is None else {
+            'plant': {'realtime_priority': str(plant_priority)}}
+        run(RunRequest(controller, 'realtime', duration_s, bag, overrides=overrides,
+                       domain_id=lease.domain_id), processes=True)
     except Exception as exc:  # noqa: BLE001 - reported: a crashed node fails the run
         error = f'{type(exc).__name__}: {exc}'
     finally:

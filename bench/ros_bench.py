@@ -29,15 +29,15 @@ import realtime_bench
 
 def realtime(args: argparse.Namespace, tmp: Path) -> None:
     """Parts 3 and 4 (bench/realtime_bench.py)."""
+    priorities = [None if p == 'config' else int(p) for p in args.plant_priority.split(',')]
     if args.realtime > 0:
         exe = floor.build(tmp)
-        priorities = [None if p == 'config' else int(p)
-                      for p in args.plant_priority.split(',')]
         results = [realtime_bench.measure(law, args.realtime, tmp, exe, prio, args.node_priority)
                    for prio in priorities for law in args.laws.split(',') if law]
         realtime_bench.report(results)
     if args.soak > 0:
-        realtime_bench.report_soak(realtime_bench.soak(args.controller, args.soak, tmp))
+        realtime_bench.report_soak(
+            realtime_bench.soak(args.controller, args.soak, tmp, priorities[0]))
 
 
 def main() -> None:

@@ -37,5 +37,5 @@
     stop_after_s: 0.0
     # joint damping D of the safe torque G_c(q) - D qd applied after a timeout [N m s/rad] (3 values, each in [0, 1000])
     safe_damping_nms: [5.0, 5.0, 5.0]
-    # realtime: SCHED_FIFO priority of the loop thread (as ros2_control's controller manager); 0 = the normal scheduler; without the permission (CAP_SYS_NICE or an rtprio limit) the loop warns and runs on the normal scheduler (in [0, 99])
-    realtime_priority: 50
+    # realtime: SCHED_FIFO priority of the loop thread (1-99, as ros2_control's controller manager runs its loop); 0 = the normal scheduler; give the observer and controller the same, or they fall behind a punctual plant; without the permission (CAP_SYS_NICE or an rtprio limit) the loop warns and runs on the normal scheduler (in [0, 99])
+    realtime_priority: 0

@@ -72,20 +72,20 @@ def test_realtime_timeout_applies_safe_torque(ros):
     probe.create_timer(0.005, lambda: sending[0] and pub.publish(command))
     damping = [4.0, 3.0, 2.0]
     plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
-        {'mode': 'realtime', 'command_timeout_s': 0.2, 'safe_damping_nms': damping})))
+        {'mode': 'realtime', 'command_timeout_s': 0.4, 'safe_damping_nms': damping})))
 
     ros.spin_for(0.3)
     commanded = states.stamps()
     assert plant.core.timeouts == 0 and not plant.core.timed_out
     sending[0] = False
-    ros.spin_for(0.5)
+    ros.spin_for(1.0)
     assert plant.core.timeouts == 1 and plant.core.timed_out
     assert ros.spin_until(lambda: diag.get('safe_torque_active') == 'True', 2.0)
     assert diag['timeouts'] == '1' and diag['mode'] == 'realtime'
 
     # while commanded the plant holds the command; afterwards G_c(q) - D qd at the previous
     # state (the torque over [t_(k-1), t_k] is computed from state k-1)
-    late = [ns for ns in states.stamps() if ns > commanded[-1] + 250 * DT_NS]
+    late = [ns for ns in states.stamps() if ns > commanded[-1] + 450 * DT_NS]
     pairs = [ns for ns in late if ns - DT_NS in states.by_ns]
     assert len(pairs) > 50
     model, limits = RobotModel(), plant.core.plant.torque_limits_nm

@@ -64,9 +64,10 @@ class PlantNodeConfig:
         unit='N m s/rad', low=0.0, high=DAMPING_MAX_NMS,
     )
     realtime_priority: int = param(
-        50, 'realtime: SCHED_FIFO priority of the loop thread (as ros2_control\'s controller '
-        'manager); 0 = the normal scheduler; without the permission (CAP_SYS_NICE or an '
-        'rtprio limit) the loop warns and runs on the normal scheduler',
+        0, 'realtime: SCHED_FIFO priority of the loop thread (1-99, as ros2_control\'s '
+        'controller manager runs its loop); 0 = the normal scheduler; give the observer and '
+        'controller the same, or they fall behind a punctual plant; without the permission '
+        '(CAP_SYS_NICE or an rtprio limit) the loop warns and runs on the normal scheduler',
         low=0, high=99, read_only=True,
     )
 
