@@ -410,3 +410,21 @@ def test_standby_controllers_are_not_a_second_system(run4: Synthetic, tmp_path: 
     bag = run4.write(tmp_path / 'two', custom_data={'fara.publishers': json.dumps(pubs)})
     assert analyze_run(read_bag(bag))['integrity_problems'] == [
         '/reference had two publishers named /fara_controller']
+
+
+def test_bag_problems_reads_the_recorders_account_from_the_metadata(
+    run4: Synthetic, bag4: Path, tmp_path: Path
+) -> None:
+    """With fara.publishers and fara.stamps_backwards (fara_recorder writes both) the check
+    needs no message; without them it reads the bag."""
+    from fara_bringup.analysis.integrity import bag_problems
+
+    pubs = {'/joint_states': [{'node': '/fara_plant', 'gid': '01'}]}
+    custom = {'fara.publishers': json.dumps(pubs),
+              'fara.stamps_backwards': json.dumps({'/joint_states': 0, '/clock': 0})}
+    assert bag_problems(run4.write(tmp_path / 'clean', custom_data=custom)) == []
+    custom['fara.stamps_backwards'] = json.dumps({'/joint_states': 0, '/clock': 7})
+    # the messages are in order: the answer can only come from the metadata
+    assert bag_problems(run4.write(tmp_path / 'said', custom_data=custom)) == [
+        '/clock: 7 stamps go backwards in arrival order']
+    assert bag_problems(bag4) == []  # no account: read from the messages

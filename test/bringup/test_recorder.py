@@ -200,6 +200,9 @@ def _check_rosbag2_conventions(bag: Path, pub_node: object) -> None:
             for m in info['topics_with_message_count']}
     assert {t: h for t, h in meta.items() if t in TOPIC_TYPES} == hashes
     assert meta['/tf'] == meta['/tf_static'] and meta['/tf'].startswith('RIHS01_')
+    assert json.loads(info['custom_data']['fara.stamps_backwards']) == {
+        t: 0 for t in ('/joint_states', '/disturbance_truth', '/disturbance_estimate',
+                       '/reference', '/clock')}
     seen = json.loads(info['custom_data']['fara.publishers'])
     for t, pubs in graph.items():
         assert seen[t] == [{'node': '/test_suite_publisher',

@@ -68,6 +68,22 @@ def _read_with_rosbags(path: Path, warns: list[str]) -> Source:
     return Source(raw, custom)
 
 
+def bag_summary(path: Path) -> tuple[dict[str, str], dict[str, int]] | None:
+    """Custom data and message count per topic of a complete bag, read from its metadata
+    and MCAP summary only (no message is read); None if rosbags cannot open it so."""
+    from rosbags.rosbag2 import Reader, ReaderError
+
+    try:
+        with Reader(path) as reader:
+            counts: dict[str, int] = {}
+            for c in reader.connections:
+                counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+            meta = getattr(reader.storage, 'metadata', None)
+            return dict(getattr(meta, 'custom', None) or {}), counts
+    except (ReaderError, OSError, ValueError, KeyError):
+        return None
+
+
 def _read_with_mcap_stream(path: Path, warns: list[str]) -> Source:
     """Every complete message of an MCAP file up to where it is cut short (``mcap`` package)."""
     from mcap.exceptions import EndOfFile

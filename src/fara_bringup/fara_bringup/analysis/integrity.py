@@ -18,35 +18,64 @@ A bag mixes systems (two ``fara run`` on one ROS domain, a second plant or contr
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Mapping
+import json
 from pathlib import Path
 
 from fara_bringup.analysis.bag import RunData, read_bag
-from fara_bringup.analysis.topics import SINGLE_PUBLISHER_TOPICS, TOPIC_TYPES
+from fara_bringup.analysis.bag_io import bag_summary
+from fara_bringup.analysis.topics import (
+    BACKWARDS_KEY,
+    PUBLISHERS_KEY,
+    SINGLE_PUBLISHER_TOPICS,
+    TOPIC_TYPES,
+)
 
 
 def problems(run: RunData) -> list[str]:
     """What makes ``run`` more than one run of one system (empty if nothing)."""
+    backwards = {series.topic: series.backwards_stamps
+                 for series in (run.joint_states, run.reference, run.estimate, run.truth)
+                 if series is not None}
+    backwards['/clock'] = run.clock_backwards
+    publishers = {t: [node for node, _ in pubs] for t, pubs in (run.publishers or {}).items()}
+    return _problems(publishers, backwards, run.message_counts.get('/robot_description', 0))
+
+
+def _problems(publishers: Mapping[str, list[str]], backwards: Mapping[str, int],
+              n_description: int) -> list[str]:
     out: list[str] = []
-    for topic, pubs in sorted((run.publishers or {}).items()):
-        nodes = [node for node, _ in pubs]
-        if topic in SINGLE_PUBLISHER_TOPICS and len(pubs) > 1:
-            out.append(f'{topic} had {len(pubs)} publishers ({", ".join(nodes)})')
+    for topic, nodes in sorted(publishers.items()):
+        if topic in SINGLE_PUBLISHER_TOPICS and len(nodes) > 1:
+            out.append(f'{topic} had {len(nodes)} publishers ({", ".join(nodes)})')
         elif topic in TOPIC_TYPES:
             twice = sorted(n for n, c in Counter(nodes).items() if c > 1)
             if twice:
                 out.append(f'{topic} had two publishers named {", ".join(twice)}')
-    for series in (run.joint_states, run.reference, run.estimate, run.truth):
-        if series is not None and series.backwards_stamps:
-            out.append(f'{series.topic}: {series.backwards_stamps} stamps go backwards in '
-                       'arrival order')
-    if run.clock_backwards:
-        out.append(f'/clock: {run.clock_backwards} stamps go backwards in arrival order')
-    n_desc = run.message_counts.get('/robot_description', 0)
-    if n_desc > 1:
-        out.append(f'/robot_description received {n_desc} times (one plant publishes it once)')
+    for topic in ('/joint_states', '/reference', '/disturbance_estimate', '/disturbance_truth',
+                  '/clock'):
+        if backwards.get(topic):
+            out.append(f'{topic}: {backwards[topic]} stamps go backwards in arrival order')
+    if n_description > 1:
+        out.append(f'/robot_description received {n_description} times (one plant publishes it '
+                   'once)')
     return out
 
 
 def bag_problems(path: str | Path) -> list[str]:
-    """:func:`problems` of the bag at ``path`` (BagError if it cannot be read)."""
+    """:func:`problems` of the bag at ``path``: from its metadata alone when the recorder wrote
+    what it saw (``fara.publishers``, ``fara.stamps_backwards``: ``fara run`` checks its bag in
+    milliseconds), else from :func:`~fara_bringup.analysis.bag.read_bag` (BagError if it cannot
+    be read)."""
+    summary = bag_summary(Path(path)) if Path(path).is_dir() else None
+    if summary is not None:
+        custom, counts = summary
+        try:
+            pubs = {t: [str(p['node']) for p in v]
+                    for t, v in json.loads(custom[PUBLISHERS_KEY]).items()}
+            backwards = {str(t): int(n) for t, n in json.loads(custom[BACKWARDS_KEY]).items()}
+        except (KeyError, ValueError, TypeError, AttributeError):
+            pass
+        else:
+            return _problems(pubs, backwards, counts.get('/robot_description', 0))
     return problems(read_bag(path))

@@ -32,6 +32,9 @@ after the 4-byte encapsulation header: sec int32 at byte 4, nanosec uint32 at by
 
 LOG_TIME_KEY = 'fara.log_time'
 """``custom_data`` key of ``metadata.yaml`` with the recorder's log-time source."""
+BACKWARDS_KEY = 'fara.stamps_backwards'
+"""``custom_data`` key: JSON ``{topic: n}``, messages whose header stamp was below the previous
+one of their topic as the recorder wrote them (JointState topics and /clock)."""
 PUBLISHERS_KEY = 'fara.publishers'
 """``custom_data`` key: JSON ``{topic: [{"node": "/ns/name", "gid": "hex"}, ...]}``, every
 distinct publisher the recorder saw on the ROS graph for each recorded topic during the run."""

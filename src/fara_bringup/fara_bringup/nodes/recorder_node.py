@@ -81,6 +81,7 @@ from rclpy.qos import (
 )
 
 from fara_bringup.analysis.topics import (
+    BACKWARDS_KEY,
     HEADER_STAMPED_TYPES,
     LOG_TIME_KEY,
     PUBLISHERS_KEY,
@@ -125,6 +126,8 @@ WRITE_BATCH_S = 0.02
 PUBLISHER_SAMPLE_PERIOD_S = 0.5
 """The recorder samples the publishers of its topics on the ROS graph this often (and once more
 when it closes); every distinct one is written into metadata.yaml (``fara.publishers``)."""
+ORDERED_TYPES = frozenset({'sensor_msgs/msg/JointState', 'rosgraph_msgs/msg/Clock'})
+"""Types whose stamps the recorder checks for order (fara.stamps_backwards)."""
 DERIVED_PERIOD_S = 1.0
 """The writer thread adds the derived topics (/tf, /tracking_error) of what it wrote this
 often, so the recorder's memory stays bounded."""
@@ -266,6 +269,8 @@ class RecorderNode(Node):
         zero = QosTime(sec=0, nsec=0)
         self._conns = {}
         self._stamped: set[int] = set()
+        self._order: dict[int, list[Any]] = {}
+        """conn id -> [topic, last stamp ns, stamps below the previous one]."""
         self._kept: dict[int, str] = {}
         self._derived = DerivedTopics()
         self._derived_conns: dict[str, Any] = {}
@@ -281,6 +286,8 @@ class RecorderNode(Node):
                     topic, msgtype, typestore=typestore, offered_qos_profiles=offered)
                 if msgtype in HEADER_STAMPED_TYPES:
                     self._stamped.add(self._conns[topic].id)
+                if msgtype in ORDERED_TYPES:  # one publisher: stamps only grow
+                    self._order[self._conns[topic].id] = [topic, -1, 0]
                 if topic in DERIVED_SOURCES:
                     self._kept[self._conns[topic].id] = topic
         except Exception as exc:  # noqa: BLE001 - unknown type in the typestore
@@ -325,9 +332,14 @@ class RecorderNode(Node):
                 items.pop()
             if items and self._write_error is None:
                 try:
-                    kept, add = self._kept, self._derived.add
+                    kept, add, order = self._kept, self._derived.add, self._order
                     for conn, log_ns, data in items:
-                        write(conn, log_ns, data, self._publish_time(conn, log_ns, data))
+                        publish_ns = self._publish_time(conn, log_ns, data)
+                        write(conn, log_ns, data, publish_ns)
+                        seq = order.get(conn.id)
+                        if seq is not None and publish_ns != log_ns:
+                            seq[2] += publish_ns < seq[1]
+                            seq[1] = publish_ns
                         if conn.id in kept:
                             add(kept[conn.id], log_ns, data)
                     if time.monotonic() - last_derived >= DERIVED_PERIOD_S:
@@ -512,6 +524,8 @@ class RecorderNode(Node):
                                                                 sort_keys=True))
         self._queue.put(_STOP)
         self._thread.join()
+        self._writer.set_custom_data(BACKWARDS_KEY, json.dumps(
+            {topic: n for topic, _, n in self._order.values()}, sort_keys=True))
         if self._write_error is None:
             self._write_derived(final=True)
         counts = {c.topic: self._writer.counts.get(c.id, 0) for c in self._conns.values()}
