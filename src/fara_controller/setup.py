@@ -24,6 +24,9 @@ setup(
     entry_points={
         'console_scripts': [
             'fara_controller = fara_controller.nodes.controller_node:main',
+            'proposed = fara_controller.nodes.law_nodes:proposed',
+            'smc = fara_controller.nodes.law_nodes:smc',
+            'nftsmc = fara_controller.nodes.law_nodes:nftsmc',
         ],
     },
 )

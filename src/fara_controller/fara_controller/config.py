@@ -68,6 +68,11 @@ class ControllerConfig:
         [0.5, 1.0, 1.0], 'reference of eq 28: w in q_d = A (cos(w t) - 1)', unit='rad/s',
         low=0.0, high=FREQUENCY_MAX_RAD_S,
     )
+    active: bool = param(
+        True, 'publish commands; false: standby (steps on every state, so a switch is '
+        'bumpless, publishes nothing). At most one controller on a command topic is active: '
+        'one that sees a newer active one goes standby',
+    )
     joints: list[str] = param(
         list(JOINT_NAMES), 'joint names, in model order (joint i of the model is joints[i]); '
         'joint_states may list them in any order, with extra joints; commands are sent in '

@@ -18,14 +18,23 @@ is validated as a whole by :func:`controller_setup` and applied on the next cont
 
 A step is only taken while some node subscribes to the commands, so that a command is never
 lost to a not-yet-matched plant; the lockstep plant re-publishes the state until it is taken.
+
+``active`` (see :mod:`fara_controller.activation`): a standby node steps on every state but
+holds no publisher and publishes nothing; ``ros2 run fara_controller proposed`` (``smc``,
+``nftsmc``) starts a node of that law named ``fara_proposed`` (...) for switching laws this
+way (:mod:`fara_controller.nodes.law_nodes`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -35,8 +44,12 @@ from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.ros_params import ParameterBinding
+from fara_controller.activation import ACTIVE, Activation
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
-from fara_controller.core import EXACT, NEWEST, ControllerCore
+from fara_controller.core import EXACT, NEWEST, ControllerCore, ControlOutput
+
+ACTIVATION_PERIOD_S = 0.02
+"""How often the publishers on the command topic are counted (wall s; see activation.py)."""
 
 SATURATION_BURST = 0.1
 """WARN when some joint saturated on more than this fraction of a diagnostics window."""
@@ -58,10 +71,12 @@ class ControllerNode(Node):
         n = self.joints.n
         self._cmd.layout.dim = [MultiArrayDimension(label='joints', size=n, stride=n)]
         self._ref = m.joint_state(self.joints.joints)
-        self._cmd_pub = self.create_publisher(
-            Float64MultiArray, 'effort_controller/commands', m.STATE_QOS
-        )
-        self._ref_pub = self.create_publisher(JointState, 'reference', m.STATE_QOS)
+        self.activation = Activation(self.get_name(), setup.config.active, pairing == NEWEST)
+        self._cmd_pub: Publisher | None = None
+        self._ref_pub: Publisher | None = None
+        self._unpublished: ControlOutput | None = None
+        """Last output computed while not publishing (answered if its state is re-sent)."""
+        self._sync_publishers()
         self._window = (0, np.zeros(n, dtype=np.int64))
         self._bursts = 0
         self.diagnostics = d = NodeDiagnostics(
@@ -70,7 +85,11 @@ class ControllerNode(Node):
             self._on_state, self._on_error), m.LATEST_QOS)
         self.create_subscription(JointState, 'disturbance_estimate', d.guarded(
             self._on_estimate, self._on_error), m.LATEST_QOS)
-        self.get_logger().info(f'pairing: {pairing}')
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(ACTIVATION_PERIOD_S, self._check_activation, clock=steady)
+        self.create_subscription(DiagnosticArray, '/diagnostics', d.guarded(
+            self._on_diagnostics, self._on_error), 10)
+        self.get_logger().info(f'pairing: {pairing}; {self.activation.state}')
 
     @property
     def controller(self) -> Any:
@@ -79,6 +98,53 @@ class ControllerNode(Node):
 
     def _stage(self, setup: ControllerSetup) -> None:
         self.core.stage(setup)
+        self._log_activation(self.activation.request(setup.config.active))
+
+    # --- activation (several controllers on one command topic) ------------------------
+    def _sync_publishers(self) -> None:
+        want = self.activation.has_publisher
+        if want and self._cmd_pub is None:
+            self._cmd_pub = self.create_publisher(
+                Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+            self._ref_pub = self.create_publisher(JointState, 'reference', m.STATE_QOS)
+        elif not want and self._cmd_pub is not None:
+            self.destroy_publisher(self._cmd_pub)
+            if self._ref_pub is not None:
+                self.destroy_publisher(self._ref_pub)
+            self._cmd_pub = self._ref_pub = None
+
+    def _log_activation(self, line: str | None) -> None:
+        self._sync_publishers()
+        if line is not None and ('going standby' in line or 'staying active' in line):
+            self.get_logger().warning(line)
+        elif line is not None:
+            self.get_logger().info(line)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        """Not active: adopt the active controller's time origin (so a switch does not jump
+        the reference when the nodes saw their first states at different times)."""
+        if self.activation.publishing:
+            return
+        for status in msg.status:
+            if not status.name.endswith(': law') or status.name == self.diagnostics.name:
+                continue
+            values = {kv.key: kv.value for kv in status.values}
+            origin = values.get('time_origin_ns', '')
+            if values.get('activation') == ACTIVE and origin.isdigit():
+                self.core.origin_ns = int(origin)
+
+    def _check_activation(self) -> None:
+        act = self.activation
+        if not act.has_publisher:
+            return
+        topic = 'effort_controller/commands'
+        n = self.count_publishers(topic)
+        others = [i.node_name for i in self.get_publishers_info_by_topic(topic)
+                  if i.node_name != self.get_name()] if n > 1 else []
+        line = act.tick(n, others)
+        self._log_activation(line)
+        if line is not None and not act.has_publisher:
+            self.set_parameters([Parameter('active', value=False)])  # says so in its params
 
     def _on_error(self, exc: Exception) -> None:
         pass  # the core marks a state done only after a complete step: nothing half-done
@@ -92,8 +158,12 @@ class ControllerNode(Node):
         if isinstance(sel, str):
             self._drop('state_' + sel)
             return
-        if self.core.on_state(m.stamp_ns(msg.header.stamp), sel.position, sel.velocity):
+        ns = m.stamp_ns(msg.header.stamp)
+        if self.core.on_state(ns, sel.position, sel.velocity):
             self._try_step()
+        elif (self._unpublished is not None and self._unpublished.ns == ns
+              and self.activation.publishing):
+            self._publish(self._unpublished)  # the plant still waits for this state's command
 
     def _on_estimate(self, msg: JointState) -> None:
         psi = self.joints.values(msg.name, msg.effort)
@@ -105,7 +175,10 @@ class ControllerNode(Node):
 
     def _try_step(self) -> None:
         core = self.core
-        if not core.ready() or self._cmd_pub.get_subscription_count() == 0:
+        if not core.ready():
+            return
+        publishing = self.activation.publishing
+        if publishing and self._cmd_pub.get_subscription_count() == 0:
             return
         out = core.step()
         if core.notice is not None:
@@ -113,6 +186,13 @@ class ControllerNode(Node):
             core.notice = None
         if out is None:
             return
+        if publishing:
+            self._publish(out)
+        else:
+            self._unpublished = out  # standby: state kept current, nothing published
+
+    def _publish(self, out: ControlOutput) -> None:
+        self._unpublished = None
         tau = out.step.tau_nm
         self._cmd.data = tau.tolist()
         self._cmd_pub.publish(self._cmd)
@@ -136,6 +216,8 @@ class ControllerNode(Node):
             'saturated_steps': m.ints(c.saturated),
             'non_finite_steps': c.non_finite,
             'pairing': core.pairing,
+            'activation': self.activation.state,
+            'time_origin_ns': 'none' if core.origin_ns is None else core.origin_ns,
             'estimate_age_ms': 'none' if age is None else f'{age / 1e6:.3f}',
             'estimate_age_max_ms': f'{core.take_max_age() / 1e6:.3f}',
             'stale_estimate_steps': core.stale_estimate_steps,

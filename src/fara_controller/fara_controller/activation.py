@@ -1,0 +1,95 @@
+"""Which of several controller nodes on one command topic publishes (no ROS import).
+
+Several controller nodes (``fara_proposed``, ``fara_smc``, ...) may run on the same topics;
+each has an ``active`` parameter. Every node steps on every state (standby included, so its
+state and time origin stay current and a switch is bumpless); only an active one publishes.
+A node has a command publisher only while it is not standby, so the publishers on the
+command topic are the nodes that are active or activating.
+
+:class:`Activation` is the rule, ticked with the number of publishers on the command topic
+(this node's included):
+
+* ``standby``: publishes nothing, has no publisher;
+* ``activating`` (lockstep, ``exact`` pairing): has a publisher but publishes nothing until it
+  is the only one, so two controllers never answer one state (the lockstep plant waits,
+  re-publishes the state after its timeout, and the new node answers it: no step lost);
+* ``active``: publishes. An active node that was alone and then sees another publisher
+  yields: it goes standby and says so (the newer activation wins, so setting ``active`` on
+  the new law is the whole switch). Two that became active together (neither was ever alone)
+  both stay active and warn once (the plant reports the second command publisher as an
+  ERROR): there is no telling which one the operator meant, nor whether the other publisher
+  is a controller at all, so the operator sets one's ``active`` to false.
+
+In realtime (``newest`` pairing) an activation is ``active`` at once: the old node yields at
+its next tick, so for at most a tick both publish and the plant holds the newest command of
+either, instead of a gap with no command at all.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+STANDBY, ACTIVATING, ACTIVE = 'standby', 'activating', 'active'
+OVERLAP_TICKS = 10
+"""Realtime activation: ticks of overlap expected (the old node yielding) before a warning."""
+
+
+class Activation:
+    """The activation state of one controller node (module docstring)."""
+
+    def __init__(self, name: str, active: bool, overlap: bool) -> None:
+        self.name = name
+        self.overlap = overlap
+        """True (realtime): activate at once, accepting a short overlap; False: never
+        overlap (lockstep)."""
+        self.state = ACTIVE if active else STANDBY
+        self._alone = False
+        self._conflict = 0
+        self._patience = 1
+        """Conflicting ticks before warning (an activation in overlap mode expects some)."""
+
+    @property
+    def publishing(self) -> bool:
+        """True if this node publishes its commands."""
+        return self.state == ACTIVE
+
+    @property
+    def has_publisher(self) -> bool:
+        """True if this node should hold a command publisher."""
+        return self.state != STANDBY
+
+    def request(self, active: bool) -> str | None:
+        """The ``active`` parameter was set; returns a log line if the state changed."""
+        if active and self.state == STANDBY:
+            self.state = ACTIVE if self.overlap else ACTIVATING
+            self._alone, self._conflict = False, 0
+            self._patience = OVERLAP_TICKS if self.overlap else 1
+            return f'{self.name}: {self.state}'
+        if not active and self.state != STANDBY:
+            self.state = STANDBY
+            return f'{self.name}: standby (requested)'
+        return None
+
+    def tick(self, publishers: int, others: Sequence[str] = ()) -> str | None:
+        """Take the number of publishers on the command topic (ours included) and the other
+        publishing nodes' names; returns a log line if the state changed."""
+        if self.state == ACTIVATING:
+            if publishers <= 1:
+                self.state, self._alone = ACTIVE, True
+                return f'{self.name}: active (the only controller on the command topic)'
+            return None
+        if self.state != ACTIVE:
+            return None
+        if publishers <= 1:
+            self._alone, self._conflict = True, 0
+            return None
+        self._conflict += 1
+        who = ', '.join(others) or f'{publishers - 1} other node(s)'
+        if self._alone:
+            self.state = STANDBY
+            return (f'{self.name}: another active controller on the command topic ({who}): '
+                    'going standby')
+        if self._conflict == self._patience:
+            return (f'{self.name}: other publishers on the command topic since it started '
+                    f'({who}): staying active; set active to false on all but one')
+        return None

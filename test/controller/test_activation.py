@@ -1,0 +1,42 @@
+"""The activation rule of several controller nodes on one command topic."""
+
+from __future__ import annotations
+
+from fara_controller.activation import ACTIVATING, ACTIVE, STANDBY, Activation
+
+
+def test_newer_activation_wins_and_the_old_one_says_so() -> None:
+    old, new = Activation('fara_proposed', True, False), Activation('fara_smc', False, False)
+    assert old.publishing and not new.has_publisher
+    assert old.tick(1) is None  # alone
+    assert new.request(True) == 'fara_smc: activating'
+    assert new.has_publisher and not new.publishing  # lockstep: never two answering
+    assert new.tick(2, ['fara_proposed']) is None
+    line = old.tick(2, ['fara_smc'])
+    assert line is not None and 'going standby' in line and old.state == STANDBY
+    assert 'active' in new.tick(1) and new.publishing
+
+
+def test_realtime_activation_overlaps_instead_of_leaving_a_gap() -> None:
+    new = Activation('fara_smc', False, True)
+    new.request(True)
+    assert new.state == ACTIVE  # publishes at once; the old one yields at its next tick
+    assert new.tick(2, ['fara_proposed']) is None and new.publishing
+
+
+def test_two_started_together_both_stay_and_warn_once() -> None:
+    a = Activation('fara_smc', True, False)
+    line = a.tick(2, ['outside'])
+    assert line is not None and 'staying active' in line
+    assert a.tick(2, ['outside']) is None and a.publishing  # warned once
+    assert a.tick(1) is None and a.tick(2, ['fara_nftsmc']) is not None  # then it yields
+    assert a.state == STANDBY
+
+
+def test_standby_request_and_idempotence() -> None:
+    a = Activation('fara_smc', True, False)
+    assert a.request(True) is None
+    assert a.request(False) == 'fara_smc: standby (requested)' and not a.has_publisher
+    assert a.tick(5) is None and a.state == STANDBY
+    a.request(True)
+    assert a.state == ACTIVATING

@@ -1,0 +1,120 @@
+"""Per-law controller nodes on one command topic: switch mid-run, no step lost."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from ros_support import StateCollector, with_sim_time
+
+from fara_bringup.runs import load_run_config
+from fara_common.model.robot import RobotModel
+from fara_common.ros import messages as m
+from fara_common.ros.ros_params import to_overrides
+from fara_controller.config import controller_setup
+from fara_controller.nodes.law_nodes import law_node
+from fara_observer.nodes.observer_node import ObserverNode
+from fara_sim.nodes.plant_node import PlantNode
+
+
+def start(ros, cfg, lockstep: bool) -> tuple[Any, Any, Any]:
+    ctx = ros.context
+    params = with_sim_time if lockstep else to_overrides
+    ros.add(ObserverNode(context=ctx, parameter_overrides=params(cfg.raw['observer'])))
+    active = ros.add(law_node('proposed', context=ctx,
+                              parameter_overrides=params(cfg.raw['controller'])))
+    standby = ros.add(law_node('smc', context=ctx, parameter_overrides=params(
+        {**cfg.raw['controller'], 'active': False})))
+    mode = {'mode': 'lockstep', 'command_timeout_s': 0.05} if lockstep else {
+        'mode': 'realtime', 'publish_truth': False}
+    plant = ros.add(PlantNode(context=ctx, parameter_overrides=to_overrides(
+        {**cfg.raw['plant'], **mode})))
+    return plant, active, standby
+
+
+def law_of_each_step(cfg, states, estimates, references, pairing_age: int) -> list[str]:
+    """Which law produced each /reference torque (exactly, from the recorded inputs)."""
+    model = RobotModel()
+    laws = {name: controller_setup({**cfg.raw['controller'], 'controller': name})
+            .make_controller(model) for name in ('proposed', 'smc')}
+    reference = cfg.controller.config.reference()
+    t0 = references.stamps()[0]
+    est = estimates.stamps()
+    used = []
+    for ns in references.stamps():
+        if ns not in states.by_ns:
+            continue  # the probe missed it (realtime, depth 10)
+        q, qd, _ = states.by_ns[ns]
+        # the estimate the controller held then: any within the pairing age, or none
+        psis = [estimates.by_ns[e][2] for e in est if 0 <= ns - e <= pairing_age]
+        ref = reference.sample((ns - t0) / m.NS_PER_S)
+        published = references.by_ns[ns][2]
+        match = [name for name, c in laws.items() for psi in psis + [np.zeros(3)]
+                 if np.array_equal(c.step(q, qd, ref, psi).tau_nm, published)]
+        used.append(match[0] if match else '?')
+    return used
+
+
+@pytest.mark.ros
+def test_lockstep_switch_through_active_loses_no_step(ros) -> None:
+    cfg = load_run_config('proposed')
+    probe = ros.node('probe')
+    states = StateCollector(probe, 'joint_states')
+    estimates = StateCollector(probe, 'disturbance_estimate')
+    references = StateCollector(probe, 'reference')
+    plant, old, new = start(ros, cfg, lockstep=True)
+    assert ros.spin_until(lambda: references.count() >= 200, 30.0)
+    assert old.activation.publishing and not new.activation.has_publisher
+    assert new.core.steps >= 200  # standby keeps its state current
+    new.set_parameters([Parameter('active', value=True)])
+    assert ros.spin_until(lambda: old.activation.state == 'standby', 10.0)
+    after = references.count()
+    assert ros.spin_until(lambda: references.count() >= after + 200, 30.0)
+    assert old.get_parameter('active').value is False  # it says so in its parameters
+    assert new.activation.publishing
+
+    stamps = states.stamps()
+    dt = stamps[1] - stamps[0]
+    assert stamps == list(range(0, stamps[-1] + 1, dt))  # every state, in order
+    answered = references.stamps()
+    assert answered == stamps[:len(answered)]  # every state answered ...
+    assert references.received == references.count()  # ... exactly once
+    names = law_of_each_step(cfg, states, estimates, references, pairing_age=0)
+    switch = names.index("smc")
+    assert set(names[:switch]) == {'proposed'} and set(names[switch:]) == {'smc'}
+    assert plant.core.rejected_commands == 0
+
+
+@pytest.mark.ros
+def test_realtime_switch_through_active_keeps_commanding(ros) -> None:
+    cfg = load_run_config('proposed')
+    probe = ros.node('probe')
+    states = StateCollector(probe, 'joint_states')
+    estimates = StateCollector(probe, 'disturbance_estimate')
+    references = StateCollector(probe, 'reference')
+    _, old, new = start(ros, cfg, lockstep=False)
+    assert ros.spin_until(lambda: references.count() >= 500, 30.0)
+    new.set_parameters([Parameter('active', value=True)])
+    switched_at = max(references.stamps())
+    assert ros.spin_until(lambda: old.activation.state == 'standby', 10.0)
+    after = references.count()
+    assert ros.spin_until(lambda: references.count() >= after + 300, 30.0)
+    assert new.activation.publishing and not old.activation.has_publisher
+    assert new.core.origin_ns == old.core.origin_ns  # adopted while standby: no jump
+    # the switch leaves no gap in the commands: around it the references are as dense as
+    # elsewhere in the run (a gap would be the tens of ms until the new node noticed)
+    answered = np.array(references.stamps())
+    gaps = np.diff(answered) / 1e6
+    near = np.abs(answered[1:] - switched_at) < 100_000_000
+    assert gaps[near].max() <= max(gaps[~near].max(), 5.0)
+    names = law_of_each_step(cfg, states, estimates, references,
+                             pairing_age=int(cfg.controller.config.max_estimate_age_s * 1e9))
+    # every command is one of the two laws' for its state, but the probe (depth 10, a loaded
+    # machine) may have missed the estimate a command used: then it matches neither
+    assert names.count('?') <= 0.05 * len(names)
+    known = [n for n in names if n != '?']
+    switch = known.index('smc')
+    assert set(known[:switch]) == {'proposed'} and set(known[switch:]) <= {'proposed', 'smc'}
+    assert known[-50:] == ['smc'] * 50  # overlap over: only the new law
