@@ -27,7 +27,7 @@ def law_node(law: str, **kwargs: object) -> ControllerNode:
 
 
 def _main(law: str, args: list[str] | None = None) -> None:
-    run_node(partial(law_node, law), f'fara_{law}', args, __doc__, controller_specs())
+    run_node(partial(law_node, law), law, args, __doc__, controller_specs())
 
 
 def proposed(args: list[str] | None = None) -> None:
