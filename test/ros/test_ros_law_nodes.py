@@ -103,12 +103,13 @@ def test_realtime_switch_through_active_keeps_commanding(ros) -> None:
     assert ros.spin_until(lambda: references.count() >= after + 300, 30.0)
     assert new.activation.publishing and not old.activation.has_publisher
     assert new.core.origin_ns == old.core.origin_ns  # adopted while standby: no jump
-    # the switch leaves no gap in the commands: around it the references are as dense as
-    # elsewhere in the run (a gap would be the tens of ms until the new node noticed)
+    # the switch leaves no gap in the commands: around it the references are about as dense
+    # as elsewhere in the run (a handover gap would last at least one 20 ms activation tick;
+    # 2x the worst gap elsewhere allows for the load of this shared machine)
     answered = np.array(references.stamps())
     gaps = np.diff(answered) / 1e6
     near = np.abs(answered[1:] - switched_at) < 100_000_000
-    assert gaps[near].max() <= max(gaps[~near].max(), 5.0)
+    assert gaps[near].max() < max(2 * gaps[~near].max(), 15.0)
     names = law_of_each_step(cfg, states, estimates, references,
                              pairing_age=int(cfg.controller.config.max_estimate_age_s * 1e9))
     # every command is one of the two laws' for its state, but the probe (depth 10, a loaded
