@@ -2,17 +2,24 @@
 
 Measured in one run, on this machine:
 
-1. lockstep, all four nodes in one process: real-time factor (simulated s per wall s);
+1. lockstep ``fara run`` in one process (plant, observer, controller on one executor) with the
+   recorder in a process of its own (the default), and with the recorder on the same executor
+   too: real-time factor (simulated s per wall s);
 2. lockstep, the four executables as separate processes: real-time factor;
+   with ``--compare S``: the wall time of ``fara compare --duration S`` (a subprocess, from
+   this warm venv);
 3. realtime, the four executables as separate processes, one run per law (``--laws``), each
    beside the machine's floor measured in the same run (bench/floor.c, compiled with gcc now)
    and an outside subscriber: the figures of bench/realtime_bench.py as ratios to the floor;
 4. with ``--soak S``: one realtime run of S s (600 for the 10-minute soak) reporting each
    node's resident memory at start and end, anything non-finite and any crash.
 
-Goals (issue 3, 7): in-process lockstep >= 3x real time; realtime: see realtime_bench.py.
+Goals (issue 3, 7, 8): in-process lockstep with recording >= 3x real time, --processes >= 1.5x,
+``fara compare --duration 30`` under 60 s; realtime: see realtime_bench.py. Every run takes a
+ROS domain of its own (fara_bringup.domains).
 
-    .venv/bin/python bench/ros_bench.py [--lockstep 10] [--realtime 20] [--laws ...] [--soak 600]
+    .venv/bin/python bench/ros_bench.py [--lockstep 10] [--compare 30] [--realtime 20] \
+        [--laws ...] [--soak 600]
 """
 
 from __future__ import annotations
@@ -20,9 +27,13 @@ from __future__ import annotations
 import argparse
 import os
 from pathlib import Path
+import subprocess
+import sys
 import tempfile
+import time
 
 from fara_bringup.bringup import RunRequest, run
+from fara_bringup.domains import lease_domain
 import floor
 import realtime_bench
 
@@ -57,20 +68,35 @@ def main() -> None:
     parser.add_argument('--soak', type=float, default=0.0,
                         help='wall s of the realtime soak (600 = 10 min; 0: none)')
     parser.add_argument('--controller', default='proposed')
+    parser.add_argument('--compare', type=float, default=0.0,
+                        help='also time fara compare --duration S (0: not)')
     args = parser.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix='fara-ros-bench-'))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
     print(f'lockstep, {args.lockstep:g} s simulated, {args.controller}:')
-    for processes in (False, True) if args.lockstep > 0 else ():
-        out = run(RunRequest(args.controller, 'lockstep', args.lockstep,
-                             tmp / f'lockstep_{processes}'), processes=processes)
-        how = '4 processes' if processes else 'one process'
-        print(f'  {how:<14} {out.wall_time_s:7.2f} s wall   real-time factor '
-              f'{out.real_time_factor:5.2f}' + ('   (goal >= 3)' if not processes else ''))
+    kinds = [('one process + recorder process', False, True, '(goal >= 3)'),
+             ('one process, recorder included', False, False, ''),
+             ('4 processes', True, True, '(goal >= 1.5)')]
+    for label, processes, recorder_process, goal in kinds if args.lockstep > 0 else ():
+        with lease_domain() as lease:
+            out = run(RunRequest(args.controller, 'lockstep', args.lockstep,
+                                 tmp / f'lockstep_{processes}_{recorder_process}',
+                                 domain_id=lease.domain_id, recorder_process=recorder_process),
+                      processes=processes)
+        print(f'  {label:<32} {out.wall_time_s:7.2f} s wall   real-time factor '
+              f'{out.real_time_factor:5.2f}   {goal}')
         if out.cpu_s:
             print('                 CPU: ' + ', '.join(
                 f'{k} {100 * v / out.wall_time_s:.0f} %' for k, v in out.cpu_s.items()))
+    if args.compare > 0:
+        fara = Path(sys.executable).with_name('fara')
+        start = time.monotonic()
+        proc = subprocess.run([str(fara), 'compare', '--duration', f'{args.compare:g}', '--out',
+                               str(tmp / 'compare')], capture_output=True, text=True)
+        wall = time.monotonic() - start
+        print(f'fara compare --duration {args.compare:g}: {wall:.1f} s wall, exit '
+              f'{proc.returncode} (goal: < 60 s for 30 s)')
 
     realtime(args, tmp)
     print(f'bags in {tmp}')

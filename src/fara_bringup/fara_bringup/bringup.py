@@ -3,8 +3,10 @@
 Both ways give every node its own parameter file and overrides on the command line, exactly
 as ``ros2 run <pkg> <exe> --ros-args --params-file config/<node>.yaml -p name:=value`` would:
 
-* in-process: ``Node(cli_args=...)`` for plant, observer, controller and recorder, all on one
-  executor (rclpy's EventsExecutor, see :mod:`fara_common.ros.executor`) in one Context;
+* in-process: ``Node(cli_args=...)`` for plant, observer and controller on one executor
+  (rclpy's EventsExecutor, see :mod:`fara_common.ros.executor`) in one Context, and the
+  recorder as a process of its own (``RunRequest.recorder_process``; False: on that executor
+  too), so that it does not share the control loop's interpreter and GIL;
 * ``processes``: the four executables as child processes (``lib/<pkg>/<exe>`` of a colcon
   install when the ament index knows the package, else the console scripts beside this
   Python), each in a process group of its own and told to die with this process
@@ -24,8 +26,9 @@ would mix its messages into this run, so the run is refused.
 
 Lockstep: the plant publishes step 0 only once joint_states has ``min_subscribers = 4``
 subscribers: observer, controller, recorder and a gate subscription of the bringup itself,
-which it opens only after every topic the recorder records has a matched publisher (in one
-process: the recorder's own subscriptions report it; as processes: the ROS graph does). The
+which it opens only after every topic the recorder records is connected (an in-process
+recorder: its subscriptions have matched every publisher; a recorder process: this run's
+publishers have matched its subscriptions; as processes: the ROS graph shows them). The
 plant stops at ``stop_after_s = duration``, so the bag holds steps 0..N exactly. Realtime: the
 run lasts ``duration`` seconds of wall time.
 """
