@@ -49,7 +49,8 @@ def _problems(publishers: Mapping[str, list[str]], backwards: Mapping[str, int],
         if topic in SINGLE_PUBLISHER_TOPICS and len(nodes) > 1:
             out.append(f'{topic} had {len(nodes)} publishers ({", ".join(nodes)})')
         elif topic in TOPIC_TYPES:
-            twice = sorted(n for n, c in Counter(nodes).items() if c > 1)
+            twice = sorted(n for n, c in Counter(nodes).items()
+                           if c > 1 and '_NODE_NAME_UNKNOWN_' not in n)
             if twice:
                 out.append(f'{topic} had two publishers named {", ".join(twice)}')
     for topic in ('/joint_states', '/reference', '/disturbance_estimate', '/disturbance_truth',

@@ -126,6 +126,8 @@ WRITE_BATCH_S = 0.02
 PUBLISHER_SAMPLE_PERIOD_S = 0.5
 """The recorder samples the publishers of its topics on the ROS graph this often (and once more
 when it closes); every distinct one is written into metadata.yaml (``fara.publishers``)."""
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+"""What the ROS graph names the node of an endpoint whose node it has not discovered yet."""
 ORDERED_TYPES = frozenset({'sensor_msgs/msg/JointState', 'rosgraph_msgs/msg/Clock'})
 """Types whose stamps the recorder checks for order (fara.stamps_backwards)."""
 DERIVED_PERIOD_S = 1.0
@@ -425,7 +427,11 @@ class RecorderNode(Node):
             for info in infos:
                 ns = info.node_namespace.rstrip('/')
                 gid = bytes(info.endpoint_gid).hex()
-                seen.setdefault(gid, f'{ns}/{info.node_name}')
+                name = f'{ns}/{info.node_name}'
+                # the graph may know an endpoint before its node (_NODE_NAME_UNKNOWN_): keep
+                # the first known name
+                if gid not in seen or (UNKNOWN_NODE in seen[gid] and UNKNOWN_NODE not in name):
+                    seen[gid] = name
 
     def publishers_seen(self) -> dict[str, list[dict[str, str]]]:
         """Every distinct publisher seen per recorded topic so far: ``[{node, gid}]``."""
