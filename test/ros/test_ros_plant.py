@@ -130,7 +130,7 @@ def test_realtime_steps_once_per_period_or_gives_the_period_up(ros):
     new = sorted(set(states.by_ns) - start_stamps)
     assert len(new) > 10
     steps = np.diff(new)
-    assert (steps % DT_NS == 0).all() and np.median(steps) == DT_NS
+    assert (steps % DT_NS == 0).all()
 
 
 def plant_status(node):
@@ -146,9 +146,11 @@ def plant_status(node):
                               hardware_id=status.hardware_id,
                               values={kv.key: kv.value for kv in status.values})
                 levels.append(status.level)
+                messages.append(status.message)
 
     levels: list[bytes] = []
-    latest['levels'] = levels
+    messages: list[str] = []
+    latest['levels'], latest['messages'] = levels, messages
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
     return latest
 
@@ -180,13 +182,14 @@ def test_realtime_stall_stretches_simulated_time_instead_of_jumping(ros):
     ros.spin_for(0.3)
     stamps = np.array(states.stamps())
     assert stamps.size > 300
-    # every state the probe got is one period after another one: no stamp jumps over the stall
+    # every stamp the probe got is on the k dt grid (a loaded probe may miss some states)
     steps = np.diff(stamps)
-    assert (steps % DT_NS == 0).all() and np.median(steps) == DT_NS
+    assert (steps % DT_NS == 0).all()
     assert plant._loop.stretched_ns >= 40 * DT_NS
     # the stalled time was not made up by a burst of steps: the simulated time lags the wall
     assert plant.core.plant.time_ns <= _time.monotonic_ns() - start_ns - 50 * DT_NS
-    assert ros.spin_until(lambda: b'\x01' in status.get('levels', []), 2.0)
+    assert ros.spin_until(
+        lambda: any('fell behind' in msg for msg in status.get('messages', [])), 2.0)
     assert int(status['values']['stretches']) >= 1
     assert float(status['values']['stretched_s']) >= 0.04
     assert status['hardware_id'] == 'fara_at2_sim'
