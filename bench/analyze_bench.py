@@ -15,8 +15,8 @@ Goal: reading + metrics of one 30 s bag in under 3 s.
 
 ``--against DIR`` also times the ``read_bag`` of another version of the package (DIR: the
 ``src/fara_bringup`` of a checkout, e.g. ``git worktree add /tmp/old <commit>``), interleaved
-with this one on the same bag in the same process, and prints the ratio (a before/after on a
-shared machine).
+with this one on the same bag in the same process (CPU time, best of 2 x ``--repeat``), and
+prints the ratio (a before/after on a shared machine).
 """
 
 from __future__ import annotations
@@ -72,11 +72,11 @@ def against(src: Path, durations: list[float], repeat: int) -> None:
             for i in range(repeat):
                 pair = [('this', read_bag), ('other', other.read_bag)]
                 for key, fn in pair if i % 2 else pair[::-1]:
-                    start = time.perf_counter()
+                    start = time.process_time()  # CPU time: less sensitive to a loaded machine
                     fn(bag)
-                    best[key] = min(best[key], time.perf_counter() - start)
-            print(f'read_bag {d:g} s bag: this {best["this"]:.3f} s, {src} {best["other"]:.3f} '
-                  f's, this / other = {best["this"] / best["other"]:.3f}')
+                    best[key] = min(best[key], time.process_time() - start)
+            print(f'read_bag {d:g} s bag, CPU s: this {best["this"]:.3f}, {src} '
+                  f'{best["other"]:.3f}, this / other = {best["this"] / best["other"]:.3f}')
 
 
 def best_of(repeat: int, fn):  # noqa: ANN001, ANN201

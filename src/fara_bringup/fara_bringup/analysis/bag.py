@@ -195,8 +195,9 @@ def _sorted_unique(topic: str, stamp: IntArray, warns: list[str]) -> IntArray:
 
 def backwards_count(stamp: IntArray, log_ns: IntArray) -> int:
     """Messages whose stamp is below the previous one in log-time (arrival) order."""
-    s = stamp[np.argsort(log_ns, kind='stable')]
-    return int(np.count_nonzero(np.diff(s) < 0))
+    if not np.all(log_ns[1:] >= log_ns[:-1]):  # rosbags reads in log-time order already
+        stamp = stamp[np.argsort(log_ns, kind='stable')]
+    return int(np.count_nonzero(stamp[1:] < stamp[:-1]))
 
 
 def _publishers(custom: Mapping[str, str],
