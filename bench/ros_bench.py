@@ -3,11 +3,12 @@
 Measured in one run, on this machine:
 
 1. lockstep ``fara run`` in one process (plant, observer, controller on one executor) with the
-   recorder in a process of its own (the default), and with the recorder on the same executor
-   too: real-time factor (simulated s per wall s);
+   recorder in a process of its own (``--recorder-process``), and with the recorder on the same
+   executor too (the default): real-time factor (simulated s per wall s);
 2. lockstep, the four executables as separate processes: real-time factor;
    with ``--compare S``: the wall time of ``fara compare --duration S`` (a subprocess, from
-   this warm venv);
+   this warm venv); with ``--recorder-realtime S``: the share of states commanded in a realtime
+   run of S s in one process, recorder as a process and on the executor;
 3. realtime, the four executables as separate processes, one run per law (``--laws``), each
    beside the machine's floor measured in the same run (bench/floor.c, compiled with gcc now)
    and an outside subscriber: the figures of bench/realtime_bench.py as ratios to the floor;
@@ -68,6 +69,9 @@ def main() -> None:
     parser.add_argument('--soak', type=float, default=0.0,
                         help='wall s of the realtime soak (600 = 10 min; 0: none)')
     parser.add_argument('--controller', default='proposed')
+    parser.add_argument('--recorder-realtime', type=float, default=0.0,
+                        help='also: realtime runs of S s in one process with the recorder as a '
+                        'process and on the executor, states commanded (0: not)')
     parser.add_argument('--compare', type=float, default=0.0,
                         help='also time fara compare --duration S (0: not)')
     args = parser.parse_args()
@@ -76,7 +80,7 @@ def main() -> None:
 
     print(f'lockstep, {args.lockstep:g} s simulated, {args.controller}:')
     kinds = [('one process + recorder process', False, True, '(goal >= 3)'),
-             ('one process, recorder included', False, False, ''),
+             ('one process, recorder included', False, False, '(goal >= 3)'),
              ('4 processes', True, True, '(goal >= 1.5)')]
     for label, processes, recorder_process, goal in kinds if args.lockstep > 0 else ():
         with lease_domain() as lease:
@@ -89,6 +93,18 @@ def main() -> None:
         if out.cpu_s:
             print('                 CPU: ' + ', '.join(
                 f'{k} {100 * v / out.wall_time_s:.0f} %' for k, v in out.cpu_s.items()))
+    for recorder_process in (True, False) if args.recorder_realtime > 0 else ():
+        from fara_bringup.analysis import report
+        from fara_bringup.analysis.bag import read_bag
+
+        bag = tmp / f'realtime_recorder_{recorder_process}'
+        with lease_domain() as lease:
+            run(RunRequest(args.controller, 'realtime', args.recorder_realtime, bag,
+                           domain_id=lease.domain_id, recorder_process=recorder_process))
+        loop = report.analyze_run(read_bag(bag))['loop']
+        how = 'recorder process' if recorder_process else 'recorder on the executor'
+        print(f'realtime {args.recorder_realtime:g} s in one process, {how}: states commanded '
+              f'{100 * loop["acted_on_fraction"]:.1f} %')
     if args.compare > 0:
         fara = Path(sys.executable).with_name('fara')
         start = time.monotonic()

@@ -51,6 +51,16 @@ def test_in_process_lockstep_run_records_the_offline_trajectory(tmp_path: Path) 
 
 @pytest.mark.ros
 @pytest.mark.slow
+def test_in_process_run_with_the_recorder_as_a_process_records_the_same(tmp_path: Path) -> None:
+    bag = tmp_path / 'proposed'
+    out = run(RunRequest('proposed', 'lockstep', 1.0, bag, domain_id=DOMAIN,
+                         recorder_process=True))
+    assert out.recorded['/joint_states'] == 1001  # from the closed bag's metadata
+    check_bag_matches_offline(bag, 'proposed', 1.0)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
 def test_processes_lockstep_run_stops_cleanly_and_records_everything(tmp_path: Path) -> None:
     bag = tmp_path / 'smc'
     out = run(RunRequest('smc', 'lockstep', 0.5, bag, domain_id=DOMAIN2), processes=True)

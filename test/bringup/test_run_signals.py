@@ -176,3 +176,26 @@ def test_all_nodes_signalled_at_once_under_load_exit_0_without_traceback(
     assert (bag / 'metadata.yaml').is_file()
     data = read_bag(bag)
     assert not unexpected_warnings(data) and len(data.joint_states) > 100
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_fara_compare_on_sigterm_exits_143_and_leaves_nothing(tmp_path: Path) -> None:
+    out = tmp_path / 'cmp'
+    proc = subprocess.Popen([str(FARA), 'compare', '--duration', '20', '--out', str(out),
+                             '--controllers', 'smc'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    err = Output(proc.stderr)
+    try:
+        assert err.wait_for(r'\b[1-9]\d*\.\d/20 s simulated', 180), err.text()
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    text = err.text()
+    assert proc.returncode == 143, text
+    assert not [s for s in FAILURE_SIGNS if s in text], text
+    assert text.strip().splitlines()[-1] == 'fara compare: interrupted by SIGTERM'
+    assert list(tmp_path.iterdir()) == []  # no OUT, no staging directory

@@ -3,10 +3,10 @@
 Both ways give every node its own parameter file and overrides on the command line, exactly
 as ``ros2 run <pkg> <exe> --ros-args --params-file config/<node>.yaml -p name:=value`` would:
 
-* in-process: ``Node(cli_args=...)`` for plant, observer and controller on one executor
-  (rclpy's EventsExecutor, see :mod:`fara_common.ros.executor`) in one Context, and the
-  recorder as a process of its own (``RunRequest.recorder_process``; False: on that executor
-  too), so that it does not share the control loop's interpreter and GIL;
+* in-process: ``Node(cli_args=...)`` for plant, observer, controller and recorder on one
+  executor (rclpy's EventsExecutor, see :mod:`fara_common.ros.executor`) in one Context, or
+  with ``RunRequest.recorder_process`` the recorder as a process of its own (not sharing the
+  loop's interpreter and GIL; slower here, see there);
 * ``processes``: the four executables as child processes (``lib/<pkg>/<exe>`` of a colcon
   install when the ament index knows the package, else the console scripts beside this
   Python), each in a process group of its own and told to die with this process
@@ -95,9 +95,11 @@ class RunRequest:
     """Extra ``-p name:=value`` per node stem ('plant', 'observer', 'controller', 'recorder')."""
     domain_id: int | None = None
     """ROS domain id; None: ``ROS_DOMAIN_ID`` of the environment (rclpy's default)."""
-    recorder_process: bool = True
+    recorder_process: bool = False
     """In-process runs: the recorder in a process of its own (its own interpreter and GIL,
-    beside the control loop on the other core); False: on the loop's executor too."""
+    beside the control loop on the other core; ``fara run --recorder-process``). Not the
+    default: measured on this loaded 2-core machine it made the loop slower (lockstep real-time
+    factor 1.28 against 1.54; realtime: 18 % of the states commanded against 84-97 %)."""
 
 
 @dataclass

@@ -41,6 +41,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--processes', action='store_true',
                    help='start the four executables as separate OS processes instead of one '
                    'process with one executor')
+    p.add_argument('--recorder-process', action='store_true',
+                   help='without --processes: run the recorder as a process of its own instead '
+                   'of on the loop\'s executor (its own interpreter and GIL; measured slower on '
+                   'a loaded 2-core machine)')
     p.add_argument('--isolated', action='store_true',
                    help='run in a ROS domain of its own (leased on this host), not '
                    'ROS_DOMAIN_ID')
@@ -58,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
         print(f'fara run: ROS domain {domain} ({how})', file=sys.stderr)
         req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
                          Path(args.config_dir) if args.config_dir else None,
-                         domain_id=lease.domain_id if lease else None)
+                         domain_id=lease.domain_id if lease else None,
+                         recorder_process=args.recorder_process)
         bar = ProgressBar(f'fara run {args.controller} ({args.mode})', args.duration)
         try:
             out = run_suite(req, processes=args.processes, progress=bar)
