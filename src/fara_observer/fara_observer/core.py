@@ -27,6 +27,8 @@ again in the observer's fixed time (Lemma 3).
 
 from __future__ import annotations
 
+from math import isfinite
+
 import numpy as np
 
 from fara_common.mathutil import FloatArray
@@ -123,7 +125,7 @@ class ObserverCore:
         else:
             self._integrate(ns - last, q, qd, tau)
         psi_hat = obs.disturbance_torque_nm()
-        if not ((np.abs(psi_hat) <= self._bound).all() and np.isfinite(obs.y2_hat).all()):
+        if not self._sane(psi_hat, obs.y2_hat):
             self.resets += 1
             self.notice = ('error', f'estimate {psi_hat.tolist()} N m non-finite or beyond '
                            f'max_estimate_nm: observer re-initialised')
@@ -141,13 +143,20 @@ class ObserverCore:
         """The observer's velocity estimate y2_hat (rad/s) of the last sample."""
         return self.observer.y2_hat
 
+    def _sane(self, psi_hat: FloatArray, y2_hat: FloatArray) -> bool:
+        """|psi_hat| <= bound on every joint (False for NaN) and y2_hat finite. On floats:
+        NumPy reductions on 3-vectors cost more than the comparisons at 1 kHz."""
+        bound = self._bound
+        return all(abs(v) <= bound for v in psi_hat.tolist()) and all(
+            isfinite(v) for v in y2_hat.tolist())
+
     def _effort(self, effort: FloatArray | None) -> FloatArray:
         if effort is None:
             self.effort_from_command += 1
             return self.last_command_nm
-        ok = np.isfinite(effort)
-        if ok.all():
+        if all(isfinite(v) for v in effort.tolist()):
             return effort
+        ok = np.isfinite(effort)
         self.effort_from_command += 1
         return np.where(ok, effort, self.last_command_nm)
 
