@@ -82,3 +82,29 @@ def test_run_help_names_the_options() -> None:
     assert out.returncode == 0
     for option in ('--controller', '--mode', '--duration', '--bag', '--processes'):
         assert option in out.stdout
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('processes', [False, pytest.param(True, marks=pytest.mark.slow)],
+                         ids=['in-process', 'processes'])
+def test_standby_controllers_run_beside_and_change_nothing(tmp_path: Path, processes) -> None:
+    """``fara run --standby smc,nftsmc``: the per-law nodes step along in standby, publish no
+    command, and the active law's run is the offline loop's to the bit."""
+    bag = tmp_path / 'proposed'
+    run(RunRequest('proposed', 'lockstep', 0.5, bag, domain_id=DOMAIN2 if processes else DOMAIN,
+                   standby=('smc', 'nftsmc')), processes=processes)
+    check_bag_matches_offline(bag, 'proposed', 0.5)
+    data = read_bag(bag)
+    assert len(data.commands) in (501, 502)  # only the active controller's
+    statuses = data.diagnostics.raw  # every controller node reported, two in standby
+    assert {v.get('activation') for k, v in statuses.items() if 'controller' in v} == {
+        'active', 'standby'}
+    assert sorted(v['controller'] for v in statuses.values() if 'controller' in v) == [
+        'nftsmc', 'proposed', 'smc']
+
+
+def test_run_refuses_bad_standby_laws(tmp_path: Path) -> None:
+    for standby in (('pid',), ('proposed',), ('smc', 'smc')):
+        with pytest.raises(RunError, match='standby laws must be distinct'):
+            run(RunRequest('proposed', 'lockstep', 0.5, tmp_path / 'b', standby=standby))
+    assert not (tmp_path / 'b').exists()

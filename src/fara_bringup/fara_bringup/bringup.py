@@ -95,6 +95,10 @@ class RunRequest:
     """Extra ``-p name:=value`` per node stem ('plant', 'observer', 'controller', 'recorder')."""
     domain_id: int | None = None
     """ROS domain id; None: ``ROS_DOMAIN_ID`` of the environment (rclpy's default)."""
+    standby: tuple[str, ...] = ()
+    """Laws whose per-law controller nodes (``fara_<law>``, ``ros2 run fara_controller <law>``)
+    run beside the active controller in standby (``active: false``): they step on every state,
+    publish nothing, and can be switched to (``ros2 param set /fara_smc active true``)."""
     recorder_process: bool = False
     """In-process runs: the recorder in a process of its own (its own interpreter and GIL,
     beside the control loop on the other core; ``fara run --recorder-process``). Not the
@@ -128,7 +132,8 @@ def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float |
         params['mode'] = req.mode
         if lockstep:
             params['stop_after_s'] = float(req.duration_s)
-            params['min_subscribers'] = GATE_SUBSCRIBERS - int(req.bag is None)
+            params['min_subscribers'] = (GATE_SUBSCRIBERS - int(req.bag is None)
+                                         + len(req.standby))
     elif stem == 'recorder':
         # Its log time is the system clock at reception unless log_time = clock: only then
         # does it need the simulated clock (one /clock callback less per step otherwise).
@@ -159,6 +164,17 @@ def _config_dir(req: RunRequest) -> Path:
     return Path(req.config_dir) if req.config_dir is not None else default_config_dir()
 
 
+def standby_arguments(req: RunRequest, law: str) -> list[str]:
+    """``--ros-args`` of the standby controller node of ``law`` (the controller's parameter
+    file; its law is fixed by the node itself)."""
+    params = {'use_sim_time': _ros_value(req.mode == 'lockstep'), 'active': 'false'}
+    args = ['--ros-args', '--params-file',
+            str(_config_dir(req) / BY_STEM['controller'].config_file)]
+    for name, value in params.items():
+        args += ['-p', f'{name}:={value}']
+    return args
+
+
 def node_arguments(req: RunRequest, stem: str) -> list[str]:
     """``--ros-args`` of one node for this run."""
     params = {k: _ros_value(v) for k, v in run_parameters(req, stem).items()}
@@ -183,9 +199,17 @@ def check_launch_request(req: RunRequest) -> None:
 
 
 def check_settings(req: RunRequest) -> None:
-    """Mode and duration (one control step to :data:`MAX_DURATION_S`)."""
+    """Mode, duration (one control step to :data:`MAX_DURATION_S`), standby laws."""
     if req.mode not in ('lockstep', 'realtime'):
         raise RunError(f'mode must be lockstep or realtime, got {req.mode!r}')
+    if req.standby:
+        from fara_controller.laws import LAWS
+
+        bad = [law for law in req.standby if law not in LAWS]
+        if bad or req.controller in req.standby or len(set(req.standby)) < len(req.standby):
+            raise RunError(f'standby laws must be distinct laws of {", ".join(sorted(LAWS))} '
+                           f'other than the active {req.controller}, got '
+                           f'{",".join(req.standby)}')
     if not 0 < req.duration_s <= MAX_DURATION_S:  # also refuses NaN
         raise RunError(f'duration must lie in (0, {MAX_DURATION_S:g}] s, got {req.duration_s}')
     dt_s = control_period_s(req)
@@ -418,6 +442,13 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
                 raise RunError(f'{info.executable}: {line}') from None
             nodes.append(node)
             executor.add_node(node)
+        if req.standby:
+            from fara_controller.nodes.law_nodes import law_node
+
+            for law in req.standby:
+                node = law_node(law, context=context, cli_args=standby_arguments(req, law))
+                nodes.append(node)
+                executor.add_node(node)
         by_node = {n.get_name(): n for n in nodes}
         recorder = by_node.get(BY_STEM['recorder'].executable)
         plant = by_node[BY_STEM['plant'].executable]
@@ -591,7 +622,9 @@ def watch_graph(req: RunRequest, monitor, watch: _Processes, stop: StopRequest,
     # The graph, not the matching, is visible from here: every recorded topic needs its
     # publisher and the recorder, and the loop's own links their subscribers too.
     extra = int(recording)
-    loop_subscribers = {'/joint_states': 2 + extra, '/disturbance_estimate': 1 + extra,
+    standby = len(req.standby)
+    loop_subscribers = {'/joint_states': 2 + extra + standby,
+                        '/disturbance_estimate': 1 + extra + standby,
                         '/effort_controller/commands': 1 + extra}
 
     def missing() -> list[str]:
@@ -612,8 +645,16 @@ def watch_graph(req: RunRequest, monitor, watch: _Processes, stop: StopRequest,
 
 def loop_publishers(req: RunRequest) -> dict[str, int]:
     """Publishers this run's own nodes have on :data:`LOOP_TOPICS`."""
-    return {'/joint_states': 1, '/effort_controller/commands': 1, '/disturbance_estimate': 1,
-            '/clock': int(req.mode == 'lockstep')}
+    return {'/joint_states': 1, '/effort_controller/commands': 1 + len(req.standby),
+            '/disturbance_estimate': 1, '/clock': int(req.mode == 'lockstep')}
+
+
+def start_standby_process(req: RunRequest, law: str, env: dict[str, str]) -> subprocess.Popen:
+    """The standby controller node of ``law`` as a process (see :func:`start_node_process`)."""
+    cmd = [str(executable('fara_controller', law)), *standby_arguments(req, law)]
+    env = dict(env, **{PARENT_PID_ENV: str(os.getpid())})
+    with blocked_signals():
+        return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, env=env, process_group=0)
 
 
 def run_processes(req: RunRequest, progress: Callable[[float], None] | None,
@@ -641,6 +682,8 @@ def run_processes(req: RunRequest, progress: Callable[[float], None] | None,
         foreign.probe(watch.spin, stop)
         for info in NODES:
             procs[info.stem] = start_node_process(req, info.stem, env)
+        for law in req.standby:
+            procs[f'standby {law}'] = start_standby_process(req, law, env)
         sim_s, wall = watch_graph(req, monitor, watch, stop, started, progress, foreign)
         time.sleep(0.5)  # let the recorder take what is in flight
         cpu = {stem: _cpu_seconds(proc.pid) for stem, proc in procs.items()}
@@ -683,7 +726,10 @@ def _stop(procs: dict[str, subprocess.Popen], timeout_s: float = 30.0) -> list[s
     """SIGINT every process (plant first, recorder last, :data:`STOP_ORDER`), wait, kill what
     hangs; returns the failures. A node asked to stop exits 0."""
     failures = []
-    for stem in (s for s in STOP_ORDER if s in procs):
+    order = [s for s in STOP_ORDER if s in procs]
+    others = [s for s in procs if s not in order]  # standby controllers: with the controller
+    at = order.index('controller') + 1 if 'controller' in order else len(order)
+    for stem in order[:at] + others + order[at:]:
         proc = procs[stem]
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)

@@ -264,10 +264,10 @@ def _diagnostics(r: Raw | None, warns: list[str]) -> Diagnostics:
         warns.append(f'/diagnostics: skipped {bad} messages that cannot be deserialized')
     # controller and plant both report 'steps': take each counter from its own status
     def status_with(*keys: str) -> dict[str, str]:
-        for values in last.values():
-            if any(k in values for k in keys):
-                return values
-        return {}
+        found = [v for v in last.values() if any(k in v for k in keys)]
+        # standby controller nodes report too: the active one's status is the run's
+        return next((v for v in found if v.get('activation') == 'active'), found[0] if found
+                    else {})
 
     ctl = status_with('controller', 'guard_active_steps')
     plant = status_with('rejected_commands', 'timeouts', 'mode')

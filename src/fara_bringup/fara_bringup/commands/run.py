@@ -41,6 +41,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--processes', action='store_true',
                    help='start the four executables as separate OS processes instead of one '
                    'process with one executor')
+    p.add_argument('--standby', default='', metavar='LAWS',
+                   help='comma-separated laws whose controller nodes (fara_<law>) run beside '
+                   'the active one in standby, ready to be switched to with ros2 param set '
+                   '/fara_<law> active true (e.g. smc,nftsmc)')
     p.add_argument('--recorder-process', action='store_true',
                    help='without --processes: run the recorder as a process of its own instead '
                    'of on the loop\'s executor (its own interpreter and GIL; measured slower on '
@@ -63,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
         req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
                          Path(args.config_dir) if args.config_dir else None,
                          domain_id=lease.domain_id if lease else None,
-                         recorder_process=args.recorder_process)
+                         recorder_process=args.recorder_process,
+                         standby=tuple(x.strip() for x in args.standby.split(',') if x.strip()))
         bar = ProgressBar(f'fara run {args.controller} ({args.mode})', args.duration)
         try:
             out = run_suite(req, processes=args.processes, progress=bar)
