@@ -108,3 +108,64 @@ def test_run_refuses_bad_standby_laws(tmp_path: Path) -> None:
         with pytest.raises(RunError, match='standby laws must be distinct'):
             run(RunRequest('proposed', 'lockstep', 0.5, tmp_path / 'b', standby=standby))
     assert not (tmp_path / 'b').exists()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_a_standby_law_switched_to_mid_run_takes_over_with_no_step_lost(tmp_path: Path) -> None:
+    """``fara run --standby smc`` in lockstep (2 s); once the run passes 0.5 s simulated,
+    ``active`` is set on /fara_smc from outside (as ``ros2 param set`` would): every state is in
+    the bag once, the commands are the proposed law's offline ones until the switch and others
+    after it, and SMC is the active controller at the end."""
+    import threading
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+
+    context = Context()
+    rclpy.init(context=context, domain_id=DOMAIN)
+    node = Node('switcher', context=context)
+    seen = {'ns': -1}
+    node.create_subscription(JointState, 'joint_states', lambda m: seen.__setitem__(
+        'ns', m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), qos_profile_sensor_data)
+    client = AsyncParameterClient(node, 'fara_smc')
+    done = {'future': None, 'stop': False}
+
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+
+    def switcher() -> None:
+        while not done['stop'] and context.ok():
+            executor.spin_once(timeout_sec=0.01)
+            if done['future'] is None and seen['ns'] >= 500_000_000:
+                done['future'] = client.set_parameters([Parameter('active', value=True)])
+
+    thread = threading.Thread(target=switcher, daemon=True)
+    thread.start()
+    bag = tmp_path / 'bag'
+    try:
+        run(RunRequest('proposed', 'lockstep', 2.0, bag, domain_id=DOMAIN, standby=('smc',)))
+    finally:
+        done['stop'] = True
+        thread.join(timeout=10)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert done['future'] is not None and done['future'].done()
+    data = read_bag(bag)
+    stamps = data.joint_states.stamp_ns
+    assert stamps.tolist() == list(range(0, 2_000_000_001, 1_000_000))  # every state, once
+    tau = data.reference.effort  # the command of each state, from whichever law made it
+    proposed = offline('proposed', 2.0)
+    assert np.array_equal(tau[:400], proposed.tau_nm[:400])  # before the switch: proposed
+    assert len(data.commands) >= 2000
+    assert {v.get('controller') for v in data.diagnostics.raw.values()
+            if v.get('activation') == 'active'} == {'smc'}
+    assert not np.array_equal(tau[1500:2000], proposed.tau_nm[1500:2000])  # SMC took over
