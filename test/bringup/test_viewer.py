@@ -205,3 +205,29 @@ def test_batches_give_what_one_pass_gives_in_bounded_memory() -> None:
     out += d.take(final=True)
     key = sorted
     assert key(out) == key(one)
+
+
+def test_a_reference_whose_state_was_never_recorded_does_not_hold_the_run() -> None:
+    """A /reference whose state the recorder missed must not keep every later state waiting
+    (that grew the recorder by ~0.4 MB/s in a realtime soak): once the states are more than
+    MAX_WAIT_NS ahead of it, it is given up."""
+    from fara_bringup.nodes.derived_topics import MAX_WAIT_NS, DerivedTopics
+
+    ms = 1_000_000
+    k = 5000
+    stamp = np.arange(k, dtype=np.int64) * ms
+    q = np.stack([np.sin(stamp * 1e-9)] * 3, axis=1)
+    z = np.zeros_like(q)
+    js = list(map(bytes, joint_state_rows(stamp, q, z, z)))
+    ref = list(map(bytes, joint_state_rows(stamp, q, z, z)))
+    d = DerivedTopics()
+    batch = 200
+    for start in range(0, k, batch):
+        for i in range(start, start + batch):
+            d.add('/reference', int(stamp[i]), ref[i])
+            if i != 10:  # state 10 is never recorded
+                d.add('/joint_states', int(stamp[i]), js[i])
+        d.take()
+        held = sum(len(v[1]) for v in d._kept.values())
+        assert held <= 2 * (MAX_WAIT_NS // ms) + 2 * batch, (start, held)
+    assert sum(len(v[1]) for v in d._kept.values()) == 0

@@ -79,6 +79,11 @@ def joint_state_rows(stamp_ns: np.ndarray, position: np.ndarray, velocity: np.nd
     return rows
 
 
+
+MAX_WAIT_NS = 1_000_000_000
+"""How far (ns of stamps) a /reference may lag the newest recorded state and still wait for its
+own state; one that lags more is not derived (its state was not recorded)."""
+
 class DerivedTopics:
     """Derives the topics of the module docstring from the recorded messages, a batch at a
     time, in bounded memory: :meth:`add` takes each recorded message of :data:`SOURCES`,
@@ -111,6 +116,11 @@ class DerivedTopics:
         base = truth if truth is not None else js
         messages, waiting = _tracking_error(base, ref)
         out += messages
+        if not final and base is not None and waiting.size:
+            # States arrive in stamp order: a reference more than MAX_WAIT_NS behind the newest
+            # state will never meet its own (the state was not recorded); let it go, or it
+            # would hold every later state in memory for the rest of the run.
+            waiting = waiting[ref[0][waiting] > base[0].max() - MAX_WAIT_NS]
         if not final and waiting.size:  # keep them, and the states they may still pair with
             wanted = set(ref[0][waiting].tolist())
             first = min(wanted)
