@@ -49,11 +49,6 @@ class StepCounters:
     saturated: FloatArray = field(default_factory=lambda: np.zeros(N_JOINTS, dtype=np.int64))
     non_finite: int = 0
 
-    def fractions(self) -> tuple[list[float], list[float]]:
-        """``(guard_active_fraction, saturated_fraction)`` per joint."""
-        n = max(self.steps, 1)
-        return (self.guard_active / n).tolist(), (self.saturated / n).tolist()
-
 
 class TrackingController:
     """Applies a :class:`ControlLaw` on the nominal model with torque saturation.
