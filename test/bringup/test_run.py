@@ -31,6 +31,10 @@ def check_bag_matches_offline(bag: Path, law: str, duration_s: float) -> None:
     steps = int(round(duration_s * 1000))
     assert len(data.joint_states) == steps + 1  # states 0..N: step 0 to the final one
     assert data.joint_states.stamp_ns[:3].tolist() == [0, 1_000_000, 2_000_000]
+    every = list(range(0, steps * 1_000_000 + 1, 1_000_000))  # an estimate, a reference each
+    assert data.estimate is not None and data.reference is not None
+    assert np.unique(data.estimate.stamp_ns).tolist() == every
+    assert np.unique(data.reference.stamp_ns).tolist() == every
     assert data.controller == law
     ref = offline(law, duration_s)
     n = ref.t_s.size

@@ -1,17 +1,70 @@
-"""``fara run`` does not report success with a bag that is not one run of one system."""
+"""``fara run`` does not report success with a bag that is not one run of one system, nor with
+a lockstep bag that lost part of the run."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from bag_support import Ros
+from bag_support import Ros, _writer
+from bag_writer import command_rows, joint_state_rows
+import numpy as np
 import pytest
 
-from fara_bringup.bringup import RunError, RunRequest, run
+from fara_bringup import bringup
+from fara_bringup.analysis.integrity import lockstep_gaps
+from fara_bringup.analysis.topics import COMMAND_TOPIC
+from fara_bringup.bringup import RunError, RunOutcome, RunRequest, run
 
-pytestmark = pytest.mark.ros
+STAMPED = ['/joint_states', '/disturbance_estimate', '/reference']
 
 
+def lockstep_bag(path: Path, steps: int, lost: dict[str, int]) -> Path:
+    """A lockstep bag of states 0..steps (1 ms) whose topic t lacks its first ``lost[t]``
+    messages (a subscription matched late), commands for states 0..steps-1."""
+    stamp = np.arange(steps + 1, dtype=np.int64) * 1_000_000
+    z = np.zeros((steps + 1, 3))
+    rows = joint_state_rows(stamp, z, z, z)
+    cmd = command_rows(z)
+    w, conns = _writer(path, [*STAMPED, COMMAND_TOPIC])
+    for k in range(steps + 1):
+        for topic in STAMPED:
+            if k >= lost.get(topic, 0):
+                w.write(conns[topic], 10**18 + k, rows[k].tobytes())
+        if k < steps and k >= lost.get(COMMAND_TOPIC, 0):
+            w.write(conns[COMMAND_TOPIC], 10**18 + k, cmd[k].tobytes())
+    w.close()
+    return path
+
+
+def test_a_lockstep_bag_that_lost_its_start_is_flagged(tmp_path: Path) -> None:
+    assert lockstep_gaps(lockstep_bag(tmp_path / 'full', 300, {}), 300, 1_000_000) == []
+    bag = lockstep_bag(tmp_path / 'lost', 300, {'/disturbance_estimate': 89, '/reference': 1,
+                                                COMMAND_TOPIC: 5})
+    assert lockstep_gaps(bag, 300, 1_000_000) == [
+        '/disturbance_estimate: 89 of the 301 steps missing (first: step 0, t = 0.000 s)',
+        '/reference: 1 of the 301 steps missing (first: step 0, t = 0.000 s)',
+        f'{COMMAND_TOPIC}: 295 commands, the 300 states 0..N-1 need 300']
+    # a topic the recorder does not record is not asked for
+    assert lockstep_gaps(bag, 300, 1_000_000, {'/joint_states'}) == []
+    # the final state is part of the run
+    assert lockstep_gaps(lockstep_bag(tmp_path / 'full2', 299, {}), 300, 1_000_000)[0] == \
+        '/joint_states: 1 of the 301 steps missing (first: step 300, t = 0.300 s)'
+
+
+def test_fara_run_fails_on_a_lockstep_bag_that_lost_its_start(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The run itself is replaced by one that leaves such a bag: ``run`` raises, not success."""
+    def lossy(req, progress, stop, started):
+        started.value = True
+        lockstep_bag(req.bag, 300, {'/disturbance_estimate': 563})
+        return RunOutcome(req.bag, 0.3, 1.0, {})
+
+    monkeypatch.setattr(bringup, 'run_processes', lossy)
+    with pytest.raises(RunError, match='/disturbance_estimate: 301 of the 301 steps missing'):
+        run(RunRequest('proposed', 'lockstep', 0.3, tmp_path / 'bag'), processes=True)
+
+
+@pytest.mark.ros
 def test_a_second_joint_states_publisher_fails_the_run(ros: Ros, tmp_path: Path) -> None:
     """An outside node offers /joint_states on the run's domain (a second plant): the recorder
     sees two publishers, and the run fails (or is refused) naming the topic."""

@@ -770,10 +770,17 @@ def run(req: RunRequest, processes: bool = False,
             if created is not None:
                 shutil.rmtree(created, ignore_errors=True)
         raise
-    from fara_bringup.analysis.integrity import bag_problems
+    from fara_bringup.analysis.integrity import bag_problems, lockstep_gaps
 
     found = bag_problems(req.bag)  # a bag mixing systems is no success (issue 8)
     if found:
         raise RunError(f'the bag {req.bag} is not one run of one system: {"; ".join(found)} '
                        '(another fara run on this ROS domain? use another ROS_DOMAIN_ID)')
+    if req.mode == 'lockstep':  # every step 0..N of the loop's topics, or no success
+        dt_ns = round(control_period_s(req) * 1e9)
+        steps = -(-round(req.duration_s * 1e9) // dt_ns)  # the plant stops at t >= duration
+        gaps = lockstep_gaps(req.bag, steps, dt_ns, set(recorded_topics(req)))
+        if gaps:
+            raise RunError(f'the bag {req.bag} misses part of the lockstep run: '
+                           f'{"; ".join(gaps)}')
     return out

@@ -13,23 +13,32 @@ A bag mixes systems (two ``fara run`` on one ROS domain, a second plant or contr
   grow; the lockstep plant may repeat a stamp after a timeout, which is not flagged);
 - ``/robot_description`` was received more than once (one plant publishes it once, transient
   local).
+
+A lockstep bag is also incomplete (:func:`lockstep_gaps`, ``fara run`` fails on it) when a
+stamped loop topic (``/joint_states``, ``/disturbance_estimate``, ``/reference``) lacks the stamp
+of a step 0..N, or ``/effort_controller/commands`` holds fewer than N commands (one per state
+0..N-1): the start of the run was lost (a subscription matched after step 0 went out).
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 import json
 from pathlib import Path
+import struct
 
 from fara_bringup.analysis.bag import RunData, read_bag
 from fara_bringup.analysis.bag_io import bag_summary
 from fara_bringup.analysis.topics import (
     BACKWARDS_KEY,
+    COMMAND_TOPIC,
     PUBLISHERS_KEY,
     SINGLE_PUBLISHER_TOPICS,
     TOPIC_TYPES,
 )
+
+_STAMP = struct.Struct('<iI').unpack_from
 
 
 def problems(run: RunData) -> list[str]:
@@ -80,3 +89,38 @@ def bag_problems(path: str | Path) -> list[str]:
         else:
             return _problems(pubs, backwards, counts.get('/robot_description', 0))
     return problems(read_bag(path))
+
+
+LOCKSTEP_STAMPED = ('/joint_states', '/disturbance_estimate', '/reference')
+"""Loop topics that carry the stamp of every lockstep step 0..N (one message per state)."""
+
+
+def lockstep_gaps(path: str | Path, steps: int, dt_ns: int,
+                  topics: Collection[str] = (*LOCKSTEP_STAMPED, COMMAND_TOPIC)) -> list[str]:
+    """What a lockstep bag of ``steps`` steps of ``dt_ns`` misses among ``topics``: a stamp
+    k * dt_ns (k = 0..steps) absent from a stamped loop topic, or fewer than ``steps`` commands
+    (empty if complete). Reads only the stamps (bytes 4..12 of the CDR, no deserialization)."""
+    from rosbags.rosbag2 import Reader
+
+    stamped = [t for t in LOCKSTEP_STAMPED if t in topics]
+    seen: dict[str, set[int]] = {t: set() for t in stamped}
+    commands = 0
+    with Reader(Path(path)) as reader:
+        conns = [c for c in reader.connections if c.topic in seen or c.topic == COMMAND_TOPIC]
+        for conn, _, data in reader.messages(connections=conns):
+            if conn.topic == COMMAND_TOPIC:
+                commands += 1
+            elif len(data) >= 12:
+                sec, nsec = _STAMP(data, 4)
+                seen[conn.topic].add(sec * 1_000_000_000 + nsec)
+    out = []
+    expected = range(0, (steps + 1) * dt_ns, dt_ns)
+    for topic in stamped:
+        missing = [k for k, ns in enumerate(expected) if ns not in seen[topic]]
+        if missing:
+            out.append(f'{topic}: {len(missing)} of the {steps + 1} steps missing (first: step '
+                       f'{missing[0]}, t = {expected[missing[0]] / 1e9:.3f} s)')
+    if COMMAND_TOPIC in topics and commands < steps:
+        out.append(f'{COMMAND_TOPIC}: {commands} commands, the {steps} states 0..N-1 need '
+                   f'{steps}')
+    return out
