@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fara_controller.activation import ACTIVATING, ACTIVE, STANDBY, Activation
+from fara_controller.activation import ACTIVATING, ACTIVE, STANDBY, Activation, split_publishers
 
 
 def test_newer_activation_wins_and_the_old_one_says_so() -> None:
@@ -40,3 +40,13 @@ def test_standby_request_and_idempotence() -> None:
     assert a.tick(5) is None and a.state == STANDBY
     a.request(True)
     assert a.state == ACTIVATING
+
+
+def test_only_fara_controllers_count_a_foreign_publisher_is_neither() -> None:
+    controllers, foreign = split_publishers(
+        ['fara_smc', 'teleop', 'my_law', '_NODE_NAME_UNKNOWN_', '_ros2cli_1234'], ['my_law'])
+    assert controllers == ['fara_smc', 'my_law']  # by name, or by its ": law" announcement
+    assert foreign == ['teleop', '_ros2cli_1234']  # e.g. ros2 topic pub
+    a = Activation('fara_proposed', True, False)
+    assert a.tick(1) is None  # alone among controllers: a foreign publisher never counts
+    assert a.tick(1 + len(controllers[:0])) is None and a.publishing

@@ -33,7 +33,7 @@ def state(ns: int, names=NAMES, position=None, velocity=None, effort=None) -> Jo
 class Rig:
     """Observer and controller (realtime pairing) fed by an outside publisher."""
 
-    def __init__(self, ros: RosHarness, estimates: bool = False) -> None:
+    def __init__(self, ros: RosHarness, estimates: bool = False, commands: bool = True) -> None:
         self.ros = ros
         self.obs = ros.add(ObserverNode(context=ros.context))
         self.ctl = ros.add(ControllerNode(context=ros.context))
@@ -42,8 +42,10 @@ class Rig:
         # an outside estimate publisher is a second one beside the observer (an ERROR)
         self.estimates_pub = out.create_publisher(
             JointState, 'disturbance_estimate', m.STATE_QOS) if estimates else None
-        self.commands_pub = out.create_publisher(Float64MultiArray,
-                                                 'effort_controller/commands', m.STATE_QOS)
+        # an outside command publisher (for the observer) is foreign to the controller (an
+        # ERROR in its status, see test_ros_law_nodes)
+        self.commands_pub = out.create_publisher(
+            Float64MultiArray, 'effort_controller/commands', m.STATE_QOS) if commands else None
         probe = ros.node('probe')
         self.estimates = StateCollector(probe, 'disturbance_estimate')
         self.references = StateCollector(probe, 'reference')
@@ -163,7 +165,7 @@ def test_every_bad_message_is_dropped_counted_and_the_nodes_keep_working(ros) ->
 
 @pytest.mark.ros
 def test_a_second_publisher_on_the_inputs_is_an_error(ros) -> None:
-    rig = Rig(ros)
+    rig = Rig(ros, commands=False)
     rig.good(0)
     ok = ('fara_controller: law', 'fara_observer: estimate')
     assert ros.spin_until(lambda: all(

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-from ros_support import StateCollector, with_sim_time
+from ros_support import StateCollector, watch_diagnostics, with_sim_time
 
 from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
@@ -119,3 +119,23 @@ def test_realtime_switch_through_active_keeps_commanding(ros) -> None:
     switch = known.index('smc')
     assert set(known[:switch]) == {'proposed'} and set(known[switch:]) <= {'proposed', 'smc'}
     assert known[-50:] == ['smc'] * 50  # overlap over: only the new law
+
+
+@pytest.mark.ros
+def test_a_foreign_publisher_on_the_command_topic_does_not_switch_the_controller_off(
+        ros) -> None:
+    from std_msgs.msg import Float64MultiArray
+
+    cfg = load_run_config('proposed')
+    probe = ros.node('probe')
+    references = StateCollector(probe, 'reference')
+    diag = watch_diagnostics(probe, 'fara_proposed: law')
+    _, active, _ = start(ros, cfg, lockstep=False)
+    assert ros.spin_until(lambda: references.count() >= 100, 30.0)
+    teleop = ros.node('teleop')  # e.g. ros2 topic pub, rqt: not a fara controller
+    teleop.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    after = references.count()
+    assert ros.spin_until(lambda: references.count() >= after + 200, 30.0)  # still commanding
+    assert active.activation.publishing and active.get_parameter('active').value is True
+    assert ros.spin_until(lambda: diag.get('foreign_command_publishers') == 'teleop', 10.0)
+    assert active.foreign_episodes == 1  # one ERROR line, however long it stays

@@ -13,12 +13,18 @@ command topic are the nodes that are active or activating.
 * ``activating`` (lockstep, ``exact`` pairing): has a publisher but publishes nothing until it
   is the only one, so two controllers never answer one state (the lockstep plant waits,
   re-publishes the state after its timeout, and the new node answers it: no step lost);
-* ``active``: publishes. An active node that was alone and then sees another publisher
-  yields: it goes standby and says so (the newer activation wins, so setting ``active`` on
-  the new law is the whole switch). Two that became active together (neither was ever alone)
-  both stay active and warn once (the plant reports the second command publisher as an
-  ERROR): there is no telling which one the operator meant, nor whether the other publisher
-  is a controller at all, so the operator sets one's ``active`` to false.
+* ``active``: publishes. An active node that was alone and then sees another fara
+  controller's publisher yields: it goes standby and says so (the newer activation wins, so
+  setting ``active`` on the new law is the whole switch). Two that became active together
+  (neither was ever alone) both stay active and warn once (the plant reports the second
+  command publisher as an ERROR): there is no telling which one the operator meant, so the
+  operator sets one's ``active`` to false.
+
+Only fara controller nodes count (:func:`split_publishers`: a node named in
+:data:`CONTROLLER_NODES` or one that announced a ``": law"`` status on /diagnostics). Any
+other publisher on the command topic (``ros2 topic pub``, rqt, a teleop node) is foreign: the
+node keeps publishing and reports it as an ERROR (it never yields to it, so no intruder can
+switch the arm's controller off).
 
 In realtime (``newest`` pairing) an activation is ``active`` at once: the old node yields at
 its next tick, so for at most a tick both publish and the plant holds the newest command of
@@ -27,11 +33,37 @@ either, instead of a gap with no command at all.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 STANDBY, ACTIVATING, ACTIVE = 'standby', 'activating', 'active'
 OVERLAP_TICKS = 10
 """Realtime activation: ticks of overlap expected (the old node yielding) before a warning."""
+
+
+CONTROLLER_NODES = frozenset(
+    {'fara_controller', 'fara_proposed', 'fara_smc', 'fara_nftsmc', 'fara_ctc'})
+"""Node names of the fara controller nodes (``fara_controller`` and the per-law nodes)."""
+
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+"""The name a publisher has until its node's discovery info arrives (neither kind yet)."""
+
+
+def split_publishers(
+    others: Iterable[str], announced: Iterable[str] = ()
+) -> tuple[list[str], list[str]]:
+    """The other publishers' node names on the command topic as ``(controllers, foreign)``.
+
+    A controller is a node named in :data:`CONTROLLER_NODES` or in ``announced`` (nodes that
+    published a ``"<node>: law"`` status); a publisher whose node is not discovered yet is
+    neither."""
+    known = CONTROLLER_NODES | set(announced)
+    controllers, foreign = [], []
+    for name in others:
+        if name in known:
+            controllers.append(name)
+        elif name and not name.startswith(UNKNOWN_NODE):
+            foreign.append(name)
+    return controllers, foreign
 
 
 class Activation:
@@ -71,8 +103,9 @@ class Activation:
         return None
 
     def tick(self, publishers: int, others: Sequence[str] = ()) -> str | None:
-        """Take the number of publishers on the command topic (ours included) and the other
-        publishing nodes' names; returns a log line if the state changed."""
+        """Take the number of controller publishers on the command topic (ours included) and
+        the other controllers' node names (foreign publishers excluded:
+        :func:`split_publishers`); returns a log line if the state changed."""
         if self.state == ACTIVATING:
             if publishers <= 1:
                 self.state, self._alone = ACTIVE, True

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -44,7 +44,7 @@ from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.ros_params import ParameterBinding
-from fara_controller.activation import ACTIVE, Activation
+from fara_controller.activation import ACTIVE, Activation, split_publishers
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
 from fara_controller.core import EXACT, NEWEST, ControllerCore, ControlOutput
 
@@ -75,6 +75,11 @@ class ControllerNode(Node):
         self._cmd_pub: Publisher | None = None
         self._ref_pub: Publisher | None = None
         self._unpublished: ControlOutput | None = None
+        self._announced: set[str] = set()
+        """Nodes that published a ``": law"`` status (fara controllers by announcement)."""
+        self.foreign: list[str] = []
+        """Foreign (non-controller) publishers on the command topic now: an ERROR."""
+        self.foreign_episodes = 0
         """Last output computed while not publishing (answered if its state is re-sent)."""
         self._sync_publishers()
         self._window = (0, np.zeros(n, dtype=np.int64))
@@ -123,10 +128,11 @@ class ControllerNode(Node):
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         """Not active: adopt the active controller's time origin (so a switch does not jump
         the reference when the nodes saw their first states at different times)."""
-        if self.activation.publishing:
-            return
         for status in msg.status:
             if not status.name.endswith(': law') or status.name == self.diagnostics.name:
+                continue
+            self._announced.add(status.name[:-len(': law')])
+            if self.activation.publishing:
                 continue
             values = {kv.key: kv.value for kv in status.values}
             origin = values.get('time_origin_ns', '')
@@ -141,7 +147,14 @@ class ControllerNode(Node):
         n = self.count_publishers(topic)
         others = [i.node_name for i in self.get_publishers_info_by_topic(topic)
                   if i.node_name != self.get_name()] if n > 1 else []
-        line = act.tick(n, others)
+        controllers, foreign = split_publishers(others, self._announced)
+        if foreign and not self.foreign:
+            self.foreign_episodes += 1
+            self.get_logger().error(
+                f'foreign publisher(s) on {topic}: {", ".join(foreign)} (not a fara controller: '
+                'their commands mix with ours; this node keeps publishing)')
+        self.foreign = foreign
+        line = act.tick(1 + len(controllers), controllers)
         self._log_activation(line)
         if line is not None and not act.has_publisher:
             self.set_parameters([Parameter('active', value=False)])  # says so in its params
@@ -226,6 +239,8 @@ class ControllerNode(Node):
             'stamp_restarts': core.stamp_restarts,
             'dropped_messages': m.counts(core.dropped),
             'saturation_bursts': self._bursts,
+            'foreign_command_publishers': ', '.join(self.foreign) or 'none',
+            'foreign_publisher_episodes': self.foreign_episodes,
         }
         level, message = self.diagnostics.level_from(
             error={'non_finite_steps': c.non_finite},
@@ -234,6 +249,10 @@ class ControllerNode(Node):
                   'dropped_messages': sum(core.dropped.values()),
                   'saturation_bursts': self._bursts},
         )
+        if self.foreign:
+            level = DiagnosticStatus.ERROR
+            crowd = f'foreign publisher(s) on the command topic: {", ".join(self.foreign)}'
+            message = crowd if message == 'ok' else f'{crowd}; {message}'
         return values, level, message
 
 
