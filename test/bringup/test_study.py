@@ -11,10 +11,12 @@ import numpy as np
 import pytest
 
 from fara_bringup.cli import main
+from fara_bringup.study import run as study_run
 from fara_bringup.study.metrics import eq14_time_s, eq27_time_s, paper_t_max_s, tol_key
 from fara_bringup.study.robustness import draw
-from fara_bringup.study.run import RunSpec, execute
+from fara_bringup.study.run import RunSpec, check, execute
 from fara_bringup.study.runner import run_all
+from fara_common.errors import DomainError
 from fara_controller.laws import ProposedGains
 
 DURATION = 2.3  # s: just past the 2 s start of the RMSE window
@@ -162,3 +164,94 @@ def test_delay_and_velocity_source_change_the_run() -> None:
 
 def worst_of(record: dict) -> float:
     return max(record['rmse_rad'])
+
+
+@pytest.mark.parametrize('argv', [
+    ['robustness', '--runs', '0'],
+    ['robustness', '--runs', '10001'],
+    ['robustness', '--seed', '-1'],
+    ['sensing', '--seed', '-1'],
+    ['delay', '--max-delay', '-1'],
+    ['delay', '--max-delay', '1001'],
+    ['settling', '--duration', '1e9'],
+    ['settling', '--duration', '601'],
+    ['settling', '--duration', '0'],
+])
+def test_bad_options_are_usage_errors_before_any_work(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
+    out = tmp_path / 'out'
+    with pytest.raises(SystemExit) as exc:
+        main(['study', argv[0], '--out', str(out), *argv[1:]])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith(f'fara study {argv[0]}: error: argument {argv[1]}')
+    assert 'Traceback' not in '\n'.join(err)
+    assert not out.exists()
+
+
+    # the first: with the default --jobs (a process pool), as the review ran it
+@pytest.mark.parametrize(('argv', 'message'), [
+    (['settling', '--q0-grid', '100'], 'settling run 0 (proposed): q0_rad must be'),
+    (['settling', '--duration', '0.5'], '--duration 0.5 s leaves no sample in the RMSE window'),
+    (['settling', '--duration', '2'], '--duration 2 s leaves no sample in the RMSE window'),
+    (['epsilon', '--periods', '0.5'], 'dt_s must be'),
+    (['sensing', '--bits', '99'], 'encoder_bits must be'),
+    (['ablation', '--mass-error', 'nan'], 'mass_error must be finite'),
+])
+def test_bad_runs_are_one_line_exit_2_before_any_work(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str],
+        message: str) -> None:
+    out = tmp_path / 'out'
+    assert main(['study', argv[0], '--out', str(out), *argv[1:]]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('fara study: error: ') and message in err[0]
+    assert not out.exists()
+
+
+def test_out_that_is_a_file_is_refused_before_any_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / 'file'
+    out.write_text('x')
+    assert main(['study', 'settling', '--out', str(out), '--duration', str(DURATION)]) == 2
+    assert 'not a directory' in capsys.readouterr().err
+    assert out.read_text() == 'x'
+
+
+def test_check_needs_a_sample_in_the_rmse_window() -> None:
+    """N = round(duration / h) samples at 0, h, ..., (N - 1) h: the window [2 s, end] needs
+    (N - 1) h >= 2 s."""
+    check(RunSpec('t', 0, 'proposed', 2.001))
+    with pytest.raises(DomainError, match='no sample in the RMSE window'):
+        check(RunSpec('t', 0, 'proposed', 2.0))
+    check(RunSpec('t', 0, 'proposed', 2.1, plant={'dt_s': 0.1}))
+    with pytest.raises(DomainError, match='at h = 0.1 s'):
+        check(RunSpec('t', 0, 'proposed', 2.04, plant={'dt_s': 0.1}))
+
+
+def test_a_failing_run_is_recorded_and_the_study_exits_1(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    real = study_run.execute
+
+    def flaky(spec: RunSpec) -> dict:
+        if spec.controller == 'smc':
+            raise RuntimeError('boom | at step 7')
+        return real(spec)
+
+    monkeypatch.setattr(study_run, 'execute', flaky)
+    out = tmp_path / 'out'
+    rc = main(['study', 'settling', '--out', str(out), '--duration', '2.05', '--q0-grid',
+               '0.05', '--laws', 'proposed,smc', '--jobs', '1'])
+    assert rc == 1
+    err = capsys.readouterr().err.strip().splitlines()  # the progress bar, then one line
+    assert '1 of 2 runs failed' in err[-1] and 'run 1, smc: RuntimeError: boom' in err[-1]
+    assert not any('Traceback' in line for line in err)
+    runs = json.loads((out / 'results.json').read_text())['runs']
+    assert [r['controller'] for r in runs] == ['proposed', 'smc']
+    assert runs[0]['error'] is None and len(runs[0]['rmse_rad']) == 3
+    assert runs[1]['error'] == 'RuntimeError: boom | at step 7' and 'rmse_rad' not in runs[1]
+    assert runs[1]['q0_rad'] == [0.05] * 3
+    report = (out / 'report.md').read_text()
+    assert '2 runs (1 failed)' in report and '**Failed runs** (1 of 2' in report
+    assert 'RuntimeError: boom \\| at step 7' in report
+    assert (out / 'figures' / 'settling_time.png').exists()

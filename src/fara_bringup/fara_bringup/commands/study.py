@@ -8,11 +8,13 @@ import shlex
 import sys
 import time
 
-from fara_bringup.commands.argtypes import positive_float
+from fara_bringup.bringup import MAX_DURATION_S
+from fara_bringup.commands.argtypes import duration
 from fara_bringup.progress import ProgressBar
 from fara_bringup.study import STUDIES
 from fara_bringup.study import report as study_report
-from fara_bringup.study.runner import default_jobs, run_all
+from fara_bringup.study.metrics import WINDOW_START_S
+from fara_bringup.study.runner import check_all, default_jobs, run_all
 from fara_controller.laws import LAWS
 
 
@@ -41,7 +43,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         'study', help='run a study of many offline runs and write its report',
         description='Run one study (many offline closed-loop runs, in parallel) and write '
         'OUT/report.md, OUT/results.json ({"study": NAME, "runs": [...]}: one record per run '
-        'with its controller, settings and metrics) and OUT/figures/*.png.',
+        'with its controller, settings and metrics, or its error) and OUT/figures/*.png. Every '
+        'option and every run is checked before any run starts (a bad one: one line, exit 2, '
+        'nothing written). A run that raises is recorded as failed (its error in results.json '
+        'and report.md) and the others go on; the study then exits 1.',
     )
     studies = p.add_subparsers(dest='study', metavar='NAME', required=True)
     for study in STUDIES.values():
@@ -49,9 +54,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         q.add_argument('--out', required=True, metavar='DIR', help='output directory')
         q.add_argument('--jobs', type=positive_int, default=None, metavar='N',
                        help=f'local worker processes (default: the core count, {default_jobs()})')
-        q.add_argument('--duration', type=positive_float, default=study.default_duration_s,
+        q.add_argument('--duration', type=duration, default=study.default_duration_s,
                        metavar='SECONDS',
-                       help=f'simulated time per run (default {study.default_duration_s:g} s)')
+                       help=f'simulated time per run: more than the RMSE window start '
+                       f'({WINDOW_START_S:g} s) plus one control step, at most {MAX_DURATION_S:g} '
+                       f's (default {study.default_duration_s:g} s)')
         q.add_argument('--laws', type=laws_list, default=study.default_laws, metavar='LIST',
                        help=f'laws to run (default {",".join(study.default_laws)})')
         q.add_argument('--scheduler', metavar='ADDRESS',
@@ -69,16 +76,26 @@ def run(args: argparse.Namespace) -> int:
     if args.config_dir:
         from dataclasses import replace
         specs = [replace(s, config_dir=args.config_dir) for s in specs]
+    check_all(specs)  # every run's settings and duration, before any work
+    report_dir = Path(args.out)
+    study_report.prepare(report_dir)
     jobs = args.jobs or default_jobs()
     where = (f'Dask scheduler {args.scheduler}' if args.scheduler
              else f'{min(jobs, len(specs))} local process(es)')
     bar = ProgressBar(f'fara study {study.name} ({where})', len(specs), unit='runs')
     start = time.perf_counter()
-    records = run_all(specs, jobs, args.scheduler, bar)
+    records = run_all(specs, jobs, args.scheduler, bar, checked=True)
     bar.finish()
     wall = time.perf_counter() - start
     command = 'fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == [
         'study'] else f'fara study {study.name} --out {args.out}'
-    path = study_report.write(study, records, args, Path(args.out), command, wall, where)
+    path = study_report.write(study, records, args, report_dir, command, wall, where)
     print(f'fara study {study.name}: {len(records)} runs in {wall:.1f} s; report: {path}')
+    failed = [r for r in records if r.get('error') is not None]
+    if failed:
+        first = failed[0]
+        print(f'fara study {study.name}: {len(failed)} of {len(records)} runs failed (first: run '
+              f"{first['index']}, {first['controller']}: {first['error']}); see {path}",
+              file=sys.stderr)
+        return 1
     return 0

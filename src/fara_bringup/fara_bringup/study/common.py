@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -37,6 +37,25 @@ class Study(Protocol):
                figures: Path) -> str:
         """Markdown body of report.md; writes its figures into ``figures``."""
         ...
+
+
+def int_in(lo: int, hi: int | None = None) -> Callable[[str], int]:
+    """argparse type: an integer in ``[lo, hi]`` (``hi = None``: no upper bound)."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected an integer, got {text!r}') from None
+        if v < lo or (hi is not None and v > hi):
+            bound = f'>= {lo}' if hi is None else f'in {lo}..{hi}'
+            raise argparse.ArgumentTypeError(f'expected an integer {bound}, got {text!r}')
+        return v
+    return parse
+
+
+def succeeded(records: Sequence[Record]) -> list[Record]:
+    """The records of the runs that did not raise (``error`` None)."""
+    return [r for r in records if r.get('error') is None]
 
 
 def worst(values: Sequence[float | None] | None) -> float | None:

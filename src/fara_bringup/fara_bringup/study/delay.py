@@ -19,6 +19,7 @@ from fara_bringup.study.common import (
     COLOURS,
     Record,
     by_law,
+    int_in,
     joints,
     new_figure,
     save,
@@ -26,6 +27,9 @@ from fara_bringup.study.common import (
     worst,
 )
 from fara_bringup.study.run import RunSpec
+
+MAX_DELAY_STEPS = 1000
+"""Largest ``--max-delay`` (samples)."""
 
 
 class DelayStudy:
@@ -35,13 +39,14 @@ class DelayStudy:
     default_laws = ALL_LAWS
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
-        p.add_argument('--max-delay', type=int, default=5, metavar='D',
-                       help='largest command delay in samples (default 5)')
+        p.add_argument('--max-delay', type=int_in(0, MAX_DELAY_STEPS), default=5, metavar='D',
+                       help=f'largest command delay in samples, 0 to {MAX_DELAY_STEPS} '
+                       '(default 5)')
 
     def specs(self, args: argparse.Namespace) -> list[RunSpec]:
         out: list[RunSpec] = []
         for law in args.laws:
-            for d in range(max(args.max_delay, 0) + 1):
+            for d in range(args.max_delay + 1):
                 out.append(RunSpec(self.name, len(out), law, args.duration,
                                    settings={'pairing': 'lockstep', 'command_delay_steps': d,
                                              'estimate_delay_steps': 0},

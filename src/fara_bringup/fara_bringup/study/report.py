@@ -1,4 +1,8 @@
-"""Write a study's outputs: DIR/report.md, DIR/results.json, DIR/figures/*.png."""
+"""Write a study's outputs: DIR/report.md, DIR/results.json, DIR/figures/*.png.
+
+results.json holds every record, failed runs included (``error``: the exception's text, no
+metrics); the study's own tables and figures use the runs that succeeded, and report.md lists
+the failed runs after them."""
 
 from __future__ import annotations
 
@@ -10,8 +14,32 @@ from pathlib import Path
 import platform
 from typing import Any
 
-from fara_bringup.study.common import Record, Study
+from fara_bringup.study.common import Record, Study, joints, succeeded, table
 from fara_common.errors import DomainError
+
+
+def prepare(out: Path) -> None:
+    """Create the output directory ``out`` now (before any run), or raise DomainError."""
+    if out.exists() and not out.is_dir():
+        raise DomainError(f'--out {out}: not a directory')
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DomainError(f'--out {out}: cannot create it: {exc.strerror}') from None
+
+
+def failures(records: Sequence[Record]) -> str:
+    """Markdown section listing the failed runs ('' if none)."""
+    failed = [r for r in records if r.get('error') is not None]
+    if not failed:
+        return ''
+    rows = [[r['index'], r['controller'],
+             '; '.join(f'{k} = {joints(v) if isinstance(v, list) else v}'
+                       for k, v in ((k, r.get(k)) for k in r['settings'])),
+             str(r['error']).replace('|', '\\|').replace('\n', ' ')] for r in failed]
+    return '\n'.join(['', '', f'**Failed runs** ({len(failed)} of {len(records)}: they raised; '
+                       'not in the tables and figures above)', '',
+                       table(['run', 'law', 'settings', 'error'], rows)])
 
 
 def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out: Path,
@@ -19,7 +47,9 @@ def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out
     """Write the three outputs into ``out``; returns the report's path."""
     try:
         out.mkdir(parents=True, exist_ok=True)
-        body = study.report(records, args, out / 'figures')
+        ok = succeeded(records)
+        body = (study.report(ok, args, out / 'figures') if ok else 'No run succeeded.') \
+            + failures(records)
         results: dict[str, Any] = {
             'study': study.name, 'command': command, 'runs': list(records),
             'wall_time_s': wall_s, 'where': where,
@@ -30,7 +60,8 @@ def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out
             '',
             f'`{command}`',
             '',
-            f'{len(records)} runs of {args.duration:g} s simulated each, {where}; '
+            f'{len(records)} runs ({len(records) - len(ok)} failed) of {args.duration:g} s '
+            f'simulated each, {where}; '
             f'{wall_s:.1f} s wall on {platform.node()} '
             f"({datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')}). Control period 1 ms unless "
             'a run says otherwise; RMSE (eq 31) over [2 s, end]; chattering = mean |tau_k - '

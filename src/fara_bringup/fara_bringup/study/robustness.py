@@ -25,6 +25,7 @@ from fara_bringup.study.common import (
     Record,
     by_law,
     fmt,
+    int_in,
     new_figure,
     save,
     table,
@@ -40,6 +41,8 @@ RANGES = {
     'disturbance_scale': (0.0, 2.0),
 }
 PAPER_DISTURBANCE_NM = (4.0, 5.0, 6.0)
+MAX_SAMPLES = 10_000
+"""Largest ``--runs`` (each sample is one run per law)."""
 
 
 def draw(seed: int, i: int) -> dict[str, list[float]]:
@@ -69,13 +72,14 @@ class RobustnessStudy:
     default_laws = PAPER_LAWS
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
-        p.add_argument('--runs', type=int, default=100, metavar='N',
-                       help='samples (each run by every law; default 100)')
-        p.add_argument('--seed', type=int, default=0, help='base seed (default 0)')
+        p.add_argument('--runs', type=int_in(1, MAX_SAMPLES), default=100, metavar='N',
+                       help=f'samples, 1 to {MAX_SAMPLES} (each run by every law; default 100)')
+        p.add_argument('--seed', type=int_in(0), default=0,
+                       help='base seed, an integer >= 0 (default 0)')
 
     def specs(self, args: argparse.Namespace) -> list[RunSpec]:
         out = []
-        for i in range(max(args.runs, 0)):
+        for i in range(args.runs):
             plant = draw(args.seed, i)
             for law in args.laws:
                 out.append(RunSpec(self.name, len(out), law, args.duration,

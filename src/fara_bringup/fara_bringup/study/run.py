@@ -5,7 +5,10 @@ executed in this process, in a local worker process or on a Dask worker; every r
 drawn from ``seed`` when the spec is made or inside the run, so a run gives the same record
 wherever it runs. :func:`execute` returns that record: the run's ``study``, ``index``,
 ``controller``, ``settings``, ``seed`` and the metrics of :mod:`fara_bringup.study.metrics`;
-only ``wall_time_s`` depends on the machine.
+only ``wall_time_s`` depends on the machine. :func:`check` builds a run without running it, so
+a study validates every run in the parent before any is submitted; :func:`attempt` is
+:func:`execute` that turns an exception of the run into a failed record (``error``: its text)
+instead of ending the study.
 """
 
 from __future__ import annotations
@@ -16,10 +19,10 @@ import math
 from typing import Any
 
 from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.runs import load_run_config
-from fara_bringup.study.metrics import run_metrics
+from fara_bringup.runs import RunConfig, load_run_config
+from fara_bringup.study.metrics import WINDOW_START_S, run_metrics
 from fara_bringup.study.variants import NoisyEncoder, WithObserver
-from fara_common.errors import DomainError
+from fara_common.errors import DomainError, FaraError
 from fara_controller.config import controller_setup
 
 
@@ -50,9 +53,10 @@ class RunSpec:
     config_dir: str | None = None
 
 
-def build_loop(spec: RunSpec) -> ClosedLoop:
-    """The closed loop ``spec`` describes."""
-    cfg = load_run_config(spec.controller, config_dir=spec.config_dir)
+def build_loop(spec: RunSpec, cfg: RunConfig | None = None) -> ClosedLoop:
+    """The closed loop ``spec`` describes (``cfg``: its already loaded run configuration)."""
+    if cfg is None:
+        cfg = load_run_config(spec.controller, config_dir=spec.config_dir)
     plant = replace(cfg.plant, **spec.plant)
     setup = controller_setup(dict(cfg.raw['controller'], controller=spec.controller,
                                   **spec.control))
@@ -76,6 +80,25 @@ def build_loop(spec: RunSpec) -> ClosedLoop:
     return loop
 
 
+def check(spec: RunSpec, cfg: RunConfig | None = None) -> None:
+    """Raise :class:`DomainError` naming the run if ``spec`` cannot run: a setting its loop
+    refuses, or a duration that leaves no sample in the metrics window ``[2 s, end]`` (N =
+    round(duration / h) steps, the last sample at (N - 1) h)."""
+    what = f'{spec.study} run {spec.index} ({spec.controller})'
+    try:
+        loop = build_loop(spec, cfg)
+    except (FaraError, ValueError, TypeError, KeyError) as exc:
+        raise DomainError(f'{what}: {exc}') from None
+    dt_ns = loop.plant.dt_ns
+    n = int(round(spec.duration_s / loop.plant.dt_s))
+    last_s = (n - 1) * dt_ns / 1e9
+    if n < 1 or last_s < WINDOW_START_S - 1e-12:
+        raise DomainError(
+            f'--duration {spec.duration_s:g} s leaves no sample in the RMSE window '
+            f'[{WINDOW_START_S:g} s, end] at h = {loop.plant.dt_s:g} s ({what}); it must be at '
+            f'least {WINDOW_START_S:g} s plus one control step')
+
+
 def _clean(value: Any) -> Any:
     """JSON-safe: NaN and inf become None, tuples lists."""
     if isinstance(value, float):
@@ -87,17 +110,32 @@ def _clean(value: Any) -> Any:
     return value
 
 
-def execute(spec: RunSpec) -> dict[str, Any]:
-    """Run ``spec`` and return its record (see the module docstring)."""
-    loop = build_loop(spec)
-    record = loop.run(spec.duration_s)
-    out = {
+def _head(spec: RunSpec) -> dict[str, Any]:
+    """The fields of the record that come from the spec alone."""
+    return {
         'study': spec.study, 'index': spec.index, 'controller': spec.controller,
         **spec.settings, 'settings': sorted(spec.settings), 'seed': spec.seed,
         'duration_s': spec.duration_s,
         'spec': {k: v for k, v in asdict(spec).items()
                  if k not in ('study', 'index', 'controller', 'settings', 'seed', 'config_dir')},
     }
+
+
+def execute(spec: RunSpec) -> dict[str, Any]:
+    """Run ``spec`` and return its record (see the module docstring); ``error`` is None."""
+    loop = build_loop(spec)
+    record = loop.run(spec.duration_s)
+    out = _head(spec)
+    out['error'] = None
     out.update(run_metrics(record, loop.controller.law, loop.plant.dt_s))
     out['wall_time_s'] = record.wall_time_s
     return _clean(out)
+
+
+def attempt(spec: RunSpec) -> dict[str, Any]:
+    """:func:`execute`, or, if the run raises, the spec's fields with ``error`` = the
+    exception's type and text (no metrics, no ``wall_time_s``)."""
+    try:
+        return execute(spec)
+    except Exception as exc:  # noqa: BLE001 - one failed run is a result, not the end
+        return _clean({**_head(spec), 'error': f'{type(exc).__name__}: {exc}'})

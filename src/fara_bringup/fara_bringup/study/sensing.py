@@ -23,6 +23,7 @@ from fara_bringup.study.common import (
     COLOURS,
     Record,
     by_law,
+    int_in,
     joints,
     new_figure,
     save,
@@ -54,7 +55,8 @@ class SensingStudy:
                        metavar='S1,S2,...', help='position noise std devs in rad')
         p.add_argument('--velocity-bits', type=int_list, default=[16, 20, 24],
                        metavar='B1,B2,...', help='resolutions of the velocity-source sweep')
-        p.add_argument('--seed', type=int, default=0, help='base seed of the noise')
+        p.add_argument('--seed', type=int_in(0), default=0,
+                       help='base seed of the noise, an integer >= 0 (default 0)')
 
     def specs(self, args: argparse.Namespace) -> list[RunSpec]:
         out: list[RunSpec] = []
