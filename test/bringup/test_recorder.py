@@ -373,3 +373,25 @@ def test_main_without_bag_path_exits_2_with_one_line(ros: Ros) -> None:
     assert proc.stderr.strip().splitlines() == [
         'fara_recorder: error: bag_path is required: the output bag directory, e.g. '
         '-p bag_path:=runs/proposed']
+
+
+def test_joint_states_last_subscribes_joint_states_once_the_others_matched(
+        ros: Ros, tmp_path: Path) -> None:
+    """``joint_states_last`` (fara run, lockstep): the lockstep plant's step 0 waits for the
+    recorder's /joint_states subscription, which comes only once /reference has a publisher."""
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from fara_common.ros.messages import STATE_QOS
+
+    pub_node = ros.add(Node('test_gate_publisher', context=ros.context))
+    states = pub_node.create_publisher(JointState, '/joint_states', STATE_QOS)
+    rec = _recorder(ros, tmp_path / 'bag', topics=['/joint_states', '/reference'],
+                    joint_states_last=True)
+    ros.spin_in_thread()
+    assert not ros.wait_for(lambda: states.get_subscription_count() > 0, 1.0)
+    assert rec.matched_publishers() == {'/joint_states': 0, '/reference': 0}
+    pub_node.create_publisher(JointState, '/reference', STATE_QOS)
+    assert ros.wait_for(lambda: states.get_subscription_count() == 1, 10.0)
+    assert ros.wait_for(lambda: rec.matched_publishers() == {'/joint_states': 1,
+                                                            '/reference': 1}, 10.0)

@@ -144,6 +144,8 @@ def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float |
             'log_time', load_ros_params(cfg / 'recorder.yaml').get('log_time'))
         params['use_sim_time'] = lockstep and log_time == 'clock'
         params['bag_path'] = str(req.bag)
+        if lockstep:  # the plant's gate waits for /joint_states: the recorder's last one
+            params['joint_states_last'] = True
     else:
         params['use_sim_time'] = lockstep and BY_STEM[stem].sim_time
     if stem == 'controller':
@@ -457,8 +459,11 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
         if recorder is not None:
             expected = set(published_topics(req, recorder.matched_publishers()))
 
-            def not_ready() -> list[str]:
-                return unmatched(nodes, expected)
+            def not_ready() -> list[str]:  # held: /joint_states, made once the rest matched
+                held = [f'{recorder.get_name()}: {t}'
+                        for t, n in recorder.matched_publishers().items()
+                        if t in expected and n < 1]
+                return held + unmatched(nodes, expected)
         else:
             expected = set(published_topics(req, recorded_topics(req)))
 
@@ -631,10 +636,20 @@ def watch_graph(req: RunRequest, monitor, watch: _Processes, stop: StopRequest,
                         '/disturbance_estimate': 1 + extra + standby,
                         '/effort_controller/commands': 1 + extra}
 
+    # The plant's gate counts /joint_states subscribers: this run's nodes must be among them
+    # (an outside subscriber, e.g. a viewer, must not stand in for the recorder, which
+    # subscribes /joint_states only once its other subscriptions matched: joint_states_last).
+    gated = {BY_STEM[s].executable for s in ('observer', 'controller')}
+    gated |= {f'fara_{law}' for law in req.standby}
+    if recording:
+        gated.add(BY_STEM['recorder'].executable)
+
     def missing() -> list[str]:
+        names = {i.node_name for i in monitor.get_subscriptions_info_by_topic('/joint_states')}
         return [t for t in topics
                 if not monitor.count_publishers(t)
-                or monitor.count_subscribers(t) < loop_subscribers.get(t, 1)]
+                or monitor.count_subscribers(t) < loop_subscribers.get(t, 1)] + [
+                    f'{n} on /joint_states' for n in sorted(gated - names)]
 
     def ready() -> bool:
         watch.check()

@@ -70,6 +70,7 @@ import threading
 import time
 from typing import Any
 
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import (
@@ -134,6 +135,10 @@ DERIVED_PERIOD_S = 1.0
 """The writer thread adds the derived topics (/tf, /tracking_error) of what it wrote this
 often, so the recorder's memory stays bounded."""
 _STAMP = struct.Struct('<iI').unpack_from
+GATE_TOPIC = '/joint_states'
+"""The topic ``joint_states_last`` subscribes last: the lockstep plant's step-0 gate."""
+HOLD_CHECK_S = 0.01
+"""``joint_states_last``: how often the other subscriptions are checked for a publisher (s)."""
 
 
 @dataclass(frozen=True)
@@ -159,6 +164,10 @@ class RecorderConfig:
         1.0, 'the open MCAP chunk is written out at least this often, bounding what a killed '
         'recorder loses (0: only when it reaches 1 MiB)', unit='s', low=0.0, high=3600.0,
         read_only=True)
+    joint_states_last: bool = param(
+        False, "subscribe /joint_states only once every other recorded topic of the suite has "
+        "matched a publisher (fara run sets it in lockstep: the plant's step 0 waits for this "
+        'subscription, so no topic loses its start)', read_only=True)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -215,14 +224,22 @@ class RecorderNode(Node):
         types = self.config.topic_types()
         classes = {t: _message_class(m) for t, m in types.items()}
         self._writer = self._open_bag(types)
+        self._held: tuple[str, type] | None = None
+        """(topic, class) of the subscription made only once the others matched."""
         try:
             for topic in types:
                 self._received[topic] = [0]
+                if topic == GATE_TOPIC and self.config.joint_states_last and len(types) > 1:
+                    self._held = (topic, classes[topic])
+                    continue
                 self._subscribe(topic, classes[topic], reliable=True,
                                 transient=topic in LATCHED_TOPICS)
         except BaseException:
             self._abort_bag()
             raise
+        if self._held is not None:  # steady clock: /clock does not run before step 0
+            self._hold_timer = self.create_timer(
+                HOLD_CHECK_S, self._release_held, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._seen_publishers: dict[str, dict[str, str]] = {t: {} for t in types}
         self._graph_lock = threading.Lock()
         self._graph_timer = self.create_timer(PUBLISHER_SAMPLE_PERIOD_S, self._sample_publishers)
@@ -455,6 +472,23 @@ class RecorderNode(Node):
             msg_class, topic, self._callback(topic), qos, raw=True, event_callbacks=events),
             reliable, transient)
 
+    def _waiting_for(self) -> list[str]:
+        """Recorded topics of the suite whose subscription has matched no publisher yet."""
+        return [t for t, entry in self._subs.items()
+                if t in TOPIC_TYPES and entry[0].get_publisher_count() < 1]
+
+    def _release_held(self) -> None:
+        """``joint_states_last``: subscribe /joint_states once every other subscription has
+        matched a publisher (the lockstep plant publishes step 0 only once it counts this
+        subscriber, so nothing its step 0 sets off is published before the recorder listens)."""
+        if self._held is None or self._closed or self._waiting_for():
+            return
+        topic, msg_class = self._held
+        self._subscribe(topic, msg_class, reliable=True, transient=False)
+        self._held = None
+        self.destroy_timer(self._hold_timer)
+        self.get_logger().info(f'every other topic matched a publisher: subscribed {topic}')
+
     def _on_incompatible_qos(self, topic: str, msg_class: type, event: Any) -> None:
         """A publisher offers a weaker policy than the subscription requests: subscribe again
         with the weaker one (best effort / volatile) so its messages are recorded."""
@@ -512,7 +546,10 @@ class RecorderNode(Node):
         waits until its publishers appear here: a publisher may see the recorder before the
         recorder sees it, and messages sent in between are lost (reliable QoS resends only what
         the publisher's history still holds)."""
-        return {t: entry[0].get_publisher_count() for t, entry in self._subs.items()}
+        out = {t: entry[0].get_publisher_count() for t, entry in self._subs.items()}
+        if self._held is not None:
+            out[self._held[0]] = 0
+        return out
 
     def close(self) -> None:
         """Stop recording and finish the bag: write every queued message, the MCAP summary
