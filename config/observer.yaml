@@ -17,5 +17,7 @@
     max_gap_s: 0.25
     # a stamp this far behind the last one (replayed bag, restarted plant) re-initialises the observer; one less far back is ignored (counted) [s] (in (0, 3600])
     stamp_reset_s: 0.1
+    # a stamp this far ahead of the last one is dropped (WARN, counted: one bad stamp must not reset the observer twice); the observer re-initialises on a new timeline only once 3 consecutive states confirm it [s] (in (0, 3600])
+    max_stamp_jump_s: 1.0
     # bound on the magnitude of psi_hat per joint: an estimate beyond it (or non-finite) is never published, the observer re-initialises (ERROR, counted) [N m] (in [1, 1000000])
     max_estimate_nm: 1000.0

@@ -7,7 +7,7 @@ import pytest
 
 from fara_common.model import RobotModel
 from fara_controller.config import controller_setup
-from fara_controller.core import EXACT, NEWEST, ControllerCore
+from fara_controller.core import EXACT, NEWEST, STAMP_CONFIRM, ControllerCore
 
 MS = 1_000_000
 Q, QD = np.array([0.1, 0.2, 0.3]), np.array([0.01, -0.02, 0.03])
@@ -124,6 +124,28 @@ def test_new_parameters_are_declared_and_validated() -> None:
     cfg = controller_setup({'joints': ['a', 'b', 'c'], 'pairing': 'newest'}).config
     assert cfg.joints == ['a', 'b', 'c'] and cfg.pairing == 'newest'
     for bad in ({'joints': ['a', 'a', 'b']}, {'pairing': 'nearest'},
-                {'max_estimate_age_s': float('inf')}, {'stamp_reset_s': 0.0}):
+                {'max_estimate_age_s': float('inf')}, {'stamp_reset_s': 0.0},
+                {'max_stamp_jump_s': 0.0}):
         with pytest.raises(Exception, match=next(iter(bad))):
             controller_setup(bad)
+
+
+def test_one_forward_stamped_state_is_dropped_a_confirmed_new_timeline_restarts(model) -> None:
+    c = core(model, NEWEST)
+    t0, hour = 1_700_000_000 * 10**9, 3600 * 10**9  # wall stamps
+    for k in range(3000):
+        assert c.on_state(t0 + k * MS, Q, QD) and c.step() is not None
+    assert not c.on_state(t0 + 3000 * MS + hour, Q, QD)  # one bad stamp: not acted on
+    assert c.forward_stamps == 1 and c.notice is not None and c.notice[0] == 'warn'
+    assert c.on_state(t0 + 3000 * MS, Q, QD)  # the next real state
+    out = c.step()
+    assert out is not None and c.stamp_restarts == 0 and c.origin_ns == t0
+    np.testing.assert_array_equal(out.ref.q, c.reference.sample(3.0).q)  # reference goes on
+    new = t0 + 2 * hour  # a restarted plant on a new timeline: taken once confirmed
+    for j in range(STAMP_CONFIRM - 1):
+        assert not c.on_state(new + j * MS, Q, QD)
+    assert c.on_state(new + (STAMP_CONFIRM - 1) * MS, Q, QD)
+    out = c.step()
+    assert out is not None and c.stamp_restarts == 1 and c.forward_stamps == STAMP_CONFIRM
+    assert c.origin_ns == new + (STAMP_CONFIRM - 1) * MS
+    np.testing.assert_array_equal(out.ref.q, c.reference.sample(0.0).q)

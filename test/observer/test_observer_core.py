@@ -7,7 +7,7 @@ import pytest
 
 from fara_common.model import RobotModel
 from fara_observer.config import ObserverCoreConfig, observer_setup
-from fara_observer.core import IGNORED, NEW, REPEAT, ObserverCore
+from fara_observer.core import IGNORED, NEW, REPEAT, STAMP_CONFIRM, ObserverCore
 from fara_observer.observer import ObserverGains
 from fara_sim.plant import Disturbance, Friction, Plant
 
@@ -112,6 +112,26 @@ def test_duplicates_repeat_and_older_stamps_are_ignored(model) -> None:
     assert core.last_ns == 4 * MS
 
 
+def test_one_forward_stamped_sample_is_dropped_a_confirmed_new_timeline_resets(model) -> None:
+    core = ObserverCore(model, ObserverGains())
+    q, qd, tau = np.full(3, 0.1), np.zeros(3), np.full(3, 5.0)
+    t0, hour = 1_700_000_000 * 10**9, 3600 * 10**9
+    for k in range(500):
+        assert core.update(t0 + k * MS, q, qd, tau) == NEW
+    settled = core.psi_hat_nm.copy()
+    assert core.update(t0 + 500 * MS + hour, q, qd, tau) == IGNORED  # one bad stamp
+    assert core.forward_stamps == 1 and core.notice is not None and core.notice[0] == 'warn'
+    assert core.update(t0 + 500 * MS, q, qd, tau) == NEW  # the next real sample goes on
+    assert (core.stamp_restarts, core.gap_resets, core.resets) == (0, 0, 0)
+    assert np.all(np.abs(core.psi_hat_nm - settled) < 1.0)  # no reset: y3_hat kept
+    new = t0 + 2 * hour
+    for j in range(STAMP_CONFIRM - 1):
+        assert core.update(new + j * MS, q, qd, tau) == IGNORED
+    assert core.update(new + (STAMP_CONFIRM - 1) * MS, q, qd, tau) == NEW
+    assert core.stamp_restarts == 1 and core.forward_stamps == STAMP_CONFIRM
+    np.testing.assert_array_equal(core.psi_hat_nm, np.zeros(3))  # re-initialised on it
+
+
 def test_far_back_stamp_reinitialises_with_a_warning(model) -> None:
     core = ObserverCore(model, ObserverGains())
     q, qd = np.full(3, 0.1), np.zeros(3)
@@ -152,6 +172,6 @@ def test_core_parameters_are_declared_and_validated() -> None:
     setup = observer_setup({'max_gap_s': 0.5, 'joints': ['a', 'b', 'c']})
     assert setup.core.max_gap_s == 0.5 and setup.core.joints == ['a', 'b', 'c']
     for bad in ({'joints': ['a', 'a', 'b']}, {'max_gap_s': 0.0005}, {'period_s': 0.0},
-                {'max_estimate_nm': float('nan')}):
+                {'max_estimate_nm': float('nan')}, {'max_stamp_jump_s': 0.0}):
         with pytest.raises(Exception, match=next(iter(bad))):
             observer_setup(bad)

@@ -15,7 +15,11 @@ docs/interfaces.md (step 3) once the pairing allows it:
 Stamps: each state stamp is acted on once. A state with the stamp already acted on is a
 duplicate (counted, ignored); an older one within ``stamp_reset_s`` is ignored (counted);
 farther back (a replayed bag, a restarted plant) the core re-initialises (time origin,
-estimates; ``stamp_restarts``, WARN notice) and acts on it. Estimates not newer than the last
+estimates; ``stamp_restarts``, WARN notice) and acts on it. A state more than
+``max_stamp_jump_s`` ahead of the last one held is dropped (``forward_stamps``, WARN notice):
+one bad stamp must not restart the reference; only :data:`STAMP_CONFIRM` consecutive states
+on that new timeline (each ahead of the previous by at most ``max_stamp_jump_s``) re-initialise
+the core on it (``stamp_restarts``). Estimates not newer than the last
 state acted on are ignored in exact pairing (the observer re-sends estimate k for a duplicate
 state k); in newest pairing an estimate counts if newer than the one held (estimate k
 usually arrives after state k was acted on, and serves state k+1).
@@ -39,6 +43,8 @@ from fara_controller.laws import ControlStep
 
 NS_PER_S = 1_000_000_000
 EXACT, NEWEST = 'exact', 'newest'
+STAMP_CONFIRM = 3
+"""Consecutive states that confirm a forward stamp jump (a new timeline)."""
 
 
 class ControlOutput(NamedTuple):
@@ -70,6 +76,8 @@ class ControllerCore:
         self.duplicates = 0
         self.older = 0
         self.stamp_restarts = 0
+        self.forward_stamps = 0
+        """States dropped for a stamp more than ``max_stamp_jump_s`` ahead."""
         self.stale_estimate_steps = 0
         self.dropped: dict[str, int] = {}
         """Messages dropped before reaching the core, per reason (see :meth:`drop`)."""
@@ -85,6 +93,7 @@ class ControllerCore:
         cfg = setup.config
         self._max_age_ns = int(round(cfg.max_estimate_age_s * NS_PER_S))
         self._back_ns = int(round(cfg.stamp_reset_s * NS_PER_S))
+        self._jump_ns = int(round(cfg.max_stamp_jump_s * NS_PER_S))
 
     def _reinit(self) -> None:
         self.done_ns: int | None = None
@@ -97,6 +106,8 @@ class ControllerCore:
         self._psi: FloatArray = self._zero
         self._prev_ns: int | None = None
         self._prev_psi: FloatArray = self._zero
+        self._ahead: tuple[int, int] | None = None
+        """Last state of an unconfirmed forward jump (stamp ns, consecutive count)."""
 
     def stage(self, setup: ControllerSetup) -> None:
         """Apply ``setup`` at the start of the next step."""
@@ -127,7 +138,28 @@ class ControllerCore:
             self.notice = ('warn', f'state stamp went back {(held - ns) / 1e9:.3f} s '
                            '(replayed bag or restarted plant?): controller re-initialised')
             self._reinit()
+        elif held is not None and ns - held > self._jump_ns and not self._confirmed(ns, held):
+            return False
+        else:
+            self._ahead = None
         self._state_ns, self._q, self._qd = ns, q, qd
+        return True
+
+    def _confirmed(self, ns: int, held: int) -> bool:
+        """State ``ns`` jumped forward from ``held``: drop it (False, counted) until
+        :data:`STAMP_CONFIRM` consecutive states confirm the new timeline (re-initialise)."""
+        ahead = self._ahead
+        count = ahead[1] + 1 if ahead and 0 < ns - ahead[0] <= self._jump_ns else 1
+        if count < STAMP_CONFIRM:
+            self._ahead = (ns, count)
+            self.forward_stamps += 1
+            self.notice = ('warn', f'state stamp {(ns - held) / 1e9:.3f} s ahead of the last '
+                           'one (> max_stamp_jump_s): dropped')
+            return False
+        self.stamp_restarts += 1
+        self.notice = ('warn', f'{STAMP_CONFIRM} states on a timeline {(ns - held) / 1e9:.3f} '
+                       's ahead (restarted plant?): controller re-initialised')
+        self._reinit()
         return True
 
     def on_estimate(self, ns: int, psi_hat_nm: FloatArray) -> bool:

@@ -45,6 +45,11 @@ class ObserverCoreConfig:
         're-initialises the observer; one less far back is ignored (counted)',
         unit='s', gt=0.0, high=3600.0,
     )
+    max_stamp_jump_s: float = param(
+        1.0, 'a stamp this far ahead of the last one is dropped (WARN, counted: one bad stamp '
+        'must not reset the observer twice); the observer re-initialises on a new timeline '
+        'only once 3 consecutive states confirm it', unit='s', gt=0.0, high=3600.0,
+    )
     max_estimate_nm: float = param(
         1000.0, 'bound on the magnitude of psi_hat per joint: an estimate beyond it (or '
         'non-finite) is never published, the observer re-initialises (ERROR, counted)',

@@ -8,15 +8,19 @@ rad/s, the effort tau_(k-1) applied over [t_(k-1), t_k] in N m) and decides, in 
 2. ``t_k < t_last``: older; within ``stamp_reset_s`` of ``t_last`` it is ignored
    (:data:`IGNORED`, counted); farther back (a replayed bag, a restarted plant) the observer
    re-initialises on it (WARN notice, ``stamp_restarts``);
-3. ``t_k - t_last > max_gap_s``: the observer re-initialises on it (WARN, ``gap_resets``);
-4. otherwise Euler over ``dt = t_k - t_last`` (exactly ``(t_k - t_last) / 1e9`` s, so a
+3. ``t_k - t_last > max_stamp_jump_s``: dropped (:data:`IGNORED`, WARN, ``forward_stamps``),
+   one bad stamp must not reset the observer twice; :data:`STAMP_CONFIRM` consecutive samples
+   on that new timeline (each at most ``max_stamp_jump_s`` after the previous) re-initialise
+   it (``stamp_restarts``);
+4. ``t_k - t_last > max_gap_s``: the observer re-initialises on it (WARN, ``gap_resets``);
+5. otherwise Euler over ``dt = t_k - t_last`` (exactly ``(t_k - t_last) / 1e9`` s, so a
    lockstep run equals the offline loop to the bit), split into ``n = ceil(dt / period_s)``
    equal sub-steps when longer than the nominal period; sub-step j uses q, qd interpolated
    linearly between samples k-1 and k (the last one is sample k itself) and the same effort
    (the plant held one torque over the interval);
-5. effort missing, or NaN/Inf on a joint (a robot without effort sensing): the last torque
+6. effort missing, or NaN/Inf on a joint (a robot without effort sensing): the last torque
    commanded on ``effort_controller/commands`` (:meth:`on_command`) is used for that joint;
-6. the estimate psi_hat = -M_c(q_k) y3_hat must be finite with ``|psi_hat| <=
+7. the estimate psi_hat = -M_c(q_k) y3_hat must be finite with ``|psi_hat| <=
    max_estimate_nm`` on every joint and y2_hat finite; otherwise the observer re-initialises
    on sample k (psi_hat = 0, ERROR notice, ``resets``): no non-finite or absurd value is ever
    published.
@@ -39,6 +43,8 @@ from fara_observer.observer import ObserverGains, Usosmdo
 NS_PER_S = 1_000_000_000
 NEW, REPEAT, IGNORED = 'new', 'repeat', 'ignored'
 """What :meth:`ObserverCore.update` did: a new estimate, re-send the last one, nothing."""
+STAMP_CONFIRM = 3
+"""Consecutive samples that confirm a forward stamp jump (a new timeline)."""
 
 
 class ObserverCore:
@@ -61,6 +67,10 @@ class ObserverCore:
         self.older = 0
         self.stamp_restarts = 0
         self.gap_resets = 0
+        self.forward_stamps = 0
+        """Samples dropped for a stamp more than ``max_stamp_jump_s`` ahead."""
+        self._ahead: tuple[int, int] | None = None
+        """Last sample of an unconfirmed forward jump (stamp ns, consecutive count)."""
         self.resets = 0
         self.effort_from_command = 0
         self.substeps = 0
@@ -77,6 +87,7 @@ class ObserverCore:
         self._period_ns = int(round(config.period_s * NS_PER_S))
         self._gap_ns = int(round(config.max_gap_s * NS_PER_S))
         self._back_ns = int(round(config.stamp_reset_s * NS_PER_S))
+        self._jump_ns = int(round(config.max_stamp_jump_s * NS_PER_S))
         self._bound = config.max_estimate_nm
 
     def set_gains(self, gains: ObserverGains) -> None:
@@ -112,11 +123,17 @@ class ObserverCore:
                 self.notice = ('warn', f'stamp went back {(last - ns) / 1e9:.3f} s (replayed '
                                'bag or restarted plant?): observer re-initialised')
                 last = None
+            elif ns - last > self._jump_ns:
+                if not self._confirmed(ns, last):
+                    return IGNORED
+                last = None
             elif ns - last > self._gap_ns:
                 self.gap_resets += 1
                 self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state '
                                f'(> max_gap_s): observer re-initialised')
                 last = None
+            if last is not None:
+                self._ahead = None
         tau = self._effort(effort)
         obs = self.observer
         if last is None:
@@ -137,6 +154,23 @@ class ObserverCore:
         self.q_rad = q
         self.estimates += 1
         return NEW
+
+    def _confirmed(self, ns: int, last: int) -> bool:
+        """Sample ``ns`` jumped forward from ``last``: drop it (False, counted) until
+        :data:`STAMP_CONFIRM` consecutive samples confirm the new timeline."""
+        ahead = self._ahead
+        count = ahead[1] + 1 if ahead and 0 < ns - ahead[0] <= self._jump_ns else 1
+        if count < STAMP_CONFIRM:
+            self._ahead = (ns, count)
+            self.forward_stamps += 1
+            self.notice = ('warn', f'stamp {(ns - last) / 1e9:.3f} s ahead of the last one '
+                           '(> max_stamp_jump_s): dropped')
+            return False
+        self._ahead = None
+        self.stamp_restarts += 1
+        self.notice = ('warn', f'{STAMP_CONFIRM} samples on a timeline {(ns - last) / 1e9:.3f} '
+                       's ahead (restarted plant?): observer re-initialised')
+        return True
 
     @property
     def y2_hat(self) -> FloatArray:

@@ -237,6 +237,7 @@ class ControllerNode(Node):
             'duplicate_stamps': core.duplicates,
             'older_stamps': core.older,
             'stamp_restarts': core.stamp_restarts,
+            'forward_stamps': core.forward_stamps,
             'dropped_messages': m.counts(core.dropped),
             'saturation_bursts': self._bursts,
             'foreign_command_publishers': ', '.join(self.foreign) or 'none',
@@ -246,6 +247,7 @@ class ControllerNode(Node):
             error={'non_finite_steps': c.non_finite},
             warn={'stale_estimate_steps': core.stale_estimate_steps,
                   'stamp_restarts': core.stamp_restarts,
+                  'forward_stamps': core.forward_stamps,
                   'dropped_messages': sum(core.dropped.values()),
                   'saturation_bursts': self._bursts},
         )
