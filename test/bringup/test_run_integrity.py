@@ -76,3 +76,39 @@ def test_a_second_joint_states_publisher_fails_the_run(ros: Ros, tmp_path: Path)
     ros.spin_in_thread()
     with pytest.raises(RunError, match='/joint_states'):
         run(RunRequest('proposed', 'lockstep', 0.3, tmp_path / 'bag', domain_id=ros.domain_id))
+
+
+class _Info:
+    def __init__(self, node_name: str) -> None:
+        self.node_name = node_name
+
+
+class _Graph:
+    """The ROS graph as a monitor node sees it: publishers by topic."""
+
+    def __init__(self, publishers: dict[str, list[str]]) -> None:
+        self.publishers = publishers
+
+    def get_publishers_info_by_topic(self, topic: str) -> list[_Info]:
+        return [_Info(n) for n in self.publishers.get(topic, [])]
+
+
+def test_standby_controllers_hide_no_foreign_controller() -> None:
+    """``--processes --standby smc,nftsmc``: the standby nodes hold no command publisher, so a
+    foreign controller's is still found; one of this run's nodes twice (a second system) is
+    found too, a node the graph does not know by name yet is left for the next check."""
+    from fara_bringup.bringup import ForeignWatch, loop_publishers
+
+    own = loop_publishers(RunRequest('proposed', 'lockstep', 1.0, None, standby=('smc', 'nftsmc')))
+    ours = {'/joint_states': ['fara_plant'], '/clock': ['fara_plant'],
+            '/disturbance_estimate': ['fara_observer'],
+            COMMAND_TOPIC: ['fara_controller']}
+    assert ForeignWatch(_Graph(ours), lambda: own).found() == {}
+    rogue = dict(ours, **{COMMAND_TOPIC: ['fara_controller', 'my_controller']})
+    assert ForeignWatch(_Graph(rogue), lambda: own).found() == {COMMAND_TOPIC: 1}
+    two = dict(ours, **{'/joint_states': ['fara_plant', 'fara_plant']})
+    assert ForeignWatch(_Graph(two), lambda: own).found() == {'/joint_states': 1}
+    switched = dict(ours, **{COMMAND_TOPIC: ['fara_controller', 'fara_smc']})
+    assert ForeignWatch(_Graph(switched), lambda: own).found() == {}
+    early = dict(ours, **{'/clock': ['fara_plant', '_NODE_NAME_UNKNOWN_']})
+    assert ForeignWatch(_Graph(early), lambda: own).found() == {}

@@ -35,7 +35,7 @@ run lasts ``duration`` seconds of wall time.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
@@ -326,18 +326,29 @@ def _wait(spin: Callable[[], None], ready: Callable[[], bool], why: Callable[[],
 
 class ForeignWatch:
     """Publishers on the loop's topics that are not this run's (another plant, observer or
-    controller on the same domain): ``own()`` gives this run's count per topic, the graph of
-    ``node`` the total. :meth:`check` raises RunError naming them."""
+    controller on the same domain): ``own()`` gives, per topic, the names of this run's nodes
+    that may publish there (each once; a name twice: two of that node), the graph of ``node``
+    the publishers by node name. An endpoint whose node the graph has not discovered yet
+    (``_NODE_NAME_UNKNOWN_``) is left for the next check. :meth:`check` raises RunError naming
+    them."""
 
-    def __init__(self, node, own: Callable[[], dict[str, int]],
+    def __init__(self, node, own: Callable[[], Mapping[str, Iterable[str]]],
                  topics: Iterable[str] = LOOP_TOPICS) -> None:
         self.node, self.own, self.topics = node, own, list(topics)
         self._next = 0.0
 
     def found(self) -> dict[str, int]:
+        from collections import Counter
+
         own = self.own()
-        return {t: n for t in self.topics
-                if (n := self.node.count_publishers(t) - own.get(t, 0)) > 0}
+        out = {}
+        for t in self.topics:
+            names = Counter(i.node_name for i in self.node.get_publishers_info_by_topic(t)
+                            if '_NODE_NAME_UNKNOWN_' not in i.node_name)
+            names.subtract(Counter(own.get(t, ())))
+            if (n := sum(c for c in names.values() if c > 0)) > 0:
+                out[t] = n
+        return out
 
     def check(self, every_s: float = 0.0) -> None:
         now = time.monotonic()
@@ -421,10 +432,15 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
         probe = Node('fara_run_probe', context=context)
         nodes.append(probe)
         executor.add_node(probe)
-        from collections import Counter
 
-        foreign = ForeignWatch(probe, lambda: Counter(
-            p.topic_name for n in nodes for p in n.publishers))
+        def own() -> dict[str, list[str]]:
+            names: dict[str, list[str]] = {}
+            for n in nodes:
+                for p in n.publishers:
+                    names.setdefault(p.topic_name, []).append(n.get_name())
+            return names
+
+        foreign = ForeignWatch(probe, own)
         foreign.probe(lambda: executor.spin_once(timeout_sec=0.05), stop)
         if req.recorder_process:
             env = dict(os.environ)
@@ -662,10 +678,15 @@ def watch_graph(req: RunRequest, monitor, watch: _Processes, stop: StopRequest,
     return _supervise(req, watch, stop, progress, started, foreign)
 
 
-def loop_publishers(req: RunRequest) -> dict[str, int]:
-    """Publishers this run's own nodes have on :data:`LOOP_TOPICS`."""
-    return {'/joint_states': 1, '/effort_controller/commands': 1 + len(req.standby),
-            '/disturbance_estimate': 1, '/clock': int(req.mode == 'lockstep')}
+def loop_publishers(req: RunRequest) -> dict[str, list[str]]:
+    """Names of this run's nodes that may publish on :data:`LOOP_TOPICS` (a standby controller
+    holds no command publisher until it is switched to; the names, not a count, so that it
+    hides no foreign controller)."""
+    plant = BY_STEM['plant'].executable
+    commands = [BY_STEM['controller'].executable, *(f'fara_{law}' for law in req.standby)]
+    return {'/joint_states': [plant], '/effort_controller/commands': commands,
+            '/disturbance_estimate': [BY_STEM['observer'].executable],
+            '/clock': [plant] if req.mode == 'lockstep' else []}
 
 
 def start_standby_process(req: RunRequest, law: str, env: dict[str, str]) -> subprocess.Popen:
