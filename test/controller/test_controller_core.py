@@ -125,7 +125,7 @@ def test_new_parameters_are_declared_and_validated() -> None:
     assert cfg.joints == ['a', 'b', 'c'] and cfg.pairing == 'newest'
     for bad in ({'joints': ['a', 'a', 'b']}, {'pairing': 'nearest'},
                 {'max_estimate_age_s': float('inf')}, {'stamp_reset_s': 0.0},
-                {'max_stamp_jump_s': 0.0}):
+                {'max_stamp_jump_s': 0.4}):
         with pytest.raises(Exception, match=next(iter(bad))):
             controller_setup(bad)
 

@@ -132,6 +132,19 @@ def test_one_forward_stamped_sample_is_dropped_a_confirmed_new_timeline_resets(m
     np.testing.assert_array_equal(core.psi_hat_nm, np.zeros(3))  # re-initialised on it
 
 
+def test_sub_steps_per_sample_are_capped_beyond_it_the_observer_reinitialises(model) -> None:
+    cfg = ObserverCoreConfig(period_s=1e-4, max_gap_s=10.0)  # the extremes allowed
+    core = ObserverCore(model, ObserverGains(), cfg)
+    q, qd, tau = np.full(3, 0.1), np.zeros(3), np.full(3, 5.0)
+    core.update(0, q, qd, tau)
+    assert core.update(50 * MS, q, qd, tau) == NEW  # 500 sub-steps of 0.1 ms: integrated
+    assert core.substeps == 499 and core.substep_resets == 0
+    assert core.update(250 * MS, q, qd, tau) == NEW  # 2000 > max_substeps: not integrated
+    assert core.substeps == 499 and core.substep_resets == 1 and core.gap_resets == 0
+    assert core.notice is not None and core.notice[0] == 'warn'
+    np.testing.assert_array_equal(core.psi_hat_nm, np.zeros(3))  # re-initialised on it
+
+
 def test_far_back_stamp_reinitialises_with_a_warning(model) -> None:
     core = ObserverCore(model, ObserverGains())
     q, qd = np.full(3, 0.1), np.zeros(3)
@@ -172,6 +185,7 @@ def test_core_parameters_are_declared_and_validated() -> None:
     setup = observer_setup({'max_gap_s': 0.5, 'joints': ['a', 'b', 'c']})
     assert setup.core.max_gap_s == 0.5 and setup.core.joints == ['a', 'b', 'c']
     for bad in ({'joints': ['a', 'a', 'b']}, {'max_gap_s': 0.0005}, {'period_s': 0.0},
-                {'max_estimate_nm': float('nan')}, {'max_stamp_jump_s': 0.0}):
+                {'max_estimate_nm': float('nan')}, {'max_stamp_jump_s': 0.4},
+                {'period_s': 1e-6}, {'max_gap_s': 3600.0}, {'max_substeps': 0}):
         with pytest.raises(Exception, match=next(iter(bad))):
             observer_setup(bad)

@@ -96,7 +96,8 @@ class ControllerConfig:
     max_stamp_jump_s: float = param(
         1.0, 'a state this far ahead of the last one is dropped (WARN, counted: one bad stamp '
         'must not restart the reference); the controller re-initialises on a new timeline only '
-        'once 3 consecutive states confirm it', unit='s', gt=0.0, high=3600.0,
+        'once 3 consecutive states confirm it (>= 0.5 s: above any sample period)', unit='s',
+        low=0.5, high=3600.0,
     )
 
     def __post_init__(self) -> None:

@@ -33,12 +33,18 @@ class ObserverCoreConfig:
     )
     period_s: float = param(
         0.001, 'nominal sample period: a longer interval is integrated in sub-steps no longer '
-        'than this', unit='s', low=1e-6, high=1.0,
+        'than this (>= 0.1 ms: each sub-step costs a full observer update)', unit='s', low=1e-4,
+        high=1.0,
     )
     max_gap_s: float = param(
         0.25, 'a sample interval longer than this re-initialises the observer (WARN, counted; '
         'beyond ~0.25 s the interpolated state is no better than starting over)',
-        unit='s', low=0.0, high=3600.0,
+        unit='s', low=0.0, high=10.0,
+    )
+    max_substeps: int = param(
+        1000, 'most sub-steps per sample: an interval needing more re-initialises the observer '
+        '(WARN, counted), so one sample never costs more than this many observer updates',
+        low=1, high=10000,
     )
     stamp_reset_s: float = param(
         0.1, 'a stamp this far behind the last one (replayed bag, restarted plant) '
@@ -48,7 +54,8 @@ class ObserverCoreConfig:
     max_stamp_jump_s: float = param(
         1.0, 'a stamp this far ahead of the last one is dropped (WARN, counted: one bad stamp '
         'must not reset the observer twice); the observer re-initialises on a new timeline '
-        'only once 3 consecutive states confirm it', unit='s', gt=0.0, high=3600.0,
+        'only once 3 consecutive states confirm it (>= 0.5 s: above any sample period)',
+        unit='s', low=0.5, high=3600.0,
     )
     max_estimate_nm: float = param(
         1000.0, 'bound on the magnitude of psi_hat per joint: an estimate beyond it (or '

@@ -12,7 +12,8 @@ rad/s, the effort tau_(k-1) applied over [t_(k-1), t_k] in N m) and decides, in 
    one bad stamp must not reset the observer twice; :data:`STAMP_CONFIRM` consecutive samples
    on that new timeline (each at most ``max_stamp_jump_s`` after the previous) re-initialise
    it (``stamp_restarts``);
-4. ``t_k - t_last > max_gap_s``: the observer re-initialises on it (WARN, ``gap_resets``);
+4. ``t_k - t_last > max_gap_s``, or more than ``max_substeps`` sub-steps of ``period_s``
+   needed: the observer re-initialises on it (WARN, ``gap_resets``, ``substep_resets``);
 5. otherwise Euler over ``dt = t_k - t_last`` (exactly ``(t_k - t_last) / 1e9`` s, so a
    lockstep run equals the offline loop to the bit), split into ``n = ceil(dt / period_s)``
    equal sub-steps when longer than the nominal period; sub-step j uses q, qd interpolated
@@ -67,6 +68,8 @@ class ObserverCore:
         self.older = 0
         self.stamp_restarts = 0
         self.gap_resets = 0
+        self.substep_resets = 0
+        """Intervals that would need more than ``max_substeps`` sub-steps (re-initialised)."""
         self.forward_stamps = 0
         """Samples dropped for a stamp more than ``max_stamp_jump_s`` ahead."""
         self._ahead: tuple[int, int] | None = None
@@ -131,6 +134,11 @@ class ObserverCore:
                 self.gap_resets += 1
                 self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state '
                                f'(> max_gap_s): observer re-initialised')
+                last = None
+            elif -(-(ns - last) // self._period_ns) > self.config.max_substeps:
+                self.substep_resets += 1
+                self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state needs '
+                               'more than max_substeps sub-steps: observer re-initialised')
                 last = None
             if last is not None:
                 self._ahead = None

@@ -92,6 +92,7 @@ class ObserverNode(Node):
             'older_stamps': c.older,
             'stamp_restarts': c.stamp_restarts,
             'gap_resets': c.gap_resets,
+            'substep_resets': c.substep_resets,
             'forward_stamps': c.forward_stamps,
             'estimate_resets': c.resets,
             'substeps': c.substeps,
@@ -101,7 +102,7 @@ class ObserverNode(Node):
         return values, *self.diagnostics.level_from(
             error={'estimate_resets': c.resets},
             warn={'gap_resets': c.gap_resets, 'stamp_restarts': c.stamp_restarts,
-                  'forward_stamps': c.forward_stamps,
+                  'forward_stamps': c.forward_stamps, 'substep_resets': c.substep_resets,
                   'dropped_messages': sum(c.dropped.values())},
         )
 
