@@ -112,3 +112,24 @@ def test_standby_controllers_hide_no_foreign_controller() -> None:
     assert ForeignWatch(_Graph(switched), lambda: own).found() == {}
     early = dict(ours, **{'/clock': ['fara_plant', '_NODE_NAME_UNKNOWN_']})
     assert ForeignWatch(_Graph(early), lambda: own).found() == {}
+
+
+@pytest.mark.ros
+def test_stop_loop_stops_the_realtime_plant_and_does_nothing_in_lockstep(ros: Ros) -> None:
+    """The bringup stops the plant's loop by name before the other nodes (``stop_loop``): in
+    realtime no state is made after it returns; a lockstep plant has no loop to stop."""
+    from fara_common.ros.ros_params import to_overrides
+    from fara_sim.nodes.plant_node import PlantNode
+
+    lockstep = PlantNode('lockstep_plant', context=ros.context,
+                         parameter_overrides=to_overrides({}))
+    lockstep.stop_loop()
+    lockstep.destroy_node()
+    plant = ros.add(PlantNode(context=ros.context,
+                              parameter_overrides=to_overrides({'mode': 'realtime'})))
+    ros.spin_in_thread()
+    assert ros.wait_for(lambda: plant.core.plant.time_ns >= 50_000_000, 30.0)
+    plant.stop_loop()
+    stopped_ns = plant.core.plant.time_ns
+    assert not ros.wait_for(lambda: plant.core.plant.time_ns != stopped_ns, 0.5)
+    plant.stop_loop()  # idempotent

@@ -508,10 +508,11 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
                 recorder.close()
             except DomainError as exc:
                 closing_error = exc
-        for node in nodes:  # plant first: a recorder process drains until its topics go quiet
-            loop = getattr(node, '_loop', None)  # the realtime plant's FixedRateThread
-            if loop is not None:
-                loop.stop()
+        # plant first: a recorder process drains until its topics go quiet
+        plant_node = next((n for n in nodes if n.get_name() == BY_STEM['plant'].executable),
+                          None)
+        if plant_node is not None:
+            plant_node.stop_loop()
         failures = _stop(procs)
         for node in reversed(nodes):
             executor.remove_node(node)

@@ -299,10 +299,15 @@ class PlantNode(Node):
             self._publishers_warned = False  # warn again if it happens again
         return names
 
-    def destroy_node(self) -> None:
-        """Stop the realtime thread, then destroy the node."""
+    def stop_loop(self) -> None:
+        """Realtime: stop the loop thread (no state is published after this returns);
+        idempotent, nothing to do in lockstep. A bringup stops the plant first with it."""
         if self._loop is not None:
             self._loop.stop()
+
+    def destroy_node(self) -> None:
+        """Stop the realtime thread, then destroy the node."""
+        self.stop_loop()
         super().destroy_node()
 
 
