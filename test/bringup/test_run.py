@@ -173,3 +173,16 @@ def test_a_standby_law_switched_to_mid_run_takes_over_with_no_step_lost(tmp_path
     assert {v.get('controller') for v in data.diagnostics.raw.values()
             if v.get('activation') == 'active'} == {'smc'}
     assert not np.array_equal(tau[1500:2000], proposed.tau_nm[1500:2000])  # SMC took over
+
+
+@pytest.mark.parametrize('value', ['abc', '233', '-1', '1.5'])
+def test_a_bad_ros_domain_id_is_refused_in_one_line(value: str, tmp_path: Path, capsys,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """``ROS_DOMAIN_ID`` outside 0..232 (no Fast DDS port for it) or not an integer: exit 2 with
+    one line, before anything starts (no traceback, no Fast DDS port error, no bag)."""
+    monkeypatch.setenv('ROS_DOMAIN_ID', value)
+    assert main(['run', '--bag', str(tmp_path / 'b'), '--duration', '0.5']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'Traceback' not in err
+    assert f'ROS_DOMAIN_ID must be an integer in 0..232, got {value!r}' in err
+    assert not (tmp_path / 'b').exists()

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 import sys
 
-from fara_bringup.bringup import MAX_DURATION_S, RunRequest
+from fara_bringup.bringup import MAX_DURATION_S, RunError, RunRequest
 from fara_bringup.bringup import run as run_suite
 from fara_bringup.commands.argtypes import duration
 from fara_bringup.domains import lease_domain
@@ -58,10 +58,29 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+MAX_DOMAIN_ID = 232
+"""Largest ROS domain id Fast DDS can map to UDP ports (its default port mapping)."""
+
+
+def environment_domain() -> int:
+    """``ROS_DOMAIN_ID`` of the environment (0 if unset or empty); RunError unless it is an
+    integer in 0..:data:`MAX_DOMAIN_ID`."""
+    raw = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    try:
+        domain = int(raw or 0)
+    except ValueError:
+        domain = -1
+    if not 0 <= domain <= MAX_DOMAIN_ID:
+        raise RunError(f'ROS_DOMAIN_ID must be an integer in 0..{MAX_DOMAIN_ID}, got {raw!r}; '
+                       'set another, or use --isolated')
+    return domain
+
+
 def run(args: argparse.Namespace) -> int:
+    env_domain = None if args.isolated else environment_domain()  # before anything starts
     lease = lease_domain() if args.isolated else None
     try:
-        domain = lease.domain_id if lease else int(os.environ.get('ROS_DOMAIN_ID') or 0)
+        domain = lease.domain_id if lease else env_domain
         how = 'a domain of its own' if lease else 'ROS_DOMAIN_ID'
         print(f'fara run: ROS domain {domain} ({how})', file=sys.stderr)
         req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
