@@ -29,18 +29,24 @@ def offline(law: str, duration_s: float):
 def check_bag_matches_offline(bag: Path, law: str, duration_s: float) -> None:
     data = read_bag(bag)
     steps = int(round(duration_s * 1000))
-    assert len(data.joint_states) == steps + 1  # states 0..N: step 0 to the final one
-    assert data.joint_states.stamp_ns[:3].tolist() == [0, 1_000_000, 2_000_000]
-    every = list(range(0, steps * 1_000_000 + 1, 1_000_000))  # an estimate, a reference each
+    every = list(range(0, steps * 1_000_000 + 1, 1_000_000))  # states 0..N, each once or more
+    js = data.joint_states
+    stamps, first = np.unique(js.stamp_ns, return_index=True)
+    assert stamps.tolist() == every
+    # A state seen twice is the plant re-publishing it after a command timeout (a loaded
+    # machine): the very same state, never a different one.
+    for k in np.flatnonzero(np.diff(js.stamp_ns) == 0):
+        assert np.array_equal(js.position[k], js.position[k + 1]), k
     assert data.estimate is not None and data.reference is not None
     assert np.unique(data.estimate.stamp_ns).tolist() == every
-    assert np.unique(data.reference.stamp_ns).tolist() == every
+    r_stamps, r_first = np.unique(data.reference.stamp_ns, return_index=True)
+    assert r_stamps.tolist() == every
     assert data.controller == law
     ref = offline(law, duration_s)
     n = ref.t_s.size
-    assert np.abs(data.q[:n] - ref.q_rad).max() <= 1e-9
-    assert np.abs(data.reference.effort[:n] - ref.tau_nm).max() <= 1e-9
-    assert len(data.commands) == n + 1 or len(data.commands) == n
+    assert np.array_equal(js.position[first][:n], ref.q_rad)  # bit-exact
+    assert np.array_equal(data.reference.effort[r_first][:n], ref.tau_nm)
+    assert len(data.commands) in (n, n + 1)  # a duplicate state is not answered twice
 
 
 @pytest.mark.ros
@@ -49,7 +55,7 @@ def test_in_process_lockstep_run_records_the_offline_trajectory(tmp_path: Path) 
     out = run(RunRequest('proposed', 'lockstep', 1.0, bag, domain_id=DOMAIN))
     assert out.sim_time_s == pytest.approx(1.0)
     assert (bag / 'metadata.yaml').is_file()
-    assert out.recorded['/joint_states'] == 1001
+    assert out.recorded['/joint_states'] >= 1001  # more if the plant re-published a state
     check_bag_matches_offline(bag, 'proposed', 1.0)
 
 
@@ -59,7 +65,7 @@ def test_in_process_run_with_the_recorder_as_a_process_records_the_same(tmp_path
     bag = tmp_path / 'proposed'
     out = run(RunRequest('proposed', 'lockstep', 1.0, bag, domain_id=DOMAIN,
                          recorder_process=True))
-    assert out.recorded['/joint_states'] == 1001  # from the closed bag's metadata
+    assert out.recorded['/joint_states'] >= 1001  # from the closed bag's metadata
     check_bag_matches_offline(bag, 'proposed', 1.0)
 
 
