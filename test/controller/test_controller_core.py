@@ -149,3 +149,19 @@ def test_one_forward_stamped_state_is_dropped_a_confirmed_new_timeline_restarts(
     assert out is not None and c.stamp_restarts == 1 and c.forward_stamps == STAMP_CONFIRM
     assert c.origin_ns == new + (STAMP_CONFIRM - 1) * MS
     np.testing.assert_array_equal(out.ref.q, c.reference.sample(0.0).q)
+
+
+def test_one_forward_stamped_estimate_does_not_hide_the_real_ones(model) -> None:
+    c = core(model, NEWEST)
+    t0, hour = 1_700_000_000 * 10**9, 3600 * 10**9
+    psi = np.array([1.0, 2.0, 3.0])
+    for k in range(100):
+        assert c.on_state(t0 + k * MS, Q, QD)
+        assert c.on_estimate(t0 + k * MS, psi)
+        assert c.step() is not None
+    assert not c.on_estimate(t0 + 100 * MS + hour, 10 * psi)  # dropped, counted
+    assert c.forward_stamps == 1 and c.notice is not None and c.notice[0] == 'warn'
+    assert c.on_state(t0 + 100 * MS, Q, QD)
+    assert c.on_estimate(t0 + 100 * MS, 2 * psi)  # the real estimate is still taken
+    out = c.step()
+    assert out is not None and out.estimate_age_ns == 0

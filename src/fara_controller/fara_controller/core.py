@@ -77,7 +77,8 @@ class ControllerCore:
         self.older = 0
         self.stamp_restarts = 0
         self.forward_stamps = 0
-        """States dropped for a stamp more than ``max_stamp_jump_s`` ahead."""
+        """States (and estimates) dropped for a stamp more than ``max_stamp_jump_s`` ahead of
+        the newest state held."""
         self.stale_estimate_steps = 0
         self.dropped: dict[str, int] = {}
         """Messages dropped before reaching the core, per reason (see :meth:`drop`)."""
@@ -164,9 +165,17 @@ class ControllerCore:
 
     def on_estimate(self, ns: int, psi_hat_nm: FloatArray) -> bool:
         """Hold estimate ``ns`` (N m); False if not newer than the one held (or, exact pairing,
-        than the last state acted on)."""
+        than the last state acted on), or stamped more than ``max_stamp_jump_s`` ahead of the
+        newest state (counted in ``forward_stamps``)."""
         done = self.done_ns
         if self.pairing == EXACT and done is not None and ns <= done:
+            return False
+        held = self._state_ns
+        if held is not None and ns - held > self._jump_ns:
+            # One estimate stamped far ahead would make every later, real one look older.
+            self.forward_stamps += 1
+            self.notice = ('warn', f'estimate stamped {(ns - held) / 1e9:.3f} s ahead of the '
+                           'newest state (> max_stamp_jump_s): dropped')
             return False
         est = self._est_ns
         if est is not None and ns <= est:
