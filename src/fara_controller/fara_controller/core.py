@@ -37,14 +37,13 @@ import numpy as np
 
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
+from fara_common.stamps import STAMP_CONFIRM, ForwardJump
 from fara_common.trajectory import ReferenceSample
 from fara_controller.config import ControllerSetup
 from fara_controller.laws import ControlStep
 
 NS_PER_S = 1_000_000_000
 EXACT, NEWEST = 'exact', 'newest'
-STAMP_CONFIRM = 3
-"""Consecutive states that confirm a forward stamp jump (a new timeline)."""
 
 
 class ControlOutput(NamedTuple):
@@ -107,8 +106,7 @@ class ControllerCore:
         self._psi: FloatArray = self._zero
         self._prev_ns: int | None = None
         self._prev_psi: FloatArray = self._zero
-        self._ahead: tuple[int, int] | None = None
-        """Last state of an unconfirmed forward jump (stamp ns, consecutive count)."""
+        self._jump = ForwardJump()
 
     def stage(self, setup: ControllerSetup) -> None:
         """Apply ``setup`` at the start of the next step."""
@@ -142,17 +140,14 @@ class ControllerCore:
         elif held is not None and ns - held > self._jump_ns and not self._confirmed(ns, held):
             return False
         else:
-            self._ahead = None
+            self._jump.clear()
         self._state_ns, self._q, self._qd = ns, q, qd
         return True
 
     def _confirmed(self, ns: int, held: int) -> bool:
         """State ``ns`` jumped forward from ``held``: drop it (False, counted) until
         :data:`STAMP_CONFIRM` consecutive states confirm the new timeline (re-initialise)."""
-        ahead = self._ahead
-        count = ahead[1] + 1 if ahead and 0 < ns - ahead[0] <= self._jump_ns else 1
-        if count < STAMP_CONFIRM:
-            self._ahead = (ns, count)
+        if not self._jump.confirms(ns, self._jump_ns):
             self.forward_stamps += 1
             self.notice = ('warn', f'state stamp {(ns - held) / 1e9:.3f} s ahead of the last '
                            'one (> max_stamp_jump_s): dropped')

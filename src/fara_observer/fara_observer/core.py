@@ -38,14 +38,13 @@ import numpy as np
 
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
+from fara_common.stamps import STAMP_CONFIRM, ForwardJump
 from fara_observer.config import ObserverCoreConfig
 from fara_observer.observer import ObserverGains, Usosmdo
 
 NS_PER_S = 1_000_000_000
 NEW, REPEAT, IGNORED = 'new', 'repeat', 'ignored'
 """What :meth:`ObserverCore.update` did: a new estimate, re-send the last one, nothing."""
-STAMP_CONFIRM = 3
-"""Consecutive samples that confirm a forward stamp jump (a new timeline)."""
 
 
 class ObserverCore:
@@ -72,8 +71,7 @@ class ObserverCore:
         """Intervals that would need more than ``max_substeps`` sub-steps (re-initialised)."""
         self.forward_stamps = 0
         """Samples dropped for a stamp more than ``max_stamp_jump_s`` ahead."""
-        self._ahead: tuple[int, int] | None = None
-        """Last sample of an unconfirmed forward jump (stamp ns, consecutive count)."""
+        self._jump = ForwardJump()
         self.resets = 0
         self.effort_from_command = 0
         self.substeps = 0
@@ -141,7 +139,7 @@ class ObserverCore:
                                'more than max_substeps sub-steps: observer re-initialised')
                 last = None
             if last is not None:
-                self._ahead = None
+                self._jump.clear()
         tau = self._effort(effort)
         obs = self.observer
         if last is None:
@@ -166,15 +164,11 @@ class ObserverCore:
     def _confirmed(self, ns: int, last: int) -> bool:
         """Sample ``ns`` jumped forward from ``last``: drop it (False, counted) until
         :data:`STAMP_CONFIRM` consecutive samples confirm the new timeline."""
-        ahead = self._ahead
-        count = ahead[1] + 1 if ahead and 0 < ns - ahead[0] <= self._jump_ns else 1
-        if count < STAMP_CONFIRM:
-            self._ahead = (ns, count)
+        if not self._jump.confirms(ns, self._jump_ns):
             self.forward_stamps += 1
             self.notice = ('warn', f'stamp {(ns - last) / 1e9:.3f} s ahead of the last one '
                            '(> max_stamp_jump_s): dropped')
             return False
-        self._ahead = None
         self.stamp_restarts += 1
         self.notice = ('warn', f'{STAMP_CONFIRM} samples on a timeline {(ns - last) / 1e9:.3f} '
                        's ahead (restarted plant?): observer re-initialised')
