@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from math import cos, sin
 from typing import NamedTuple
 
 import numpy as np
@@ -33,22 +34,32 @@ class CosineReference:
     omega_rad_s: Sequence[float] = (0.5, 1.0, 1.0)
     _a: FloatArray = field(init=False, repr=False, compare=False)
     _w: FloatArray = field(init=False, repr=False, compare=False)
-    _neg_aw: FloatArray = field(init=False, repr=False, compare=False)
-    _neg_aw2: FloatArray = field(init=False, repr=False, compare=False)
+    _per_joint: tuple[tuple[float, float, float, float], ...] = field(
+        init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         a = as_vector(self.amplitude_rad, 3, 'amplitude_rad')
         w = as_vector(self.omega_rad_s, 3, 'omega_rad_s')
         object.__setattr__(self, '_a', a)
         object.__setattr__(self, '_w', w)
-        object.__setattr__(self, '_neg_aw', -a * w)
-        object.__setattr__(self, '_neg_aw2', -a * w**2)
+        object.__setattr__(self, '_per_joint', tuple(zip(
+            a.tolist(), w.tolist(), (-a * w).tolist(), (-a * w**2).tolist())))
 
     def sample(self, t: float) -> ReferenceSample:
-        """Reference at time ``t`` (s)."""
-        wt = self._w * t
-        c = np.cos(wt)
-        return ReferenceSample(self._a * (c - 1.0), self._neg_aw * np.sin(wt), self._neg_aw2 * c)
+        """Reference at time ``t`` (s).
+
+        Joint by joint on floats (the controller samples it at 1 kHz; NumPy calls on
+        3-vectors cost more than the arithmetic): the same operations as :meth:`sample_many`,
+        which a test keeps equal to the bit.
+        """
+        q, qd, qdd = [], [], []
+        for a, w, naw, naw2 in self._per_joint:
+            wt = w * t
+            c = cos(wt)
+            q.append(a * (c - 1.0))
+            qd.append(naw * sin(wt))
+            qdd.append(naw2 * c)
+        return ReferenceSample(np.array(q), np.array(qd), np.array(qdd))
 
     def sample_many(self, t: FloatArray) -> ReferenceSample:
         """Reference at each time of ``t`` (s); arrays of shape ``(len(t), 3)``."""

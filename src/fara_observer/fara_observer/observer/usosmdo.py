@@ -153,6 +153,6 @@ class Usosmdo:
 
     def disturbance_torque_nm(self) -> FloatArray:
         """Estimated lumped uncertainty torque ``psi_hat = -M_c(q) y3_hat`` (N m) at sample k."""
-        m = self.model.mass_matrix(self._q).tolist()
+        m = self.model.mass_matrix_rows(self._q)
         y = self.y3_hat.tolist()
         return np.array([-(row[0] * y[0] + row[1] * y[1] + row[2] * y[2]) for row in m])

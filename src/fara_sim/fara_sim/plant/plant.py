@@ -14,7 +14,7 @@ nanosecond stamps of the ROS nodes.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from math import sin
 
 import numpy as np
@@ -131,45 +131,38 @@ class Plant:
         """Hold ``tau_nm`` (clipped to the limits) for one period and integrate with RK4.
 
         Classical RK4 on ``x = (q, qd)``, ``x' = (qd, qdd(q, qd, t, tau))``, written out so that
-        the position stages reuse the velocity stages (k_iq = v_i).
-
-        Hot path: the stage arithmetic and the external torque of :meth:`acceleration`
-        (``tau - F_f(v) - delta(t)``, Section 4.1) are evaluated joint by joint on floats, with
-        the same operations in the same order as the NumPy expressions, so the same bits (a
-        test compares them with RK4 over :meth:`acceleration`); only ABA sees arrays.
+        the position stages reuse the velocity stages (k_iq = v_i): see :func:`_rk4`.
         """
         tau = self.saturate(np.asarray(tau_nm, dtype=float))
         h = self.dt_s / self.substeps
-        hh, h6 = 0.5 * h, h / 6.0
         t = self.time_s
-        fc, fv, amp, w = self._coefficients()
-        fd = self.true_model.forward_dynamics
-        taus = tau.tolist()
-
-        def accel(q: list[float], v: list[float], t_s: float) -> list[float]:
-            sin_t = sin(w * t_s)
-            ext = [tj - (cj * ((vj > 0.0) - (vj < 0.0)) + bj * vj) - aj * sin_t
-                   for tj, cj, bj, vj, aj in zip(taus, fc, fv, v, amp)]
-            return fd(array(q), array(v), array(ext)).tolist()
-
         q, qd = self.q.tolist(), self.qd.tolist()
+        accel = self._accel_function(tau.tolist())
         for i in range(self.substeps):
-            ti = t + i * h
-            a1 = accel(q, qd, ti)
-            v2 = [x + hh * a for x, a in zip(qd, a1)]
-            a2 = accel([x + hh * v for x, v in zip(q, qd)], v2, ti + hh)
-            v3 = [x + hh * a for x, a in zip(qd, a2)]
-            a3 = accel([x + hh * v for x, v in zip(q, v2)], v3, ti + hh)
-            v4 = [x + h * a for x, a in zip(qd, a3)]
-            a4 = accel([x + h * v for x, v in zip(q, v3)], v4, ti + h)
-            q = [x + h6 * (v1 + 2.0 * (b2 + b3) + b4)
-                 for x, v1, b2, b3, b4 in zip(q, qd, v2, v3, v4)]
-            qd = [x + h6 * (k1 + 2.0 * (k2 + k3) + k4)
-                  for x, k1, k2, k3, k4 in zip(qd, a1, a2, a3, a4)]
+            q, qd = _rk4(accel, q, qd, t + i * h, h)
         self.q, self.qd = array(q), array(qd)
         self.q_meas, self.qd_meas = self.encoder.measure(self.q, self.qd)
         self.step_count += 1
         self.applied_torque_nm = tau
+
+    def _accel_function(self, tau: list[float]) -> Accel:
+        """:meth:`acceleration` under the held torque ``tau`` on floats, for :func:`_rk4`:
+        ``tau - F_f(v) - delta(t)`` (Section 4.1) joint by joint, the same operations in the
+        same order as the NumPy expressions, so the same bits (a test compares them)."""
+        (fc0, fc1, fc2), (fv0, fv1, fv2), (a0, a1, a2), w = self._coefficients()
+        t0, t1, t2 = tau
+        fd = self.true_model.forward_dynamics
+
+        def accel(q: Vec3, v: Vec3, t_s: float) -> list[float]:
+            v0, v1, v2 = v
+            s = sin(w * t_s)
+            return fd(array(q), array(v), array((
+                t0 - (fc0 * ((v0 > 0.0) - (v0 < 0.0)) + fv0 * v0) - a0 * s,
+                t1 - (fc1 * ((v1 > 0.0) - (v1 < 0.0)) + fv1 * v1) - a1 * s,
+                t2 - (fc2 * ((v2 > 0.0) - (v2 < 0.0)) + fv2 * v2) - a2 * s,
+            ))).tolist()
+
+        return accel
 
     def lumped_disturbance_nm(self) -> FloatArray:
         """Ground-truth lumped uncertainty psi of eq 3 (N m) at the current state.
@@ -180,3 +173,34 @@ class Plant:
         tau = self.applied_torque_nm
         qdd = self.acceleration(self.q, self.qd, self.time_s, tau)
         return tau - self.nominal_model.inverse_dynamics(self.q, self.qd, qdd)
+
+
+Vec3 = tuple[float, float, float]
+Accel = Callable[[Vec3, Vec3, float], Sequence[float]]
+
+
+def _rk4(accel: Accel, q: Sequence[float], qd: Sequence[float], t: float, h: float
+         ) -> tuple[Vec3, Vec3]:
+    """One classical RK4 step of length ``h`` from ``(q, qd)`` at time ``t``, with
+    ``accel(q, v, t)`` the joint acceleration; the position stages reuse the velocity stages
+    (k_iq = v_i). Written out for the three joints on floats: the plant's hot path (~5 us a
+    step less than list comprehensions, the same operations in the same order)."""
+    hh, h6 = 0.5 * h, h / 6.0
+    x0, x1, x2 = q
+    u0, u1, u2 = qd
+    a10, a11, a12 = accel((x0, x1, x2), (u0, u1, u2), t)
+    v20, v21, v22 = u0 + hh * a10, u1 + hh * a11, u2 + hh * a12
+    a20, a21, a22 = accel((x0 + hh * u0, x1 + hh * u1, x2 + hh * u2), (v20, v21, v22), t + hh)
+    v30, v31, v32 = u0 + hh * a20, u1 + hh * a21, u2 + hh * a22
+    a30, a31, a32 = accel((x0 + hh * v20, x1 + hh * v21, x2 + hh * v22), (v30, v31, v32),
+                          t + hh)
+    v40, v41, v42 = u0 + h * a30, u1 + h * a31, u2 + h * a32
+    a40, a41, a42 = accel((x0 + h * v30, x1 + h * v31, x2 + h * v32), (v40, v41, v42), t + h)
+    return (
+        (x0 + h6 * (u0 + 2.0 * (v20 + v30) + v40),
+         x1 + h6 * (u1 + 2.0 * (v21 + v31) + v41),
+         x2 + h6 * (u2 + 2.0 * (v22 + v32) + v42)),
+        (u0 + h6 * (a10 + 2.0 * (a20 + a30) + a40),
+         u1 + h6 * (a11 + 2.0 * (a21 + a31) + a41),
+         u2 + h6 * (a12 + 2.0 * (a22 + a32) + a42)),
+    )
