@@ -111,9 +111,7 @@ class ClosedLoop:
         ``fara analyze`` of such a bag then use the same samples)."""
         plant, obs, core = self.plant, self.observer, self.core
         n = int(round(duration_s / plant.dt_s))
-        names = ('t', 'q', 'qd', 'qr', 'qdr', 'tau', 'psi', 'guard', 'sat')
-        rows: dict[str, list] = {k: [] for k in names}
-        add = [rows[k].append for k in names]  # list appends: the cheapest per-step record
+        rows: list[tuple] = []  # one tuple per step: the cheapest per-step record
         every = max(1, int(round(0.1 / plant.dt_s)))
         d_e, d_c = self.estimate_delay_steps, self.command_delay_steps
         estimates: deque[tuple[int, FloatArray]] = deque()
@@ -143,20 +141,19 @@ class ClosedLoop:
             else:
                 plant.step(step.tau_nm)
             tk = ns / 1e9
-            for append, value in zip(add, (tk, q_true, qd_true, r.q, r.qd, step.tau_nm, psi_hat,
-                                           step.guard_active, step.saturated)):
-                append(value)
+            rows.append((tk, q_true, qd_true, r.q, r.qd, step.tau_nm, psi_hat,
+                         step.guard_active, step.saturated))
             if progress is not None and k % every == 0:
                 progress(tk)
         wall = time.perf_counter() - start
-        arr = {k: np.array(v) for k, v in rows.items()}
-        if not rows['t']:
-            for k in names[1:]:
-                arr[k] = np.empty((0, N_JOINTS))
+        if rows:
+            t_s, *columns = (np.array(c) for c in zip(*rows))
+        else:
+            t_s, columns = np.empty(0), [np.empty((0, N_JOINTS)) for _ in range(8)]
+        q, qd, qr, qdr, tau, psi, guard, sat = columns
         ctl = self.controller
         return RunRecord(
-            ctl.law.name, arr['t'], arr['q'], arr['qd'], arr['qr'], arr['qdr'], arr['tau'],
-            arr['psi'], arr['guard'].astype(bool), arr['sat'].astype(bool),
+            ctl.law.name, t_s, q, qd, qr, qdr, tau, psi, guard.astype(bool), sat.astype(bool),
             ctl.counters.non_finite, wall, core.stale_estimate_steps,
         )
 

@@ -89,7 +89,7 @@ class ObserverCore:
         self._gap_ns = int(round(config.max_gap_s * NS_PER_S))
         self._back_ns = int(round(config.stamp_reset_s * NS_PER_S))
         self._jump_ns = int(round(config.max_stamp_jump_s * NS_PER_S))
-        self._bound = config.max_estimate_nm
+        self._bound = float(config.max_estimate_nm)  # float.__ge__ in _sane
 
     def set_gains(self, gains: ObserverGains) -> None:
         """New gains from the next sample on, keeping the estimate."""
@@ -182,15 +182,14 @@ class ObserverCore:
     def _sane(self, psi_hat: FloatArray, y2_hat: FloatArray) -> bool:
         """|psi_hat| <= bound on every joint (False for NaN) and y2_hat finite. On floats:
         NumPy reductions on 3-vectors cost more than the comparisons at 1 kHz."""
-        bound = self._bound
-        return all(abs(v) <= bound for v in psi_hat.tolist()) and all(
-            isfinite(v) for v in y2_hat.tolist())
+        return all(map(self._bound.__ge__, map(abs, psi_hat.tolist()))) and all(
+            map(isfinite, y2_hat.tolist()))
 
     def _effort(self, effort: FloatArray | None) -> FloatArray:
         if effort is None:
             self.effort_from_command += 1
             return self.last_command_nm
-        if all(isfinite(v) for v in effort.tolist()):
+        if all(map(isfinite, effort.tolist())):
             return effort
         ok = np.isfinite(effort)
         self.effort_from_command += 1
