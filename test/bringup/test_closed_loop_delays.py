@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.runs import load_run_config
+from fara_bringup.runs import load_run_config, with_controller
 
 PAPER_TABLE3 = {'proposed': (2.74e-6, 7.78e-6, 1.991e-5)}
 
@@ -44,3 +44,18 @@ def test_one_sample_realtime_pairing_keeps_the_ordering_and_the_paper_bound() ->
         out[law] = rmse(ClosedLoop(cfg.plant, cfg.observer, cfg.controller, 1, 1).run(4.0))
     assert (out['smc'] > out['nftsmc']).all() and (out['nftsmc'] > out['proposed']).all()
     assert (out['proposed'] < np.array(PAPER_TABLE3['proposed'])).all()
+
+
+@pytest.mark.parametrize('law', ['smc', 'proposed'])
+def test_observer_if_used_changes_nothing_but_the_unread_estimate(law: str) -> None:
+    """Studies skip the observer when nothing reads it: the same commands and states to the
+    bit; only a law without observer term loses its (recorded, unread) estimate."""
+    cfg = with_controller(load_run_config(), law)
+    full = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(0.3)
+    lean = ClosedLoop(cfg.plant, cfg.observer, cfg.controller, observer_if_used=True).run(0.3)
+    for field in ('q_rad', 'qd_rad_s', 'tau_nm', 'q_ref_rad'):
+        np.testing.assert_array_equal(getattr(lean, field), getattr(full, field))
+    if law == 'proposed':
+        np.testing.assert_array_equal(lean.psi_hat_nm, full.psi_hat_nm)
+    else:
+        assert np.isnan(lean.psi_hat_nm).all() and np.isfinite(full.psi_hat_nm).all()

@@ -24,6 +24,9 @@ d_e = 1 (the controller answers state k before the observer's estimate k arrives
 d_c = 1 (the plant applies the newest command at its next deadline); d_e = d_c = 0 is
 lockstep. ``controller_velocity = 'observer'`` (studies only; the nodes have no such option)
 gives the controller the observer's y2_hat_k instead of the measured velocity.
+``observer_if_used = True`` (studies only) does not run the observer when nothing reads its
+estimate (a law without observer term, measured velocity): the commands and states are the
+same bits, the recorded ``psi_hat_nm`` is NaN, and the step costs ~9 us less.
 
 No ROS import here.
 """
@@ -82,6 +85,7 @@ class ClosedLoop:
         self, plant: PlantConfig, observer: ObserverGains | ObserverSetup,
         controller: ControllerSetup, estimate_delay_steps: int = 0,
         command_delay_steps: int = 0, controller_velocity: str = 'measured',
+        observer_if_used: bool = False,
     ) -> None:
         if isinstance(observer, ObserverGains):
             observer = ObserverSetup(observer, ObserverCoreConfig())
@@ -99,6 +103,7 @@ class ClosedLoop:
         self.core = ControllerCore(controller, self.nominal, pairing)
         self.controller = self.core.controller
         self.estimate_delay_steps = int(estimate_delay_steps)
+        self.observer_if_used = bool(observer_if_used)
         self.command_delay_steps = int(command_delay_steps)
 
     def run(
@@ -116,13 +121,20 @@ class ClosedLoop:
         d_e, d_c = self.estimate_delay_steps, self.command_delay_steps
         estimates: deque[tuple[int, FloatArray]] = deque()
         commands: deque[FloatArray] = deque([np.zeros(N_JOINTS)] * d_c)
+        ctl = self.controller
+        observe = not self.observer_if_used or self.velocity_from_observer or (
+            ctl.law.uses_observer and ctl.use_observer)
+        unobserved = np.full(N_JOINTS, np.nan)  # the record's psi_hat when it is not run
         start = time.perf_counter()
         for k in range(n + 1 if final_state else n):
             ns = plant.time_ns
             q_true, qd_true = plant.q, plant.qd
             q, qd = plant.q_meas, plant.qd_meas
-            obs.update(ns, q, qd, plant.applied_torque_nm)
-            psi_hat = obs.psi_hat_nm
+            if observe:
+                obs.update(ns, q, qd, plant.applied_torque_nm)
+                psi_hat = obs.psi_hat_nm
+            else:
+                psi_hat = unobserved  # the law ignores it
             if d_e:
                 estimates.append((ns, psi_hat))
                 if len(estimates) > d_e:
@@ -151,7 +163,6 @@ class ClosedLoop:
         else:
             t_s, columns = np.empty(0), [np.empty((0, N_JOINTS)) for _ in range(8)]
         q, qd, qr, qdr, tau, psi, guard, sat = columns
-        ctl = self.controller
         return RunRecord(
             ctl.law.name, t_s, q, qd, qr, qdr, tau, psi, guard.astype(bool), sat.astype(bool),
             ctl.counters.non_finite, wall, core.stale_estimate_steps,

@@ -14,11 +14,14 @@ instead of ending the study.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
+from functools import lru_cache
 import inspect
 import math
+from pathlib import Path
 from typing import Any
 
 from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.config_files import config_path
 from fara_bringup.runs import RunConfig, load_run_config
 from fara_bringup.study.metrics import WINDOW_START_S, run_metrics
 from fara_bringup.study.variants import NoisyEncoder, WithObserver
@@ -53,14 +56,29 @@ class RunSpec:
     config_dir: str | None = None
 
 
+def run_config(controller: str, config_dir: str | None) -> RunConfig:
+    """:func:`load_run_config`, read once per worker process while the three files are
+    unchanged (their modification times are part of the key): parsing and validating them
+    costs ~12 ms, a 10 s run ~0.4 s."""
+    files = [Path(config_dir) / f'{n}.yaml' if config_dir is not None else config_path(n)
+             for n in ('plant', 'observer', 'controller')]
+    stamps = tuple(f.stat().st_mtime_ns if f.is_file() else None for f in files)
+    return _run_config(controller, config_dir, stamps)
+
+
+@lru_cache(maxsize=16)
+def _run_config(controller: str, config_dir: str | None, _stamps: tuple) -> RunConfig:
+    return load_run_config(controller, config_dir=config_dir)
+
+
 def build_loop(spec: RunSpec, cfg: RunConfig | None = None) -> ClosedLoop:
     """The closed loop ``spec`` describes (``cfg``: its already loaded run configuration)."""
     if cfg is None:
-        cfg = load_run_config(spec.controller, config_dir=spec.config_dir)
+        cfg = run_config(spec.controller, spec.config_dir)
     plant = replace(cfg.plant, **spec.plant)
     setup = controller_setup(dict(cfg.raw['controller'], controller=spec.controller,
                                   **spec.control))
-    options: dict[str, Any] = {}
+    options: dict[str, Any] = {'observer_if_used': True}  # no study metric reads psi_hat
     if spec.command_delay_steps or spec.estimate_delay_steps:
         options['command_delay_steps'] = spec.command_delay_steps
         options['estimate_delay_steps'] = spec.estimate_delay_steps
