@@ -270,3 +270,23 @@ def test_proposed_fast_path_equals_the_vectorised_terms(gains: ProposedGains) ->
         assert batch.s[i] == pytest.approx(row.s, rel=1e-13)
     huge = law.command(np.array([1e300, 0.0, 0.0]), np.zeros(3), np.zeros(3))
     assert not np.isfinite(huge.v[0]) and np.isfinite(huge.v[1:]).all()
+
+
+@pytest.mark.parametrize('gains', NFTSMC_GAINS, ids=['default', 'distinct'])
+def test_nftsmc_fast_path_equals_the_vector_command(gains: NftsmcGains) -> None:
+    # command() evaluates the law on floats for a 3-vector, vector_command() on arrays; NumPy's
+    # vectorised power may round the last bit differently from the float one.
+    law = NftsmcLaw(gains)
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        scale = 10.0 ** rng.uniform(-9, 1)
+        e, ed, qdd = rng.normal(0, scale, 3), rng.normal(0, 10 * scale, 3), rng.normal(0, 1, 3)
+        fast, vec = law.command(e, ed, qdd), law.vector_command(e, ed, qdd)
+        assert fast.v == pytest.approx(vec.v, rel=1e-13, abs=1e-300)
+        assert fast.s == pytest.approx(vec.s, rel=1e-13, abs=1e-300)
+    e, ed, qdd = rng.normal(0, 1e-2, (3, 4, 3))  # (N, 3) arrays take the vector path
+    batch = law.command(e, ed, qdd)
+    for i in range(4):
+        assert batch.v[i] == pytest.approx(law.command(e[i], ed[i], qdd[i]).v, rel=1e-13)
+    huge = law.command(np.zeros(3), np.array([1e300, 0.0, 0.0]), np.zeros(3))
+    assert not np.isfinite(huge.v[0]) and np.isfinite(huge.v[1:]).all()

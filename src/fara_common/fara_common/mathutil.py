@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from math import isfinite
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -35,6 +37,6 @@ def as_vector(value: ArrayLike, n: int, name: str) -> FloatArray:
 def require_positive(name: str, value: float) -> float:
     """Return ``value`` as float, or raise :class:`DomainError` unless it is finite and > 0."""
     v = float(value)
-    if not np.isfinite(v) or v <= 0.0:
+    if not isfinite(v) or v <= 0.0:
         raise DomainError(f'{name} must be > 0, got {value}')
     return v

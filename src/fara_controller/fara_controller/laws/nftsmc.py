@@ -19,6 +19,7 @@ paper either; kappa6 equals SMC's kappa4 ("the same switching gain").
 from __future__ import annotations
 
 from dataclasses import dataclass
+from math import copysign
 from typing import ClassVar
 
 import numpy as np
@@ -68,8 +69,33 @@ class NftsmcLaw:
         self._r = g.q / g.p
 
     def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
-        """Acceleration command (rad/s^2)."""
+        """Acceleration command (rad/s^2), joint by joint on floats for a 3-vector (the 1 kHz
+        path; NumPy calls on 3-vectors cost more than the arithmetic). Other shapes, and
+        powers that overflow a float, take :meth:`vector_command`: the same expressions, which
+        a test keeps equal to rounding (NumPy's vectorised power may round the last bit
+        differently; the 30 s Table 3 RMSEs agree to 15 digits)."""
+        if np.shape(e) != (3,):
+            return self.vector_command(e, e_dot, qdd_ref)
         g, r = self.gains, self._r
-        s = e + g.psi4 * sig(e_dot, r)
-        v = qdd_ref - sig(e_dot, 2.0 - r) / (g.psi4 * r) - (g.kappa5 * s + g.kappa6 * np.sign(s))
+        psi4, kappa5, kappa6, r_eq, den = g.psi4, g.kappa5, g.kappa6, 2.0 - r, g.psi4 * r
+        v, s_out = [], []
+        try:
+            for ej, edj, qdd in zip(e.tolist(), e_dot.tolist(), qdd_ref.tolist()):
+                aed = abs(edj)
+                sj = ej + psi4 * copysign(aed**r, edj)
+                v.append(qdd - copysign(aed**r_eq, edj) / den
+                         - (kappa5 * sj + kappa6 * ((sj > 0.0) - (sj < 0.0))))
+                s_out.append(sj)
+        except (OverflowError, ValueError):
+            return self.vector_command(e, e_dot, qdd_ref)
+        return LawOutput(np.array(v), np.array(s_out), np.zeros(3, dtype=bool))
+
+    def vector_command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray
+                       ) -> LawOutput:
+        """The command of the module docstring on arrays of any shape."""
+        g, r = self.gains, self._r
+        with np.errstate(over='ignore', invalid='ignore'):
+            s = e + g.psi4 * sig(e_dot, r)
+            v = (qdd_ref - sig(e_dot, 2.0 - r) / (g.psi4 * r)
+                 - (g.kappa5 * s + g.kappa6 * np.sign(s)))
         return LawOutput(v, s, np.zeros_like(s, dtype=bool))

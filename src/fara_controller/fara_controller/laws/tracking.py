@@ -97,9 +97,13 @@ class TrackingController:
             raw = tau_raw.tolist()
         # Saturation on floats (NumPy calls on 3-vectors cost more than the comparisons).
         lim = self._limits_list
-        saturated = np.array([abs(x) > m for x, m in zip(raw, lim)])
-        tau = np.array([(m if x > m else -m if x < -m else x) for x, m in zip(raw, lim)])
+        sat = [abs(x) > m for x, m in zip(raw, lim)]
+        if any(sat):
+            tau = np.array([(m if x > m else -m if x < -m else x) for x, m in zip(raw, lim)])
+            c.saturated += sat
+        else:
+            tau = tau_raw
         c.guard_active += out.guard_active
-        c.saturated += saturated
+        saturated = np.array(sat)
         self._last_tau = tau
         return ControlStep(tau, tau_raw, out.s, out.guard_active, saturated)

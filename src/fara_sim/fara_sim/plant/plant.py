@@ -75,6 +75,7 @@ class Plant:
         self.torque_limits_nm = as_vector(limits, N_JOINTS, 'torque_limits_nm')
         if np.any(self.torque_limits_nm <= 0):
             raise DomainError('torque limits must be > 0')
+        self._limits = self.torque_limits_nm.tolist()
         self.encoder = Encoder(encoder_bits, self.dt_s)
         self._coefficients_of: tuple[object, object] | None = None
         self.reset(q0_rad, qd0_rad_s)
@@ -133,17 +134,19 @@ class Plant:
         Classical RK4 on ``x = (q, qd)``, ``x' = (qd, qdd(q, qd, t, tau))``, written out so that
         the position stages reuse the velocity stages (k_iq = v_i): see :func:`_rk4`.
         """
-        tau = self.saturate(np.asarray(tau_nm, dtype=float))
+        lim = self._limits
+        taus = [m if x > m else -m if x < -m else x  # saturate() on floats, the same values
+                for x, m in zip(np.asarray(tau_nm, dtype=float).tolist(), lim)]
         h = self.dt_s / self.substeps
         t = self.time_s
         q, qd = self.q.tolist(), self.qd.tolist()
-        accel = self._accel_function(tau.tolist())
+        accel = self._accel_function(taus)
         for i in range(self.substeps):
             q, qd = _rk4(accel, q, qd, t + i * h, h)
         self.q, self.qd = array(q), array(qd)
         self.q_meas, self.qd_meas = self.encoder.measure(self.q, self.qd)
         self.step_count += 1
-        self.applied_torque_nm = tau
+        self.applied_torque_nm = array(taus)
 
     def _accel_function(self, tau: list[float]) -> Accel:
         """:meth:`acceleration` under the held torque ``tau`` on floats, for :func:`_rk4`:
