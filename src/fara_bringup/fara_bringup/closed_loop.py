@@ -159,7 +159,9 @@ class ClosedLoop:
                 progress(tk)
         wall = time.perf_counter() - start
         if rows:
-            t_s, *columns = (np.array(c) for c in zip(*rows))
+            t_s, *vectors = zip(*rows)
+            t_s = np.array(t_s)
+            columns = [np.concatenate(c).reshape(-1, N_JOINTS) for c in vectors]  # ~2x np.array
         else:
             t_s, columns = np.empty(0), [np.empty((0, N_JOINTS)) for _ in range(8)]
         q, qd, qr, qdr, tau, psi, guard, sat = columns

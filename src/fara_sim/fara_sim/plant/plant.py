@@ -77,7 +77,7 @@ class Plant:
             raise DomainError('torque limits must be > 0')
         self._limits = self.torque_limits_nm.tolist()
         self.encoder = Encoder(encoder_bits, self.dt_s)
-        self._coefficients_of: tuple[object, object] | None = None
+        self._accel_of: tuple[object, object] | None = None
         self.reset(q0_rad, qd0_rad_s)
 
     def reset(self, q0_rad: Sequence[float], qd0_rad_s: Sequence[float]) -> None:
@@ -115,18 +115,32 @@ class Plant:
         ext = tau - self.friction.torque(qd) - self.disturbance.torque(t_s)
         return self.true_model.forward_dynamics(q, qd, ext)
 
-    def _coefficients(self) -> tuple[list[float], list[float], list[float], float]:
-        """F_f and delta coefficients as floats (f_c, f_v, a per joint; w), for step()."""
+    def _accel_function(self) -> Accel:
+        """:meth:`acceleration` on floats for :func:`_rk4`, built once per friction and
+        disturbance: ``tau - F_f(v) - delta(t)`` (Section 4.1) joint by joint, the same
+        operations in the same order as the NumPy expressions, so the same bits (a test
+        compares them); only ABA sees arrays."""
         src = (self.friction, self.disturbance)
-        if self._coefficients_of != src:
-            self._coefficients_of = src
-            self._coef = (
-                as_vector(self.friction.coulomb_nm, N_JOINTS, 'coulomb_nm').tolist(),
-                as_vector(self.friction.viscous_nms, N_JOINTS, 'viscous_nms').tolist(),
-                as_vector(self.disturbance.amplitude_nm, N_JOINTS, 'amplitude_nm').tolist(),
-                float(self.disturbance.omega_rad_s),
-            )
-        return self._coef
+        if self._accel_of == src:
+            return self._accel
+        fc0, fc1, fc2 = as_vector(self.friction.coulomb_nm, N_JOINTS, 'coulomb_nm').tolist()
+        fv0, fv1, fv2 = as_vector(self.friction.viscous_nms, N_JOINTS, 'viscous_nms').tolist()
+        a0, a1, a2 = as_vector(self.disturbance.amplitude_nm, N_JOINTS, 'amplitude_nm').tolist()
+        w = float(self.disturbance.omega_rad_s)
+        fd = self.true_model.forward_dynamics
+
+        def accel(q: Vec3, v: Vec3, t_s: float, tau: Vec3) -> list[float]:
+            v0, v1, v2 = v
+            t0, t1, t2 = tau
+            s = sin(w * t_s)
+            return fd(array(q), array(v), array((
+                t0 - (fc0 * ((v0 > 0.0) - (v0 < 0.0)) + fv0 * v0) - a0 * s,
+                t1 - (fc1 * ((v1 > 0.0) - (v1 < 0.0)) + fv1 * v1) - a1 * s,
+                t2 - (fc2 * ((v2 > 0.0) - (v2 < 0.0)) + fv2 * v2) - a2 * s,
+            ))).tolist()
+
+        self._accel_of, self._accel = src, accel
+        return accel
 
     def step(self, tau_nm: FloatArray) -> None:
         """Hold ``tau_nm`` (clipped to the limits) for one period and integrate with RK4.
@@ -140,32 +154,13 @@ class Plant:
         h = self.dt_s / self.substeps
         t = self.time_s
         q, qd = self.q.tolist(), self.qd.tolist()
-        accel = self._accel_function(taus)
+        accel = self._accel_function()
         for i in range(self.substeps):
-            q, qd = _rk4(accel, q, qd, t + i * h, h)
+            q, qd = _rk4(accel, q, qd, t + i * h, h, taus)
         self.q, self.qd = array(q), array(qd)
         self.q_meas, self.qd_meas = self.encoder.measure(self.q, self.qd)
         self.step_count += 1
         self.applied_torque_nm = array(taus)
-
-    def _accel_function(self, tau: list[float]) -> Accel:
-        """:meth:`acceleration` under the held torque ``tau`` on floats, for :func:`_rk4`:
-        ``tau - F_f(v) - delta(t)`` (Section 4.1) joint by joint, the same operations in the
-        same order as the NumPy expressions, so the same bits (a test compares them)."""
-        (fc0, fc1, fc2), (fv0, fv1, fv2), (a0, a1, a2), w = self._coefficients()
-        t0, t1, t2 = tau
-        fd = self.true_model.forward_dynamics
-
-        def accel(q: Vec3, v: Vec3, t_s: float) -> list[float]:
-            v0, v1, v2 = v
-            s = sin(w * t_s)
-            return fd(array(q), array(v), array((
-                t0 - (fc0 * ((v0 > 0.0) - (v0 < 0.0)) + fv0 * v0) - a0 * s,
-                t1 - (fc1 * ((v1 > 0.0) - (v1 < 0.0)) + fv1 * v1) - a1 * s,
-                t2 - (fc2 * ((v2 > 0.0) - (v2 < 0.0)) + fv2 * v2) - a2 * s,
-            ))).tolist()
-
-        return accel
 
     def lumped_disturbance_nm(self) -> FloatArray:
         """Ground-truth lumped uncertainty psi of eq 3 (N m) at the current state.
@@ -179,26 +174,29 @@ class Plant:
 
 
 Vec3 = tuple[float, float, float]
-Accel = Callable[[Vec3, Vec3, float], Sequence[float]]
+Accel = Callable[[Vec3, Vec3, float, Vec3], Sequence[float]]
 
 
-def _rk4(accel: Accel, q: Sequence[float], qd: Sequence[float], t: float, h: float
-         ) -> tuple[Vec3, Vec3]:
-    """One classical RK4 step of length ``h`` from ``(q, qd)`` at time ``t``, with
-    ``accel(q, v, t)`` the joint acceleration; the position stages reuse the velocity stages
-    (k_iq = v_i). Written out for the three joints on floats: the plant's hot path (~5 us a
-    step less than list comprehensions, the same operations in the same order)."""
+def _rk4(accel: Accel, q: Sequence[float], qd: Sequence[float], t: float, h: float,
+         tau: Vec3) -> tuple[Vec3, Vec3]:
+    """One classical RK4 step of length ``h`` from ``(q, qd)`` at time ``t`` under the held
+    torque ``tau``, with ``accel(q, v, t, tau)`` the joint acceleration; the position stages
+    reuse the velocity stages (k_iq = v_i). Written out for the three joints on floats: the
+    plant's hot path (~5 us a step less than list comprehensions, the same operations in the
+    same order)."""
     hh, h6 = 0.5 * h, h / 6.0
     x0, x1, x2 = q
     u0, u1, u2 = qd
-    a10, a11, a12 = accel((x0, x1, x2), (u0, u1, u2), t)
+    a10, a11, a12 = accel((x0, x1, x2), (u0, u1, u2), t, tau)
     v20, v21, v22 = u0 + hh * a10, u1 + hh * a11, u2 + hh * a12
-    a20, a21, a22 = accel((x0 + hh * u0, x1 + hh * u1, x2 + hh * u2), (v20, v21, v22), t + hh)
+    a20, a21, a22 = accel((x0 + hh * u0, x1 + hh * u1, x2 + hh * u2), (v20, v21, v22), t + hh,
+                          tau)
     v30, v31, v32 = u0 + hh * a20, u1 + hh * a21, u2 + hh * a22
     a30, a31, a32 = accel((x0 + hh * v20, x1 + hh * v21, x2 + hh * v22), (v30, v31, v32),
-                          t + hh)
+                          t + hh, tau)
     v40, v41, v42 = u0 + h * a30, u1 + h * a31, u2 + h * a32
-    a40, a41, a42 = accel((x0 + h * v30, x1 + h * v31, x2 + h * v32), (v40, v41, v42), t + h)
+    a40, a41, a42 = accel((x0 + h * v30, x1 + h * v31, x2 + h * v32), (v40, v41, v42), t + h,
+                          tau)
     return (
         (x0 + h6 * (u0 + 2.0 * (v20 + v30) + v40),
          x1 + h6 * (u1 + 2.0 * (v21 + v31) + v41),
