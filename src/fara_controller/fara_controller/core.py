@@ -179,10 +179,9 @@ class ControllerCore:
         self._est_ns, self._psi = ns, psi_hat_nm
         return True
 
-    def _estimate(self, ns: int) -> tuple[FloatArray, int | None]:
-        """Estimate to use for state ``ns`` and its age (ns), or zeros and None."""
-        if self.pairing == EXACT:
-            return self._psi, 0
+    def _newest_estimate(self, ns: int) -> tuple[FloatArray, int | None]:
+        """Newest pairing: the estimate to use for state ``ns`` and its age (ns), or zeros and
+        None."""
         est_ns, psi = self._est_ns, self._psi
         if est_ns is not None and est_ns > ns:
             est_ns, psi = self._prev_ns, self._prev_psi
@@ -203,11 +202,15 @@ class ControllerCore:
 
     def step(self) -> ControlOutput | None:
         """Act on the held state if the pairing allows it (see module docstring)."""
-        if not self.ready():
-            return None
         ns = self._state_ns
-        assert ns is not None
-        psi, age = self._estimate(ns)
+        if ns is None or ns == self.done_ns:
+            return None
+        if self.pairing == EXACT:  # ready() written out: the step runs at 1 kHz
+            if ns != self._est_ns:
+                return None
+            psi, age = self._psi, 0
+        else:
+            psi, age = self._newest_estimate(ns)
         pending, self._pending = self._pending, None
         if pending is not None:
             self._apply(pending)  # cleared first: a set that fails to apply is not retried
