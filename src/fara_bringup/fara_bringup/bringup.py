@@ -489,7 +489,8 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
         _wait(lambda: executor.spin_once(timeout_sec=0.02), lambda: not not_ready(),
               lambda: 'not connected: ' + ', '.join(not_ready()), stop, foreign)
         gate = Node('fara_run_gate', context=context)
-        gate.create_subscription(JointState, 'joint_states', lambda _msg: None, 1)
+        # raw: its messages are never looked at, so none is deserialized (~25 us a state)
+        gate.create_subscription(JointState, 'joint_states', lambda _data: None, 1, raw=True)
         nodes.insert(0, gate)
         executor.add_node(gate)
         sim_s, wall = _supervise(req, loop, stop, progress, started, foreign)
@@ -598,8 +599,12 @@ class _Processes(_Spinner):
         self.last_ns: int | None = None
         self.count = 0
 
-    def on_state(self, msg) -> None:
-        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    def on_state(self, data: bytes) -> None:
+        from fara_common.ros.messages import raw_stamp_ns
+
+        ns = raw_stamp_ns(data)
+        if ns is None:  # not a well-formed JointState: not the plant's
+            return
         if self.first_ns is None:
             self.first_ns = ns
         self.last_ns = ns
@@ -675,7 +680,7 @@ def watch_graph(req: RunRequest, monitor, watch: _Processes, stop: StopRequest,
     _wait(watch.spin, ready, lambda: 'no publisher or no subscriber on ' + ', '.join(missing()),
           stop, foreign)
     monitor.create_subscription(JointState, 'joint_states', watch.on_state,
-                                qos_profile_sensor_data)
+                                qos_profile_sensor_data, raw=True)  # only the stamp is read
     return _supervise(req, watch, stop, progress, started, foreign)
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 import math
+import struct
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -70,6 +71,22 @@ def status_name(node_name: str, task: str) -> str:
 def stamp_ns(stamp: Time) -> int:
     """A ``builtin_interfaces/Time`` as integer nanoseconds."""
     return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+_STAMP_LE = struct.Struct('<iI').unpack_from
+_STAMP_BE = struct.Struct('>iI').unpack_from
+
+
+def raw_stamp_ns(data: bytes) -> int | None:
+    """The ``header.stamp`` (integer ns) of a serialized message that starts with a
+    ``std_msgs/Header`` (e.g. JointState), read from its CDR bytes without deserializing: the
+    4-byte encapsulation header (byte 1: 1 little-endian, 0 big-endian), then ``sec`` (int32)
+    and ``nanosec`` (uint32), as :func:`stamp_ns` adds them. None if ``data`` is too short or of
+    another encapsulation."""
+    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
+        return None
+    sec, nsec = (_STAMP_LE if data[1] == 1 else _STAMP_BE)(data, 4)
+    return sec * NS_PER_S + nsec
 
 
 def set_stamp(stamp: Time, ns: int) -> None:
