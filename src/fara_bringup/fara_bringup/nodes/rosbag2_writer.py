@@ -12,14 +12,20 @@ and ``rosbag2_storage/yaml.hpp``):
   reports for the suite's publishers, which is where rosbag2's recorder takes it from;
 - a per-message ``publish_time``: :meth:`Rosbag2Writer.write` takes one (the recorder passes the
   header stamp where the message has one); rosbags writes the log time twice.
+
+The records are the bytes rosbags writes; a message record and a chunk's message index are
+packed with one :mod:`struct` call each instead of one small write per field (the writer thread
+shares the interpreter with an in-process control loop: ~6000 messages/s).
 """
 
 from __future__ import annotations
 
+from collections import defaultdict
 from io import BytesIO
 import os
 from pathlib import Path
 import re
+import struct
 from typing import Any
 
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -35,6 +41,14 @@ from rosbags.rosbag2.storage_mcap import (
 )
 
 DEFAULT_ROS_DISTRO = 'jazzy'
+_MESSAGE_HEAD = struct.Struct('<BQHIQQ').pack
+"""A Message record (opcode 0x05) up to its data: opcode, record length, channel id, sequence,
+log time, publish time."""
+_MESSAGE_FIELDS = 2 + 4 + 8 + 8
+"""Bytes of a Message record before its data (the record length counts them)."""
+_INDEX_HEAD = struct.Struct('<BQHI').pack
+"""A Message Index record (opcode 0x07) up to its entries: opcode, record length, channel id,
+byte length of the entries."""
 
 
 def ros_distro() -> str:
@@ -80,16 +94,51 @@ class _McapStorage(McapWriter):
         chunk = self.chunk
         chunk.message_start_time = min(timestamp, chunk.message_start_time)
         chunk.message_end_time = max(timestamp, chunk.message_end_time)
-        chunk.msgs[connection.id].append((timestamp, chunk.bio.tell()))
-        rec = BytesIO()
-        write_uint16(rec, connection.id)
-        write_uint32(rec, 0)  # sequence
-        write_uint64(rec, timestamp)
-        write_uint64(rec, timestamp if publish_time is None else publish_time)
-        rec.write(data)
-        write_record(chunk.bio, 0x05, rec)
-        if chunk.bio.tell() > 2**20:
+        bio = chunk.bio
+        chunk.msgs[connection.id].append((timestamp, bio.tell()))
+        bio.write(_MESSAGE_HEAD(0x05, _MESSAGE_FIELDS + len(data), connection.id, 0, timestamp,
+                                timestamp if publish_time is None else publish_time))
+        bio.write(data)
+        if bio.tell() > 2**20:
             self.close_chunk()
+
+    def close_chunk(self) -> None:
+        """rosbags' ``McapWriter.close_chunk`` (the same bytes), each message index packed at
+        once."""
+        chunk = self.chunk
+        rec = BytesIO()
+        write_uint64(rec, chunk.message_start_time)
+        write_uint64(rec, chunk.message_end_time)
+        write_uint64(rec, chunk.bio.tell())
+        write_uint32(rec, 0)
+        compressed = self.compressor(chunk.bio.getvalue())
+        write_string(rec, self.compression)
+        write_uint64(rec, len(compressed))
+        rec.write(compressed)
+        chunk_start = self.bio.tell()
+        write_record(self.bio, 0x06, rec)
+        chunk_end = self.bio.tell()
+        offsets: list[tuple[int, int]] = []
+        for cid, msgs in chunk.msgs.items():
+            offsets.append((cid, self.bio.tell()))
+            n = 2 * len(msgs)
+            self.bio.write(_INDEX_HEAD(0x07, 2 + 4 + 8 * n, cid, 8 * n))
+            self.bio.write(struct.pack(f'<{n}Q', *(v for entry in msgs for v in entry)))
+        rec = BytesIO()
+        write_uint64(rec, chunk.message_start_time)
+        write_uint64(rec, chunk.message_end_time)
+        write_uint64(rec, chunk_start)
+        write_uint64(rec, chunk_end - chunk_start)
+        write_uint32(rec, len(offsets) * 10)
+        for cid, offset in offsets:
+            write_uint16(rec, cid)
+            write_uint64(rec, offset)
+        write_uint64(rec, self.bio.tell() - chunk_end)
+        write_string(rec, self.compression)
+        write_uint64(rec, len(compressed))
+        write_uint64(rec, chunk.bio.tell())
+        self.chunks.append(rec)
+        self.chunk = type(chunk)(2**63 - 1, 0, BytesIO(), defaultdict(list))
 
     def close(self, version: int, metadata: str) -> None:
         super().close(version, _with_distro(metadata, self.distro))
