@@ -43,6 +43,7 @@ from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
+from fara_common.ros.raw_joint_state import joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_controller.activation import ACTIVE, Activation, split_publishers
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
@@ -86,10 +87,11 @@ class ControllerNode(Node):
         self._bursts = 0
         self.diagnostics = d = NodeDiagnostics(
             self, 'law', {'joint_states': 1, 'disturbance_estimate': 1}, self._report)
+        # raw: the fields are read from the CDR bytes (raw_joint_state; ~20 us a message less)
         self.create_subscription(JointState, 'joint_states', d.guarded(
-            self._on_state, self._on_error), m.LATEST_QOS)
+            self._on_state, self._on_error), m.LATEST_QOS, raw=True)
         self.create_subscription(JointState, 'disturbance_estimate', d.guarded(
-            self._on_estimate, self._on_error), m.LATEST_QOS)
+            self._on_estimate, self._on_error), m.LATEST_QOS, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(ACTIVATION_PERIOD_S, self._check_activation, clock=steady)
         self.create_subscription(DiagnosticArray, '/diagnostics', d.guarded(
@@ -166,24 +168,26 @@ class ControllerNode(Node):
         self.core.drop(reason)
         self.diagnostics.warn(f'message dropped: {reason}', reason)
 
-    def _on_state(self, msg: JointState) -> None:
+    def _on_state(self, data: bytes) -> None:
+        msg = joint_state_fields(data)
         sel = self.joints.state(msg.name, msg.position, msg.velocity, msg.effort)
         if isinstance(sel, str):
             self._drop('state_' + sel)
             return
-        ns = m.stamp_ns(msg.header.stamp)
+        ns = msg.stamp_ns
         if self.core.on_state(ns, sel.position, sel.velocity):
             self._try_step()
         elif (self._unpublished is not None and self._unpublished.ns == ns
               and self.activation.publishing):
             self._publish(self._unpublished)  # the plant still waits for this state's command
 
-    def _on_estimate(self, msg: JointState) -> None:
+    def _on_estimate(self, data: bytes) -> None:
+        msg = joint_state_fields(data)
         psi = self.joints.values(msg.name, msg.effort)
         if isinstance(psi, str):
             self._drop('estimate_' + psi)
             return
-        if self.core.on_estimate(m.stamp_ns(msg.header.stamp), psi):
+        if self.core.on_estimate(msg.stamp_ns, psi):
             self._try_step()
 
     def _try_step(self) -> None:

@@ -24,6 +24,7 @@ from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
+from fara_common.ros.raw_joint_state import joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_observer.config import ObserverSetup, observer_setup, observer_specs
 from fara_observer.core import NEW, REPEAT, ObserverCore
@@ -43,8 +44,9 @@ class ObserverNode(Node):
         self._pub = self.create_publisher(JointState, 'disturbance_estimate', m.STATE_QOS)
         self.diagnostics = d = NodeDiagnostics(
             self, 'estimate', {'joint_states': 1}, self._diagnostic_values)
+        # raw: the fields are read from the CDR bytes (raw_joint_state; ~20 us a state less)
         self.create_subscription(JointState, 'joint_states', d.guarded(
-            self._on_state, self._on_error), m.LATEST_QOS)
+            self._on_state, self._on_error), m.LATEST_QOS, raw=True)
         self.create_subscription(Float64MultiArray, 'effort_controller/commands', d.guarded(
             self._on_command, self._on_error), m.LATEST_QOS)
 
@@ -67,13 +69,14 @@ class ObserverNode(Node):
         self.core.drop(reason)
         self.diagnostics.warn(f'message dropped: {reason}', reason)
 
-    def _on_state(self, msg: JointState) -> None:
+    def _on_state(self, data: bytes) -> None:
+        msg = joint_state_fields(data)
         sel = self.joints.state(msg.name, msg.position, msg.velocity, msg.effort)
         if isinstance(sel, str):
             self._drop('state_' + sel)
             return
         core = self.core
-        ns = m.stamp_ns(msg.header.stamp)
+        ns = msg.stamp_ns
         kind = core.update(ns, sel.position, sel.velocity, sel.effort)
         if core.notice is not None:
             self.diagnostics.notice(core.notice)

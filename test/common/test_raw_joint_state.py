@@ -1,0 +1,77 @@
+"""fara_common.ros.raw_joint_state: a JointState read from its CDR bytes equals rclpy's."""
+
+from __future__ import annotations
+
+import math
+import random
+import struct
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+
+from fara_common.ros.messages import raw_stamp_ns
+from fara_common.ros.raw_joint_state import joint_state_fields, parse_joint_state
+
+
+def _messages(n: int) -> list[JointState]:
+    """Messages of every shape: names and frame ids of 0..9 characters (some not ASCII),
+    arrays of 0..6 values including NaN, infinities and -0.0, any stamp."""
+    rng = random.Random(3)
+    out = []
+    for _ in range(n):
+        msg = JointState()
+        msg.header.stamp.sec = rng.randint(-2**31, 2**31 - 1)
+        msg.header.stamp.nanosec = rng.randint(0, 2**32 - 1)
+        msg.header.frame_id = ''.join(rng.choice('abé') for _ in range(rng.randint(0, 7)))
+        msg.name = [''.join(rng.choice('jointü_') for _ in range(rng.randint(0, 9)))
+                    for _ in range(rng.randint(0, 5))]
+        for field in ('position', 'velocity', 'effort'):
+            setattr(msg, field, [rng.choice([rng.uniform(-1e3, 1e3), math.nan, -math.inf, -0.0])
+                                 for _ in range(rng.randint(0, 6))])
+        out.append(msg)
+    return out
+
+
+def test_fields_equal_rclpys_bit_for_bit() -> None:
+    for msg in _messages(500):
+        data = serialize_message(msg)
+        fields = parse_joint_state(data)
+        assert fields is not None
+        ref = deserialize_message(data, JointState)
+        assert fields.stamp_ns == ref.header.stamp.sec * 10**9 + ref.header.stamp.nanosec
+        assert fields.stamp_ns == raw_stamp_ns(data)
+        assert fields.name == tuple(ref.name)
+        for got, want in zip(fields[2:], (ref.position, ref.velocity, ref.effort), strict=True):
+            assert got.dtype == np.float64
+            assert got.tobytes() == np.array(want, dtype=np.float64).tobytes()
+
+
+def test_truncated_or_foreign_bytes_are_not_guessed_at() -> None:
+    msg = _messages(1)[0]
+    msg.name, msg.position = ['joint1', 'joint2'], [1.0, 2.0]
+    data = serialize_message(msg)
+    for cut in range(len(data)):
+        assert parse_joint_state(data[:cut]) is None
+    big_endian = b'\x00\x00' + data[2:]
+    assert parse_joint_state(big_endian) is None
+    assert parse_joint_state(data[:4] + b'\xff' * (len(data) - 4)) is None
+    with pytest.raises(Exception):  # noqa: B017 - rclpy's own error for bytes of no JointState
+        joint_state_fields(b'\x00\x01\x00\x00' + b'\xff' * 8)
+
+
+def test_a_big_endian_message_falls_back_to_rclpy() -> None:
+    """CDR big endian (what no node here writes, but a valid JointState): parse_joint_state
+    leaves it alone, joint_state_fields reads it through rclpy."""
+    be = struct.Struct('>I').pack
+    data = (b'\x00\x00\x00\x00' + struct.pack('>iI', 7, 9) + be(1) + b'\x00\x00\x00\x00'
+            + be(1) + be(2) + b'a\x00\x00\x00'    # name ['a'], padded to 4
+            + be(1) + struct.pack('>d', 1.5)      # position [1.5], already aligned to 8
+            + be(0) + be(0))                      # velocity [], effort []
+    assert parse_joint_state(data) is None
+    fields = joint_state_fields(data)
+    assert fields.stamp_ns == 7 * 10**9 + 9
+    assert fields.name == ('a',)
+    assert fields.position.tolist() == [1.5]
+    assert fields.velocity.size == fields.effort.size == 0
