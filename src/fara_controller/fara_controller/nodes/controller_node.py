@@ -43,6 +43,7 @@ from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
+from fara_common.ros.raw_clock import use_raw_clock
 from fara_common.ros.raw_joint_state import joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_controller.activation import ACTIVE, Activation, split_publishers
@@ -61,6 +62,7 @@ class ControllerNode(Node):
 
     def __init__(self, node_name: str = 'fara_controller', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
+        use_raw_clock(self)  # /clock read from its bytes (raw_clock; ~25 us a step less)
         self._params = ParameterBinding(self, controller_specs(), controller_setup, self._stage)
         setup = self._params.config
         pairing = setup.config.pairing

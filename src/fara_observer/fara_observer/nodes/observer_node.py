@@ -24,6 +24,7 @@ from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
+from fara_common.ros.raw_clock import use_raw_clock
 from fara_common.ros.raw_joint_state import joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_observer.config import ObserverSetup, observer_setup, observer_specs
@@ -35,6 +36,7 @@ class ObserverNode(Node):
 
     def __init__(self, node_name: str = 'fara_observer', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
+        use_raw_clock(self)  # /clock read from its bytes (raw_clock; ~25 us a step less)
         self._params = ParameterBinding(self, observer_specs(), observer_setup, self._set,
                                         read_only=('joints',))
         setup = self._params.config

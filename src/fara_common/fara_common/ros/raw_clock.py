@@ -1,0 +1,65 @@
+"""A node's ``/clock`` subscription (``use_sim_time``) taken raw: the time read from the bytes.
+
+With ``use_sim_time`` rclpy's :class:`~rclpy.time_source.TimeSource` subscribes ``/clock`` and
+turns every message into a ``rosgraph_msgs/Clock`` and a ``builtin_interfaces/Time`` before it
+sets the node's clock: ~30 us per message here, once per lockstep step in the observer and in
+the controller, which read their clock only for the /diagnostics stamp (10 Hz).
+:class:`RawClockTimeSource` is that TimeSource with one difference: it subscribes ``/clock`` raw
+(same topic, same QoS) and reads ``clock.sec`` and ``clock.nanosec`` from the CDR bytes
+(:func:`~fara_common.ros.messages.raw_stamp_ns`'s layout), then does exactly what
+``TimeSource.clock_callback`` does with them (``Time(seconds=sec, nanoseconds=nanosec)``, set on
+every clock attached). Bytes of another layout go through rclpy's deserialization and
+``clock_callback`` itself. ``use_sim_time`` set at run time still switches the subscription on
+and off (the TimeSource logic is inherited).
+
+:func:`use_raw_clock` swaps it in on a node just built (rclpy's ``Node.__init__`` attached the
+default one; rclpy 7.1, see requirements.lock).
+"""
+
+from __future__ import annotations
+
+import struct
+
+from rclpy.clock_type import ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
+from rclpy.time_source import CLOCK_TOPIC, TimeSource
+from rosgraph_msgs.msg import Clock
+
+_SEC_NSEC = struct.Struct('<iI').unpack_from
+
+
+class RawClockTimeSource(TimeSource):
+    """rclpy's TimeSource, ``/clock`` subscribed raw (see module docstring)."""
+
+    def _subscribe_to_clock_topic(self) -> None:
+        if self._clock_sub is None:
+            node = self._get_node()
+            if node is not None:
+                self._clock_sub = node.create_subscription(
+                    Clock, CLOCK_TOPIC, self._on_clock_bytes,
+                    QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+
+    def _on_clock_bytes(self, data: bytes) -> None:
+        if len(data) < 12 or data[0] != 0 or data[1] != 1:  # not little-endian CDR
+            from rclpy.serialization import deserialize_message
+
+            self.clock_callback(deserialize_message(data, Clock))
+            return
+        sec, nanosec = _SEC_NSEC(data, 4)
+        time = Time(seconds=sec, nanoseconds=nanosec, clock_type=ClockType.ROS_TIME)
+        self._last_time_set = time
+        for clock in self._associated_clocks:
+            clock.set_ros_time_override(time)
+
+
+def use_raw_clock(node: Node) -> None:
+    """Replace the TimeSource rclpy's ``Node.__init__`` gave ``node`` by a
+    :class:`RawClockTimeSource` (its /clock subscription, if any, is destroyed first)."""
+    old = node._time_source
+    old.detach_node()
+    node.remove_on_set_parameters_callback(old._on_parameter_event)
+    new = RawClockTimeSource(node=node)
+    new.attach_clock(node.get_clock())
+    node._time_source = new
