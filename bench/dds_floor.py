@@ -13,8 +13,11 @@ Measured in one run, each part for ``--duration`` seconds at 1 kHz, CPU time of 
 
 Each message's CPU (us) is printed beside the sleep loop's, so the cost of ROS alone is the
 difference. The realtime suite receives about eleven messages per millisecond (observer 2,
-controller 2, plant 1, recorder 5, the run's monitor 1; ``fara run`` prints each node's CPU),
-so this cost times eleven is the share of the two cores the suite spends on delivery alone.
+controller 2, plant 1, recorder 5, the run's monitor 1; ``fara run`` prints each node's CPU)
+and sends five (states, ground truth, estimate, command, reference): eleven receptions plus
+five sends above the floor is what the suite spends on delivery alone (printed in cores).
+The subscriber's figure counts its CPU from its first message to its last; Python's thread
+switch interval is left at its default everywhere.
 
     .venv/bin/python bench/dds_floor.py [--duration 6]
 
@@ -29,6 +32,7 @@ import subprocess
 import sys
 import threading
 import time
+from typing import Any
 
 from fara_bringup.domains import lease_domain
 
@@ -46,14 +50,14 @@ def sleep_loop(duration_s: float) -> float:
     return (time.process_time() - c0) / n * 1e6
 
 
-def _qos():
+def _qos() -> Any:
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                       reliability=ReliabilityPolicy.RELIABLE)
 
 
-def publish(duration_s: float, node) -> float:
+def publish(duration_s: float, node: Any) -> float:
     """Publish JointState at 1 kHz for ``duration_s`` from ``node``; CPU us per message."""
     from sensor_msgs.msg import JointState
 
@@ -67,7 +71,8 @@ def publish(duration_s: float, node) -> float:
         d = t0 + (k + 1) * 1e-3 - time.monotonic()
         if d > 0:
             time.sleep(d)
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k, 1000)
+        sec, ms = divmod(k, 1000)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, ms * 1_000_000
         msg.position = [1e-3 * k, 0.2, 0.3]
         msg.velocity = [0.0, 0.1, 0.2]
         msg.effort = [1.0, 2.0, 3.0]
@@ -76,19 +81,19 @@ def publish(duration_s: float, node) -> float:
 
 
 def subscriber_main(duration_s: float) -> None:
-    """The subscriber process of part 2: prints ``received cpu_us_per_message``."""
+    """The subscriber process of part 2: prints ``received cpu_us_per_message``, the CPU
+    between its first and its last message over the messages in between (idle spinning before
+    and after is not counted)."""
     import rclpy
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import JointState
 
     rclpy.init()
     node = rclpy.create_node('dds_floor_sub')
-    seen = {'n': 0, 'c0': None}
+    cpu: list[float] = []
 
     def on_msg(_msg: JointState) -> None:
-        if seen['c0'] is None:
-            seen['c0'] = time.process_time()
-        seen['n'] += 1
+        cpu.append(time.process_time())
 
     node.create_subscription(JointState, 'dds_floor', on_msg, _qos())
     ex = EventsExecutor()
@@ -96,8 +101,8 @@ def subscriber_main(duration_s: float) -> None:
     end = time.monotonic() + duration_s
     while time.monotonic() < end:
         ex.spin_once(timeout_sec=0.1)
-    cpu = time.process_time() - (seen['c0'] or time.process_time())
-    print(seen['n'], cpu / max(seen['n'], 1) * 1e6, flush=True)
+    per = (cpu[-1] - cpu[0]) / (len(cpu) - 1) * 1e6 if len(cpu) > 1 else float('nan')
+    print(len(cpu), per, flush=True)
     ex.shutdown()
     node.destroy_node()
     rclpy.shutdown()
@@ -132,7 +137,6 @@ def one_process(duration_s: float) -> tuple[float, int]:
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import JointState
 
-    sys.setswitchinterval(2e-4)  # as the plant node does for its pacing thread
     rclpy.init()
     pub_node, sub_node = rclpy.create_node('dds_floor_pub'), rclpy.create_node('dds_floor_sub')
     seen = [0]
@@ -172,7 +176,7 @@ def main() -> int:
         return 0
     lease = lease_domain()
     os.environ['ROS_DOMAIN_ID'] = str(lease.domain_id)
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     try:
         print(f'load average {os.getloadavg()[0]:.2f}; {args.duration:g} s per part at 1 kHz; '
               f'CPU us per message (all threads of the process)')
@@ -186,8 +190,10 @@ def main() -> int:
         both, n1 = one_process(args.duration)
         print(f'  one process: publisher+subscriber  {both:7.1f} us per message '
               f'({n1} received; {both - wake:.1f} above the floor)')
-        print(f'  x 11 receives per ms (the realtime suite): {11 * sub_us / 1000:.2f} cores '
-              f'in processes, {11 * (both - wake) / 1000:.2f} in one process')
+        sends = 5 * (pub_us - wake)
+        print(f'  the realtime suite, 11 receives and 5 sends per ms in four processes: '
+              f'{(11 * sub_us + sends) / 1000:.2f} cores for delivery alone '
+              f'(11 x subscriber + 5 x (publisher - floor))')
     finally:
         lease.release()
     return 0

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.runs import load_run_config, with_controller
+from fara_bringup.runs import load_run_config
+from fara_bringup.study.variants import WithObserver
+from fara_controller.config import controller_setup
 
 PAPER_TABLE3 = {'proposed': (2.74e-6, 7.78e-6, 1.991e-5)}
 
@@ -46,16 +48,57 @@ def test_one_sample_realtime_pairing_keeps_the_ordering_and_the_paper_bound() ->
     assert (out['proposed'] < np.array(PAPER_TABLE3['proposed'])).all()
 
 
-@pytest.mark.parametrize('law', ['smc', 'proposed'])
-def test_observer_if_used_changes_nothing_but_the_unread_estimate(law: str) -> None:
+VARIANTS = {
+    'smc': ('smc', {}, {}, False),
+    'proposed': ('proposed', {}, {}, True),
+    'proposed, observer term off': ('proposed', {'use_observer': False}, {}, False),
+    'smc, realtime delays': ('smc', {}, {'estimate_delay_steps': 1, 'command_delay_steps': 1},
+                             False),
+    'smc, observer velocity': ('smc', {}, {'controller_velocity': 'observer'}, True),
+    'smc with the observer term': ('smc', {}, {}, True),
+}
+
+
+def _loop(name: str, lean: bool) -> ClosedLoop:
+    law, control, options, _ = VARIANTS[name]
+    cfg = load_run_config(law)
+    setup = controller_setup(dict(cfg.raw['controller'], controller=law, **control))
+    loop = ClosedLoop(cfg.plant, cfg.observer, setup, observer_if_used=lean, **options)
+    if name == 'smc with the observer term':
+        loop.controller.law = WithObserver(loop.controller.law)
+    return loop
+
+
+@pytest.mark.parametrize('name', list(VARIANTS))
+def test_observer_if_used_changes_nothing_but_the_unread_estimate(name: str) -> None:
     """Studies skip the observer when nothing reads it: the same commands and states to the
-    bit; only a law without observer term loses its (recorded, unread) estimate."""
-    cfg = with_controller(load_run_config(), law)
-    full = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(0.3)
-    lean = ClosedLoop(cfg.plant, cfg.observer, cfg.controller, observer_if_used=True).run(0.3)
-    for field in ('q_rad', 'qd_rad_s', 'tau_nm', 'q_ref_rad'):
-        np.testing.assert_array_equal(getattr(lean, field), getattr(full, field))
-    if law == 'proposed':
+    bit in every variant; only where nothing reads it is the (recorded) estimate NaN."""
+    full, lean = _loop(name, False).run(0.3), _loop(name, True).run(0.3)
+    for field in ('q_rad', 'qd_rad_s', 'tau_nm', 'q_ref_rad', 'saturated', 'guard_active'):
+        np.testing.assert_array_equal(getattr(lean, field), getattr(full, field), field)
+    assert lean.stale_estimate_steps == full.stale_estimate_steps
+    assert lean.non_finite_steps == full.non_finite_steps == 0
+    if VARIANTS[name][3]:
         np.testing.assert_array_equal(lean.psi_hat_nm, full.psi_hat_nm)
     else:
         assert np.isnan(lean.psi_hat_nm).all() and np.isfinite(full.psi_hat_nm).all()
+
+
+def test_observer_if_used_starts_the_observer_for_a_staged_law_that_reads_it() -> None:
+    """A law swapped in during the run that uses the observer gets a finite estimate from the
+    step it applies on (the observer initialises then), never the NaN placeholder."""
+    loop = _loop('smc', True)
+    swap = controller_setup(dict(load_run_config().raw['controller'], controller='proposed'))
+    staged: list[float] = []
+
+    def progress(t_s: float) -> None:
+        if t_s >= 0.1 and not staged:
+            loop.core.stage(swap)
+            staged.append(t_s)
+
+    record = loop.run(0.4, progress=progress)
+    assert staged and record.non_finite_steps == 0
+    k = int(round(staged[0] / 1e-3)) + 1  # the step the swap applies on
+    assert np.isnan(record.psi_hat_nm[:k]).all() and np.isfinite(record.psi_hat_nm[k:]).all()
+    assert np.abs(record.tau_nm[k:]).max() > 0.0  # the proposed law commands (not a held zero)
+    assert np.abs(record.q_rad[-1] - record.q_ref_rad[-1]).max() < 1e-3

@@ -165,3 +165,25 @@ def test_one_forward_stamped_estimate_does_not_hide_the_real_ones(model) -> None
     assert c.on_estimate(t0 + 100 * MS, 2 * psi)  # the real estimate is still taken
     out = c.step()
     assert out is not None and out.estimate_age_ns == 0
+
+
+@pytest.mark.parametrize('pairing', [EXACT, NEWEST])
+def test_ready_says_whether_step_acts(model, pairing) -> None:
+    """step() writes ready()'s test out (the 1 kHz path): over a sequence of states, estimates,
+    duplicates and older stamps, ready() is True exactly when step() acts."""
+    c = core(model, pairing)
+    rng = np.random.default_rng(5)
+    events = [('state', 0), ('estimate', 0), ('state', MS), ('state', MS), ('estimate', MS),
+              ('estimate', 0), ('state', 0), ('state', 3 * MS), ('estimate', 2 * MS),
+              ('estimate', 3 * MS), ('state', 3 * MS)]
+    events += [(rng.choice(['state', 'estimate']), int(k) * MS)
+               for k in rng.integers(3, 12, 60)]
+    acted = 0
+    for kind, ns in events:
+        (c.on_state(ns, Q, QD) if kind == 'state' else c.on_estimate(ns, PSI))
+        expected = c.ready()
+        out = c.step()
+        assert (out is not None) == expected, (kind, ns)
+        acted += out is not None
+        assert not c.ready()  # acted, or still not ready
+    assert 0 < acted < len(events)

@@ -162,7 +162,9 @@ def eq30_joint(e: float, ed: float, qdd: float, g: NftsmcGains) -> tuple[float, 
 @pytest.mark.parametrize('gains', NFTSMC_GAINS, ids=['default', 'distinct'])
 def test_nftsmc_command_is_eq30_term_by_term(gains: NftsmcGains) -> None:
     law = NftsmcLaw(gains)
-    for e, ed in BASE_STATES:
+    # zeros on each joint (s = 0 and e_dot = 0: the sign terms' zero must be 0), -0.0 too
+    zeros = [([0.0, 0.02, -0.0], [0.0, -0.0, 0.3]), ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])]
+    for e, ed in BASE_STATES + zeros:
         out = law.command(np.array(e), np.array(ed), np.array(QDD_REF))
         for j in range(3):
             v, s = eq30_joint(e[j], ed[j], QDD_REF[j], gains)

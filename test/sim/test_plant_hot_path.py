@@ -42,8 +42,42 @@ def test_step_is_rk4_over_acceleration_bit_for_bit(substeps: int) -> None:
         q, qd = reference_step(plant, tau)
         plant.step(tau)
         assert plant.q.tolist() == q.tolist() and plant.qd.tolist() == qd.tolist(), k
-    # A friction or disturbance swapped in later is used from the next step on.
-    plant.friction = Friction((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    q, qd = reference_step(plant, np.ones(3))
-    plant.step(np.ones(3))
-    assert plant.q.tolist() == q.tolist() and plant.qd.tolist() == qd.tolist()
+    # A friction, disturbance, true model or torque limit swapped in later is used from the
+    # next step on.
+    for change in ('friction', 'disturbance', 'true_model', 'torque_limits_nm'):
+        if change == 'friction':
+            plant.friction = Friction((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        elif change == 'disturbance':
+            plant.disturbance = Disturbance((1.0, -2.0, 3.0), 0.4)
+        elif change == 'true_model':
+            plant.true_model = RobotModel([0.5, 0.5, 0.5])
+        else:
+            plant.torque_limits_nm = (0.5, 300.0, 300.0)
+        q, qd = reference_step(plant, np.ones(3))
+        plant.step(np.ones(3))
+        assert plant.q.tolist() == q.tolist() and plant.qd.tolist() == qd.tolist(), change
+    assert plant.applied_torque_nm.tolist() == [0.5, 1.0, 1.0]
+
+
+def test_step_from_rest_takes_the_sign_of_zero_velocity_as_zero() -> None:
+    """Every default run starts at qd0 = 0: the first RK4 stage takes Coulomb friction's
+    sign(0) = 0 on every joint, as NumPy's sign does (a ``>=`` for ``>`` in the written-out
+    friction fails here), -0.0 included."""
+    friction = Friction((3.0, 4.0, 5.0), (2.0, 2.0, 2.0))
+    for qd0 in ((0.0, 0.0, 0.0), (-0.0, -0.0, -0.0)):
+        plant = Plant(RobotModel(), RobotModel(), friction, Disturbance((0.0, 0.0, 0.0)),
+                      (0.1, -0.2, 0.3), qd0)
+        tau = plant.true_model.inverse_dynamics(plant.q, plant.qd, np.zeros(3))  # holds still
+        q, qd = reference_step(plant, tau)
+        plant.step(tau)
+        assert plant.q.tolist() == q.tolist() and plant.qd.tolist() == qd.tolist()
+
+
+def test_a_command_of_another_length_is_refused() -> None:
+    plant = Plant(RobotModel(), RobotModel(), Friction(), Disturbance())
+    with pytest.raises(ValueError):
+        plant.step(np.ones(4))
+    with pytest.raises(ValueError):
+        plant.step(np.ones(2))
+    plant.step(7.0)  # one value for every joint, as NumPy broadcasting always allowed
+    assert plant.applied_torque_nm.tolist() == [7.0, 7.0, 7.0]

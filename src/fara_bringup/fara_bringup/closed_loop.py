@@ -24,9 +24,12 @@ d_e = 1 (the controller answers state k before the observer's estimate k arrives
 d_c = 1 (the plant applies the newest command at its next deadline); d_e = d_c = 0 is
 lockstep. ``controller_velocity = 'observer'`` (studies only; the nodes have no such option)
 gives the controller the observer's y2_hat_k instead of the measured velocity.
-``observer_if_used = True`` (studies only) does not run the observer when nothing reads its
-estimate (a law without observer term, measured velocity): the commands and states are the
-same bits, the recorded ``psi_hat_nm`` is NaN, and the step costs ~9 us less.
+``observer_if_used = True`` (studies only) does not run the observer on a step where nothing
+reads its estimate (decided per step: the law has no observer term or it is off, the velocity
+is the measured one, no parameter set is staged): the commands and states are the same bits,
+the recorded ``psi_hat_nm`` is NaN on those steps, and such a step costs ~9 us less. An
+observer needed again later (a staged law that uses it) re-initialises on its first sample
+(the gap handling of :class:`~fara_observer.core.ObserverCore`).
 
 No ROS import here.
 """
@@ -64,7 +67,8 @@ class RunRecord:
     tau_nm: FloatArray
     """Torque command tau_k (saturated), N m."""
     psi_hat_nm: FloatArray
-    """Observer estimate psi_hat_k of the lumped uncertainty torque (N m)."""
+    """Observer estimate psi_hat_k of the lumped uncertainty torque (N m); NaN on the steps
+    where ``observer_if_used`` did not run the observer."""
     guard_active: FloatArray
     saturated: FloatArray
     non_finite_steps: int
@@ -122,15 +126,16 @@ class ClosedLoop:
         estimates: deque[tuple[int, FloatArray]] = deque()
         commands: deque[FloatArray] = deque([np.zeros(N_JOINTS)] * d_c)
         ctl = self.controller
-        observe = not self.observer_if_used or self.velocity_from_observer or (
-            ctl.law.uses_observer and ctl.use_observer)
+        lean = self.observer_if_used and not self.velocity_from_observer
         unobserved = np.full(N_JOINTS, np.nan)  # the record's psi_hat when it is not run
         start = time.perf_counter()
         for k in range(n + 1 if final_state else n):
             ns = plant.time_ns
             q_true, qd_true = plant.q, plant.qd
             q, qd = plant.q_meas, plant.qd_meas
-            if observe:
+            # decided per step: a staged law that reads the estimate starts the observer, which
+            # initialises on its first sample (its gap reset)
+            if not lean or ctl.reads_estimate or core.staged:
                 obs.update(ns, q, qd, plant.applied_torque_nm)
                 psi_hat = obs.psi_hat_nm
             else:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from math import isfinite
 
 import numpy as np
@@ -40,3 +41,10 @@ def require_positive(name: str, value: float) -> float:
     if not isfinite(v) or v <= 0.0:
         raise DomainError(f'{name} must be > 0, got {value}')
     return v
+
+
+def clip_floats(values: Sequence[float], limits: Sequence[float]) -> list[float]:
+    """Clip each ``values[i]`` to ``[-limits[i], limits[i]]`` (the actuator saturation), on
+    Python floats: the same values as ``np.minimum(np.maximum(v, -lim), lim)``, NaN kept NaN
+    (a test checks them), without NumPy's per-call cost on a 3-vector. Lengths must match."""
+    return [m if x > m else -m if x < -m else x for x, m in zip(values, limits, strict=True)]

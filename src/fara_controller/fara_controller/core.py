@@ -112,6 +112,11 @@ class ControllerCore:
         """Apply ``setup`` at the start of the next step."""
         self._pending = setup
 
+    @property
+    def staged(self) -> bool:
+        """True while a parameter set waits for the next step."""
+        return self._pending is not None
+
     def drop(self, reason: str) -> None:
         """Count a message dropped for ``reason`` (by the node's input validation)."""
         self.dropped[reason] = self.dropped.get(reason, 0) + 1
@@ -194,7 +199,8 @@ class ControllerCore:
         return psi, ns - est_ns
 
     def ready(self) -> bool:
-        """True if :meth:`step` would act now."""
+        """True if :meth:`step` would act now (:meth:`step` writes this test out; a test
+        keeps them in agreement)."""
         ns = self._state_ns
         if ns is None or ns == self.done_ns:
             return False

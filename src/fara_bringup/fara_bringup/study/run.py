@@ -57,17 +57,19 @@ class RunSpec:
 
 
 def run_config(controller: str, config_dir: str | None) -> RunConfig:
-    """:func:`load_run_config`, read once per worker process while the three files are
-    unchanged (their modification times are part of the key): parsing and validating them
-    costs ~12 ms, a 10 s run ~0.4 s."""
+    """:func:`load_run_config`, parsed once per worker process while the three files hold the
+    same bytes (their contents are the cache key; parsing and validating them costs ~12 ms, a
+    10 s run ~0.4 s). The returned object is shared by the runs of this process: callers copy
+    what they change (:func:`build_loop` does)."""
     files = [Path(config_dir) / f'{n}.yaml' if config_dir is not None else config_path(n)
              for n in ('plant', 'observer', 'controller')]
-    stamps = tuple(f.stat().st_mtime_ns if f.is_file() else None for f in files)
-    return _run_config(controller, config_dir, stamps)
+    contents = tuple(f.read_bytes() if f.is_file() else None for f in files)
+    return _run_config(controller, config_dir, contents)
 
 
 @lru_cache(maxsize=16)
-def _run_config(controller: str, config_dir: str | None, _stamps: tuple) -> RunConfig:
+def _run_config(controller: str, config_dir: str | None,
+                _contents: tuple[bytes | None, ...]) -> RunConfig:
     return load_run_config(controller, config_dir=config_dir)
 
 
@@ -78,7 +80,7 @@ def build_loop(spec: RunSpec, cfg: RunConfig | None = None) -> ClosedLoop:
     plant = replace(cfg.plant, **spec.plant)
     setup = controller_setup(dict(cfg.raw['controller'], controller=spec.controller,
                                   **spec.control))
-    options: dict[str, Any] = {'observer_if_used': True}  # no study metric reads psi_hat
+    options: dict[str, Any] = {}
     if spec.command_delay_steps or spec.estimate_delay_steps:
         options['command_delay_steps'] = spec.command_delay_steps
         options['estimate_delay_steps'] = spec.estimate_delay_steps
@@ -88,6 +90,8 @@ def build_loop(spec: RunSpec, cfg: RunConfig | None = None) -> ClosedLoop:
     missing = sorted(set(options) - set(accepted))
     if missing:
         raise DomainError(f'this ClosedLoop has no option {", ".join(missing)}')
+    if 'observer_if_used' in accepted:  # an optimisation only: no study metric reads psi_hat
+        options['observer_if_used'] = True
     loop = ClosedLoop(plant, cfg.observer, setup, **options)
     if spec.noise_rad:
         loop.plant.encoder = NoisyEncoder(plant.encoder_bits, plant.dt_s, spec.noise_rad,

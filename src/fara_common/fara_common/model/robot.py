@@ -77,7 +77,8 @@ class RobotModel:
 
     def mass_matrix_rows(self, q: FloatArray) -> list[list[float]]:
         """:meth:`mass_matrix` as rows of Python floats (the same values), for the 1 kHz hot
-        paths: no copy and no symmetrising index (1.9 us a call here against 3.1)."""
+        paths: no second NumPy array and no symmetrising index (1.9 us a call here against
+        3.1)."""
         m = pin.crba(self.model, self.data, q).tolist()
         for i in range(1, N_JOINTS):
             row = m[i]

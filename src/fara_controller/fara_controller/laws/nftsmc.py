@@ -86,7 +86,7 @@ class NftsmcLaw:
                 v.append(qdd - copysign(aed**r_eq, edj) / den
                          - (kappa5 * sj + kappa6 * ((sj > 0.0) - (sj < 0.0))))
                 s_out.append(sj)
-        except (OverflowError, ValueError):
+        except OverflowError:
             return self.vector_command(e, e_dot, qdd_ref)
         return LawOutput(np.array(v), np.array(s_out), np.zeros(3, dtype=bool))
 

@@ -19,14 +19,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fara_common.mathutil import FloatArray, as_vector
+from fara_common.mathutil import FloatArray, as_vector, clip_floats
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.trajectory import ReferenceSample
 from fara_controller.laws.base import ControlLaw
 
 
 class ControlStep(NamedTuple):
-    """Result of one control step (per joint)."""
+    """Result of one control step (per joint). When no joint saturates, ``tau_nm`` and
+    ``tau_raw_nm`` are the same array (no copy on the 1 kHz path): read them, do not write."""
 
     tau_nm: FloatArray
     """Torque command after saturation (N m)."""
@@ -72,6 +73,11 @@ class TrackingController:
         self.counters = StepCounters()
         self._last_tau = np.zeros(N_JOINTS)
 
+    @property
+    def reads_estimate(self) -> bool:
+        """True if the step adds the observer's estimate (the law uses it and it is on)."""
+        return self.law.uses_observer and self.use_observer
+
     def set_torque_limits(self, torque_limits_nm: FloatArray) -> None:
         """Saturate at ``torque_limits_nm`` (N m) from the next step on (live reconfiguration)."""
         self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
@@ -86,7 +92,7 @@ class TrackingController:
         law = self.law
         out = law.command(q - ref.q, qd - ref.qd, ref.qdd)
         tau_raw = self.model.inverse_dynamics(q, qd, out.v)
-        if law.uses_observer and self.use_observer:
+        if self.reads_estimate:
             tau_raw = tau_raw + psi_hat_nm
         c = self.counters
         c.steps += 1
@@ -97,9 +103,9 @@ class TrackingController:
             raw = tau_raw.tolist()
         # Saturation on floats (NumPy calls on 3-vectors cost more than the comparisons).
         lim = self._limits_list
-        sat = [abs(x) > m for x, m in zip(raw, lim)]
+        sat = [abs(x) > m for x, m in zip(raw, lim, strict=True)]
         if any(sat):
-            tau = np.array([(m if x > m else -m if x < -m else x) for x, m in zip(raw, lim)])
+            tau = np.array(clip_floats(raw, lim))
             c.saturated += sat
         else:
             tau = tau_raw

@@ -21,7 +21,7 @@ import numpy as np
 from numpy import array
 
 from fara_common.errors import DomainError
-from fara_common.mathutil import FloatArray, as_vector, require_positive
+from fara_common.mathutil import FloatArray, as_vector, clip_floats, require_positive
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_sim.plant.sensor import Encoder
 from fara_sim.plant.uncertainty import Disturbance, Friction
@@ -72,12 +72,10 @@ class Plant:
             raise DomainError(f'substeps must be >= 1, got {substeps}')
         self.substeps = int(substeps)
         limits = true_model.effort_limits if torque_limits_nm is None else torque_limits_nm
-        self.torque_limits_nm = as_vector(limits, N_JOINTS, 'torque_limits_nm')
-        if np.any(self.torque_limits_nm <= 0):
-            raise DomainError('torque limits must be > 0')
-        self._limits = self.torque_limits_nm.tolist()
+        self.torque_limits_nm = limits
         self.encoder = Encoder(encoder_bits, self.dt_s)
-        self._accel_of: tuple[object, object] | None = None
+        self._accel_of: tuple[object, object, object] | None = None
+        self._accel: Accel | None = None
         self.reset(q0_rad, qd0_rad_s)
 
     def reset(self, q0_rad: Sequence[float], qd0_rad_s: Sequence[float]) -> None:
@@ -103,10 +101,25 @@ class Plant:
         """Simulated time of the current state (s)."""
         return self.time_ns / NS_PER_S
 
+    @property
+    def torque_limits_nm(self) -> FloatArray:
+        """Per-joint actuator limits (N m), > 0."""
+        return self._torque_limits_nm
+
+    @torque_limits_nm.setter
+    def torque_limits_nm(self, limits_nm: Sequence[float]) -> None:
+        lim = as_vector(limits_nm, N_JOINTS, 'torque_limits_nm')
+        if np.any(lim <= 0):
+            raise DomainError('torque limits must be > 0')
+        self._torque_limits_nm, self._limits = lim, lim.tolist()
+
     def saturate(self, tau_nm: FloatArray) -> FloatArray:
-        """Clip a torque command to the actuator limits (N m)."""
-        lim = self.torque_limits_nm
-        return np.minimum(np.maximum(tau_nm, -lim), lim)
+        """Clip a torque command (3 values, or one for every joint) to the actuator limits
+        (N m); anything else raises ValueError."""
+        tau = np.asarray(tau_nm, dtype=float)
+        if tau.shape != (N_JOINTS,):
+            tau = np.broadcast_to(tau, (N_JOINTS,))
+        return array(clip_floats(tau.tolist(), self._limits))
 
     def acceleration(
         self, q: FloatArray, qd: FloatArray, t_s: float, tau: FloatArray
@@ -116,18 +129,20 @@ class Plant:
         return self.true_model.forward_dynamics(q, qd, ext)
 
     def _accel_function(self) -> Accel:
-        """:meth:`acceleration` on floats for :func:`_rk4`, built once per friction and
-        disturbance: ``tau - F_f(v) - delta(t)`` (Section 4.1) joint by joint, the same
-        operations in the same order as the NumPy expressions, so the same bits (a test
-        compares them); only ABA sees arrays."""
-        src = (self.friction, self.disturbance)
-        if self._accel_of == src:
+        """:meth:`acceleration` on floats for :func:`_rk4`, built once per friction,
+        disturbance and true model (the objects: replacing one rebuilds it): ``tau - F_f(v) -
+        delta(t)`` (Section 4.1) joint by joint, the same operations in the same order as the
+        NumPy expressions, so the same bits (a test compares them); only ABA sees arrays."""
+        friction, disturbance, model = src = (self.friction, self.disturbance, self.true_model)
+        cached = self._accel_of
+        if cached is not None and self._accel is not None and all(
+                a is b for a, b in zip(cached, src)):
             return self._accel
-        fc0, fc1, fc2 = as_vector(self.friction.coulomb_nm, N_JOINTS, 'coulomb_nm').tolist()
-        fv0, fv1, fv2 = as_vector(self.friction.viscous_nms, N_JOINTS, 'viscous_nms').tolist()
-        a0, a1, a2 = as_vector(self.disturbance.amplitude_nm, N_JOINTS, 'amplitude_nm').tolist()
-        w = float(self.disturbance.omega_rad_s)
-        fd = self.true_model.forward_dynamics
+        fc0, fc1, fc2 = as_vector(friction.coulomb_nm, N_JOINTS, 'coulomb_nm').tolist()
+        fv0, fv1, fv2 = as_vector(friction.viscous_nms, N_JOINTS, 'viscous_nms').tolist()
+        a0, a1, a2 = as_vector(disturbance.amplitude_nm, N_JOINTS, 'amplitude_nm').tolist()
+        w = float(disturbance.omega_rad_s)
+        fd = model.forward_dynamics
 
         def accel(q: Vec3, v: Vec3, t_s: float, tau: Vec3) -> list[float]:
             v0, v1, v2 = v
@@ -148,9 +163,8 @@ class Plant:
         Classical RK4 on ``x = (q, qd)``, ``x' = (qd, qdd(q, qd, t, tau))``, written out so that
         the position stages reuse the velocity stages (k_iq = v_i): see :func:`_rk4`.
         """
-        lim = self._limits
-        taus = [m if x > m else -m if x < -m else x  # saturate() on floats, the same values
-                for x, m in zip(np.asarray(tau_nm, dtype=float).tolist(), lim)]
+        tau = self.saturate(tau_nm)
+        taus = tau.tolist()
         h = self.dt_s / self.substeps
         t = self.time_s
         q, qd = self.q.tolist(), self.qd.tolist()
@@ -160,7 +174,7 @@ class Plant:
         self.q, self.qd = array(q), array(qd)
         self.q_meas, self.qd_meas = self.encoder.measure(self.q, self.qd)
         self.step_count += 1
-        self.applied_torque_nm = array(taus)
+        self.applied_torque_nm = tau
 
     def lumped_disturbance_nm(self) -> FloatArray:
         """Ground-truth lumped uncertainty psi of eq 3 (N m) at the current state.

@@ -1,0 +1,26 @@
+"""The float saturation the plant and the controller share, against NumPy's clip."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fara_common.mathutil import clip_floats
+
+
+def test_clip_floats_is_numpys_minimum_of_maximum_to_the_bit() -> None:
+    lim = [300.0, 200.0, 0.5]
+    rows = [[0.0, -0.0, 0.5], [-0.5, 0.25, -0.25], [1e9, -1e9, math.inf], [-math.inf, 200.0,
+            -200.0], [math.nan, 1.0, -math.nan], [300.0000001, -299.9999999, 0.5000001]]
+    for row in rows:
+        ours = np.array(clip_floats(row, lim))
+        ref = np.minimum(np.maximum(np.array(row), -np.array(lim)), np.array(lim))
+        np.testing.assert_array_equal(ours, ref)
+        assert np.signbit(ours).tolist() == np.signbit(ref).tolist()  # -0.0 kept
+
+
+def test_clip_floats_refuses_a_length_mismatch() -> None:
+    with pytest.raises(ValueError):
+        clip_floats([1.0, 2.0, 3.0, 4.0], [1.0, 1.0, 1.0])
