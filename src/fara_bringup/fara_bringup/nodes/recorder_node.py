@@ -334,7 +334,7 @@ class RecorderNode(Node):
         # the executor thousands of times a second (in-process lockstep `fara run`: real-time
         # factor 1.2 with a wake-up per message, 2.0 with batches).
         q = self._queue
-        write = self._writer.write
+        write_many = self._writer.write_many
         period = self.config.flush_period_s
         last_flush = last_derived = time.monotonic()
         dirty = False
@@ -352,15 +352,17 @@ class RecorderNode(Node):
             if items and self._write_error is None:
                 try:
                     kept, add, order = self._kept, self._derived.add, self._order
+                    publish_time, batch = self._publish_time, []
                     for conn, log_ns, data in items:
-                        publish_ns = self._publish_time(conn, log_ns, data)
-                        write(conn, log_ns, data, publish_ns)
+                        publish_ns = publish_time(conn, log_ns, data)
+                        batch.append((conn, log_ns, data, publish_ns))
                         seq = order.get(conn.id)
                         if seq is not None and publish_ns != log_ns:
                             seq[2] += publish_ns < seq[1]
                             seq[1] = publish_ns
                         if conn.id in kept:
                             add(kept[conn.id], log_ns, data)
+                    write_many(batch)
                     if time.monotonic() - last_derived >= DERIVED_PERIOD_S:
                         self._write_derived(final=False)
                         last_derived = time.monotonic()

@@ -102,6 +102,39 @@ class _McapStorage(McapWriter):
         if bio.tell() > 2**20:
             self.close_chunk()
 
+    def write_many(self, batch: list[tuple[Any, int, bytes, int]]) -> None:
+        """:meth:`write` of each ``(connection, log time, data, publish time)`` in order (the
+        same bytes), the bookkeeping in local variables."""
+        if not batch:
+            return
+        stats = self.channel_stats
+        chunk = self.chunk
+        bio, msgs = chunk.bio, chunk.msgs
+        first, last = chunk.message_start_time, chunk.message_end_time
+        lo, hi = self.message_start_time, self.message_end_time
+        for connection, timestamp, data, publish_time in batch:
+            if timestamp < first:
+                first = timestamp
+            if timestamp > last:
+                last = timestamp
+            cid = connection.id
+            stats[cid] += 1
+            msgs[cid].append((timestamp, bio.tell()))
+            bio.write(_MESSAGE_HEAD(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp,
+                                    publish_time))
+            bio.write(data)
+            if bio.tell() > 2**20:
+                chunk.message_start_time, chunk.message_end_time = first, last
+                lo, hi = min(lo, first), max(hi, last)
+                self.close_chunk()
+                chunk = self.chunk
+                bio, msgs = chunk.bio, chunk.msgs
+                first, last = chunk.message_start_time, chunk.message_end_time
+        chunk.message_start_time, chunk.message_end_time = first, last
+        if chunk.msgs:  # the open chunk holds messages of this batch
+            lo, hi = min(lo, first), max(hi, last)
+        self.message_start_time, self.message_end_time = lo, hi
+
     def close_chunk(self) -> None:
         """rosbags' ``McapWriter.close_chunk`` (the same bytes), each message index packed at
         once."""
@@ -167,6 +200,20 @@ class Rosbag2Writer(Writer):
         self.counts[connection.id] += 1
         self.min_timestamp = min(timestamp, self.min_timestamp)
         self.max_timestamp = max(timestamp, self.max_timestamp)
+
+    def write_many(self, batch: list[tuple[Any, int, bytes, int]]) -> None:
+        """:meth:`write` of each ``(connection, log time, data, publish time)`` in order."""
+        if not batch:
+            return
+        storage = self.storage
+        assert isinstance(storage, _McapStorage)
+        storage.write_many(batch)
+        counts = self.counts
+        for connection, _, _, _ in batch:
+            counts[connection.id] += 1
+        stamps = [entry[1] for entry in batch]
+        self.min_timestamp = min(min(stamps), self.min_timestamp)
+        self.max_timestamp = max(max(stamps), self.max_timestamp)
 
     def close(self) -> None:
         super().close()
