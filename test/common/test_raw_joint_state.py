@@ -1,4 +1,5 @@
-"""fara_common.ros.raw_joint_state: a JointState read from its CDR bytes equals rclpy's."""
+"""fara_common.ros.raw_joint_state: a JointState read from (written to) its CDR bytes equals
+rclpy's."""
 
 from __future__ import annotations
 
@@ -11,8 +12,13 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
+from fara_common.ros import messages as m
 from fara_common.ros.messages import raw_stamp_ns
-from fara_common.ros.raw_joint_state import joint_state_fields, parse_joint_state
+from fara_common.ros.raw_joint_state import (
+    JointStateSerializer,
+    joint_state_fields,
+    parse_joint_state,
+)
 
 
 def _messages(n: int) -> list[JointState]:
@@ -75,3 +81,25 @@ def test_a_big_endian_message_falls_back_to_rclpy() -> None:
     assert fields.name == ('a',)
     assert fields.position.tolist() == [1.5]
     assert fields.velocity.size == fields.effort.size == 0
+
+
+def test_serialized_bytes_are_rclpys_message() -> None:
+    """JointStateSerializer: rclpy reads its bytes back as the message it was given, and they
+    equal rclpy's own serialization except in the padding (rclpy's is left uninitialised)."""
+    rng = random.Random(5)
+    for msg in _messages(500):
+        names = list(msg.name)
+        writer = JointStateSerializer(names, msg.header.frame_id)
+        arrays = [np.array(a, dtype=np.float64) for a in (msg.position, msg.velocity, msg.effort)]
+        ns = rng.randint(-10**12, 2**31 * 10**9 - 1)
+        m.set_stamp(msg.header.stamp, ns)
+        data = writer.serialize(ns, *arrays)
+        back = deserialize_message(data, JointState)
+        assert back.header == msg.header
+        assert back.name == names
+        for got, want in zip((back.position, back.velocity, back.effort), arrays, strict=True):
+            assert np.array(got, dtype=np.float64).tobytes() == want.tobytes()
+        theirs = serialize_message(msg)
+        assert len(theirs) >= len(data)
+        assert all(a == b or b == 0 for a, b in zip(theirs, data, strict=False))
+        assert parse_joint_state(data) is not None

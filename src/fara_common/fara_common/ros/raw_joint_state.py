@@ -1,4 +1,4 @@
-"""``sensor_msgs/JointState`` read straight from its serialized (CDR) bytes.
+"""``sensor_msgs/JointState`` read straight from its serialized (CDR) bytes, and written.
 
 rclpy turns each received JointState into Python objects (a ``JointState``, its ``Header``,
 a ``Time``, four sequences): ~25 us a message here, the largest single cost of a lockstep step
@@ -17,6 +17,9 @@ Anything else (truncated bytes, a string without its NUL, text that is not UTF-8
 encapsulation such as big endian) is not guessed at: :func:`parse_joint_state` returns None and
 the caller falls back to rclpy's own deserialization (:func:`joint_state_fields`), which raises
 on bytes that are no JointState at all (a guarded callback counts and drops it).
+
+:class:`JointStateSerializer` writes that layout for the nodes' own JointStates (fixed names),
+which they publish as bytes.
 """
 
 from __future__ import annotations
@@ -105,3 +108,59 @@ def joint_state_fields(data: bytes) -> JointStateFields:
     return JointStateFields(stamp.sec * 1_000_000_000 + stamp.nanosec, tuple(msg.name),
                             *(np.array(a, dtype=np.float64)
                               for a in (msg.position, msg.velocity, msg.effort)))
+
+
+def _cdr_string(text: str, offset: int) -> tuple[bytes, int]:
+    """A CDR string at ``offset`` (its length aligned to 4 first): the bytes, the next offset."""
+    pad = -(offset - _ORIGIN) % 4
+    raw = text.encode() + b'\x00'
+    out = b'\x00' * pad + struct.pack('<I', len(raw)) + raw
+    return out, offset + len(out)
+
+
+_HEAD = struct.Struct('<BBBBiI').pack
+"""Encapsulation header (CDR little endian, options 0) and ``header.stamp``."""
+
+
+class JointStateSerializer:
+    """Serialized JointStates of fixed ``names`` and ``frame_id``, built from a stamp and three
+    float64 arrays without a JointState object (~2 us; a publish of the bytes costs ~3 us less
+    than rclpy's conversion of a filled message). The bytes are those of the layout above, the
+    padding zero (rclpy leaves it as it finds it); rclpy reads them back as the same message."""
+
+    def __init__(self, names: tuple[str, ...] | list[str], frame_id: str = '') -> None:
+        self.names = tuple(names)
+        body, offset = _cdr_string(frame_id, _ORIGIN + 8)
+        pad = -(offset - _ORIGIN) % 4
+        body += b'\x00' * pad + struct.pack('<I', len(self.names))
+        offset += pad + 4
+        for name in self.names:
+            text, offset = _cdr_string(name, offset)
+            body += text
+        self._names_bytes, self._end = body, offset
+        self._tails: dict[tuple[int, int, int], struct.Struct] = {}
+
+    def _tail(self, sizes: tuple[int, int, int]) -> struct.Struct:
+        """The packing of the three sequences (count, padding, values) after the names."""
+        fmt, offset = '<', self._end
+        for n in sizes:
+            pad = -(offset - _ORIGIN) % 4
+            fmt += f'{pad}xI'
+            offset += pad + 4
+            if n:
+                pad = -(offset - _ORIGIN) % 8
+                fmt += f'{pad}x{n}d'
+                offset += pad + 8 * n
+        return struct.Struct(fmt)
+
+    def serialize(self, stamp_ns: int, position: FloatArray, velocity: FloatArray,
+                  effort: FloatArray) -> bytes:
+        """The message stamped ``stamp_ns`` (sec, nanosec = divmod(ns, 1e9), as
+        :func:`~fara_common.ros.messages.set_stamp`) with the three arrays (float64 values)."""
+        sizes = (len(position), len(velocity), len(effort))
+        tail = self._tails.get(sizes)
+        if tail is None:
+            tail = self._tails[sizes] = self._tail(sizes)
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        return (_HEAD(0x00, 0x01, 0, 0, sec, nanosec) + self._names_bytes
+                + tail.pack(sizes[0], *position, sizes[1], *velocity, sizes[2], *effort))

@@ -44,7 +44,7 @@ from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.raw_clock import use_raw_clock
-from fara_common.ros.raw_joint_state import joint_state_fields
+from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_controller.activation import ACTIVE, Activation, split_publishers
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
@@ -73,7 +73,7 @@ class ControllerNode(Node):
         self._cmd = Float64MultiArray()
         n = self.joints.n
         self._cmd.layout.dim = [MultiArrayDimension(label='joints', size=n, stride=n)]
-        self._ref = m.joint_state(self.joints.joints)
+        self._ref = JointStateSerializer(self.joints.joints)  # reference as CDR bytes
         self.activation = Activation(self.get_name(), setup.config.active, pairing == NEWEST)
         self._cmd_pub: Publisher | None = None
         self._ref_pub: Publisher | None = None
@@ -216,8 +216,7 @@ class ControllerNode(Node):
         self._cmd.data = tau.tolist()
         self._cmd_pub.publish(self._cmd)
         if self._ref_pub.get_subscription_count():
-            self._ref_pub.publish(m.fill_joint_state(self._ref, out.ns, out.ref.q, out.ref.qd,
-                                                     tau))
+            self._ref_pub.publish(self._ref.serialize(out.ns, out.ref.q, out.ref.qd, tau))
 
     def _report(self) -> tuple[dict[str, object], bytes, str]:
         core = self.core

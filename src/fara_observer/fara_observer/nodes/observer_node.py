@@ -25,7 +25,7 @@ from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.raw_clock import use_raw_clock
-from fara_common.ros.raw_joint_state import joint_state_fields
+from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_observer.config import ObserverSetup, observer_setup, observer_specs
 from fara_observer.core import NEW, REPEAT, ObserverCore
@@ -42,7 +42,9 @@ class ObserverNode(Node):
         setup = self._params.config
         self.core = ObserverCore(RobotModel(), setup.gains, setup.core)
         self.joints = JointSelector(setup.core.joints)
-        self._msg = m.joint_state(self.joints.joints)
+        self._estimate = JointStateSerializer(self.joints.joints)  # published as CDR bytes
+        zeros = [0.0] * self.joints.n
+        self._msg = self._estimate.serialize(0, zeros, zeros, zeros)
         self._pub = self.create_publisher(JointState, 'disturbance_estimate', m.STATE_QOS)
         self.diagnostics = d = NodeDiagnostics(
             self, 'estimate', {'joint_states': 1}, self._diagnostic_values)
@@ -84,7 +86,7 @@ class ObserverNode(Node):
             self.diagnostics.notice(core.notice)
             core.notice = None
         if kind == NEW:
-            m.fill_joint_state(self._msg, ns, core.q_rad, core.y2_hat, core.psi_hat_nm)
+            self._msg = self._estimate.serialize(ns, core.q_rad, core.y2_hat, core.psi_hat_nm)
         elif kind != REPEAT:
             return
         self._pub.publish(self._msg)

@@ -52,9 +52,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
+from fara_common import JOINT_NAMES
 from fara_common.model.robot import urdf_text
 from fara_common.ros import messages as m
 from fara_common.ros.executor import freeze_heap, run_node
+from fara_common.ros.raw_joint_state import JointStateSerializer
 from fara_common.ros.ros_params import ParameterBinding
 from fara_sim.nodes.pacing import FixedRateThread, LoopFault, set_switch_interval
 from fara_sim.nodes.plant_core import PlantCore
@@ -91,7 +93,9 @@ class PlantNode(Node):
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warn('the plant is the clock source: ignoring use_sim_time=true')
             self.set_parameters([Parameter('use_sim_time', value=False)])
-        self._js, self._truth, self._clock_msg = m.joint_state(), m.joint_state(), Clock()
+        # joint_states and disturbance_truth go out as CDR bytes (raw_joint_state)
+        self._js = self._truth = JointStateSerializer(JOINT_NAMES)
+        self._clock_msg = Clock()
         self._js_pub = self.create_publisher(JointState, 'joint_states', m.STATE_QOS)
         self._truth_pub = self.create_publisher(JointState, 'disturbance_truth', m.STATE_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -236,18 +240,18 @@ class PlantNode(Node):
             return
         with self._lock:
             p, ns = self.core.plant, self._stamp_ns()
-            m.fill_joint_state(self._js, ns, p.q_meas, p.qd_meas, p.applied_torque_nm)
+            state = self._js.serialize(ns, p.q_meas, p.qd_meas, p.applied_torque_nm)
             truth = None  # computed only when published and someone listens
             if self.core.node_config.publish_truth and self._truth_pub.get_subscription_count():
-                truth = self.core.truth_nm()
-            if truth is not None:
-                m.fill_joint_state(self._truth, ns, p.q, p.qd, truth)
+                psi = self.core.truth_nm()
+                if psi is not None:
+                    truth = self._truth.serialize(ns, p.q, p.qd, psi)
         if self.lockstep:
             m.set_stamp(self._clock_msg.clock, ns)
             self._clock_pub.publish(self._clock_msg)
-        self._js_pub.publish(self._js)
+        self._js_pub.publish(state)
         if truth is not None:
-            self._truth_pub.publish(self._truth)
+            self._truth_pub.publish(truth)
         self._last_publish_ns = time.monotonic_ns()
 
     def _publish_diagnostics(self) -> None:
