@@ -13,7 +13,8 @@ every clock attached). Bytes of another layout go through rclpy's deserializatio
 and off (the TimeSource logic is inherited).
 
 :func:`use_raw_clock` swaps it in on a node just built (rclpy's ``Node.__init__`` attached the
-default one; rclpy 7.1, see requirements.lock).
+default one; rclpy 7.1, see requirements.lock). :func:`clock_bytes` writes a /clock message
+as those bytes.
 """
 
 from __future__ import annotations
@@ -28,6 +29,15 @@ from rclpy.time_source import CLOCK_TOPIC, TimeSource
 from rosgraph_msgs.msg import Clock
 
 _SEC_NSEC = struct.Struct('<iI').unpack_from
+_CLOCK = struct.Struct('<BBBBiI').pack
+
+
+def clock_bytes(ns: int) -> bytes:
+    """A ``rosgraph_msgs/Clock`` of ``ns`` (sec, nanosec = divmod(ns, 1e9)) as CDR bytes, for
+    ``publisher.publish`` (the plant's lockstep /clock: ~10 us less than rclpy's conversion of a
+    Clock message)."""
+    sec, nanosec = divmod(ns, 1_000_000_000)
+    return _CLOCK(0x00, 0x01, 0, 0, sec, nanosec)
 
 
 class RawClockTimeSource(TimeSource):

@@ -36,7 +36,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray
 
 from fara_common.joints import JointSelector
 from fara_common.model.robot import RobotModel
@@ -44,6 +44,7 @@ from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.raw_clock import use_raw_clock
+from fara_common.ros.raw_command import CommandSerializer
 from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_controller.activation import ACTIVE, Activation, split_publishers
@@ -70,9 +71,8 @@ class ControllerNode(Node):
             pairing = EXACT if self.get_parameter('use_sim_time').value else NEWEST
         self.core = ControllerCore(setup, RobotModel(), pairing)
         self.joints = JointSelector(setup.config.joints)
-        self._cmd = Float64MultiArray()
         n = self.joints.n
-        self._cmd.layout.dim = [MultiArrayDimension(label='joints', size=n, stride=n)]
+        self._cmd = CommandSerializer(n, 'joints')  # commands as CDR bytes (raw_command)
         self._ref = JointStateSerializer(self.joints.joints)  # reference as CDR bytes
         self.activation = Activation(self.get_name(), setup.config.active, pairing == NEWEST)
         self._cmd_pub: Publisher | None = None
@@ -213,8 +213,7 @@ class ControllerNode(Node):
     def _publish(self, out: ControlOutput) -> None:
         self._unpublished = None
         tau = out.step.tau_nm
-        self._cmd.data = tau.tolist()
-        self._cmd_pub.publish(self._cmd)
+        self._cmd_pub.publish(self._cmd.serialize(tau))
         if self._ref_pub.get_subscription_count():
             self._ref_pub.publish(self._ref.serialize(out.ns, out.ref.q, out.ref.qd, tau))
 

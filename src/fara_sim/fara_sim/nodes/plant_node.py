@@ -56,6 +56,7 @@ from fara_common import JOINT_NAMES
 from fara_common.model.robot import urdf_text
 from fara_common.ros import messages as m
 from fara_common.ros.executor import freeze_heap, run_node
+from fara_common.ros.raw_clock import clock_bytes
 from fara_common.ros.raw_joint_state import JointStateSerializer
 from fara_common.ros.ros_params import ParameterBinding
 from fara_sim.nodes.pacing import FixedRateThread, LoopFault, set_switch_interval
@@ -93,9 +94,8 @@ class PlantNode(Node):
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warn('the plant is the clock source: ignoring use_sim_time=true')
             self.set_parameters([Parameter('use_sim_time', value=False)])
-        # joint_states and disturbance_truth go out as CDR bytes (raw_joint_state)
+        # joint_states, disturbance_truth, /clock go out as CDR bytes (raw_joint_state, raw_clock)
         self._js = self._truth = JointStateSerializer(JOINT_NAMES)
-        self._clock_msg = Clock()
         self._js_pub = self.create_publisher(JointState, 'joint_states', m.STATE_QOS)
         self._truth_pub = self.create_publisher(JointState, 'disturbance_truth', m.STATE_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -247,8 +247,7 @@ class PlantNode(Node):
                 if psi is not None:
                     truth = self._truth.serialize(ns, p.q, p.qd, psi)
         if self.lockstep:
-            m.set_stamp(self._clock_msg.clock, ns)
-            self._clock_pub.publish(self._clock_msg)
+            self._clock_pub.publish(clock_bytes(ns))
         self._js_pub.publish(state)
         if truth is not None:
             self._truth_pub.publish(truth)

@@ -1,0 +1,43 @@
+"""The controller's ``std_msgs/Float64MultiArray`` commands written as CDR bytes.
+
+A command (ros2_control ``JointGroupEffortController`` layout: one dimension ``joints`` of size
+and stride n, data_offset 0, n torques) is converted by rclpy at each publish from a message
+object with a nested ``MultiArrayDimension``: ~15 us here. :class:`CommandSerializer` packs the
+same message from the n torques (~1 us); ``publisher.publish(bytes)`` sends them as they are,
+and every subscriber reads them as that message.
+
+CDR (XCDR1, little endian, as :mod:`fara_common.ros.raw_joint_state`): encapsulation header,
+``layout.dim`` (uint32 count, then each dimension: label as uint32 length counting the NUL,
+the bytes, NUL; ``size`` and ``stride`` uint32, aligned to 4), ``layout.data_offset`` uint32,
+``data`` (uint32 count, then the float64 values aligned to 8), alignment counted from the byte
+after the encapsulation header; padding is zero.
+"""
+
+from __future__ import annotations
+
+import struct
+
+from fara_common.mathutil import FloatArray
+
+
+class CommandSerializer:
+    """Float64MultiArray bytes of ``n`` values with the one dimension ``label`` (size and
+    stride ``n``, data_offset 0)."""
+
+    def __init__(self, n: int, label: str = 'joints') -> None:
+        text = label.encode() + b'\x00'
+        head = b'\x00\x01\x00\x00' + struct.pack('<II', 1, len(text)) + text
+        offset = 8 + len(text)  # payload bytes so far (after the encapsulation header)
+        pad = -offset % 4
+        head += b'\x00' * pad + struct.pack('<III', n, n, 0)
+        offset += pad + 12
+        self.n = n
+        self._head = head
+        pad = -(offset + 4) % 8 if n else 0
+        self._tail = struct.Struct(f'<I{pad}x{n}d')
+
+    def serialize(self, values: FloatArray) -> bytes:
+        """The message with ``values`` (exactly ``n`` float64 values) as data."""
+        if len(values) != self.n:
+            raise ValueError(f'a command has {self.n} values, got {len(values)}')
+        return self._head + self._tail.pack(self.n, *values)
