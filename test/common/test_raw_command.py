@@ -1,10 +1,12 @@
 """fara_common.ros.raw_command and raw_clock.clock_bytes: messages written as CDR bytes are what
-rclpy reads as the same message (and what it writes, padding aside)."""
+rclpy reads as the same message (and what it writes, padding aside); command values read from
+the bytes are rclpy's."""
 
 from __future__ import annotations
 
 import math
 import random
+import struct
 
 import numpy as np
 import pytest
@@ -14,7 +16,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from fara_common.ros import messages as m
 from fara_common.ros.raw_clock import clock_bytes
-from fara_common.ros.raw_command import CommandSerializer
+from fara_common.ros.raw_command import CommandSerializer, command_values
 
 
 @pytest.mark.parametrize('label', ['joints', '', 'ab', 'abc', 'abcd', 'é'])
@@ -46,3 +48,34 @@ def test_clock_bytes_are_the_clock_message(ns: int) -> None:
     m.set_stamp(msg.clock, ns)
     assert deserialize_message(clock_bytes(ns), Clock) == msg
     assert serialize_message(msg) == clock_bytes(ns)
+
+
+def test_values_read_from_any_float64_multi_array_equal_rclpys() -> None:
+    """command_values on messages of every layout (0-3 dimensions, labels of 0-5 characters,
+    any data_offset, 0-7 values with NaN and -0.0) equals rclpy's data, bit for bit; bytes of
+    no Float64MultiArray give None."""
+    rng = random.Random(4)
+    for _ in range(500):
+        msg = Float64MultiArray()
+        msg.layout.dim = [MultiArrayDimension(
+            label=''.join(rng.choice('jé') for _ in range(rng.randint(0, 5))),
+            size=rng.randint(0, 9), stride=rng.randint(0, 9)) for _ in range(rng.randint(0, 3))]
+        msg.layout.data_offset = rng.randint(0, 4)
+        msg.data = [rng.choice([rng.uniform(-9, 9), math.nan, -0.0])
+                    for _ in range(rng.randint(0, 7))]
+        data = serialize_message(msg)
+        got = command_values(data)
+        assert got is not None
+        assert np.array(got, dtype=np.float64).tobytes() == np.array(
+            msg.data, dtype=np.float64).tobytes()
+        for cut in (0, 7, len(data) // 2):
+            short = command_values(data[:cut])  # the fast path refuses; rclpy decides
+            assert short is None or isinstance(short, list)
+    assert command_values(b'\x00\x01\x00\x00' + b'\xff' * 12) is None
+
+
+def test_big_endian_values_go_through_rclpy() -> None:
+    be = struct.Struct('>I').pack
+    data = (b'\x00\x00\x00\x00' + be(0) + be(0)  # no dimension, data_offset 0
+            + be(2) + b'\x00' * 4 + struct.pack('>dd', 1.5, -2.0))  # values aligned to 8
+    assert command_values(data) == [1.5, -2.0]

@@ -25,6 +25,7 @@ from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.raw_clock import use_raw_clock
+from fara_common.ros.raw_command import command_values
 from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_observer.config import ObserverSetup, observer_setup, observer_specs
@@ -52,7 +53,7 @@ class ObserverNode(Node):
         self.create_subscription(JointState, 'joint_states', d.guarded(
             self._on_state, self._on_error), m.LATEST_QOS, raw=True)
         self.create_subscription(Float64MultiArray, 'effort_controller/commands', d.guarded(
-            self._on_command, self._on_error), m.LATEST_QOS)
+            self._on_command, self._on_error), m.LATEST_QOS, raw=True)
 
     def _set(self, setup: ObserverSetup) -> None:
         self.core.set_gains(setup.gains)
@@ -62,8 +63,9 @@ class ObserverNode(Node):
     def _on_error(self, exc: Exception) -> None:
         self.core.restart()  # the failed update may have left the estimate half-done
 
-    def _on_command(self, msg: Float64MultiArray) -> None:
-        tau = m.command_vector(msg.data, self.joints.n)
+    def _on_command(self, raw: bytes) -> None:
+        data = command_values(raw)  # raw subscription: the values read from the CDR bytes
+        tau = m.command_vector([] if data is None else data, self.joints.n)
         if isinstance(tau, str):
             self._drop('command_' + tau)
         else:

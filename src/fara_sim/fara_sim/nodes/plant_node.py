@@ -57,6 +57,7 @@ from fara_common.model.robot import urdf_text
 from fara_common.ros import messages as m
 from fara_common.ros.executor import freeze_heap, run_node
 from fara_common.ros.raw_clock import clock_bytes
+from fara_common.ros.raw_command import command_values
 from fara_common.ros.raw_joint_state import JointStateSerializer
 from fara_common.ros.ros_params import ParameterBinding
 from fara_sim.nodes.pacing import FixedRateThread, LoopFault, set_switch_interval
@@ -102,7 +103,7 @@ class PlantNode(Node):
         self._desc_pub = self.create_publisher(String, 'robot_description', m.LATCHED_QOS)
         self._desc_pub.publish(String(data=urdf_text()))
         self._command_sub = self.create_subscription(
-            Float64MultiArray, COMMAND_TOPIC, self._on_command, m.LATEST_QOS
+            Float64MultiArray, COMMAND_TOPIC, self._on_command, m.LATEST_QOS, raw=True
         )
         self._health = PlantHealth()
         self._publishers_warned = False
@@ -147,13 +148,16 @@ class PlantNode(Node):
             self.core.reconfigure(config)
 
     # --- callbacks ------------------------------------------------------------------------
-    def _on_command(self, msg: Float64MultiArray) -> None:
+    def _on_command(self, raw: bytes) -> None:
         now = time.monotonic_ns()
+        data = command_values(raw)  # raw subscription: the values read from the CDR bytes
+        if data is None:  # no Float64MultiArray at all: rejected like a bad one
+            data = []
         with self._lock:
-            ok = self.core.accept(msg.data, now)
+            ok = self.core.accept(data, now)
         if not ok:
             self.get_logger().warn(
-                f'rejected command {list(msg.data)[:6]} (need 3 finite values); keeping '
+                f'rejected command {data[:6]} (need 3 finite values); keeping '
                 f'{self.core.held_nm.tolist()} ({self.core.rejected_commands} rejected)',
                 throttle_duration_sec=1.0,
             )
