@@ -67,6 +67,35 @@ def test_truncated_or_foreign_bytes_are_not_guessed_at() -> None:
         joint_state_fields(b'\x00\x01\x00\x00' + b'\xff' * 8)
 
 
+def test_a_name_with_an_embedded_nul_is_left_to_rclpy() -> None:
+    """rclpy reads a string only up to its first NUL: such a name is not parsed here, so that
+    both paths always agree (found by fuzzing against deserialize_message)."""
+    msg = _messages(1)[0]
+    msg.name, msg.position, msg.velocity, msg.effort = ['joint1'], [1.0], [2.0], []
+    data = bytearray(serialize_message(msg))
+    at = bytes(data).index(b'joint1') + 5
+    data[at] = 0  # 'joint' NUL NUL
+    assert parse_joint_state(bytes(data)) is None
+    assert joint_state_fields(bytes(data)).name == ('joint',)
+
+
+def test_fuzzed_bytes_parse_as_rclpy_reads_them_or_not_at_all() -> None:
+    rng = random.Random(11)
+    base = serialize_message(_messages(3)[2])
+    for _ in range(3000):
+        data = bytearray(base)
+        for _ in range(rng.randint(1, 4)):
+            data[rng.randrange(len(data))] = rng.randrange(256)
+        fields = parse_joint_state(bytes(data))
+        if fields is None:
+            continue
+        ref = deserialize_message(bytes(data), JointState)
+        assert fields.name == tuple(ref.name)
+        assert fields.stamp_ns == ref.header.stamp.sec * 10**9 + ref.header.stamp.nanosec
+        for got, want in zip(fields[2:], (ref.position, ref.velocity, ref.effort), strict=True):
+            assert got.tobytes() == np.array(want, dtype=np.float64).tobytes()
+
+
 def test_a_big_endian_message_falls_back_to_rclpy() -> None:
     """CDR big endian (what no node here writes, but a valid JointState): parse_joint_state
     leaves it alone, joint_state_fields reads it through rclpy."""

@@ -81,3 +81,21 @@ def test_a_command_of_another_length_is_refused() -> None:
         plant.step(np.ones(2))
     plant.step(7.0)  # one value for every joint, as NumPy broadcasting always allowed
     assert plant.applied_torque_nm.tolist() == [7.0, 7.0, 7.0]
+
+
+def test_lumped_disturbance_is_the_numpy_expression_to_the_bit() -> None:
+    """The published ground truth psi = tau - (M_c qdd + C_c qd + G_c) with qdd from the float
+    acceleration equals the same with NumPy's acceleration(), zero velocities included."""
+    nominal = RobotModel()
+    friction = Friction((0.1, 0.3, 0.2), (2.0, 1.0, 4.0))
+    plant = Plant(RobotModel([0.2, -0.1, 0.3]), nominal, friction,
+                  Disturbance((4.0, 5.0, 6.0), 1.3))
+    rng = np.random.default_rng(7)
+    for k in range(200):
+        plant.q, plant.step_count = rng.uniform(-2, 2, 3), k
+        plant.qd = np.array([0.0, -0.0, 0.0]) if k % 7 == 0 else rng.normal(0, 1, 3)
+        plant.applied_torque_nm = rng.normal(0, 50, 3)
+        tau = plant.applied_torque_nm
+        qdd = plant.acceleration(plant.q, plant.qd, plant.time_s, tau)
+        expected = tau - nominal.inverse_dynamics(plant.q, plant.qd, qdd)
+        assert plant.lumped_disturbance_nm().tolist() == expected.tolist(), k

@@ -15,6 +15,7 @@ Drop reasons (counted per reason by the node cores, shown in /diagnostics):
 from __future__ import annotations
 
 from collections.abc import Sequence
+from math import isfinite
 from typing import NamedTuple
 
 import numpy as np
@@ -25,6 +26,12 @@ MISSING_JOINT = 'missing_joint'
 LENGTH = 'length'
 NON_FINITE = 'non_finite'
 DROP_REASONS = (MISSING_JOINT, LENGTH, NON_FINITE)
+
+
+def _finite(arr: FloatArray) -> bool:
+    """Every value finite. On floats: ``np.isfinite(a).all()`` costs ~1 us on a 3-vector, this
+    a third of it (twice per state at 1 kHz in each node)."""
+    return all(map(isfinite, arr.tolist()))
 
 
 class Selected(NamedTuple):
@@ -99,7 +106,7 @@ class JointSelector:
         if len(position) != size or len(velocity) != size or len(effort) not in (0, size):
             return LENGTH
         q, qd = self._pick(position, idx), self._pick(velocity, idx)
-        if not (np.isfinite(q).all() and np.isfinite(qd).all()):
+        if not (_finite(q) and _finite(qd)):
             return NON_FINITE
         return Selected(q, qd, self._pick(effort, idx) if len(effort) else None)
 
@@ -112,4 +119,4 @@ class JointSelector:
         if len(values) != (len(names) or self.n):
             return LENGTH
         arr = self._pick(values, idx)
-        return arr if np.isfinite(arr).all() else NON_FINITE
+        return arr if _finite(arr) else NON_FINITE

@@ -77,7 +77,10 @@ def parse_joint_state(data: bytes) -> JointStateFields | None:
             end = start + n
             if n == 0 or end > size or data[end - 1] != 0:
                 return None
-            names.append(data[start:end - 1].decode())
+            text = data[start:end - 1]
+            if b'\x00' in text:  # rclpy would cut the name at it: let rclpy read this one
+                return None
+            names.append(text.decode())
         arrays = []
         for _ in range(3):
             end = _align(end, 4)

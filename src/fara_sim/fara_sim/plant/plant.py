@@ -183,7 +183,8 @@ class Plant:
         last applied. The observer's y3 of eq 7 is ``-M_c^-1 psi`` (rad/s^2).
         """
         tau = self.applied_torque_nm
-        qdd = self.acceleration(self.q, self.qd, self.time_s, tau)
+        accel = self._accel_function()  # acceleration() on floats, the same bits (tested)
+        qdd = array(accel(self.q.tolist(), self.qd.tolist(), self.time_s, tau.tolist()))
         return tau - self.nominal_model.inverse_dynamics(self.q, self.qd, qdd)
 
 
