@@ -8,7 +8,6 @@ import random
 import struct
 
 import numpy as np
-import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
@@ -63,8 +62,7 @@ def test_truncated_or_foreign_bytes_are_not_guessed_at() -> None:
     big_endian = b'\x00\x00' + data[2:]
     assert parse_joint_state(big_endian) is None
     assert parse_joint_state(data[:4] + b'\xff' * (len(data) - 4)) is None
-    with pytest.raises(Exception):  # noqa: B017 - rclpy's own error for bytes of no JointState
-        joint_state_fields(b'\x00\x01\x00\x00' + b'\xff' * 8)
+    assert joint_state_fields(b'\x00\x01\x00\x00' + b'\xff' * 8) is None  # no JointState
 
 
 def test_a_name_with_an_embedded_nul_is_left_to_rclpy() -> None:

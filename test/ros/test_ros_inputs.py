@@ -196,3 +196,52 @@ def test_an_exception_in_a_step_is_caught_counted_and_the_node_goes_on(ros) -> N
     names = ('fara_controller: law', 'fara_observer: estimate')
     assert ros.spin_until(lambda: all(
         n in rig.status and rig.values(n).get('callback_errors') == '1' for n in names), 5.0)
+
+
+MALFORMED_BYTES = b'\x00\x01\x00\x00' + b'\xff' * 8  # little-endian CDR, no message of any type
+
+
+@pytest.mark.ros
+def test_bytes_of_no_message_are_dropped_as_malformed_not_taken_for_a_fault(ros) -> None:
+    """Raw subscriptions: bytes that are no JointState / Float64MultiArray are counted as
+    ``malformed`` drops; the observer is not re-initialised (no callback error) and both nodes
+    answer the next valid state."""
+    rig = Rig(ros, estimates=True)
+    rig.good(0)
+    last_ns = rig.obs.core.last_ns
+    rig.send(rig.states, MALFORMED_BYTES,
+             lambda: rig.obs.core.dropped.get('state_malformed') == 1
+             and rig.ctl.core.dropped.get('state_malformed') == 1)
+    rig.send(rig.estimates_pub, MALFORMED_BYTES,
+             lambda: rig.ctl.core.dropped.get('estimate_malformed') == 1)
+    rig.send(rig.commands_pub, MALFORMED_BYTES,
+             lambda: rig.obs.core.dropped.get('command_malformed') == 1)
+    assert rig.obs.core.last_ns == last_ns  # not restarted
+    rig.good(MS)
+    assert rig.obs.core.estimates == 2 and rig.obs.diagnostics.callback_errors == 0
+
+
+@pytest.mark.ros
+def test_a_bad_clock_message_is_dropped_and_the_clock_goes_on(ros) -> None:
+    """/clock read raw (use_sim_time): bytes of no Clock and a negative time are dropped and
+    counted (``clock_dropped`` in /diagnostics); the node keeps its clock and takes the next
+    good one."""
+    from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock
+
+    from fara_common.ros.raw_clock import clock_bytes
+
+    obs = ros.add(ObserverNode(context=ros.context,
+                               parameter_overrides=[Parameter('use_sim_time', value=True)]))
+    pub = ros.node('clock_outside').create_publisher(Clock, '/clock', 10)
+    assert ros.spin_until(lambda: pub.get_subscription_count() >= 1, 10.0)
+    pub.publish(clock_bytes(5 * MS))
+    assert ros.spin_until(lambda: obs.get_clock().now().nanoseconds == 5 * MS, 5.0)
+    source = obs._clock_source
+    pub.publish(MALFORMED_BYTES[:6])  # too short for a Clock: rclpy's fallback refuses it
+    assert ros.spin_until(lambda: source.dropped == 1, 5.0)  # (the subscription keeps one)
+    pub.publish(b'\x00\x01\x00\x00' + (-1).to_bytes(4, 'little', signed=True) + bytes(4))
+    assert ros.spin_until(lambda: source.dropped == 2, 5.0)
+    assert obs.get_clock().now().nanoseconds == 5 * MS
+    pub.publish(clock_bytes(7 * MS))
+    assert ros.spin_until(lambda: obs.get_clock().now().nanoseconds == 7 * MS, 5.0)

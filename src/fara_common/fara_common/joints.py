@@ -9,7 +9,8 @@ positionally (its arrays must then have exactly ``len(joints)`` values).
 
 Drop reasons (counted per reason by the node cores, shown in /diagnostics):
 ``missing_joint``, ``length`` (an array's length differs from the name list's),
-``non_finite`` (NaN/Inf in position, velocity or, for estimates, effort).
+``non_finite`` (NaN/Inf in position, velocity or, for estimates, effort), and, set by the
+nodes, ``malformed`` (bytes that are no message of the topic's type at all).
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from fara_common.mathutil import FloatArray
 MISSING_JOINT = 'missing_joint'
 LENGTH = 'length'
 NON_FINITE = 'non_finite'
-DROP_REASONS = (MISSING_JOINT, LENGTH, NON_FINITE)
+MALFORMED = 'malformed'
+DROP_REASONS = (MISSING_JOINT, LENGTH, NON_FINITE, MALFORMED)
 
 
 def _finite(arr: FloatArray) -> bool:

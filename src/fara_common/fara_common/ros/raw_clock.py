@@ -13,8 +13,11 @@ every clock attached). Bytes of another layout go through rclpy's deserializatio
 and off (the TimeSource logic is inherited).
 
 :func:`use_raw_clock` swaps it in on a node just built (rclpy's ``Node.__init__`` attached the
-default one; rclpy 7.1, see requirements.lock). :func:`clock_bytes` writes a /clock message
-as those bytes.
+default one; rclpy 7.1, see requirements.lock). It relies on rclpy's private TimeSource members
+(``_subscribe_to_clock_topic``, ``_clock_sub``, ``_get_node``, ``_last_time_set``,
+``_associated_clocks``, ``_on_parameter_event``, ``Node._time_source``): an rclpy update that
+renames them breaks it (test/ros/test_ros_raw_clock.py then fails), so rclpy is pinned.
+:func:`clock_bytes` writes a /clock message as those bytes.
 """
 
 from __future__ import annotations
@@ -51,7 +54,23 @@ class RawClockTimeSource(TimeSource):
                     Clock, CLOCK_TOPIC, self._on_clock_bytes,
                     QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
 
+    dropped = 0
+    """/clock messages dropped: bytes of no Clock, or a time rclpy refuses (negative)."""
+
     def _on_clock_bytes(self, data: bytes) -> None:
+        """Take one /clock message; a bad one is dropped, counted and warned (throttled):
+        no input ends the node (rclpy's own TimeSource lets rmw drop undecodable bytes, and
+        raised on a negative time)."""
+        try:
+            self._take(data)
+        except Exception as exc:  # noqa: BLE001 - a bad /clock must not end the node
+            self.dropped += 1
+            node = self._get_node()
+            if node is not None:
+                node.get_logger().warn(f'/clock message dropped ({self.dropped} so far): '
+                                       f'{exc}', throttle_duration_sec=5.0)
+
+    def _take(self, data: bytes) -> None:
         if len(data) < 12 or data[0] != 0 or data[1] != 1:  # not little-endian CDR
             from rclpy.serialization import deserialize_message
 
@@ -64,12 +83,14 @@ class RawClockTimeSource(TimeSource):
             clock.set_ros_time_override(time)
 
 
-def use_raw_clock(node: Node) -> None:
+def use_raw_clock(node: Node) -> RawClockTimeSource:
     """Replace the TimeSource rclpy's ``Node.__init__`` gave ``node`` by a
-    :class:`RawClockTimeSource` (its /clock subscription, if any, is destroyed first)."""
+    :class:`RawClockTimeSource` (its /clock subscription, if any, is destroyed first) and
+    return it (its ``dropped`` count belongs in the node's /diagnostics)."""
     old = node._time_source
     old.detach_node()
     node.remove_on_set_parameters_callback(old._on_parameter_event)
     new = RawClockTimeSource(node=node)
     new.attach_clock(node.get_clock())
     node._time_source = new
+    return new

@@ -15,8 +15,9 @@ then the float64 values aligned to 8).
 
 Anything else (truncated bytes, a string without its NUL, text that is not UTF-8, another
 encapsulation such as big endian) is not guessed at: :func:`parse_joint_state` returns None and
-the caller falls back to rclpy's own deserialization (:func:`joint_state_fields`), which raises
-on bytes that are no JointState at all (a guarded callback counts and drops it).
+the caller falls back to rclpy's own deserialization (:func:`joint_state_fields`), which gives
+None for bytes that are no JointState at all (the nodes drop those as ``malformed``, counted
+per reason and shown in /diagnostics like every other dropped message).
 
 :class:`JointStateSerializer` writes that layout for the nodes' own JointStates (fixed names),
 which they publish as bytes.
@@ -97,16 +98,19 @@ def parse_joint_state(data: bytes) -> JointStateFields | None:
     return JointStateFields(sec * 1_000_000_000 + nsec, tuple(names), *arrays)
 
 
-def joint_state_fields(data: bytes) -> JointStateFields:
-    """:func:`parse_joint_state`, else rclpy's deserialization of ``data`` (which raises if
-    the bytes are no JointState)."""
+def joint_state_fields(data: bytes) -> JointStateFields | None:
+    """:func:`parse_joint_state`, else rclpy's deserialization of ``data``; None if the bytes
+    are no JointState at all (the caller drops the message as ``malformed``, counted)."""
     fields = parse_joint_state(data)
     if fields is not None:
         return fields
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
-    msg = deserialize_message(data, JointState)
+    try:
+        msg = deserialize_message(data, JointState)
+    except Exception:  # noqa: BLE001 - rclpy's error for bytes of another type
+        return None
     stamp = msg.header.stamp
     return JointStateFields(stamp.sec * 1_000_000_000 + stamp.nanosec, tuple(msg.name),
                             *(np.array(a, dtype=np.float64)

@@ -38,7 +38,7 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from fara_common.joints import JointSelector
+from fara_common.joints import MALFORMED, JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
@@ -63,7 +63,7 @@ class ControllerNode(Node):
 
     def __init__(self, node_name: str = 'fara_controller', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        use_raw_clock(self)  # /clock read from its bytes (raw_clock; ~25 us a step less)
+        self._clock_source = use_raw_clock(self)  # /clock read raw (~25 us a step less)
         self._params = ParameterBinding(self, controller_specs(), controller_setup, self._stage)
         setup = self._params.config
         pairing = setup.config.pairing
@@ -172,6 +172,9 @@ class ControllerNode(Node):
 
     def _on_state(self, data: bytes) -> None:
         msg = joint_state_fields(data)
+        if msg is None:
+            self._drop('state_' + MALFORMED)
+            return
         sel = self.joints.state(msg.name, msg.position, msg.velocity, msg.effort)
         if isinstance(sel, str):
             self._drop('state_' + sel)
@@ -185,6 +188,9 @@ class ControllerNode(Node):
 
     def _on_estimate(self, data: bytes) -> None:
         msg = joint_state_fields(data)
+        if msg is None:
+            self._drop('estimate_' + MALFORMED)
+            return
         psi = self.joints.values(msg.name, msg.effort)
         if isinstance(psi, str):
             self._drop('estimate_' + psi)
@@ -243,6 +249,7 @@ class ControllerNode(Node):
             'stamp_restarts': core.stamp_restarts,
             'forward_stamps': core.forward_stamps,
             'dropped_messages': m.counts(core.dropped),
+            'clock_dropped': self._clock_source.dropped,
             'saturation_bursts': self._bursts,
             'foreign_command_publishers': ', '.join(self.foreign) or 'none',
             'foreign_publisher_episodes': self.foreign_episodes,
@@ -253,6 +260,7 @@ class ControllerNode(Node):
                   'stamp_restarts': core.stamp_restarts,
                   'forward_stamps': core.forward_stamps,
                   'dropped_messages': sum(core.dropped.values()),
+                  'clock_dropped': self._clock_source.dropped,
                   'saturation_bursts': self._bursts},
         )
         if self.foreign:

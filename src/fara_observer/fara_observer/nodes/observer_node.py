@@ -19,7 +19,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from fara_common.joints import JointSelector
+from fara_common.joints import MALFORMED, JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
@@ -37,7 +37,7 @@ class ObserverNode(Node):
 
     def __init__(self, node_name: str = 'fara_observer', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        use_raw_clock(self)  # /clock read from its bytes (raw_clock; ~25 us a step less)
+        self._clock_source = use_raw_clock(self)  # /clock read raw (~25 us a step less)
         self._params = ParameterBinding(self, observer_specs(), observer_setup, self._set,
                                         read_only=('joints',))
         setup = self._params.config
@@ -65,7 +65,10 @@ class ObserverNode(Node):
 
     def _on_command(self, raw: bytes) -> None:
         data = command_values(raw)  # raw subscription: the values read from the CDR bytes
-        tau = m.command_vector([] if data is None else data, self.joints.n)
+        if data is None:  # no Float64MultiArray at all
+            self._drop('command_' + MALFORMED)
+            return
+        tau = m.command_vector(data, self.joints.n)
         if isinstance(tau, str):
             self._drop('command_' + tau)
         else:
@@ -77,6 +80,9 @@ class ObserverNode(Node):
 
     def _on_state(self, data: bytes) -> None:
         msg = joint_state_fields(data)
+        if msg is None:
+            self._drop('state_' + MALFORMED)
+            return
         sel = self.joints.state(msg.name, msg.position, msg.velocity, msg.effort)
         if isinstance(sel, str):
             self._drop('state_' + sel)
@@ -107,12 +113,14 @@ class ObserverNode(Node):
             'substeps': c.substeps,
             'effort_from_command': c.effort_from_command,
             'dropped_messages': m.counts(c.dropped),
+            'clock_dropped': self._clock_source.dropped,
         }
         return values, *self.diagnostics.level_from(
             error={'estimate_resets': c.resets},
             warn={'gap_resets': c.gap_resets, 'stamp_restarts': c.stamp_restarts,
                   'forward_stamps': c.forward_stamps, 'substep_resets': c.substep_resets,
-                  'dropped_messages': sum(c.dropped.values())},
+                  'dropped_messages': sum(c.dropped.values()),
+                  'clock_dropped': self._clock_source.dropped},
         )
 
 

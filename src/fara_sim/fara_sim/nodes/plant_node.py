@@ -151,15 +151,14 @@ class PlantNode(Node):
     def _on_command(self, raw: bytes) -> None:
         now = time.monotonic_ns()
         data = command_values(raw)  # raw subscription: the values read from the CDR bytes
-        if data is None:  # no Float64MultiArray at all: rejected like a bad one
-            data = []
-        with self._lock:
-            ok = self.core.accept(data, now)
+        with self._lock:  # bytes of no Float64MultiArray at all: rejected like a bad command
+            ok = self.core.accept([] if data is None else data, now)
         if not ok:
+            what = 'malformed command (no Float64MultiArray)' if data is None else (
+                f'rejected command {data[:6]} (need 3 finite values)')
             self.get_logger().warn(
-                f'rejected command {data[:6]} (need 3 finite values); keeping '
-                f'{self.core.held_nm.tolist()} ({self.core.rejected_commands} rejected)',
-                throttle_duration_sec=1.0,
+                f'{what}; keeping {self.core.held_nm.tolist()} '
+                f'({self.core.rejected_commands} rejected)', throttle_duration_sec=1.0,
             )
         if self.lockstep and self._started and not self._finished():
             self._advance(self.core.held_nm)
