@@ -70,7 +70,15 @@ def test_values_read_from_any_float64_multi_array_equal_rclpys() -> None:
             msg.data, dtype=np.float64).tobytes()
         for cut in (0, 7, len(data) // 2):
             short = command_values(data[:cut])  # the fast path refuses; rclpy decides
-            assert short is None or isinstance(short, list)
+            try:
+                want = list(deserialize_message(data[:cut], Float64MultiArray).data)
+            except Exception:  # noqa: BLE001 - rclpy's error for bytes of no message
+                want = None
+            if want is None:
+                assert short is None
+            else:
+                assert short is not None and np.array(short).tobytes() == np.array(
+                    want, dtype=np.float64).tobytes()
     assert command_values(b'\x00\x01\x00\x00' + b'\xff' * 12) is None
 
 
