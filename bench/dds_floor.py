@@ -27,6 +27,7 @@ Every run takes a ROS domain of its own (fara_bringup.domains), localhost discov
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterator
 import os
 import subprocess
 import sys
@@ -39,14 +40,22 @@ from fara_bringup.domains import lease_domain
 JOINTS = ['joint1', 'joint2', 'joint3']
 
 
-def sleep_loop(duration_s: float) -> float:
-    """CPU us per wake-up of a loop that only sleeps to absolute 1 ms deadlines."""
-    n = int(duration_s * 1000)
-    t0, c0 = time.monotonic(), time.process_time()
+def ticks(n: int) -> Iterator[int]:
+    """0 .. n-1, each after sleeping to its absolute 1 ms deadline."""
+    t0 = time.monotonic()
     for k in range(n):
         d = t0 + (k + 1) * 1e-3 - time.monotonic()
         if d > 0:
             time.sleep(d)
+        yield k
+
+
+def sleep_loop(duration_s: float) -> float:
+    """CPU us per wake-up of a loop that only sleeps to absolute 1 ms deadlines."""
+    n = int(duration_s * 1000)
+    c0 = time.process_time()
+    for _ in ticks(n):
+        pass
     return (time.process_time() - c0) / n * 1e6
 
 
@@ -66,11 +75,8 @@ def publish(duration_s: float, node: Any) -> float:
     msg = JointState()
     msg.name = JOINTS
     n = int(duration_s * 1000)
-    t0, c0 = time.monotonic(), time.process_time()
-    for k in range(n):
-        d = t0 + (k + 1) * 1e-3 - time.monotonic()
-        if d > 0:
-            time.sleep(d)
+    c0 = time.process_time()
+    for k in ticks(n):
         sec, ms = divmod(k, 1000)
         msg.header.stamp.sec, msg.header.stamp.nanosec = sec, ms * 1_000_000
         msg.position = [1e-3 * k, 0.2, 0.3]
