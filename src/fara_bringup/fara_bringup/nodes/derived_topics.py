@@ -94,6 +94,8 @@ class DerivedTopics:
     def __init__(self) -> None:
         self._kept: dict[str, tuple[list[int], list[bytes]]] = {t: ([], []) for t in SOURCES}
         self._last_tf_bin: int | None = None
+        self._newest_ref_ns: int | None = None
+        """Newest /reference stamp taken so far (ns)."""
         self._static_done = False
         self._kin: LinkTransforms | None = None
 
@@ -103,33 +105,61 @@ class DerivedTopics:
         datas.append(data)
 
     def take(self, final: bool = False) -> list[tuple[str, int, bytes, int]]:
-        """``(topic, log time ns, CDR bytes, publish time ns)`` of the derived messages."""
+        """``(topic, log time ns, CDR bytes, publish time ns)`` of the derived messages.
+
+        Unless ``final``, what may still pair up is kept for the next call: a ``/reference``
+        whose state has not arrived, and a state newer than every reference so far (the
+        controller publishes reference k after it received state k, so a call between the two
+        must not forget the state), each only while within :data:`MAX_WAIT_NS` of the newest
+        state."""
         out: list[tuple[str, int, bytes, int]] = []
         kept, self._kept = self._kept, {t: ([], []) for t in SOURCES}
         js = _series(kept, '/joint_states')
         if js is not None:
             out += self._tf(js)
         ref = _series(kept, '/reference')
-        if ref is None:
-            return out
         truth = _series(kept, '/disturbance_truth')
         base = truth if truth is not None else js
-        messages, waiting = _tracking_error(base, ref)
-        out += messages
-        if not final and base is not None and waiting.size:
-            # States arrive in stamp order: a reference more than MAX_WAIT_NS behind the newest
-            # state will never meet its own (the state was not recorded); let it go, or it
-            # would hold every later state in memory for the rest of the run.
-            waiting = waiting[ref[0][waiting] > base[0].max() - MAX_WAIT_NS]
-        if not final and waiting.size:  # keep them, and the states they may still pair with
-            wanted = set(ref[0][waiting].tolist())
-            first = min(wanted)
-            for topic in SOURCES:
-                logs, datas = kept[topic]
-                for i, st in enumerate(_stamps(datas)):
-                    if (st in wanted) if topic == '/reference' else (st >= first):
-                        self.add(topic, logs[i], datas[i])
+        waiting = np.empty(0, dtype=int)
+        if ref is not None:
+            messages, waiting = _tracking_error(base, ref)
+            out += messages
+        if final or base is None:
+            if not final and ref is not None and waiting.size:
+                self._keep(kept, set(ref[0][waiting].tolist()), set())
+            return out
+        # States arrive in stamp order: a reference more than MAX_WAIT_NS behind the newest
+        # state will never meet its own (the state was not recorded), and a state that far
+        # behind will not get its reference any more; let them go, or they would be held in
+        # memory for the rest of the run.
+        recent = base[0].max() - MAX_WAIT_NS
+        refs: set[int] = set()
+        if ref is not None:
+            late = ref[0][waiting]
+            refs = set(late[late > recent].tolist())
+            newest = int(ref[0].max())
+            if self._newest_ref_ns is None or newest > self._newest_ref_ns:
+                self._newest_ref_ns = newest
+        # references come in stamp order too: a state newer than every reference so far has
+        # not met its own yet; an older one has, or its reference was not recorded
+        after = -1 if self._newest_ref_ns is None else self._newest_ref_ns
+        stamps = base[0]
+        states = set(stamps[(stamps > after) & (stamps > recent)].tolist())
+        self._keep(kept, refs, states)
         return out
+
+    def _keep(self, kept: dict[str, tuple[list[int], list[bytes]]], refs: set[int],
+              states: set[int]) -> None:
+        """Add back the references stamped ``refs`` and every state from the oldest stamp of
+        ``refs | states`` on (the states a kept reference or a kept state may pair with)."""
+        if not refs and not states:
+            return
+        first = min(refs | states)
+        for topic in SOURCES:
+            logs, datas = kept[topic]
+            for i, st in enumerate(_stamps(datas)):
+                if (st in refs) if topic == '/reference' else (st >= first):
+                    self.add(topic, logs[i], datas[i])
 
     def _tf(self, js: tuple[np.ndarray, np.ndarray, list[np.ndarray]]
             ) -> list[tuple[str, int, bytes, int]]:
