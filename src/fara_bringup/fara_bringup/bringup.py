@@ -70,6 +70,11 @@ PROBE_S = 1.5
 """How long the domain is watched for a second system before the nodes start (wall s).
 Discovery of a participant in another process took 0-0.6 s here; the run goes on checking
 while its nodes connect and once a second while it runs."""
+SETTLE_WATCH_S = 4.0
+"""A run reports success only after the graph was watched this long in all (s, from the
+probe on): discovery of another system can take longer than a short lockstep run."""
+SETTLE_TIMEOUT_S = 5.0
+"""At most this long (s) waiting at the end for publishers' node names to be discovered."""
 
 LOOP_TOPICS = ('/joint_states', '/effort_controller/commands', '/disturbance_estimate',
                '/clock')
@@ -310,7 +315,9 @@ def _supervise(req: RunRequest, loop: _Spinner, stop: StopRequest,
             last_report = now
             progress(min(sim_s, req.duration_s))
         if done:
-            return sim_s, time.monotonic() - start
+            wall = time.monotonic() - start
+            foreign.settle(loop.spin, stop)  # a second system discovered late still fails
+            return sim_s, wall
 
 
 def _wait(spin: Callable[[], None], ready: Callable[[], bool], why: Callable[[], str],
@@ -338,6 +345,7 @@ class ForeignWatch:
                  topics: Iterable[str] = LOOP_TOPICS) -> None:
         self.node, self.own, self.topics = node, own, list(topics)
         self._next = 0.0
+        self._since = time.monotonic()
 
     def found(self) -> dict[str, int]:
         from collections import Counter
@@ -366,12 +374,31 @@ class ForeignWatch:
                            f'{listing}; stop it, or run with --isolated (a domain of its own) '
                            f'or another ROS_DOMAIN_ID')
 
+    def unnamed(self) -> bool:
+        """True while a publisher on the loop's topics has no discovered node name yet."""
+        return any('_NODE_NAME_UNKNOWN_' in i.node_name for t in self.topics
+                   for i in self.node.get_publishers_info_by_topic(t))
+
+    def settle(self, spin: Callable[[], None], stop: StopRequest,
+               watch_s: float = SETTLE_WATCH_S, timeout_s: float = SETTLE_TIMEOUT_S) -> None:
+        """At the end of a run, before it reports success: watch until the graph has been
+        watched for ``watch_s`` in all (a short lockstep run can end before discovery of
+        another system completes) and every publisher on the loop's topics has a node name
+        (up to ``timeout_s``), then :meth:`check` once more."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and (
+                time.monotonic() - self._since < watch_s or self.unnamed()):
+            stop.check()
+            spin()
+        self.check()
+
     def probe(self, spin: Callable[[], None], stop: StopRequest,
               duration_s: float = PROBE_S) -> None:
         """Watch the graph for ``duration_s`` before the run's nodes exist (discovery of what
         is already there); the run keeps checking while its nodes connect and while it runs
         (:func:`_wait`, :func:`_supervise`)."""
-        end = time.monotonic() + duration_s
+        self._since = time.monotonic()
+        end = self._since + duration_s
         while time.monotonic() < end:
             self.check()
             stop.check()
