@@ -14,7 +14,6 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
 
 from fara_common import JOINT_NAMES
 from fara_common.mathutil import FloatArray
@@ -92,28 +91,6 @@ def raw_stamp_ns(data: bytes) -> int | None:
 def set_stamp(stamp: Time, ns: int) -> None:
     """Write integer nanoseconds ``ns`` into ``stamp`` in place."""
     stamp.sec, stamp.nanosec = divmod(ns, NS_PER_S)
-
-
-def joint_state(names: Sequence[str] = JOINT_NAMES) -> JointState:
-    """A JointState with joint ``names`` (default the URDF's three) and zero position,
-    velocity and effort."""
-    msg = JointState()
-    msg.name = list(names)
-    msg.position = [0.0] * len(names)
-    msg.velocity = [0.0] * len(names)
-    msg.effort = [0.0] * len(names)
-    return msg
-
-
-def fill_joint_state(
-    msg: JointState, ns: int, position: FloatArray, velocity: FloatArray, effort: FloatArray
-) -> JointState:
-    """Refill ``msg`` in place with stamp ``ns`` and the three arrays; returns ``msg``."""
-    set_stamp(msg.header.stamp, ns)
-    msg.position = position.tolist()
-    msg.velocity = velocity.tolist()
-    msg.effort = effort.tolist()
-    return msg
 
 
 def as_vector(values: Sequence[float]) -> FloatArray:
