@@ -13,8 +13,10 @@ from fara_bringup.analysis.bag import read_bag
 from fara_bringup.bringup import RunError, RunRequest, run
 from fara_bringup.cli import main
 from fara_bringup.closed_loop import ClosedLoop
+from fara_bringup.config_files import config_dir
 from fara_bringup.domains import lease_domain
 from fara_bringup.runs import load_run_config
+from fara_common.parameters import load_ros_params
 
 _LEASE = lease_domain(), lease_domain()  # held for the test session, freed at exit
 DOMAIN = _LEASE[0].domain_id
@@ -42,6 +44,11 @@ def check_bag_matches_offline(bag: Path, law: str, duration_s: float) -> None:
     r_stamps, r_first = np.unique(data.reference.stamp_ns, return_index=True)
     assert r_stamps.tolist() == every
     assert data.controller == law
+    # /clock: the first state of every clock_period_s window, once (not with every step)
+    period_ns = round(load_ros_params(config_dir() / 'plant.yaml')['clock_period_s'] * 1e9)
+    assert period_ns > 1_000_000
+    assert data.clock_ns is not None
+    assert data.clock_ns.tolist() == every[::period_ns // 1_000_000]
     ref = offline(law, duration_s)
     n = ref.t_s.size
     assert np.array_equal(js.position[first][:n], ref.q_rad)  # bit-exact

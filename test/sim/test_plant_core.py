@@ -45,3 +45,27 @@ def test_a_step_to_a_non_finite_state_is_refused() -> None:
     assert core.last_refusal == 'non-finite state' and core.non_finite_states == 1
     np.testing.assert_array_equal(core.plant.q, before)
     assert np.isfinite(core.plant.applied_torque_nm).all()
+
+
+def test_clock_goes_out_with_the_first_state_of_every_clock_period() -> None:
+    # 1 ms states, /clock every 10 ms: t = 0, 10, 20 ... ms; a state re-published after a
+    # timeout (same stamp) never repeats it; a stamp that lands past a window boundary
+    # (here 25 ms after 19 ms) still opens its window
+    core = PlantCore(PlantConfig(), PlantNodeConfig(clock_period_s=0.01))
+    stamps = [k * 1_000_000 for k in range(20)] + [19_000_000, 25_000_000, 29_000_000, 30_000_000]
+    due = [ns for ns in stamps if core.clock_due(ns)]
+    assert due == [0, 10_000_000, 25_000_000, 30_000_000]
+
+
+def test_a_clock_period_of_one_step_or_less_sends_clock_with_every_state() -> None:
+    for period in (0.001, 1e-6):
+        core = PlantCore(PlantConfig(), PlantNodeConfig(clock_period_s=period))
+        assert all(core.clock_due(k * 1_000_000) for k in range(50))
+
+
+def test_a_new_clock_period_applies_from_the_next_state_on() -> None:
+    # the node swaps in a new PlantNodeConfig when the parameter is set at run time
+    core = PlantCore(PlantConfig(), PlantNodeConfig(clock_period_s=0.01))
+    assert [core.clock_due(k * 1_000_000) for k in range(3)] == [True, False, False]
+    core.node_config = PlantNodeConfig(clock_period_s=0.001)
+    assert [core.clock_due(k * 1_000_000) for k in range(3, 6)] == [True, True, True]

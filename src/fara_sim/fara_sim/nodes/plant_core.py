@@ -54,6 +54,17 @@ class PlantCore:
         """Why the last refused step was refused (None before the first)."""
         self.timed_out = node_config.mode == 'realtime'
         """Realtime: the safe torque is applied (from the start until the first command)."""
+        self._clock_window: int | None = None
+
+    def clock_due(self, stamp_ns: int) -> bool:
+        """Lockstep: True if the state stamped ``stamp_ns`` is the first of its window of
+        ``clock_period_s`` (``stamp_ns // period`` differs from the last published one), so
+        /clock goes out with it; the state re-published after a timeout never is."""
+        window = stamp_ns // round(self.node_config.clock_period_s * 1e9)
+        if window == self._clock_window:
+            return False
+        self._clock_window = window
+        return True
 
     # --- commands ---------------------------------------------------------------------
     def accept(self, data: Sequence[float], now_ns: int) -> bool:

@@ -5,7 +5,8 @@ Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transi
 ``effort_controller/commands``.
 
 * ``mode: lockstep`` -- the plant is the clock source (it never uses sim time itself): it
-  publishes ``/clock`` t_k, ``joint_states`` k and ``disturbance_truth`` k, and integrates
+  publishes ``joint_states`` k and ``disturbance_truth`` k (and ``/clock`` t_k with the first
+  state of every ``clock_period_s``, 100 Hz by default), and integrates
   k -> k+1 when the command for k arrives, as fast as the loop runs. Without a command for
   ``command_timeout_s`` (wall) it counts a timeout, warns (throttled) and re-publishes state k
   so that a late-joining observer and controller can pick up.
@@ -249,7 +250,7 @@ class PlantNode(Node):
                 psi = self.core.truth_nm()
                 if psi is not None:
                     truth = self._truth.serialize(ns, p.q, p.qd, psi)
-        if self.lockstep:
+        if self.lockstep and self.core.clock_due(ns):
             self._clock_pub.publish(clock_bytes(ns))
         self._js_pub.publish(state)
         if truth is not None:

@@ -58,6 +58,13 @@ class PlantNodeConfig:
         0.0, 'lockstep: stop stepping once the simulated time reaches this (0: run until shut '
         'down); the last state stays published', unit='s', low=0.0, high=1e9,
     )
+    clock_period_s: float = param(
+        0.01, 'lockstep: /clock is published with the first state of every window of this '
+        'many simulated seconds (0.01 = 100 Hz; dt_s or less = with every state), as '
+        'gazebo_ros publishes /clock at a set rate rather than every step: the other nodes '
+        'read their clock only for /diagnostics stamps, and each /clock message costs each '
+        'of them a callback', unit='s', low=1e-6, high=10.0,
+    )
     safe_damping_nms: list[float] = param(
         [5.0, 5.0, 5.0],
         'joint damping D of the safe torque G_c(q) - D qd applied after a timeout',
