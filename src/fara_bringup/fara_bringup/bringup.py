@@ -43,6 +43,7 @@ import signal
 import subprocess
 import sys
 import time
+from typing import Any
 
 from fara_bringup.config_files import config_dir as default_config_dir
 from fara_bringup.registry import BY_STEM, NODES, STOP_ORDER
@@ -409,6 +410,10 @@ class ForeignWatch:
 class _InProcess(_Spinner):
     def __init__(self, executor, plant, procs: dict[str, subprocess.Popen]) -> None:
         self.executor, self.plant, self.procs = executor, plant, procs
+        self.gate: tuple[Any, Any] | None = None
+        """(node, subscription) that holds the lockstep plant's step 0 (one of its
+        ``min_subscribers``); dropped once the loop has stepped, since it would only cost a
+        callback per state from then on."""
 
     def check(self) -> None:
         for stem, proc in self.procs.items():
@@ -421,6 +426,10 @@ class _InProcess(_Spinner):
         # spin_until_future_complete on the EventsExecutor stalled.)
         for _ in range(SPIN_BATCH):
             self.executor.spin_once(timeout_sec=0.01)
+        if self.gate is not None and self.plant.core.plant.time_ns > 0:
+            node, sub = self.gate
+            node.destroy_subscription(sub)
+            self.gate = None
 
     def sim_ns(self) -> int | None:
         return self.plant.core.plant.time_ns
@@ -519,7 +528,8 @@ def run_in_process(req: RunRequest, progress: Callable[[float], None] | None,
               lambda: 'not connected: ' + ', '.join(not_ready()), stop, foreign)
         gate = Node('fara_run_gate', context=context)
         # raw: its messages are never looked at, so none is deserialized (~25 us a state)
-        gate.create_subscription(JointState, 'joint_states', lambda _data: None, 1, raw=True)
+        loop.gate = gate, gate.create_subscription(JointState, 'joint_states',
+                                                   lambda _data: None, 1, raw=True)
         nodes.insert(0, gate)
         executor.add_node(gate)
         sim_s, wall = _supervise(req, loop, stop, progress, started, foreign)
