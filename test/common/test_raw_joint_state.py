@@ -94,6 +94,28 @@ def test_fuzzed_bytes_parse_as_rclpy_reads_them_or_not_at_all() -> None:
             assert got.tobytes() == np.array(want, dtype=np.float64).tobytes()
 
 
+def test_a_shape_seen_before_is_read_from_its_own_bytes() -> None:
+    """Messages of one size and names whose arrays differ in length (position 2 + velocity 1
+    against 1 + 2 values: same size, same names) and in values, interleaved, so that each is
+    parsed right after another shape was remembered: every one equals rclpy's reading."""
+    rng = random.Random(5)
+    shapes = [(2, 1, 3), (1, 2, 3), (3, 3, 0), (2, 1, 3)]
+    for i in range(400):
+        msg = JointState()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = i, rng.randint(0, 10**9 - 1)
+        msg.header.frame_id = 'base' if i % 3 else ''
+        msg.name = ['joint1', 'joint2', 'joint3']
+        for field, n in zip(('position', 'velocity', 'effort'), shapes[i % 4], strict=True):
+            setattr(msg, field, [rng.uniform(-5.0, 5.0) for _ in range(n)])
+        data = serialize_message(msg)
+        fields = parse_joint_state(data)
+        ref = deserialize_message(data, JointState)
+        assert fields.stamp_ns == i * 10**9 + ref.header.stamp.nanosec
+        assert fields.name == tuple(ref.name)
+        for got, want in zip(fields[2:], (ref.position, ref.velocity, ref.effort), strict=True):
+            assert got.tobytes() == np.array(want, dtype=np.float64).tobytes()
+
+
 def test_a_big_endian_message_falls_back_to_rclpy() -> None:
     """CDR big endian (what no node here writes, but a valid JointState): parse_joint_state
     leaves it alone, joint_state_fields reads it through rclpy."""

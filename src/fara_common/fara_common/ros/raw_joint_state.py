@@ -53,12 +53,49 @@ def _align(offset: int, n: int) -> int:
     return offset + (-(offset - _ORIGIN) % n)
 
 
+class _Layout(NamedTuple):
+    """Where the fields of one shape of message lie: every message of the same ``size``
+    whose bytes from ``_ORIGIN + 8`` on start with ``head`` (frame_id and names) and whose
+    three counts at ``counts[i][0]`` are ``counts[i][1]`` has its arrays at ``counts[i][2]``."""
+
+    size: int
+    head: bytes
+    names: tuple[str, ...]
+    counts: tuple[tuple[int, int, int], ...]
+
+
+_LAYOUTS: list[_Layout] = []
+"""The layouts of the last few distinct shapes parsed, newest first (a node sees one or two)."""
+_MAX_LAYOUTS = 8
+
+
 def parse_joint_state(data: bytes) -> JointStateFields | None:
     """The fields of a serialized JointState, or None where the bytes are not the plain CDR
-    layout of the module docstring (then use :func:`joint_state_fields`)."""
+    layout of the module docstring (then use :func:`joint_state_fields`).
+
+    A message of a shape seen before (same size, frame_id, names and array lengths: every
+    message of a given publisher) is read at the offsets found the first time, without
+    walking the names again; its stamp and values are read from its own bytes as always."""
     size = len(data)
     if size < 16 or data[0] != 0 or data[1] != 1:
         return None
+    u32 = _U32
+    for lay in _LAYOUTS:
+        if lay.size == size and data.startswith(lay.head, _ORIGIN + 8):
+            c0, c1, c2 = lay.counts
+            if (u32(data, c0[0])[0] == c0[1] and u32(data, c1[0])[0] == c1[1]
+                    and u32(data, c2[0])[0] == c2[1]):
+                sec, nsec = _STAMP(data, _ORIGIN)
+                return JointStateFields(
+                    sec * 1_000_000_000 + nsec, lay.names,
+                    np.frombuffer(data, _F8, c0[1], c0[2]),
+                    np.frombuffer(data, _F8, c1[1], c1[2]),
+                    np.frombuffer(data, _F8, c2[1], c2[2]))
+    return _parse_walk(data, size)
+
+
+def _parse_walk(data: bytes, size: int) -> JointStateFields | None:
+    """:func:`parse_joint_state` field by field; remembers the layout of what it parsed."""
     u32 = _U32
     sec, nsec = _STAMP(data, _ORIGIN)
     try:
@@ -82,9 +119,11 @@ def parse_joint_state(data: bytes) -> JointStateFields | None:
             if b'\x00' in text:  # rclpy would cut the name at it: let rclpy read this one
                 return None
             names.append(text.decode())
-        arrays = []
+        head_end = end
+        arrays, counts = [], []
         for _ in range(3):
             end = _align(end, 4)
+            at = end
             n = u32(data, end)[0]
             end += 4
             if n:
@@ -92,10 +131,14 @@ def parse_joint_state(data: bytes) -> JointStateFields | None:
             if end + 8 * n > size:
                 return None
             arrays.append(np.frombuffer(data, _F8, n, end))
+            counts.append((at, n, end))
             end += 8 * n
     except (struct.error, UnicodeDecodeError):
         return None
-    return JointStateFields(sec * 1_000_000_000 + nsec, tuple(names), *arrays)
+    fields = JointStateFields(sec * 1_000_000_000 + nsec, tuple(names), *arrays)
+    _LAYOUTS.insert(0, _Layout(size, data[_ORIGIN + 8:head_end], fields.name, tuple(counts)))
+    del _LAYOUTS[_MAX_LAYOUTS:]
+    return fields
 
 
 def joint_state_fields(data: bytes) -> JointStateFields | None:
