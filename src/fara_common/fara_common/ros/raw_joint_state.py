@@ -25,6 +25,7 @@ which they publish as bytes.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 import struct
 from typing import NamedTuple
 
@@ -213,4 +214,11 @@ class JointStateSerializer:
             tail = self._tails[sizes] = self._tail(sizes)
         sec, nanosec = divmod(stamp_ns, 1_000_000_000)
         return (_HEAD(0x00, 0x01, 0, 0, sec, nanosec) + self._names_bytes
-                + tail.pack(sizes[0], *position, sizes[1], *velocity, sizes[2], *effort))
+                + tail.pack(sizes[0], *pack_floats(position), sizes[1], *pack_floats(velocity),
+                            sizes[2], *pack_floats(effort)))
+
+
+def pack_floats(values: FloatArray) -> Sequence[float]:
+    """The values as Python floats for ``struct.pack`` (an array's ``tolist()``: the same
+    doubles, packed ~3x faster than unpacking the array's NumPy scalars)."""
+    return values.tolist() if isinstance(values, np.ndarray) else values
