@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fara_common.mathutil import clip_floats
+from fara_common.mathutil import all_finite, clip_floats
 
 
 def test_clip_floats_is_numpys_minimum_of_maximum_to_the_bit() -> None:
@@ -24,3 +24,16 @@ def test_clip_floats_is_numpys_minimum_of_maximum_to_the_bit() -> None:
 def test_clip_floats_refuses_a_length_mismatch() -> None:
     with pytest.raises(ValueError):
         clip_floats([1.0, 2.0, 3.0, 4.0], [1.0, 1.0, 1.0])
+
+
+def test_all_finite_is_numpys_isfinite_all_on_arrays_and_lists() -> None:
+    values = [0.0, -0.0, 1e308, -5e-324, math.nan, math.inf, -math.inf]
+    for a in values:
+        for b in values:
+            v = [1.0, a, b]
+            want = bool(np.isfinite(v).all())
+            assert all_finite(np.array(v)) is want
+            assert all_finite(v) is want
+            assert all_finite(np.array(v, dtype=np.float32)) is bool(
+                np.isfinite(np.array(v, dtype=np.float32)).all())
+    assert all_finite([]) and all_finite(np.zeros(0))

@@ -16,24 +16,17 @@ nodes, ``malformed`` (bytes that are no message of the topic's type at all).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from math import isfinite
 from typing import NamedTuple
 
 import numpy as np
 
-from fara_common.mathutil import FloatArray
+from fara_common.mathutil import FloatArray, all_finite
 
 MISSING_JOINT = 'missing_joint'
 LENGTH = 'length'
 NON_FINITE = 'non_finite'
 MALFORMED = 'malformed'
 DROP_REASONS = (MISSING_JOINT, LENGTH, NON_FINITE, MALFORMED)
-
-
-def _finite(arr: FloatArray) -> bool:
-    """Every value finite. On floats: ``np.isfinite(a).all()`` costs ~1 us on a 3-vector, this
-    a third of it (twice per state at 1 kHz in each node)."""
-    return all(map(isfinite, arr.tolist()))
 
 
 class Selected(NamedTuple):
@@ -108,7 +101,7 @@ class JointSelector:
         if len(position) != size or len(velocity) != size or len(effort) not in (0, size):
             return LENGTH
         q, qd = self._pick(position, idx), self._pick(velocity, idx)
-        if not (_finite(q) and _finite(qd)):
+        if not (all_finite(q) and all_finite(qd)):
             return NON_FINITE
         return Selected(q, qd, self._pick(effort, idx) if len(effort) else None)
 
@@ -121,4 +114,4 @@ class JointSelector:
         if len(values) != (len(names) or self.n):
             return LENGTH
         arr = self._pick(values, idx)
-        return arr if _finite(arr) else NON_FINITE
+        return arr if all_finite(arr) else NON_FINITE

@@ -48,3 +48,9 @@ def clip_floats(values: Sequence[float], limits: Sequence[float]) -> list[float]
     Python floats: the same values as ``np.minimum(np.maximum(v, -lim), lim)``, NaN kept NaN
     (a test checks them), without NumPy's per-call cost on a 3-vector. Lengths must match."""
     return [m if x > m else -m if x < -m else x for x, m in zip(values, limits, strict=True)]
+
+
+def all_finite(values: FloatArray | Sequence[float]) -> bool:
+    """Every value finite (no NaN, no infinity). On a 3-vector ``np.isfinite(a).all()`` costs
+    ~1.5 us here, this (the array's ``tolist()`` through :func:`math.isfinite`) a third."""
+    return all(map(isfinite, values.tolist() if isinstance(values, np.ndarray) else values))

@@ -16,7 +16,7 @@ import numpy as np
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from fara_common import JOINT_NAMES
-from fara_common.mathutil import FloatArray
+from fara_common.mathutil import FloatArray, all_finite
 
 NS_PER_S = 1_000_000_000
 
@@ -130,8 +130,7 @@ def command_vector(data: Sequence[float], n: int) -> FloatArray | str:
     reason ``length`` / ``non_finite``."""
     if len(data) != n:
         return 'length'
-    arr = np.array(data, dtype=np.float64)
-    return arr if np.isfinite(arr).all() else 'non_finite'
+    return np.array(data, dtype=np.float64) if all_finite(data) else 'non_finite'
 
 
 def finite3(values: Sequence[float]) -> bool:

@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fara_common.mathutil import FloatArray
+from fara_common.mathutil import FloatArray, all_finite
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.ros.messages import finite3
 from fara_sim.plant.config import PlantConfig
@@ -108,7 +108,7 @@ class PlantCore:
         try:
             with np.errstate(all='ignore'):  # overflow shows as a non-finite state below
                 p.step(tau_nm)
-            if np.isfinite(p.q).all() and np.isfinite(p.qd).all():
+            if all_finite(p.q) and all_finite(p.qd):
                 return True
             self.last_refusal = 'non-finite state'
         except (ArithmeticError, ValueError) as exc:  # DomainError is a ValueError
@@ -126,7 +126,7 @@ class PlantCore:
                 psi = self.plant.lumped_disturbance_nm()
         except (ArithmeticError, ValueError):
             return None
-        return psi if np.isfinite(psi).all() else None
+        return psi if all_finite(psi) else None
 
     def reconfigure(self, config: PlantConfig) -> None:
         """Swap in a new arm configuration, keeping the state, the time and the applied torque."""
