@@ -35,7 +35,7 @@
     min_subscribers: 0
     # lockstep: stop stepping once the simulated time reaches this (0: run until shut down); the last state stays published [s] (in [0, 1000000000])
     stop_after_s: 0.0
-    # lockstep: /clock is published with the first state of every window of this many simulated seconds (0.01 = 100 Hz; dt_s or less = with every state), as gazebo_ros publishes /clock at a set rate rather than every step: the other nodes read their clock only for /diagnostics stamps, and each /clock message costs each of them a callback [s] (in [1e-06, 10])
+    # lockstep: /clock is published with the first state of every window of this many simulated seconds (0.01 = 100 Hz; dt_s or less = with every state), as gazebo_ros publishes /clock at a set rate rather than every step: the observer and controller read their clock only for /diagnostics stamps, a recorder only with log_time = clock (fara run then sets dt_s), and each /clock message costs each of them a callback [s] (in [1e-06, 10])
     clock_period_s: 0.01
     # joint damping D of the safe torque G_c(q) - D qd applied after a timeout [N m s/rad] (3 values, each in [0, 1000])
     safe_damping_nms: [5.0, 5.0, 5.0]

@@ -9,7 +9,7 @@
     bag_path: ''
     # topics to record: the suite's (types of docs/interfaces.md) or NAME:pkg/msg/Type (1 to 64 values)
     topics: ['/joint_states', '/effort_controller/commands', '/disturbance_estimate', '/disturbance_truth', '/reference', '/diagnostics', '/robot_description', '/clock']
-    # log time of each message: receive = system clock when the recorder takes it; clock = node clock in the callback (sim time with use_sim_time) (one of: receive, clock)
+    # log time of each message: receive = system clock when the recorder takes it; clock = node clock in the callback (sim time with use_sim_time: it moves with /clock, every clock_period_s of the plant; fara run sets that to dt_s then) (one of: receive, clock)
     log_time: receive
     # MCAP chunk compression (one of: none, zstd)
     compression: none

@@ -25,6 +25,7 @@ from fara_bringup.bringup import (
     GATE_SUBSCRIBERS,
     RunError,
     RunRequest,
+    control_period_s,
     node_arguments,
     run_parameters,
 )
@@ -213,3 +214,23 @@ def test_what_the_launch_starts_runs_ends_and_stops_like_fara_run(tmp_path: Path
                     p.kill()
                     p.wait()
     check_bag_matches_offline(bag, 'proposed', 0.5)
+
+
+def test_a_recorder_logging_on_the_node_clock_gets_clock_with_every_state(tmp_path: Path) -> None:
+    """log_time: clock stamps each message with the recorder's node clock, which moves only
+    with /clock: the lockstep plant then sends it with every state (clock_period_s = dt_s),
+    unless the run overrides clock_period_s itself; with the default log time it is left at
+    the plant's parameter file's."""
+    bag = tmp_path / 'b'
+    clock = {'recorder': {'log_time': 'clock'}}
+    req = RunRequest('smc', 'lockstep', 1.0, bag, overrides=clock)
+    assert run_parameters(req, 'plant')['clock_period_s'] == control_period_s(req) == 0.001
+    assert run_parameters(req, 'recorder')['use_sim_time'] is True
+    assert 'clock_period_s' not in run_parameters(RunRequest('smc', 'lockstep', 1.0, bag),
+                                                  'plant')
+    assert 'clock_period_s' not in run_parameters(
+        RunRequest('smc', 'realtime', 1.0, bag, overrides=clock), 'plant')
+    mine = RunRequest('smc', 'lockstep', 1.0, bag,
+                      overrides={**clock, 'plant': {'clock_period_s': '0.005'}})
+    _, values = _parse_ros_args(node_arguments(mine, 'plant'))
+    assert values['clock_period_s'] == '0.005'

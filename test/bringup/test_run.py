@@ -46,7 +46,7 @@ def check_bag_matches_offline(bag: Path, law: str, duration_s: float) -> None:
     assert data.controller == law
     # /clock: the first state of every clock_period_s window, once (not with every step)
     period_ns = round(load_ros_params(config_dir() / 'plant.yaml')['clock_period_s'] * 1e9)
-    assert period_ns > 1_000_000
+    assert period_ns > 1_000_000 and period_ns % 1_000_000 == 0  # whole steps of 1 ms
     assert data.clock_ns is not None
     assert data.clock_ns.tolist() == every[::period_ns // 1_000_000]
     ref = offline(law, duration_s)
@@ -199,3 +199,23 @@ def test_a_bad_ros_domain_id_is_refused_in_one_line(value: str, tmp_path: Path, 
     assert err.count('\n') == 1 and 'Traceback' not in err
     assert f'ROS_DOMAIN_ID must be an integer in 0..232, got {value!r}' in err
     assert not (tmp_path / 'b').exists()
+
+
+def test_in_process_runs_drop_the_gate_once_the_plant_has_stepped() -> None:
+    """The gate subscription only holds the lockstep plant's step 0: the supervisor's spin
+    destroys it once the plant's time is past 0, not before, and only once."""
+    from types import SimpleNamespace
+
+    from fara_bringup.bringup import _InProcess
+
+    destroyed = []
+    gate = SimpleNamespace(destroy_subscription=destroyed.append)
+    plant = SimpleNamespace(core=SimpleNamespace(plant=SimpleNamespace(time_ns=0)))
+    loop = _InProcess(SimpleNamespace(spin_once=lambda timeout_sec: None), plant, {})
+    loop.gate = gate, 'subscription'
+    loop.spin()
+    assert destroyed == [] and loop.gate is not None  # step 0 not answered yet
+    plant.core.plant.time_ns = 1_000_000
+    loop.spin()
+    loop.spin()
+    assert destroyed == ['subscription'] and loop.gate is None

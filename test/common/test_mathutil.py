@@ -37,3 +37,5 @@ def test_all_finite_is_numpys_isfinite_all_on_arrays_and_lists() -> None:
             assert all_finite(np.array(v, dtype=np.float32)) is bool(
                 np.isfinite(np.array(v, dtype=np.float32)).all())
     assert all_finite([]) and all_finite(np.zeros(0))
+    assert all_finite(np.float64(1.0)) and not all_finite(np.array(math.nan))  # 0-d
+    assert not all_finite(np.array([[1.0, 2.0], [3.0, math.inf]]))  # any shape

@@ -12,6 +12,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from fara_common.ros import messages as m
+from fara_common.ros import raw_joint_state
 from fara_common.ros.messages import raw_stamp_ns
 from fara_common.ros.raw_joint_state import (
     JointStateSerializer,
@@ -94,10 +95,17 @@ def test_fuzzed_bytes_parse_as_rclpy_reads_them_or_not_at_all() -> None:
             assert got.tobytes() == np.array(want, dtype=np.float64).tobytes()
 
 
-def test_a_shape_seen_before_is_read_from_its_own_bytes() -> None:
+def test_a_shape_seen_before_is_read_from_its_own_bytes(monkeypatch) -> None:
     """Messages of one size and names whose arrays differ in length (position 2 + velocity 1
     against 1 + 2 values: same size, same names) and in values, interleaved, so that each is
-    parsed right after another shape was remembered: every one equals rclpy's reading."""
+    parsed right after another shape was remembered: every one equals rclpy's reading, and
+    only the first of each shape is walked field by field."""
+    walked = []
+    walk = raw_joint_state._parse_walk
+    monkeypatch.setattr(raw_joint_state, '_parse_walk',
+                        lambda data, size: walked.append(data) or walk(data, size))
+    monkeypatch.setattr(raw_joint_state, '_LAYOUTS', [])
+    seen = set()
     rng = random.Random(5)
     shapes = [(2, 1, 3), (1, 2, 3), (3, 3, 0), (2, 1, 3)]
     for i in range(400):
@@ -107,6 +115,7 @@ def test_a_shape_seen_before_is_read_from_its_own_bytes() -> None:
         msg.name = ['joint1', 'joint2', 'joint3']
         for field, n in zip(('position', 'velocity', 'effort'), shapes[i % 4], strict=True):
             setattr(msg, field, [rng.uniform(-5.0, 5.0) for _ in range(n)])
+        seen.add((msg.header.frame_id, shapes[i % 4]))
         data = serialize_message(msg)
         fields = parse_joint_state(data)
         ref = deserialize_message(data, JointState)
@@ -114,6 +123,23 @@ def test_a_shape_seen_before_is_read_from_its_own_bytes() -> None:
         assert fields.name == tuple(ref.name)
         for got, want in zip(fields[2:], (ref.position, ref.velocity, ref.effort), strict=True):
             assert got.tobytes() == np.array(want, dtype=np.float64).tobytes()
+    assert len(walked) == len(seen)  # one walk per shape
+
+
+def test_long_names_are_read_but_their_layout_is_not_kept(monkeypatch) -> None:
+    """A publisher with names of more than _MAX_HEAD bytes in all (hostile or odd) is read
+    field by field every time; nothing of it is held."""
+    monkeypatch.setattr(raw_joint_state, '_LAYOUTS', [])
+    msg = JointState()
+    msg.name = ['j' * (raw_joint_state._MAX_HEAD // 2)] * 3
+    msg.position = msg.velocity = msg.effort = [1.0, 2.0, 3.0]
+    data = serialize_message(msg)
+    for _ in range(2):
+        assert parse_joint_state(data).name == tuple(msg.name)
+    assert raw_joint_state._LAYOUTS == []
+    msg.name = ['joint1', 'joint2', 'joint3']
+    parse_joint_state(serialize_message(msg))
+    assert len(raw_joint_state._LAYOUTS) == 1
 
 
 def test_a_big_endian_message_falls_back_to_rclpy() -> None:

@@ -69,3 +69,8 @@ def test_a_new_clock_period_applies_from_the_next_state_on() -> None:
     assert [core.clock_due(k * 1_000_000) for k in range(3)] == [True, False, False]
     core.node_config = PlantNodeConfig(clock_period_s=0.001)
     assert [core.clock_due(k * 1_000_000) for k in range(3, 6)] == [True, True, True]
+    # 5 ms sent in 1 ms windows (index 5), then 1.2 ms windows: 6 ms has index 5 too but in
+    # the new windows, so it opens one; 7 ms (index 5) does not, 7.2 ms (index 6) does
+    core.node_config = PlantNodeConfig(clock_period_s=0.0012)
+    assert [core.clock_due(ns) for ns in (6_000_000, 7_000_000, 7_200_000)] == [
+        True, False, True]

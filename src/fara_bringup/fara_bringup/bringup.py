@@ -142,15 +142,14 @@ def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float |
             params['stop_after_s'] = float(req.duration_s)
             params['min_subscribers'] = (GATE_SUBSCRIBERS - int(req.bag is None)
                                          + len(req.standby))
+            if req.bag is not None and _recorder_log_time(req) == 'clock':
+                # the recorder's log times are its node clock: /clock with every state, or
+                # up to clock_period_s / dt_s states would share one (an override still wins)
+                params['clock_period_s'] = control_period_s(req)
     elif stem == 'recorder':
         # Its log time is the system clock at reception unless log_time = clock: only then
-        # does it need the simulated clock (one /clock callback less per step otherwise).
-        from fara_common.parameters import load_ros_params
-
-        cfg = _config_dir(req)
-        log_time = req.overrides.get('recorder', {}).get(
-            'log_time', load_ros_params(cfg / 'recorder.yaml').get('log_time'))
-        params['use_sim_time'] = lockstep and log_time == 'clock'
+        # does it need the simulated clock (no /clock callback otherwise).
+        params['use_sim_time'] = lockstep and _recorder_log_time(req) == 'clock'
         params['bag_path'] = str(req.bag)
         if lockstep:  # the plant's gate waits for /joint_states: the recorder's last one
             params['joint_states_last'] = True
@@ -159,6 +158,14 @@ def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float |
     if stem == 'controller':
         params['controller'] = req.controller
     return params
+
+
+def _recorder_log_time(req: RunRequest) -> object:
+    """The recorder's ``log_time`` in this run (its parameter file and overrides)."""
+    from fara_common.parameters import load_ros_params
+
+    return req.overrides.get('recorder', {}).get(
+        'log_time', load_ros_params(_config_dir(req) / 'recorder.yaml').get('log_time'))
 
 
 def _ros_value(value: bool | int | float | str) -> str:
@@ -422,7 +429,7 @@ class _InProcess(_Spinner):
 
     def spin(self) -> None:
         # spin_once returns after each event, so the supervisor's checks run once per batch
-        # of SPIN_BATCH events (a lockstep step is ~14). (With rclpy 7.1.6 a wall timer +
+        # of SPIN_BATCH events (a lockstep step is ~10). (With rclpy 7.1.6 a wall timer +
         # spin_until_future_complete on the EventsExecutor stalled.)
         for _ in range(SPIN_BATCH):
             self.executor.spin_once(timeout_sec=0.01)

@@ -51,6 +51,13 @@ def clip_floats(values: Sequence[float], limits: Sequence[float]) -> list[float]
 
 
 def all_finite(values: FloatArray | Sequence[float]) -> bool:
-    """Every value finite (no NaN, no infinity). On a 3-vector ``np.isfinite(a).all()`` costs
-    ~1.5 us here, this (the array's ``tolist()`` through :func:`math.isfinite`) a third."""
-    return all(map(isfinite, values.tolist() if isinstance(values, np.ndarray) else values))
+    """Every value finite (no NaN, no infinity), of an array of any shape or a sequence of
+    numbers. On a 3-vector ``np.isfinite(a).all()`` costs ~1.5 us here, this (the values as
+    Python floats through :func:`math.isfinite`) a third."""
+    return all(map(isfinite, as_floats(values)))
+
+
+def as_floats(values: FloatArray | Sequence[float]) -> Sequence[float]:
+    """An array's values as Python floats (``ravel().tolist()``: the same doubles; packed by
+    ``struct`` ~3x faster than the array's NumPy scalars), a sequence as it is."""
+    return values.ravel().tolist() if isinstance(values, (np.ndarray, np.generic)) else values

@@ -16,8 +16,10 @@ Log time
     taking the message info fails on rclpy 7.1.6's EventsExecutor. It is wall-clock time even
     in a lockstep run; the simulated time of a sample is its header stamp, which the bag
     keeps. ``log_time: clock``: the node's clock in the callback (``/clock`` time with
-    ``use_sim_time``; in lockstep ``/joint_states`` k may be logged with t_(k-1) if it
-    overtakes ``/clock`` k). The choice is stored in ``metadata.yaml`` as custom data
+    ``use_sim_time``; it moves only with ``/clock``, which the lockstep plant sends every
+    ``clock_period_s``, so ``fara run`` sets that to ``dt_s`` for such a recorder; even so
+    ``/joint_states`` k may be logged with t_(k-1) if it overtakes ``/clock`` k). The choice
+    is stored in ``metadata.yaml`` as custom data
     ``fara.log_time``.
 
 No loss at 1 kHz
@@ -153,7 +155,8 @@ class RecorderConfig:
         'NAME:pkg/msg/Type', length=(1, MAX_TOPICS), read_only=True)
     log_time: str = param(
         'receive', 'log time of each message: receive = system clock when the recorder takes '
-        'it; clock = node clock in the callback (sim time with use_sim_time)',
+        'it; clock = node clock in the callback (sim time with use_sim_time: it moves with '
+        '/clock, every clock_period_s of the plant; fara run sets that to dt_s then)',
         choices=('receive', 'clock'), read_only=True)
     compression: str = param('none', 'MCAP chunk compression', choices=('none', 'zstd'),
                              read_only=True)

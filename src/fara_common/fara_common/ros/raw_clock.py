@@ -2,8 +2,9 @@
 
 With ``use_sim_time`` rclpy's :class:`~rclpy.time_source.TimeSource` subscribes ``/clock`` and
 turns every message into a ``rosgraph_msgs/Clock`` and a ``builtin_interfaces/Time`` before it
-sets the node's clock: ~30 us per message here, once per lockstep step in the observer and in
-the controller, which read their clock only for the /diagnostics stamp (10 Hz).
+sets the node's clock: ~30 us per message here, in the observer and in the controller, which
+read their clock only for the /diagnostics stamp (10 Hz), at every /clock of the lockstep plant
+(its ``clock_period_s``: 100 Hz by default, every step at ``dt_s``).
 :class:`RawClockTimeSource` is that TimeSource with one difference: it subscribes ``/clock`` raw
 (same topic, same QoS) and reads ``clock.sec`` and ``clock.nanosec`` from the CDR bytes
 (:func:`~fara_common.ros.messages.raw_stamp_ns`'s layout), then does exactly what

@@ -21,8 +21,7 @@ from __future__ import annotations
 
 import struct
 
-from fara_common.mathutil import FloatArray
-from fara_common.ros.raw_joint_state import pack_floats
+from fara_common.mathutil import FloatArray, as_floats
 
 
 class CommandSerializer:
@@ -45,7 +44,7 @@ class CommandSerializer:
         """The message with ``values`` (exactly ``n`` float64 values) as data."""
         if len(values) != self.n:
             raise ValueError(f'a command has {self.n} values, got {len(values)}')
-        return self._head + self._tail.pack(self.n, *pack_floats(values))
+        return self._head + self._tail.pack(self.n, *as_floats(values))
 
 
 _U32 = struct.Struct('<I').unpack_from

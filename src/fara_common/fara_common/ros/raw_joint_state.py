@@ -25,13 +25,12 @@ which they publish as bytes.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 import struct
 from typing import NamedTuple
 
 import numpy as np
 
-from fara_common.mathutil import FloatArray
+from fara_common.mathutil import FloatArray, as_floats
 
 _U32 = struct.Struct('<I').unpack_from
 _STAMP = struct.Struct('<iI').unpack_from
@@ -55,19 +54,24 @@ def _align(offset: int, n: int) -> int:
 
 
 class _Layout(NamedTuple):
-    """Where the fields of one shape of message lie: every message of the same ``size``
-    whose bytes from ``_ORIGIN + 8`` on start with ``head`` (frame_id and names) and whose
-    three counts at ``counts[i][0]`` are ``counts[i][1]`` has its arrays at ``counts[i][2]``."""
+    """Where the fields of one shape of message lie: every message of the same ``size`` that
+    holds the bytes of ``head`` at their offsets (frame_id and names: lengths and text, not
+    the alignment padding, which a writer may leave as it finds it) and whose three counts at
+    ``counts[i][0]`` are ``counts[i][1]`` has its arrays at ``counts[i][2]``."""
 
     size: int
-    head: bytes
+    head: tuple[tuple[int, bytes], ...]
     names: tuple[str, ...]
     counts: tuple[tuple[int, int, int], ...]
 
 
 _LAYOUTS: list[_Layout] = []
-"""The layouts of the last few distinct shapes parsed, newest first (a node sees one or two)."""
+"""The layouts of the last few distinct shapes parsed, newest first (a node sees one or two);
+shared by every subscription of the process (a hit reads exactly what a walk would)."""
 _MAX_LAYOUTS = 8
+_MAX_HEAD = 4096
+"""Bytes of frame_id and names beyond which a layout is not remembered (a hostile publisher's
+long names are walked every time instead of held)."""
 
 
 def parse_joint_state(data: bytes) -> JointStateFields | None:
@@ -81,8 +85,14 @@ def parse_joint_state(data: bytes) -> JointStateFields | None:
     if size < 16 or data[0] != 0 or data[1] != 1:
         return None
     u32 = _U32
+    startswith = data.startswith
     for lay in _LAYOUTS:
-        if lay.size == size and data.startswith(lay.head, _ORIGIN + 8):
+        if lay.size != size:
+            continue
+        for at, text in lay.head:
+            if not startswith(text, at):
+                break
+        else:
             c0, c1, c2 = lay.counts
             if (u32(data, c0[0])[0] == c0[1] and u32(data, c1[0])[0] == c1[1]
                     and u32(data, c2[0])[0] == c2[1]):
@@ -102,9 +112,11 @@ def _parse_walk(data: bytes, size: int) -> JointStateFields | None:
     try:
         end = _ORIGIN + 8
         frame_len = u32(data, end)[0]
+        spans = [(end, end + 4 + frame_len)]  # what the head holds: no padding
         end += 4 + frame_len
         end = _align(end, 4)
         count = u32(data, end)[0]
+        spans.append((end, end + 4))
         end += 4
         if count > size:  # each name takes at least 5 bytes: not a JointState
             return None
@@ -113,6 +125,7 @@ def _parse_walk(data: bytes, size: int) -> JointStateFields | None:
             end = _align(end, 4)
             n = u32(data, end)[0]
             start = end + 4
+            spans.append((end, start + n))
             end = start + n
             if n == 0 or end > size or data[end - 1] != 0:
                 return None
@@ -120,7 +133,6 @@ def _parse_walk(data: bytes, size: int) -> JointStateFields | None:
             if b'\x00' in text:  # rclpy would cut the name at it: let rclpy read this one
                 return None
             names.append(text.decode())
-        head_end = end
         arrays, counts = [], []
         for _ in range(3):
             end = _align(end, 4)
@@ -137,9 +149,21 @@ def _parse_walk(data: bytes, size: int) -> JointStateFields | None:
     except (struct.error, UnicodeDecodeError):
         return None
     fields = JointStateFields(sec * 1_000_000_000 + nsec, tuple(names), *arrays)
-    _LAYOUTS.insert(0, _Layout(size, data[_ORIGIN + 8:head_end], fields.name, tuple(counts)))
-    del _LAYOUTS[_MAX_LAYOUTS:]
+    if spans[-1][1] - spans[0][0] <= _MAX_HEAD:
+        _LAYOUTS.insert(0, _Layout(size, _head(data, spans), fields.name, tuple(counts)))
+        del _LAYOUTS[_MAX_LAYOUTS:]
     return fields
+
+
+def _head(data: bytes, spans: list[tuple[int, int]]) -> tuple[tuple[int, bytes], ...]:
+    """The bytes of ``spans`` (start, end) of ``data``, adjacent spans joined."""
+    merged: list[list[int]] = []
+    for start, end in spans:
+        if merged and merged[-1][1] == start:
+            merged[-1][1] = end
+        else:
+            merged.append([start, end])
+    return tuple((start, data[start:end]) for start, end in merged)
 
 
 def joint_state_fields(data: bytes) -> JointStateFields | None:
@@ -214,11 +238,6 @@ class JointStateSerializer:
             tail = self._tails[sizes] = self._tail(sizes)
         sec, nanosec = divmod(stamp_ns, 1_000_000_000)
         return (_HEAD(0x00, 0x01, 0, 0, sec, nanosec) + self._names_bytes
-                + tail.pack(sizes[0], *pack_floats(position), sizes[1], *pack_floats(velocity),
-                            sizes[2], *pack_floats(effort)))
+                + tail.pack(sizes[0], *as_floats(position), sizes[1], *as_floats(velocity),
+                            sizes[2], *as_floats(effort)))
 
-
-def pack_floats(values: FloatArray) -> Sequence[float]:
-    """The values as Python floats for ``struct.pack`` (an array's ``tolist()``: the same
-    doubles, packed ~3x faster than unpacking the array's NumPy scalars)."""
-    return values.tolist() if isinstance(values, np.ndarray) else values

@@ -54,13 +54,16 @@ class PlantCore:
         """Why the last refused step was refused (None before the first)."""
         self.timed_out = node_config.mode == 'realtime'
         """Realtime: the safe torque is applied (from the start until the first command)."""
-        self._clock_window: int | None = None
+        self._clock_window: tuple[int, int] | None = None
+        """(period ns, window index ``stamp // period``) of the last /clock sent."""
 
     def clock_due(self, stamp_ns: int) -> bool:
         """Lockstep: True if the state stamped ``stamp_ns`` is the first of its window of
-        ``clock_period_s`` (``stamp_ns // period`` differs from the last published one), so
-        /clock goes out with it; the state re-published after a timeout never is."""
-        window = stamp_ns // round(self.node_config.clock_period_s * 1e9)
+        ``clock_period_s`` (``stamp_ns // period`` differs from that of the last /clock), so
+        /clock goes out with it; the state re-published after a timeout never is. After
+        ``clock_period_s`` changed, the next state opens a window."""
+        period = round(self.node_config.clock_period_s * 1e9)
+        window = (period, stamp_ns // period)
         if window == self._clock_window:
             return False
         self._clock_window = window

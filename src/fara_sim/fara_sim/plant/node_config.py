@@ -61,9 +61,10 @@ class PlantNodeConfig:
     clock_period_s: float = param(
         0.01, 'lockstep: /clock is published with the first state of every window of this '
         'many simulated seconds (0.01 = 100 Hz; dt_s or less = with every state), as '
-        'gazebo_ros publishes /clock at a set rate rather than every step: the other nodes '
-        'read their clock only for /diagnostics stamps, and each /clock message costs each '
-        'of them a callback', unit='s', low=1e-6, high=10.0,
+        'gazebo_ros publishes /clock at a set rate rather than every step: the observer and '
+        'controller read their clock only for /diagnostics stamps, a recorder only with '
+        'log_time = clock (fara run then sets dt_s), and each /clock message costs each of '
+        'them a callback', unit='s', low=1e-6, high=10.0,
     )
     safe_damping_nms: list[float] = param(
         [5.0, 5.0, 5.0],
