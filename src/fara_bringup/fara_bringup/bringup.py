@@ -109,9 +109,10 @@ class RunRequest:
     """In-process runs: the recorder in a process of its own (its own interpreter and GIL,
     beside the control loop on the other core; ``fara run --recorder-process``). Not the
     default: measured on this 2-core machine it made the loop slower (lockstep real-time factor
-    2.46 against 2.85 in one run of bench/ros_bench.py: each message to another process costs
-    the loop's thread more than the in-process recorder's raw take; realtime, measured earlier:
-    18 % of the states commanded against 84-97 %)."""
+    3.06 against 3.17 in one run of bench/ros_bench.py, 2.46 against 2.85 in an earlier one:
+    each message to another process costs the loop's thread more than the in-process
+    recorder's raw take; realtime, measured earlier: 18 % of the states commanded against
+    84-97 %)."""
 
 
 @dataclass
