@@ -34,8 +34,9 @@ def test_all_finite_is_numpys_isfinite_all_on_arrays_and_lists() -> None:
             want = bool(np.isfinite(v).all())
             assert all_finite(np.array(v)) is want
             assert all_finite(v) is want
-            assert all_finite(np.array(v, dtype=np.float32)) is bool(
-                np.isfinite(np.array(v, dtype=np.float32)).all())
+            with np.errstate(over='ignore'):  # 1e308 is inf in float32: that is the case
+                single = np.array(v, dtype=np.float32)
+            assert all_finite(single) is bool(np.isfinite(single).all())
     assert all_finite([]) and all_finite(np.zeros(0))
     assert all_finite(np.float64(1.0)) and not all_finite(np.array(math.nan))  # 0-d
     assert not all_finite(np.array([[1.0, 2.0], [3.0, math.inf]]))  # any shape
