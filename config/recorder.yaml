@@ -17,5 +17,5 @@
     queue_depth: 10000
     # the open MCAP chunk is written out at least this often, bounding what a killed recorder loses (0: only when it reaches 1 MiB) [s] (in [0, 3600])
     flush_period_s: 1.0
-    # subscribe /joint_states only once every other recorded topic of the suite has matched a publisher (fara run sets it in lockstep: the plant's step 0 waits for this subscription, so no topic loses its start)
+    # subscribe /joint_states only once every other recorded topic of the suite has had a matched publisher for 0.5 s (fara run sets it in lockstep: the plant's step 0 waits for this subscription, so no topic loses its start; the wait is for the publishers' own discovery of the recorder)
     joint_states_last: false

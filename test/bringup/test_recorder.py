@@ -16,6 +16,7 @@ import pytest
 
 from fara_bringup.analysis.bag import TOPIC_TYPES, read_bag
 from fara_bringup.nodes.derived_topics import DERIVED_TYPES
+from fara_bringup.nodes.recorder_node import HOLD_SETTLE_S
 from fara_common.errors import DomainError
 
 pytestmark = pytest.mark.ros
@@ -392,6 +393,11 @@ def test_joint_states_last_subscribes_joint_states_once_the_others_matched(
     assert not ros.wait_for(lambda: states.get_subscription_count() > 0, 1.0)
     assert rec.matched_publishers() == {'/joint_states': 0, '/reference': 0}
     pub_node.create_publisher(JointState, '/reference', STATE_QOS)
+    assert ros.wait_for(lambda: rec.matched_publishers()['/reference'] == 1, 10.0)
+    matched = time.monotonic()
+    # and only HOLD_SETTLE_S later (the publishers' own discovery of the recorder): the lower
+    # bound is half of it, for the polling of both sides
     assert ros.wait_for(lambda: states.get_subscription_count() == 1, 10.0)
+    assert time.monotonic() - matched >= 0.5 * HOLD_SETTLE_S
     assert ros.wait_for(lambda: rec.matched_publishers() == {'/joint_states': 1,
                                                             '/reference': 1}, 10.0)

@@ -141,6 +141,14 @@ GATE_TOPIC = '/joint_states'
 """The topic ``joint_states_last`` subscribes last: the lockstep plant's step-0 gate."""
 HOLD_CHECK_S = 0.01
 """``joint_states_last``: how often the other subscriptions are checked for a publisher (s)."""
+HOLD_SETTLE_S = 0.5
+"""``joint_states_last``: how long every other subscription must have had its publisher before
+/joint_states is subscribed (s). The recorder sees a publisher when it discovers the writer;
+the writer sends to the recorder only once it has discovered the recorder's reader, on its own
+schedule, which the recorder cannot see (a controller that had not yet seen the recorder's
+/reference reader lost the bag its first 45 references, found as a flaky test with four
+processes). The margin makes that unlikely, not impossible: ``fara run`` still refuses a
+lockstep bag with a step missing (``integrity.lockstep_gaps``)."""
 
 
 @dataclass(frozen=True)
@@ -169,8 +177,9 @@ class RecorderConfig:
         read_only=True)
     joint_states_last: bool = param(
         False, "subscribe /joint_states only once every other recorded topic of the suite has "
-        "matched a publisher (fara run sets it in lockstep: the plant's step 0 waits for this "
-        'subscription, so no topic loses its start)', read_only=True)
+        f"had a matched publisher for {HOLD_SETTLE_S:g} s (fara run sets it in lockstep: the "
+        "plant's step 0 waits for this subscription, so no topic loses its start; the wait is "
+        "for the publishers' own discovery of the recorder)", read_only=True)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -229,6 +238,8 @@ class RecorderNode(Node):
         self._writer = self._open_bag(types)
         self._held: tuple[str, type] | None = None
         """(topic, class) of the subscription made only once the others matched."""
+        self._matched_since: float | None = None
+        """Steady time (s) since which every other subscription has had a publisher."""
         try:
             for topic in types:
                 self._received[topic] = [0]
@@ -484,9 +495,18 @@ class RecorderNode(Node):
 
     def _release_held(self) -> None:
         """``joint_states_last``: subscribe /joint_states once every other subscription has
-        matched a publisher (the lockstep plant publishes step 0 only once it counts this
-        subscriber, so nothing its step 0 sets off is published before the recorder listens)."""
-        if self._held is None or self._closed or self._waiting_for():
+        matched a publisher for :data:`HOLD_SETTLE_S` (the lockstep plant publishes step 0 only
+        once it counts this subscriber, so nothing its step 0 sets off is published before the
+        recorder listens)."""
+        if self._held is None or self._closed:
+            return
+        if self._waiting_for():
+            self._matched_since = None
+            return
+        now = time.monotonic()
+        if self._matched_since is None:
+            self._matched_since = now
+        if now - self._matched_since < HOLD_SETTLE_S:
             return
         topic, msg_class = self._held
         self._subscribe(topic, msg_class, reliable=True, transient=False)
