@@ -249,6 +249,16 @@ def test_ctc_command_is_the_pd_term_by_term(gains: CtcGains) -> None:
             assert out.s[j] == pytest.approx(ed[j] + gains.kp / gains.kd * e[j], rel=REL)
 
 
+def _assert_rows_of_a_batch_are_its_commands(law, rng: np.random.Generator) -> None:
+    """A law's command of (4, 3) arrays equals, row by row, its command of each 3-vector."""
+    e, ed, qdd = rng.normal(0, 1e-2, (3, 4, 3))
+    batch = law.command(e, ed, qdd)
+    for i in range(4):
+        row = law.command(e[i], ed[i], qdd[i])
+        assert batch.v[i] == pytest.approx(row.v, rel=1e-13)
+        assert batch.s[i] == pytest.approx(row.s, rel=1e-13)
+
+
 @pytest.mark.parametrize('gains', PROPOSED_GAINS, ids=['table2', 'distinct'])
 def test_proposed_fast_path_equals_the_vectorised_terms(gains: ProposedGains) -> None:
     # command() evaluates eq 17 on floats, terms() on arrays: the same expressions.
@@ -264,12 +274,7 @@ def test_proposed_fast_path_equals_the_vectorised_terms(gains: ProposedGains) ->
         assert out.s == pytest.approx(t.s, rel=1e-13, abs=1e-300)
         assert out.guard_active.tolist() == t.guard.tolist()
     # (N, 3) arrays (the studies) and floats whose powers overflow take the vector path.
-    e, ed, qdd = rng.normal(0, 1e-2, (3, 4, 3))
-    batch = law.command(e, ed, qdd)
-    for i in range(4):
-        row = law.command(e[i], ed[i], qdd[i])
-        assert batch.v[i] == pytest.approx(row.v, rel=1e-13)
-        assert batch.s[i] == pytest.approx(row.s, rel=1e-13)
+    _assert_rows_of_a_batch_are_its_commands(law, rng)
     huge = law.command(np.array([1e300, 0.0, 0.0]), np.zeros(3), np.zeros(3))
     assert not np.isfinite(huge.v[0]) and np.isfinite(huge.v[1:]).all()
 
@@ -286,9 +291,6 @@ def test_nftsmc_fast_path_equals_the_vector_command(gains: NftsmcGains) -> None:
         fast, vec = law.command(e, ed, qdd), law.vector_command(e, ed, qdd)
         assert fast.v == pytest.approx(vec.v, rel=1e-13, abs=1e-300)
         assert fast.s == pytest.approx(vec.s, rel=1e-13, abs=1e-300)
-    e, ed, qdd = rng.normal(0, 1e-2, (3, 4, 3))  # (N, 3) arrays take the vector path
-    batch = law.command(e, ed, qdd)
-    for i in range(4):
-        assert batch.v[i] == pytest.approx(law.command(e[i], ed[i], qdd[i]).v, rel=1e-13)
+    _assert_rows_of_a_batch_are_its_commands(law, rng)  # (N, 3) arrays: the vector path
     huge = law.command(np.zeros(3), np.array([1e300, 0.0, 0.0]), np.zeros(3))
     assert not np.isfinite(huge.v[0]) and np.isfinite(huge.v[1:]).all()
