@@ -27,6 +27,7 @@ setup(
             'proposed = fara_controller.nodes.law_nodes:proposed',
             'smc = fara_controller.nodes.law_nodes:smc',
             'nftsmc = fara_controller.nodes.law_nodes:nftsmc',
+            'ctc = fara_controller.nodes.law_nodes:ctc',
         ],
     },
 )

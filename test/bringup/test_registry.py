@@ -1,20 +1,34 @@
-"""One node registry: the packages' console scripts, the config files, the parameter docs and
-``fara run`` agree with :data:`fara_bringup.registry.NODES`."""
+"""One registry of executables: the packages' console scripts, the per-law nodes, the config
+files, the parameter docs, the standby choices and ``fara run`` agree with
+:mod:`fara_bringup.registry`."""
 
 from __future__ import annotations
 
 import ast
-import importlib
 from pathlib import Path
 
+import pytest
+
 from fara_bringup import param_docs
+from fara_bringup.bringup import RunError, RunRequest, check_request
 from fara_bringup.config_files import CONFIG_FILES, config_dir
-from fara_bringup.registry import BY_STEM, NODES, STOP_ORDER
+from fara_bringup.registry import (
+    BY_STEM,
+    LAW_NODES,
+    NODES,
+    PARAMETER_NODES,
+    STOP_ORDER,
+    TOOLS,
+    console_scripts,
+)
+from fara_common import contract
+from fara_controller.laws import LAWS
 
 ROOT = Path(__file__).resolve().parents[2]
+PACKAGES = ('fara_common', 'fara_sim', 'fara_observer', 'fara_controller', 'fara_bringup')
 
 
-def console_scripts(package: str) -> set[str]:
+def setup_console_scripts(package: str) -> set[str]:
     """The ``console_scripts`` lines of ``src/<package>/setup.py`` (read, not run)."""
     tree = ast.parse((ROOT / 'src' / package / 'setup.py').read_text())
     for node in ast.walk(tree):
@@ -25,25 +39,57 @@ def console_scripts(package: str) -> set[str]:
     return set()
 
 
-def test_every_node_is_a_console_script_of_its_package() -> None:
-    for info in NODES:
-        assert info.entry_point in console_scripts(info.package), info
+@pytest.mark.parametrize('package', PACKAGES)
+def test_each_setup_py_has_exactly_the_registry_s_console_scripts(package: str) -> None:
+    assert setup_console_scripts(package) == console_scripts(package)
 
 
-def test_every_node_class_and_main_exist() -> None:
-    for info in NODES:
-        module = importlib.import_module(info.module)
-        assert callable(module.main)
-        assert info.load_class().__name__ == info.node_class
+def test_every_law_has_a_node_and_the_laws_are_the_contract_s() -> None:
+    assert tuple(LAWS) == contract.LAWS == tuple(LAW_NODES)
+    for law, info in LAW_NODES.items():
+        assert info.executable == law and info.node_name == f'fara_{law}'
+        assert info.node_name in contract.CONTROLLER_NODES
+
+
+def test_every_entry_point_builder_and_spec_function_exists() -> None:
+    import importlib
+
+    for info in (*NODES, *LAW_NODES.values()):
+        module, _, func = info.main.partition(':')
+        assert callable(getattr(importlib.import_module(module), func)), info
+        assert callable(info.load_node()), info
+        assert info.param_specs(), info
+    for _, _, main in TOOLS:
+        module, _, func = main.partition(':')
+        assert callable(getattr(importlib.import_module(module), func))
+
+
+def test_a_per_law_node_takes_its_name_and_fixes_its_law() -> None:
+    """Not the ``controller`` parameter: the node's law is fixed."""
+    names = {s.name for s in LAW_NODES['smc'].param_specs()}
+    assert 'controller' not in names and 'active' in names
+    assert {s.name for s in BY_STEM['controller'].param_specs()} - names == {'controller'}
 
 
 def test_config_files_and_param_docs_follow_the_registry() -> None:
     assert CONFIG_FILES == {i.stem: i.config_file for i in NODES}
     for info in NODES:
         assert (config_dir() / info.config_file).is_file()
-    assert {node for node, _, _ in param_docs.SOURCES} == {i.executable for i in NODES}
+    assert [node for node, _ in param_docs.node_specs()] == [
+        i.node_name for i in PARAMETER_NODES]
+    assert {i.node_name for i in PARAMETER_NODES} == {i.node_name for i in NODES}
 
 
 def test_stop_order_names_every_node_once() -> None:
     assert sorted(STOP_ORDER) == sorted(BY_STEM)
     assert STOP_ORDER[0] == 'plant' and STOP_ORDER[-1] == 'recorder'
+
+
+def test_standby_accepts_exactly_the_laws_with_a_node(tmp_path: Path) -> None:
+    for law in LAW_NODES:
+        if law != 'proposed':
+            check_request(RunRequest('proposed', 'lockstep', 1.0, tmp_path / law,
+                                     standby=(law,)))
+    with pytest.raises(RunError, match='standby laws must be'):
+        check_request(RunRequest('proposed', 'lockstep', 1.0, tmp_path / 'x',
+                                 standby=('pid',)))

@@ -1,14 +1,24 @@
-"""The nodes of the suite, written once: package, executable, node class, parameter file.
+"""Every executable of the suite, written once: package, console script, node, parameters.
 
-``fara run`` (both ways), the config file lookup, the launch file and the tests read this
-table; the ``console_scripts`` of each package's ``setup.py`` cannot import it, so
-``test/bringup/test_registry.py`` checks that they name the same entry points. No ROS import.
+``fara run`` (both ways), the config file lookup, the parameter docs, the launch file, the
+``--standby`` choices and the tests read this table. The ``console_scripts`` of each package's
+``setup.py`` cannot import it, so ``test/bringup/test_registry.py`` checks that they are exactly
+:func:`console_scripts` (both ways). Node names come from :mod:`fara_common.contract`. No ROS
+import.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import importlib
+from typing import Any
+
+from fara_common import contract
+
+
+def _resolve(ref: str) -> Any:
+    module, _, attr = ref.partition(':')
+    return getattr(importlib.import_module(module), attr)
 
 
 @dataclass(frozen=True)
@@ -16,45 +26,92 @@ class NodeInfo:
     """One node executable of the suite."""
 
     stem: str
-    """Short name: the parameter file is ``config/<stem>.yaml``."""
+    """Short name: ``plant``, ``observer``, ``controller``, ``recorder``, or a law (the
+    per-law controller nodes)."""
     package: str
     executable: str
-    """Console script / ``lib/<package>/<executable>``; also the node's name."""
-    module: str
-    node_class: str
+    """Console script, ``lib/<package>/<executable>`` of a colcon install."""
+    node_name: str
+    main: str
+    """``module:function`` of the console script."""
+    node: str
+    """``module:callable`` that builds the node: ``callable(context=..., cli_args=...)``."""
+    specs: str
+    """``module:function`` returning the node's declared parameters (its ``--help``, the
+    parameter docs and its config file)."""
+    config_stem: str
+    """The node's parameter file is ``config/<config_stem>.yaml`` (the per-law nodes share
+    the controller's)."""
     sim_time: bool
     """Runs on ``/clock`` in lockstep (``use_sim_time``). The recorder does only with
-    ``log_time: clock`` (decided per run in :mod:`fara_bringup.bringup`)."""
+    ``log_time: clock`` (decided per run)."""
 
     @property
     def config_file(self) -> str:
-        return f'{self.stem}.yaml'
+        return f'{self.config_stem}.yaml'
 
     @property
     def entry_point(self) -> str:
-        """``setup.py`` console script line."""
-        return f'{self.executable} = {self.module}:main'
+        """The ``setup.py`` console script line."""
+        return f'{self.executable} = {self.main}'
 
-    def load_class(self) -> type:
-        """The node class (imports rclpy and the node's package)."""
-        return getattr(importlib.import_module(self.module), self.node_class)
+    def load_node(self) -> Any:
+        """The node's class or factory (imports rclpy and the node's package)."""
+        return _resolve(self.node)
+
+    def param_specs(self) -> list:
+        """The node's declared parameters (:class:`~fara_common.parameters.ParamSpec`)."""
+        return list(_resolve(self.specs)())
 
 
-NODES: tuple[NodeInfo, ...] = (
-    NodeInfo('recorder', 'fara_bringup', 'fara_recorder', 'fara_bringup.nodes.recorder_node',
-             'RecorderNode', False),
-    NodeInfo('observer', 'fara_observer', 'fara_observer',
-             'fara_observer.nodes.observer_node', 'ObserverNode', True),
-    NodeInfo('controller', 'fara_controller', 'fara_controller',
-             'fara_controller.nodes.controller_node', 'ControllerNode', True),
-    NodeInfo('plant', 'fara_sim', 'fara_plant', 'fara_sim.nodes.plant_node', 'PlantNode',
-             False),
-)
-"""In start order: the recorder first (it must see step 0), the plant last (it starts the
-loop)."""
+RECORDER = NodeInfo('recorder', 'fara_bringup', contract.RECORDER_NODE, contract.RECORDER_NODE,
+                    'fara_bringup.nodes.recorder_node:main',
+                    'fara_bringup.nodes.recorder_node:RecorderNode',
+                    'fara_bringup.nodes.recorder_node:recorder_specs', 'recorder', False)
+OBSERVER = NodeInfo('observer', 'fara_observer', contract.OBSERVER_NODE, contract.OBSERVER_NODE,
+                    'fara_observer.nodes.observer_node:main',
+                    'fara_observer.nodes.observer_node:ObserverNode',
+                    'fara_observer.config:observer_specs', 'observer', True)
+CONTROLLER = NodeInfo('controller', 'fara_controller', contract.CONTROLLER_NODE,
+                      contract.CONTROLLER_NODE, 'fara_controller.nodes.controller_node:main',
+                      'fara_controller.nodes.controller_node:ControllerNode',
+                      'fara_controller.config:controller_specs', 'controller', True)
+PLANT = NodeInfo('plant', 'fara_sim', contract.PLANT_NODE, contract.PLANT_NODE,
+                 'fara_sim.nodes.plant_node:main', 'fara_sim.nodes.plant_node:PlantNode',
+                 'fara_sim.plant.node_config:all_plant_specs', 'plant', False)
+
+NODES: tuple[NodeInfo, ...] = (RECORDER, OBSERVER, CONTROLLER, PLANT)
+"""The nodes of a run, in start order: the recorder first (it must see step 0), the plant last
+(it starts the loop)."""
+
+LAW_NODES: dict[str, NodeInfo] = {
+    law: NodeInfo(law, 'fara_controller', law, contract.law_node_name(law),
+                  f'fara_controller.nodes.law_nodes:{law}',
+                  f'fara_controller.nodes.law_nodes:{law}_node',
+                  'fara_controller.nodes.law_nodes:law_node_specs', 'controller', True)
+    for law in contract.LAWS}
+"""One controller node per law (``ros2 run fara_controller <law>``: node ``fara_<law>``, its law
+fixed): the laws ``fara run --standby`` accepts."""
 
 STOP_ORDER: tuple[str, ...] = ('plant', 'controller', 'observer', 'recorder')
-"""Stems in the order a run stops them: the source of the loop first, the recorder last."""
+"""Stems in the order a run stops them: the source of the loop first, the recorder last (the
+standby controllers stop with the controller)."""
 
 BY_STEM: dict[str, NodeInfo] = {n.stem: n for n in NODES}
-STEMS: tuple[str, ...] = tuple(BY_STEM)
+
+TOOLS: tuple[tuple[str, str, str], ...] = (
+    ('fara_bringup', 'fara', 'fara_bringup.cli:main'),
+    ('fara_bringup', contract.RUN_WATCH_NODE, 'fara_bringup.nodes.run_watch:main'),
+)
+"""``(package, console script, module:function)`` of the executables that are not nodes of a
+run: the ``fara`` command and the launch file's run watch."""
+
+PARAMETER_NODES: tuple[NodeInfo, ...] = (PLANT, OBSERVER, CONTROLLER, RECORDER)
+"""The nodes whose parameters are documented and have a config file, in the docs' order."""
+
+
+def console_scripts(package: str) -> set[str]:
+    """The ``console_scripts`` lines the registry gives ``package``'s ``setup.py``."""
+    nodes = (*NODES, *LAW_NODES.values())
+    return ({n.entry_point for n in nodes if n.package == package}
+            | {f'{exe} = {main}' for pkg, exe, main in TOOLS if pkg == package})

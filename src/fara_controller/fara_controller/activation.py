@@ -20,8 +20,9 @@ command topic are the nodes that are active or activating.
   command publisher as an ERROR): there is no telling which one the operator meant, so the
   operator sets one's ``active`` to false.
 
-Only fara controller nodes count (:func:`split_publishers`: a node named in
-:data:`CONTROLLER_NODES` or one that announced a ``": law"`` status on /diagnostics). Any
+Only fara controller nodes count (:func:`split_publishers`: a node with a fara controller's name,
+:func:`fara_common.contract.is_controller_node`, or one that announced a ``": law"`` status on
+/diagnostics). Any
 other publisher on the command topic (``ros2 topic pub``, rqt, a teleop node) is foreign: the
 node keeps publishing and reports it as an ERROR (it never yields to it, so no intruder can
 switch the arm's controller off).
@@ -35,17 +36,11 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
+from fara_common.contract import is_controller_node, known
+
 STANDBY, ACTIVATING, ACTIVE = 'standby', 'activating', 'active'
 OVERLAP_TICKS = 10
 """Realtime activation: ticks of overlap expected (the old node yielding) before a warning."""
-
-
-CONTROLLER_NODES = frozenset(
-    {'fara_controller', 'fara_proposed', 'fara_smc', 'fara_nftsmc', 'fara_ctc'})
-"""Node names of the fara controller nodes (``fara_controller`` and the per-law nodes)."""
-
-UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
-"""The name a publisher has until its node's discovery info arrives (neither kind yet)."""
 
 
 def split_publishers(
@@ -53,15 +48,15 @@ def split_publishers(
 ) -> tuple[list[str], list[str]]:
     """The other publishers' node names on the command topic as ``(controllers, foreign)``.
 
-    A controller is a node named in :data:`CONTROLLER_NODES` or in ``announced`` (nodes that
+    A controller is a node with a fara controller's name or one in ``announced`` (nodes that
     published a ``"<node>: law"`` status); a publisher whose node is not discovered yet is
     neither."""
-    known = CONTROLLER_NODES | set(announced)
+    announced = set(announced)
     controllers, foreign = [], []
     for name in others:
-        if name in known:
+        if is_controller_node(name) or name in announced:
             controllers.append(name)
-        elif name and not name.startswith(UNKNOWN_NODE):
+        elif known(name):
             foreign.append(name)
     return controllers, foreign
 

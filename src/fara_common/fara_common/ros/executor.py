@@ -103,10 +103,11 @@ def spin_until_quiet(node: Node, progress: Callable[[], int], quiet_s: float = 1
 
 def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, doc: str | None,
              specs: Sequence[ParamSpec],
-             drain: Callable[[Node], int] | None = None) -> None:
-    """The ``main()`` of a node executable, as in ros2/examples, written once.
+             drain: Callable[[Node], int] | None = None, node_name: str | None = None) -> None:
+    """The ``main()`` of a node executable ``name``, as in ros2/examples, written once.
 
-    ``--help`` prints the node's docstring and parameters. Otherwise: SIGINT and SIGTERM only
+    ``--help`` prints the node's docstring and parameters (``node_name``: the node's name
+    where it differs from the executable's). Otherwise: SIGINT and SIGTERM only
     request a stop (:class:`~fara_common.ros.signals.StopRequest`; rclpy's own handlers are not
     installed, so the context is never shut down under a running callback); a child of
     ``fara run`` also stops when its parent dies (``signals.die_with_parent``);
@@ -124,7 +125,7 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
     from fara_common.errors import FaraError
     from fara_common.ros.startup import check_ros_args, describe_startup_error
 
-    exit_on_help(args, name, doc or '', specs)
+    exit_on_help(args, name, doc or '', specs, node_name or name)
     with StopRequest() as stop:
         if not die_with_parent():
             return

@@ -29,7 +29,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from fara_common.contract import DIAGNOSTICS
 from fara_common.ros import messages as m
+from fara_common.ros.qos import publisher_qos
 
 Values = dict[str, object]
 Report = tuple[Values, bytes, str]
@@ -63,7 +65,8 @@ class NodeDiagnostics:
         self._last: dict[str, int] = {}
         self._warned_at: dict[str, float] = {}
         self._suppressed: dict[str, int] = {}
-        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.node_name,
+                                          publisher_qos(DIAGNOSTICS))
         # Wall (steady) 10 Hz: a timer on the sim-time clock costs ~0.1 ms per /clock message.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = node.create_timer(m.DIAGNOSTICS_PERIOD_S, self.publish, clock=steady)

@@ -19,13 +19,14 @@ def user_args(argv: Sequence[str] | None) -> list[str]:
 
 
 def exit_on_help(argv: Sequence[str] | None, name: str, doc: str,
-                 specs: Sequence[ParamSpec]) -> None:
-    """Print the usage of node ``name`` and exit 0 if ``-h``/``--help`` was asked for."""
+                 specs: Sequence[ParamSpec], node_name: str | None = None) -> None:
+    """Print the usage of executable ``name`` (node ``node_name``, default ``name``) and exit 0
+    if ``-h``/``--help`` was asked for."""
     if not {'-h', '--help'} & set(user_args(argv)):
         return
     summary = (doc or '').strip()
     lines = [f'usage: {name} [--ros-args --params-file FILE -p NAME:=VALUE ...]', '', summary,
-             '', 'parameters (ros2 param describe /' + name + ' NAME for ranges):']
+             '', f'parameters (ros2 param describe /{node_name or name} NAME for ranges):']
     width = max((len(s.name) for s in specs), default=0)
     for s in specs:
         lines.append(f'  {s.name:<{width}}  default {s.default!r}: {s.full_description}')
