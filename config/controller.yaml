@@ -23,9 +23,9 @@
     pairing: auto
     # newest pairing: an estimate older than this (or none) is not used, the observer term is dropped for that step (WARN, counted) [s] (in [0, 3600])
     max_estimate_age_s: 0.01
-    # a state this far behind the last one acted on (replayed bag, restarted plant) re-initialises the controller (time origin); one less far back is ignored (counted) [s] (in (0, 3600])
+    # a state this far behind the last one taken (replayed bag, restarted plant) re-initialises the node (the observer its estimate, the controller its time origin); one less far back is ignored (counted) [s] (in (0, 3600])
     stamp_reset_s: 0.1
-    # a state this far ahead of the last one is dropped (WARN, counted: one bad stamp must not restart the reference); the controller re-initialises on a new timeline only once 3 consecutive states confirm it (>= 0.5 s: above any sample period) [s] (in [0.5, 3600])
+    # a state this far ahead of the last one is dropped (WARN, counted: one bad stamp must not re-initialise the node); 3 consecutive states on the new timeline confirm it and re-initialise the node (>= 0.5 s: above any sample period) [s] (in [0.5, 3600])
     max_stamp_jump_s: 1.0
     proposed:
       # FxSTSS gain psi1 of eq 13 [rad^(1-mu1)/s] (in (0, 10000])

@@ -17,9 +17,9 @@
     max_gap_s: 0.25
     # most sub-steps per sample: an interval needing more re-initialises the observer (WARN, counted), so one sample never costs more than this many observer updates (in [1, 10000])
     max_substeps: 1000
-    # a stamp this far behind the last one (replayed bag, restarted plant) re-initialises the observer; one less far back is ignored (counted) [s] (in (0, 3600])
-    stamp_reset_s: 0.1
-    # a stamp this far ahead of the last one is dropped (WARN, counted: one bad stamp must not reset the observer twice); the observer re-initialises on a new timeline only once 3 consecutive states confirm it (>= 0.5 s: above any sample period) [s] (in [0.5, 3600])
-    max_stamp_jump_s: 1.0
     # bound on the magnitude of psi_hat per joint: an estimate beyond it (or non-finite) is never published, the observer re-initialises (ERROR, counted) [N m] (in [1, 1000000])
     max_estimate_nm: 1000.0
+    # a state this far behind the last one taken (replayed bag, restarted plant) re-initialises the node (the observer its estimate, the controller its time origin); one less far back is ignored (counted) [s] (in (0, 3600])
+    stamp_reset_s: 0.1
+    # a state this far ahead of the last one is dropped (WARN, counted: one bad stamp must not re-initialise the node); 3 consecutive states on the new timeline confirm it and re-initialise the node (>= 0.5 s: above any sample period) [s] (in [0.5, 3600])
+    max_stamp_jump_s: 1.0

@@ -31,8 +31,10 @@
     command_timeout_s: 0.1
     # publish the ground-truth lumped uncertainty on /disturbance_truth
     publish_truth: true
-    # lockstep: publish step 0 only once joint_states has at least this many subscribers (fara run sets it to the number of nodes it starts, so nothing misses step 0) (in [0, 1000])
+    # lockstep: publish step 0 only once the joint_states publisher has matched at least this many subscribers, and every subscriber the graph shows (fara run sets it to the number of its nodes that subscribe) (in [0, 1000])
     min_subscribers: 0
+    # lockstep: publish step 0 only once a node of this name subscribes joint_states (fara run's gate node, which subscribes once the run's recorder, observer and controller are connected, each checked by name: outside viewers cannot stand in for them); '' = no such condition
+    gate_node: ''
     # lockstep: stop stepping once the simulated time reaches this (0: run until shut down); the last state stays published [s] (in [0, 1000000000])
     stop_after_s: 0.0
     # lockstep: /clock is published with the first state of every window of this many simulated seconds (0.01 = 100 Hz; dt_s or less = with every state), as gazebo_ros publishes /clock at a set rate rather than every step: the observer and controller read their clock only for /diagnostics stamps, a recorder only with log_time = clock (fara run then sets dt_s), and each /clock message costs each of them a callback [s] (in [1e-06, 10])

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from fara_common.model import RobotModel
+from fara_common.stamps import STAMP_CONFIRM
 from fara_controller.config import controller_setup
-from fara_controller.core import EXACT, NEWEST, STAMP_CONFIRM, ControllerCore
+from fara_controller.core import EXACT, NEWEST, ControllerCore
 
 MS = 1_000_000
 Q, QD = np.array([0.1, 0.2, 0.3]), np.array([0.01, -0.02, 0.03])

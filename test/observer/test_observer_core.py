@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from fara_common.model import RobotModel
+from fara_common.stamps import STAMP_CONFIRM
 from fara_observer.config import ObserverCoreConfig, observer_setup
-from fara_observer.core import IGNORED, NEW, REPEAT, STAMP_CONFIRM, ObserverCore
+from fara_observer.core import IGNORED, NEW, REPEAT, ObserverCore
 from fara_observer.observer import ObserverGains
 from fara_sim.plant import Disturbance, Friction, Plant
 

@@ -102,7 +102,8 @@ class ClosedLoop:
         self.nominal = RobotModel()
         self.plant_config = plant
         self.plant = plant.build(self.nominal)
-        self.observer = ObserverCore(self.nominal, observer.gains, observer.core)
+        self.observer = ObserverCore(self.nominal, observer.gains, observer.core,
+                                     observer.stamps)
         pairing = NEWEST if estimate_delay_steps else EXACT
         self.core = ControllerCore(controller, self.nominal, pairing)
         self.controller = self.core.controller

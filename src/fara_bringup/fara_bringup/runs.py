@@ -9,8 +9,7 @@ from typing import Any
 
 from fara_bringup.config_files import read_config
 from fara_controller.config import ControllerSetup, controller_setup
-from fara_observer.config import observer_gains
-from fara_observer.observer import ObserverGains
+from fara_observer.config import ObserverSetup, observer_setup
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import (
     PlantNodeConfig,
@@ -26,7 +25,9 @@ class RunConfig:
 
     plant: PlantConfig
     plant_node: PlantNodeConfig
-    observer: ObserverGains
+    observer: ObserverSetup
+    """Gains and input handling, as the observer node gets them (a lockstep run and the offline
+    loop use the same)."""
     controller: ControllerSetup
     raw: Mapping[str, Mapping[str, Any]]
     """The flat parameter values each node gets (``plant``, ``observer``, ``controller``)."""
@@ -57,7 +58,7 @@ def load_run_config(
     plant = plant_config({k: v for k, v in plant_raw.items() if k not in node_names})
     plant_node = plant_node_config({k: v for k, v in plant_raw.items() if k in node_names})
     return RunConfig(
-        plant, plant_node, observer_gains(obs_raw), controller_setup(ctl_raw),
+        plant, plant_node, observer_setup(obs_raw), controller_setup(ctl_raw),
         {'plant': plant_raw, 'observer': obs_raw, 'controller': ctl_raw},
     )
 

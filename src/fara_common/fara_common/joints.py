@@ -11,6 +11,8 @@ Drop reasons (counted per reason by the node cores, shown in /diagnostics):
 ``missing_joint``, ``length`` (an array's length differs from the name list's),
 ``non_finite`` (NaN/Inf in position, velocity or, for estimates, effort), and, set by the
 nodes, ``malformed`` (bytes that are no message of the topic's type at all).
+:func:`command_vector` checks a torque command the same way, and :func:`check_joint_names`
+is the one rule for a configured joint list.
 """
 
 from __future__ import annotations
@@ -20,13 +22,28 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray, all_finite
 
 MISSING_JOINT = 'missing_joint'
 LENGTH = 'length'
 NON_FINITE = 'non_finite'
 MALFORMED = 'malformed'
-DROP_REASONS = (MISSING_JOINT, LENGTH, NON_FINITE, MALFORMED)
+
+
+def check_joint_names(joints: Sequence[str], what: str = 'joints') -> None:
+    """Raise :class:`~fara_common.errors.DomainError` unless ``joints`` are distinct, non-empty
+    names (the one rule of every configured joint list)."""
+    if len(set(joints)) != len(joints) or not all(joints):
+        raise DomainError(f'{what} must be distinct non-empty names, got {list(joints)}')
+
+
+def command_vector(data: Sequence[float], n: int) -> FloatArray | str:
+    """A torque command's ``n`` finite values (N m) as a vector, or the drop reason
+    :data:`LENGTH` / :data:`NON_FINITE`."""
+    if len(data) != n:
+        return LENGTH
+    return np.array(data, dtype=np.float64) if all_finite(data) else NON_FINITE
 
 
 class Selected(NamedTuple):
@@ -49,8 +66,7 @@ class JointSelector:
 
     def __init__(self, joints: Sequence[str], cache_size: int = 16) -> None:
         self.joints = tuple(joints)
-        if len(set(self.joints)) != len(self.joints) or not all(self.joints):
-            raise ValueError(f'joint names must be distinct and non-empty, got {self.joints}')
+        check_joint_names(self.joints)
         self.n = len(self.joints)
         self._identity = tuple(range(self.n))
         self._cache: dict[tuple[str, ...], tuple[int, ...] | None] = {}

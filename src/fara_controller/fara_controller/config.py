@@ -10,11 +10,11 @@ time with its own gains.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from fara_common import JOINT_NAMES
-from fara_common.errors import DomainError
+from fara_common.joints import check_joint_names
 from fara_common.limits import FREQUENCY_MAX_RAD_S, POSITION_MAX_RAD, TORQUE_MAX_NM
 from fara_common.model.robot import DEFAULT_TORQUE_LIMITS_NM, RobotModel
 from fara_common.parameters import (
@@ -26,6 +26,7 @@ from fara_common.parameters import (
     reject_unknown,
     specs,
 )
+from fara_common.stamps import StampConfig
 from fara_common.trajectory import CosineReference
 from fara_controller.laws import (
     LAWS,
@@ -88,22 +89,9 @@ class ControllerConfig:
         0.01, 'newest pairing: an estimate older than this (or none) is not used, the observer '
         'term is dropped for that step (WARN, counted)', unit='s', low=0.0, high=3600.0,
     )
-    stamp_reset_s: float = param(
-        0.1, 'a state this far behind the last one acted on (replayed bag, restarted plant) '
-        're-initialises the controller (time origin); one less far back is ignored (counted)',
-        unit='s', gt=0.0, high=3600.0,
-    )
-    max_stamp_jump_s: float = param(
-        1.0, 'a state this far ahead of the last one is dropped (WARN, counted: one bad stamp '
-        'must not restart the reference); the controller re-initialises on a new timeline only '
-        'once 3 consecutive states confirm it (>= 0.5 s: above any sample period)', unit='s',
-        low=0.5, high=3600.0,
-    )
-
     def __post_init__(self) -> None:
         check_fields(self)
-        if len(set(self.joints)) != len(self.joints) or not all(self.joints):
-            raise DomainError(f'joints must be distinct non-empty names, got {self.joints}')
+        check_joint_names(self.joints)
 
     def reference(self) -> CosineReference:
         """The reference trajectory generator."""
@@ -112,7 +100,7 @@ class ControllerConfig:
 
 def controller_specs() -> list[ParamSpec]:
     """Every parameter of the controller, in declaration order."""
-    out = specs(ControllerConfig)
+    out = specs(ControllerConfig) + specs(StampConfig)
     for group, cls in GAIN_GROUPS.items():
         out += specs(cls, group + '.')
     return out
@@ -124,6 +112,7 @@ class ControllerSetup:
 
     config: ControllerConfig
     gains: dict[str, Any]
+    stamps: StampConfig = field(default_factory=StampConfig)
 
     def make_law(self, name: str | None = None) -> ControlLaw:
         """The law ``name`` (default: the configured one) with its configured gains."""
@@ -144,4 +133,4 @@ def controller_setup(values: Mapping[str, Any]) -> ControllerSetup:
     gains = {group: build(cls, values, group + '.') for group, cls in GAIN_GROUPS.items()}
     for name, law in LAWS.items():  # every law is built on a swap: its constants must be finite
         derived(name, lambda law=law, name=name: law(gains[name]))
-    return ControllerSetup(config, gains)
+    return ControllerSetup(config, gains, build(StampConfig, values))

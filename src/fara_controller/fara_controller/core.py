@@ -37,7 +37,8 @@ import numpy as np
 
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
-from fara_common.stamps import STAMP_CONFIRM, ForwardJump
+from fara_common.stamps import NEW as NEW_STAMP
+from fara_common.stamps import RESTART, StampGate
 from fara_common.trajectory import ReferenceSample
 from fara_controller.config import ControllerSetup
 from fara_controller.laws import ControlStep
@@ -68,16 +69,12 @@ class ControllerCore:
         self.setup = setup
         self.controller = setup.make_controller(model)
         self.reference = setup.config.reference()
+        self.stamps = StampGate(setup.stamps, 'controller')
         self._configure(setup)
         self._pending: ControllerSetup | None = None
         self._zero = np.zeros(N_JOINTS)
         self.steps = 0
         self.duplicates = 0
-        self.older = 0
-        self.stamp_restarts = 0
-        self.forward_stamps = 0
-        """States (and estimates) dropped for a stamp more than ``max_stamp_jump_s`` ahead of
-        the newest state held."""
         self.stale_estimate_steps = 0
         self.dropped: dict[str, int] = {}
         """Messages dropped before reaching the core, per reason (see :meth:`drop`)."""
@@ -90,10 +87,8 @@ class ControllerCore:
         self._reinit()
 
     def _configure(self, setup: ControllerSetup) -> None:
-        cfg = setup.config
-        self._max_age_ns = int(round(cfg.max_estimate_age_s * NS_PER_S))
-        self._back_ns = int(round(cfg.stamp_reset_s * NS_PER_S))
-        self._jump_ns = int(round(cfg.max_stamp_jump_s * NS_PER_S))
+        self._max_age_ns = int(round(setup.config.max_estimate_age_s * NS_PER_S))
+        self.stamps.configure(setup.stamps)
 
     def _reinit(self) -> None:
         self.done_ns: int | None = None
@@ -106,7 +101,7 @@ class ControllerCore:
         self._psi: FloatArray = self._zero
         self._prev_ns: int | None = None
         self._prev_psi: FloatArray = self._zero
-        self._jump = ForwardJump()
+        self.stamps.reset()
 
     def stage(self, setup: ControllerSetup) -> None:
         """Apply ``setup`` at the start of the next step."""
@@ -127,41 +122,38 @@ class ControllerCore:
         return age
 
     def on_state(self, ns: int, q: FloatArray, qd: FloatArray) -> bool:
-        """Hold state ``ns``; False if it is a duplicate or older (ignored, counted)."""
+        """Hold state ``ns``; False if it is a duplicate, older or dropped (counted)."""
         held = self._state_ns
-        if held is not None and ns <= held:
-            if ns == held:
-                if ns == self.done_ns:
-                    self.duplicates += 1
-                    return False
-                return True  # the held state again, not acted on yet: keep the first copy
-            if held - ns <= self._back_ns:
-                self.older += 1
+        if held is not None and ns == held:
+            if ns == self.done_ns:
+                self.duplicates += 1
                 return False
-            self.stamp_restarts += 1
-            self.notice = ('warn', f'state stamp went back {(held - ns) / 1e9:.3f} s '
-                           '(replayed bag or restarted plant?): controller re-initialised')
+            return True  # the held state again, not acted on yet: keep the first copy
+        gate = self.stamps
+        kind = gate.classify(ns, held)
+        if gate.notice is not None:
+            self.notice, gate.notice = gate.notice, None
+        if kind == RESTART:
             self._reinit()
-        elif held is not None and ns - held > self._jump_ns and not self._confirmed(ns, held):
-            return False
-        else:
-            self._jump.clear()
+        elif kind != NEW_STAMP:
+            return False  # older within stamp_reset_s, or a forward jump not confirmed yet
         self._state_ns, self._q, self._qd = ns, q, qd
         return True
 
-    def _confirmed(self, ns: int, held: int) -> bool:
-        """State ``ns`` jumped forward from ``held``: drop it (False, counted) until
-        :data:`STAMP_CONFIRM` consecutive states confirm the new timeline (re-initialise)."""
-        if not self._jump.confirms(ns, self._jump_ns):
-            self.forward_stamps += 1
-            self.notice = ('warn', f'state stamp {(ns - held) / 1e9:.3f} s ahead of the last '
-                           'one (> max_stamp_jump_s): dropped')
-            return False
-        self.stamp_restarts += 1
-        self.notice = ('warn', f'{STAMP_CONFIRM} states on a timeline {(ns - held) / 1e9:.3f} '
-                       's ahead (restarted plant?): controller re-initialised')
-        self._reinit()
-        return True
+    @property
+    def older(self) -> int:
+        """States ignored for a stamp a little older than the one held."""
+        return self.stamps.older
+
+    @property
+    def stamp_restarts(self) -> int:
+        """Re-initialisations on a stamp far back or a confirmed new timeline."""
+        return self.stamps.stamp_restarts
+
+    @property
+    def forward_stamps(self) -> int:
+        """States and estimates dropped for a stamp more than ``max_stamp_jump_s`` ahead."""
+        return self.stamps.forward_stamps
 
     def on_estimate(self, ns: int, psi_hat_nm: FloatArray) -> bool:
         """Hold estimate ``ns`` (N m); False if not newer than the one held (or, exact pairing,
@@ -171,9 +163,9 @@ class ControllerCore:
         if self.pairing == EXACT and done is not None and ns <= done:
             return False
         held = self._state_ns
-        if held is not None and ns - held > self._jump_ns:
+        if held is not None and ns - held > self.stamps.jump_ns:
             # One estimate stamped far ahead would make every later, real one look older.
-            self.forward_stamps += 1
+            self.stamps.forward_stamps += 1
             self.notice = ('warn', f'estimate stamped {(ns - held) / 1e9:.3f} s ahead of the '
                            'newest state (> max_stamp_jump_s): dropped')
             return False

@@ -4,12 +4,13 @@ how the node core treats its input (:class:`ObserverCoreConfig`: joints, gaps, s
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from typing import Any
 
 from fara_common import JOINT_NAMES
 from fara_common.errors import DomainError
+from fara_common.joints import check_joint_names
 from fara_common.model.robot import RobotModel
 from fara_common.parameters import (
     ParamSpec,
@@ -20,6 +21,7 @@ from fara_common.parameters import (
     reject_unknown,
     specs,
 )
+from fara_common.stamps import StampConfig
 from fara_observer.observer import ObserverGains, Usosmdo
 
 
@@ -46,17 +48,6 @@ class ObserverCoreConfig:
         '(WARN, counted), so one sample never costs more than this many observer updates',
         low=1, high=10000,
     )
-    stamp_reset_s: float = param(
-        0.1, 'a stamp this far behind the last one (replayed bag, restarted plant) '
-        're-initialises the observer; one less far back is ignored (counted)',
-        unit='s', gt=0.0, high=3600.0,
-    )
-    max_stamp_jump_s: float = param(
-        1.0, 'a stamp this far ahead of the last one is dropped (WARN, counted: one bad stamp '
-        'must not reset the observer twice); the observer re-initialises on a new timeline '
-        'only once 3 consecutive states confirm it (>= 0.5 s: above any sample period)',
-        unit='s', low=0.5, high=3600.0,
-    )
     max_estimate_nm: float = param(
         1000.0, 'bound on the magnitude of psi_hat per joint: an estimate beyond it (or '
         'non-finite) is never published, the observer re-initialises (ERROR, counted)',
@@ -65,8 +56,7 @@ class ObserverCoreConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if len(set(self.joints)) != len(self.joints) or not all(self.joints):
-            raise DomainError(f'joints must be distinct non-empty names, got {self.joints}')
+        check_joint_names(self.joints)
         if not self.max_gap_s > self.period_s:
             raise DomainError('max_gap_s must be > period_s')
 
@@ -77,11 +67,12 @@ class ObserverSetup:
 
     gains: ObserverGains
     core: ObserverCoreConfig
+    stamps: StampConfig = field(default_factory=StampConfig)
 
 
 def observer_specs() -> list[ParamSpec]:
     """Every parameter of the observer."""
-    return specs(ObserverGains) + specs(ObserverCoreConfig)
+    return specs(ObserverGains) + specs(ObserverCoreConfig) + specs(StampConfig)
 
 
 @cache
@@ -96,7 +87,7 @@ def observer_setup(values: Mapping[str, Any]) -> ObserverSetup:
     reject_unknown(values, observer_specs(), 'observer')
     gains = build(ObserverGains, values)
     derived('observer', lambda: Usosmdo(_nominal(), gains))
-    return ObserverSetup(gains, build(ObserverCoreConfig, values))
+    return ObserverSetup(gains, build(ObserverCoreConfig, values), build(StampConfig, values))
 
 
 def observer_gains(values: Mapping[str, Any]) -> ObserverGains:

@@ -3,15 +3,12 @@
 :meth:`ObserverCore.update` takes state sample k (integer-ns stamp ``t_k``, q_k rad, qd_k
 rad/s, the effort tau_(k-1) applied over [t_(k-1), t_k] in N m) and decides, in this order:
 
-1. ``t_k == t_last``: a duplicate (the lockstep plant re-publishing for a late joiner):
-   :data:`REPEAT`, the last estimate is to be re-sent unchanged (counted);
-2. ``t_k < t_last``: older; within ``stamp_reset_s`` of ``t_last`` it is ignored
-   (:data:`IGNORED`, counted); farther back (a replayed bag, a restarted plant) the observer
-   re-initialises on it (WARN notice, ``stamp_restarts``);
-3. ``t_k - t_last > max_stamp_jump_s``: dropped (:data:`IGNORED`, WARN, ``forward_stamps``),
-   one bad stamp must not reset the observer twice; :data:`STAMP_CONFIRM` consecutive samples
-   on that new timeline (each at most ``max_stamp_jump_s`` after the previous) re-initialise
-   it (``stamp_restarts``);
+1.-3. the stamp against the last one, as :class:`fara_common.stamps.StampGate` judges it: a
+   duplicate (the lockstep plant re-publishing for a late joiner) gives :data:`REPEAT`, the
+   last estimate is to be re-sent unchanged (counted); an older stamp within
+   ``stamp_reset_s`` and a forward jump beyond ``max_stamp_jump_s`` are :data:`IGNORED`
+   (counted); a stamp far back (a replayed bag, a restarted plant) or a confirmed new timeline
+   re-initialises the observer on it (WARN notice, ``stamp_restarts``);
 4. ``t_k - t_last > max_gap_s``, or more than ``max_substeps`` sub-steps of ``period_s``
    needed: the observer re-initialises on it (WARN, ``gap_resets``, ``substep_resets``);
 5. otherwise Euler over ``dt = t_k - t_last`` (exactly ``(t_k - t_last) / 1e9`` s, so a
@@ -38,7 +35,8 @@ import numpy as np
 
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
-from fara_common.stamps import STAMP_CONFIRM, ForwardJump
+from fara_common.stamps import DUPLICATE, RESTART, StampConfig, StampGate
+from fara_common.stamps import NEW as NEW_STAMP
 from fara_observer.config import ObserverCoreConfig
 from fara_observer.observer import ObserverGains, Usosmdo
 
@@ -47,13 +45,16 @@ NEW, REPEAT, IGNORED = 'new', 'repeat', 'ignored'
 """What :meth:`ObserverCore.update` did: a new estimate, re-send the last one, nothing."""
 
 
+
 class ObserverCore:
     """The USOSMDO with stamps, deduplication, gap handling and resets (module docstring)."""
 
     def __init__(
-        self, model: RobotModel, gains: ObserverGains, config: ObserverCoreConfig | None = None
+        self, model: RobotModel, gains: ObserverGains, config: ObserverCoreConfig | None = None,
+        stamps: StampConfig | None = None,
     ) -> None:
         self.observer = Usosmdo(model, gains)
+        self.stamps = StampGate(stamps or StampConfig(), 'observer')
         self.configure(config or ObserverCoreConfig())
         self.last_ns: int | None = None
         self.psi_hat_nm: FloatArray = np.zeros(N_JOINTS)
@@ -64,14 +65,9 @@ class ObserverCore:
         """Last torque seen on the command topic (N m), the fallback for a missing effort."""
         self.estimates = 0
         self.duplicates = 0
-        self.older = 0
-        self.stamp_restarts = 0
         self.gap_resets = 0
         self.substep_resets = 0
         """Intervals that would need more than ``max_substeps`` sub-steps (re-initialised)."""
-        self.forward_stamps = 0
-        """Samples dropped for a stamp more than ``max_stamp_jump_s`` ahead."""
-        self._jump = ForwardJump()
         self.resets = 0
         self.effort_from_command = 0
         self.substeps = 0
@@ -82,14 +78,29 @@ class ObserverCore:
         """``(level, text)`` of the last noteworthy event ('warn' or 'error'); the node logs
         and clears it."""
 
-    def configure(self, config: ObserverCoreConfig) -> None:
-        """Use ``config`` from the next sample on."""
+    def configure(self, config: ObserverCoreConfig, stamps: StampConfig | None = None) -> None:
+        """Use ``config`` (and ``stamps``, if given) from the next sample on."""
         self.config = config
+        if stamps is not None:
+            self.stamps.configure(stamps)
         self._period_ns = int(round(config.period_s * NS_PER_S))
         self._gap_ns = int(round(config.max_gap_s * NS_PER_S))
-        self._back_ns = int(round(config.stamp_reset_s * NS_PER_S))
-        self._jump_ns = int(round(config.max_stamp_jump_s * NS_PER_S))
         self._bound = float(config.max_estimate_nm)  # float.__ge__ in _sane
+
+    @property
+    def older(self) -> int:
+        """Samples ignored for a stamp a little older than the last one."""
+        return self.stamps.older
+
+    @property
+    def stamp_restarts(self) -> int:
+        """Re-initialisations on a stamp far back or a confirmed new timeline."""
+        return self.stamps.stamp_restarts
+
+    @property
+    def forward_stamps(self) -> int:
+        """Samples dropped for a stamp more than ``max_stamp_jump_s`` ahead."""
+        return self.stamps.forward_stamps
 
     def set_gains(self, gains: ObserverGains) -> None:
         """New gains from the next sample on, keeping the estimate."""
@@ -111,24 +122,18 @@ class ObserverCore:
         self, ns: int, q: FloatArray, qd: FloatArray, effort: FloatArray | None
     ) -> str:
         """Take sample ``ns``; returns :data:`NEW`, :data:`REPEAT` or :data:`IGNORED`."""
-        last = self.last_ns
+        gate = self.stamps
+        kind = gate.classify(ns, self.last_ns)
+        if gate.notice is not None:
+            self.notice, gate.notice = gate.notice, None
+        if kind == DUPLICATE:
+            self.duplicates += 1
+            return REPEAT
+        if kind not in (NEW_STAMP, RESTART):
+            return IGNORED  # older, or a forward jump not confirmed yet
+        last = self.last_ns if kind == NEW_STAMP else None
         if last is not None:
-            if ns == last:
-                self.duplicates += 1
-                return REPEAT
-            if ns < last:
-                if last - ns <= self._back_ns:
-                    self.older += 1
-                    return IGNORED
-                self.stamp_restarts += 1
-                self.notice = ('warn', f'stamp went back {(last - ns) / 1e9:.3f} s (replayed '
-                               'bag or restarted plant?): observer re-initialised')
-                last = None
-            elif ns - last > self._jump_ns:
-                if not self._confirmed(ns, last):
-                    return IGNORED
-                last = None
-            elif ns - last > self._gap_ns:
+            if ns - last > self._gap_ns:
                 self.gap_resets += 1
                 self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state '
                                f'(> max_gap_s): observer re-initialised')
@@ -138,8 +143,6 @@ class ObserverCore:
                 self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state needs '
                                'more than max_substeps sub-steps: observer re-initialised')
                 last = None
-            if last is not None:
-                self._jump.clear()
         tau = self._effort(effort)
         obs = self.observer
         if last is None:
@@ -160,19 +163,6 @@ class ObserverCore:
         self.q_rad = q
         self.estimates += 1
         return NEW
-
-    def _confirmed(self, ns: int, last: int) -> bool:
-        """Sample ``ns`` jumped forward from ``last``: drop it (False, counted) until
-        :data:`STAMP_CONFIRM` consecutive samples confirm the new timeline."""
-        if not self._jump.confirms(ns, self._jump_ns):
-            self.forward_stamps += 1
-            self.notice = ('warn', f'stamp {(ns - last) / 1e9:.3f} s ahead of the last one '
-                           '(> max_stamp_jump_s): dropped')
-            return False
-        self.stamp_restarts += 1
-        self.notice = ('warn', f'{STAMP_CONFIRM} samples on a timeline {(ns - last) / 1e9:.3f} '
-                       's ahead (restarted plant?): observer re-initialised')
-        return True
 
     @property
     def y2_hat(self) -> FloatArray:

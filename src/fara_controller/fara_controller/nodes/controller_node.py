@@ -38,11 +38,20 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from fara_common.contract import (
+    COMMANDS,
+    CONTROLLER_NODE,
+    DIAGNOSTICS,
+    ESTIMATE,
+    JOINT_STATES,
+    REFERENCE,
+)
 from fara_common.joints import MALFORMED, JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
+from fara_common.ros.qos import LATEST_QOS, STATUS_QOS, publisher_qos
 from fara_common.ros.raw_clock import use_raw_clock
 from fara_common.ros.raw_command import CommandSerializer
 from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
@@ -61,10 +70,13 @@ SATURATION_BURST = 0.1
 class ControllerNode(Node):
     """The controller node (see module docstring). ``kwargs`` go to :class:`rclpy.node.Node`."""
 
-    def __init__(self, node_name: str = 'fara_controller', **kwargs: Any) -> None:
+    def __init__(self, node_name: str = CONTROLLER_NODE, *, fixed_law: bool = False,
+                 **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self._clock_source = use_raw_clock(self)  # /clock read raw (~25 us a step less)
-        self._params = ParameterBinding(self, controller_specs(), controller_setup, self._stage)
+        # a per-law node (fixed_law) keeps its law: its `controller` is read-only
+        self._params = ParameterBinding(self, controller_specs(), controller_setup, self._stage,
+                                        read_only=('controller',) if fixed_law else ())
         setup = self._params.config
         pairing = setup.config.pairing
         if pairing == 'auto':
@@ -88,16 +100,16 @@ class ControllerNode(Node):
         self._window = (0, np.zeros(n, dtype=np.int64))
         self._bursts = 0
         self.diagnostics = d = NodeDiagnostics(
-            self, 'law', {'joint_states': 1, 'disturbance_estimate': 1}, self._report)
+            self, 'law', {JOINT_STATES.node_name: 1, ESTIMATE.node_name: 1}, self._report)
         # raw: the fields are read from the CDR bytes (raw_joint_state; ~20 us a message less)
-        self.create_subscription(JointState, 'joint_states', d.guarded(
-            self._on_state, self._on_error), m.LATEST_QOS, raw=True)
-        self.create_subscription(JointState, 'disturbance_estimate', d.guarded(
-            self._on_estimate, self._on_error), m.LATEST_QOS, raw=True)
+        self.create_subscription(JointState, JOINT_STATES.node_name, d.guarded(
+            self._on_state, self._on_error), LATEST_QOS, raw=True)
+        self.create_subscription(JointState, ESTIMATE.node_name, d.guarded(
+            self._on_estimate, self._on_error), LATEST_QOS, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(ACTIVATION_PERIOD_S, self._check_activation, clock=steady)
-        self.create_subscription(DiagnosticArray, '/diagnostics', d.guarded(
-            self._on_diagnostics, self._on_error), 10)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS.node_name, d.guarded(
+            self._on_diagnostics, self._on_error), STATUS_QOS)
         self.get_logger().info(f'pairing: {pairing}; {self.activation.state}')
 
     @property
@@ -114,8 +126,9 @@ class ControllerNode(Node):
         want = self.activation.has_publisher
         if want and self._cmd_pub is None:
             self._cmd_pub = self.create_publisher(
-                Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
-            self._ref_pub = self.create_publisher(JointState, 'reference', m.STATE_QOS)
+                Float64MultiArray, COMMANDS.node_name, publisher_qos(COMMANDS))
+            self._ref_pub = self.create_publisher(JointState, REFERENCE.node_name,
+                                                  publisher_qos(REFERENCE))
         elif not want and self._cmd_pub is not None:
             self.destroy_publisher(self._cmd_pub)
             if self._ref_pub is not None:
@@ -147,7 +160,7 @@ class ControllerNode(Node):
         act = self.activation
         if not act.has_publisher:
             return
-        topic = 'effort_controller/commands'
+        topic = COMMANDS.node_name
         n = self.count_publishers(topic)
         others = [i.node_name for i in self.get_publishers_info_by_topic(topic)
                   if i.node_name != self.get_name()] if n > 1 else []
@@ -272,7 +285,7 @@ class ControllerNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_controller`` (``--ros-args --params-file config/controller.yaml``)."""
-    run_node(ControllerNode, 'fara_controller', args, __doc__, controller_specs())
+    run_node(ControllerNode, CONTROLLER_NODE, args, __doc__, controller_specs())
 
 
 if __name__ == '__main__':

@@ -19,11 +19,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from fara_common.joints import MALFORMED, JointSelector
+from fara_common.contract import COMMANDS, ESTIMATE, JOINT_STATES, OBSERVER_NODE
+from fara_common.joints import MALFORMED, JointSelector, command_vector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
+from fara_common.ros.qos import LATEST_QOS, STATE_QOS
 from fara_common.ros.raw_clock import use_raw_clock
 from fara_common.ros.raw_command import command_values
 from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
@@ -35,29 +37,29 @@ from fara_observer.core import NEW, REPEAT, ObserverCore
 class ObserverNode(Node):
     """The observer node (see module docstring). ``kwargs`` go to :class:`rclpy.node.Node`."""
 
-    def __init__(self, node_name: str = 'fara_observer', **kwargs: Any) -> None:
+    def __init__(self, node_name: str = OBSERVER_NODE, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self._clock_source = use_raw_clock(self)  # /clock read raw (~25 us a step less)
         self._params = ParameterBinding(self, observer_specs(), observer_setup, self._set,
                                         read_only=('joints',))
         setup = self._params.config
-        self.core = ObserverCore(RobotModel(), setup.gains, setup.core)
+        self.core = ObserverCore(RobotModel(), setup.gains, setup.core, setup.stamps)
         self.joints = JointSelector(setup.core.joints)
         self._estimate = JointStateSerializer(self.joints.joints)  # published as CDR bytes
         zeros = [0.0] * self.joints.n
         self._msg = self._estimate.serialize(0, zeros, zeros, zeros)
-        self._pub = self.create_publisher(JointState, 'disturbance_estimate', m.STATE_QOS)
+        self._pub = self.create_publisher(JointState, ESTIMATE.node_name, STATE_QOS)
         self.diagnostics = d = NodeDiagnostics(
-            self, 'estimate', {'joint_states': 1}, self._diagnostic_values)
+            self, 'estimate', {JOINT_STATES.node_name: 1}, self._diagnostic_values)
         # raw: the fields are read from the CDR bytes (raw_joint_state; ~20 us a state less)
-        self.create_subscription(JointState, 'joint_states', d.guarded(
-            self._on_state, self._on_error), m.LATEST_QOS, raw=True)
-        self.create_subscription(Float64MultiArray, 'effort_controller/commands', d.guarded(
-            self._on_command, self._on_error), m.LATEST_QOS, raw=True)
+        self.create_subscription(JointState, JOINT_STATES.node_name, d.guarded(
+            self._on_state, self._on_error), LATEST_QOS, raw=True)
+        self.create_subscription(Float64MultiArray, COMMANDS.node_name, d.guarded(
+            self._on_command, self._on_error), LATEST_QOS, raw=True)
 
     def _set(self, setup: ObserverSetup) -> None:
         self.core.set_gains(setup.gains)
-        self.core.configure(setup.core)
+        self.core.configure(setup.core, setup.stamps)
         self.get_logger().info(f'observer: {setup}')
 
     def _on_error(self, exc: Exception) -> None:
@@ -68,7 +70,7 @@ class ObserverNode(Node):
         if data is None:  # no Float64MultiArray at all
             self._drop('command_' + MALFORMED)
             return
-        tau = m.command_vector(data, self.joints.n)
+        tau = command_vector(data, self.joints.n)
         if isinstance(tau, str):
             self._drop('command_' + tau)
         else:
@@ -126,7 +128,7 @@ class ObserverNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_observer`` (``--ros-args --params-file config/observer.yaml``)."""
-    run_node(ObserverNode, 'fara_observer', args, __doc__, observer_specs())
+    run_node(ObserverNode, OBSERVER_NODE, args, __doc__, observer_specs())
 
 
 if __name__ == '__main__':
