@@ -25,20 +25,22 @@ def plant_diagnostics(node):
 
 
 @pytest.mark.ros
-def test_lockstep_rejects_bad_commands_and_reports_timeouts(ros):
-    probe = ros.node('fake_controller')
+def test_lockstep_rejects_bad_commands_without_stepping_and_reports_timeouts(ros):
+    """A fara controller answers every state it receives with the next command of a script:
+    a rejected command never advances the lockstep plant, which re-publishes the state after
+    its timeout until a valid command comes."""
+    probe = ros.node('fara_controller')  # a fara controller's name: the plant follows it
     states = StateCollector(probe, 'joint_states')
     diag = plant_diagnostics(probe)
     pub = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
     script = [[1.0, 2.0, 3.0], [math.nan, 0.0, 0.0], [0.0, math.inf, 0.0], [1.0, 2.0],
               [0.0, 0.0, -math.inf, 0.0], [4.0, 5.0, 6.0]]
-    answered: set[int] = set()
+    answers: list[int] = []
 
-    def on_state(msg: JointState) -> None:  # one command per new state, then silence
-        k = m.stamp_ns(msg.header.stamp) // DT_NS
-        if k < len(script) and k not in answered:
-            answered.add(k)
-            pub.publish(Float64MultiArray(data=script[k]))
+    def on_state(msg: JointState) -> None:  # every state received gets the next command
+        if len(answers) < len(script):
+            answers.append(m.stamp_ns(msg.header.stamp) // DT_NS)
+            pub.publish(Float64MultiArray(data=script[len(answers) - 1]))
 
     probe.create_subscription(JointState, 'joint_states', on_state, m.STATE_QOS)
     latched: list[str] = []
@@ -48,17 +50,53 @@ def test_lockstep_rejects_bad_commands_and_reports_timeouts(ros):
     plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
         {'mode': 'lockstep', 'command_timeout_s': 0.05})))
 
-    n = len(script) + 1
-    assert ros.spin_until(lambda: states.count() >= n and plant.core.timeouts >= 2, 10.0)
-    assert ros.spin_until(lambda: diag.get('timeouts', '0') not in ('0', '1'), 5.0)
-    effort = states.field(2, [k * DT_NS for k in range(n)])
-    expected = [[0, 0, 0], [1, 2, 3], [1, 2, 3], [1, 2, 3], [1, 2, 3], [1, 2, 3], [4, 5, 6]]
-    np.testing.assert_array_equal(effort, expected)
+    assert ros.spin_until(lambda: len(answers) == len(script) and states.count() >= 3
+                          and plant.core.timeouts >= 5, 15.0)
+    # state 0 -> [1, 2, 3] -> state 1; the four rejected ones leave the plant at state 1
+    # (re-published after each timeout), then [4, 5, 6] -> state 2
+    assert answers == [0, 1, 1, 1, 1, 1]
+    assert states.stamps()[:3] == [0, DT_NS, 2 * DT_NS] and plant.core.plant.step_count == 2
+    np.testing.assert_array_equal(states.field(2, states.stamps()[:3]),
+                                  [[0, 0, 0], [1, 2, 3], [4, 5, 6]])
     assert plant.core.rejected_commands == 4
-    assert diag['rejected_commands'] == '4' and diag['mode'] == 'lockstep'
-    # the plant waits at the last state and re-publishes it instead of hanging silently
-    assert states.stamps()[-1] == (n - 1) * DT_NS and states.received > n
+    assert ros.spin_until(lambda: diag.get('rejected_commands') == '4'
+                          and int(diag.get('timeouts', '0')) >= 5, 5.0)
+    assert diag['mode'] == 'lockstep'
+    assert states.received > 3 + 4  # the waiting state re-published, not hung on silently
     assert latched and '<robot' in latched[0]
+
+
+@pytest.mark.ros
+def test_lockstep_takes_no_command_while_a_foreign_publisher_is_matched(ros):
+    """A node that is not a fara controller on the command topic (``ros2 topic pub``): while
+    it is matched no command moves the lockstep plant, not even the controller's; it counts as
+    a foreign command publisher (ERROR) even once it has gone."""
+    ctl = ros.node('fara_controller')
+    status = plant_status(ctl)
+    pub = ctl.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    states = StateCollector(ctl, 'joint_states')
+    plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
+        {'mode': 'lockstep', 'command_timeout_s': 3600.0})))
+    assert ros.spin_until(lambda: plant.core.lockstep.started, 10.0)
+    pub.publish(Float64MultiArray(data=[1.0, 1.0, 1.0]))
+    assert ros.spin_until(lambda: plant.core.plant.step_count == 1, 5.0)
+    intruder = ros.node('teleop')
+    bad = intruder.create_publisher(Float64MultiArray, 'effort_controller/commands',
+                                    m.STATE_QOS)
+    assert ros.spin_until(lambda: plant.core.sources.contested, 5.0)
+    bad.publish(Float64MultiArray(data=[0.0, 0.0, 0.0]))
+    assert ros.spin_until(lambda: plant.core.lockstep.contested_commands == 1, 5.0)
+    pub.publish(Float64MultiArray(data=[2.0, 2.0, 2.0]))  # (depth 1: one at a time)
+    assert ros.spin_until(lambda: plant.core.lockstep.contested_commands == 2, 5.0)
+    assert plant.core.plant.step_count == 1 and plant.core.sources.foreign == 1
+    assert ros.spin_until(lambda: status.get('level') == b'\x02'
+                          and 'not fara controllers' in status['message'], 5.0)
+    intruder.destroy_publisher(bad)
+    assert ros.spin_until(lambda: not plant.core.sources.contested, 5.0)
+    pub.publish(Float64MultiArray(data=[3.0, 3.0, 3.0]))
+    assert ros.spin_until(lambda: plant.core.plant.step_count == 2, 5.0)
+    np.testing.assert_array_equal(states.field(2, [2 * DT_NS]), [[3.0, 3.0, 3.0]])
+    assert status['values']['foreign_command_publishers'] == '1'  # counted, gone or not
 
 
 @pytest.mark.ros
@@ -253,8 +291,9 @@ def test_realtime_loop_fault_ends_the_process_with_status_1(ros):
 
 @pytest.mark.ros
 def test_second_command_publisher_is_an_error(ros):
-    probe = ros.node('controller_a')
-    other = ros.node('controller_b')
+    """Two fara controllers publishing at once (two active laws) is an ERROR while it lasts."""
+    probe = ros.node('fara_controller')
+    other = ros.node('fara_smc')
     status = plant_status(probe)
     pub_a = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
     ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
@@ -268,3 +307,4 @@ def test_second_command_publisher_is_an_error(ros):
     assert status['level'] == b'\x02' and 'publishers on the command topic' in status['message']
     other.destroy_publisher(pub_b)
     assert ros.spin_until(lambda: status['values'].get('command_publishers') == '1', 5.0)
+    assert status['values']['foreign_command_publishers'] == '0'

@@ -32,7 +32,8 @@ def test_ok_and_the_documented_keys() -> None:
     assert r.level == OK and r.message == 'ok'
     assert r.values == {
         'mode': 'realtime', 'steps': '100', 'rejected_commands': '0', 'timeouts': '0',
-        'non_finite_states': '0', 'command_publishers': '1', 'safe_torque_active': 'False',
+        'non_finite_states': '0', 'command_publishers': '1', 'foreign_command_publishers': '0',
+        'contested_commands': '0', 'safe_torque_active': 'False',
         'stretches': '0', 'stretched_s': '0.000', 'max_late_ms': '0.200', 'loop_priority': '0',
         'loop': 'running'}
     lockstep = PlantHealth().report(counters(mode='lockstep'))
@@ -67,3 +68,17 @@ def test_safe_torque_warns_and_the_most_severe_reason_comes_first() -> None:
     assert r.level == WARN and r.values['safe_torque_active'] == 'True'
     r = PlantHealth().report(counters(safe_torque_active=True, command_publishers=2), loop())
     assert r.level == ERROR and r.message.index('publishers') < r.message.index('safe torque')
+
+
+def test_a_foreign_command_publisher_is_an_error_while_matched_and_when_it_came() -> None:
+    """One that came and went between two reports still raises one ERROR (it counts); one
+    matched now keeps the level at ERROR; lockstep commands dropped for it are an ERROR."""
+    h = PlantHealth()
+    r = h.report(counters(foreign_command_publishers=1))
+    assert r.level == ERROR and '1 publishers on the command topic that are not' in r.message
+    assert r.values['foreign_command_publishers'] == '1'
+    assert h.report(counters(foreign_command_publishers=1)).level == OK  # gone, counted
+    assert h.report(counters(foreign_command_publishers=1, contested=True)).level == ERROR
+    r = h.report(counters(foreign_command_publishers=1, contested_commands=2))
+    assert r.level == ERROR and '2 commands dropped' in r.message
+    assert h.report(counters(foreign_command_publishers=1, contested_commands=2)).level == OK

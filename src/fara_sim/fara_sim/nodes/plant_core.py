@@ -1,10 +1,14 @@
-"""What the plant node does between messages, without ROS: command checks, hold, timeouts.
+"""What the plant node does between messages (no ROS import): command checks, hold, timeouts,
+the lockstep protocol, the step itself.
 
-:class:`PlantCore` owns the :class:`~fara_sim.plant.plant.Plant` and decides which torque is
-applied over the next period:
+:class:`PlantCore` owns the :class:`~fara_sim.plant.plant.Plant`, the lockstep protocol
+(:attr:`PlantCore.lockstep`, :mod:`fara_sim.nodes.lockstep`) and the command topic's
+publishers as matched (:attr:`PlantCore.sources`, :mod:`fara_sim.nodes.command_sources`), and
+decides which torque is applied over the next period:
 
 * a command is valid if it has exactly three finite values; an invalid one is counted and the
-  last valid torque is kept (zero before the first valid command);
+  last valid torque is kept (zero before the first valid command); :meth:`PlantCore.command`
+  takes a command and says whether the lockstep plant steps with it;
 * realtime: zero-order hold on the latest valid command; once no valid command arrived for
   longer than ``command_timeout_s`` (and before the first one) the safe torque
   ``clip(G_c(q) - D qd)`` of :mod:`fara_sim.plant.safety` is applied instead;
@@ -26,9 +30,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from fara_common.contract import LOCKSTEP, REALTIME
+from fara_common.joints import command_vector
 from fara_common.mathutil import FloatArray, all_finite
 from fara_common.model.robot import N_JOINTS, RobotModel
-from fara_common.ros.messages import finite3
+from fara_sim.nodes.command_sources import CommandSources
+from fara_sim.nodes.lockstep import Command, Lockstep
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
 from fara_sim.plant.plant import Plant
@@ -48,12 +55,15 @@ class PlantCore:
         self.last_valid_ns: int | None = None
         """Monotonic time (ns) of the last valid command; None before the first one."""
         self.rejected_commands = 0
-        self.timeouts = 0
+        self.realtime_timeouts = 0
+        """Realtime: times the safe torque was entered for want of a valid command."""
         self.non_finite_states = 0
         self.last_refusal: str | None = None
         """Why the last refused step was refused (None before the first)."""
-        self.timed_out = node_config.mode == 'realtime'
+        self.timed_out = node_config.mode == REALTIME
         """Realtime: the safe torque is applied (from the start until the first command)."""
+        self.sources = CommandSources()
+        self.lockstep = Lockstep(self.sources)
         self._clock_window: tuple[int, int] | None = None
         """(period ns, window index ``stamp // period``) of the last /clock sent."""
 
@@ -69,15 +79,38 @@ class PlantCore:
         self._clock_window = window
         return True
 
+    @property
+    def is_lockstep(self) -> bool:
+        return self.node_config.mode == LOCKSTEP
+
+    @property
+    def timeouts(self) -> int:
+        """Command timeouts: lockstep states re-published, realtime safe-torque entries."""
+        return self.lockstep.timeouts + self.realtime_timeouts
+
     # --- commands ---------------------------------------------------------------------
     def accept(self, data: Sequence[float], now_ns: int) -> bool:
         """Take a command; True if valid (then it is held), False if rejected (counted)."""
-        if not finite3(data):
+        tau = command_vector(data, N_JOINTS)
+        if isinstance(tau, str):
             self.rejected_commands += 1
             return False
-        self.held_nm = np.array(data, dtype=np.float64)
+        self.held_nm = tau
         self.last_valid_ns = now_ns
         return True
+
+    def command(self, data: Sequence[float] | None, now_ns: int) -> Command:
+        """Take a command (None: bytes of no Float64MultiArray, rejected like a bad command)
+        at monotonic ``now_ns``; what the lockstep plant does with it (realtime: ``hold``, the
+        loop applies the held torque at its next tick). A command while the command topic is
+        contested is held in realtime (the plant drives on, as a robot would: the run fails on
+        the foreign publisher), dropped in lockstep."""
+        if self.is_lockstep and self.sources.contested:
+            return self.lockstep.on_command(True, self.node_config, self.plant.time_ns)
+        valid = self.accept([] if data is None else data, now_ns)
+        if not self.is_lockstep:
+            return 'hold' if valid else 'rejected'
+        return self.lockstep.on_command(valid, self.node_config, self.plant.time_ns)
 
     def safe_torque_nm(self) -> FloatArray:
         """Safe torque at the current measured state (N m)."""
@@ -98,7 +131,7 @@ class PlantCore:
         change = None
         if late != self.timed_out:
             change = late
-            self.timeouts += late
+            self.realtime_timeouts += late
         self.timed_out = late
         return (self.safe_torque_nm() if late else self.held_nm), change
 

@@ -6,38 +6,24 @@ Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transi
 
 * ``mode: lockstep`` -- the plant is the clock source (it never uses sim time itself): it
   publishes ``joint_states`` k and ``disturbance_truth`` k (and ``/clock`` t_k with the first
-  state of every ``clock_period_s``, 100 Hz by default), and integrates
-  k -> k+1 when the command for k arrives, as fast as the loop runs. Without a command for
-  ``command_timeout_s`` (wall) it counts a timeout, warns (throttled) and re-publishes state k
-  so that a late-joining observer and controller can pick up.
+  state of every ``clock_period_s``, 100 Hz by default) and integrates k -> k+1 when a valid
+  command for k arrives from a fara controller, as fast as the loop runs: step 0 waits for the
+  run's nodes, a rejected command never advances the plant, a command while a publisher other
+  than a fara controller is matched on the command topic is dropped and counted, a state left
+  unanswered for ``command_timeout_s`` (wall) is re-published (see
+  :mod:`fara_sim.nodes.lockstep` and :mod:`fara_sim.nodes.command_sources`).
 * ``mode: realtime`` -- a dedicated thread (:mod:`fara_sim.nodes.pacing`) steps at 1/dt_s
   against absolute monotonic deadlines (no drift) with zero-order hold on the latest valid
-  command. Without a valid command for ``command_timeout_s`` (and before the first one) it
-  applies the safe torque ``clip(G_c(q) - D qd)``.
+  command, and applies the safe torque ``clip(G_c(q) - D qd)`` without a valid command for
+  ``command_timeout_s`` (and before the first one). Stamps are ``t_k = t_start + k dt_s``; a
+  plant that falls behind gives the missed deadlines up and stretches the simulated time
+  (``stretches``, ``stretched_s`` in /diagnostics). A fault in the loop thread ends the node
+  with status 1 and the reason.
 
-  The loop thread runs at SCHED_FIFO ``realtime_priority`` where permitted (warns otherwise).
-  Stamps are ``t_k = t_start + k dt_s``: the wall-clock time at start plus the simulated time.
-  While the plant keeps up they are the wall-clock deadlines. When it falls behind (a step
-  would start more than one period after its deadline: the thread was not scheduled, or a step
-  took too long), it does *not* integrate the missed time open loop with the held torque and
-  then jump: the missed deadlines are given up, the next step comes at the next deadline and
-  is one period of simulated time, as always. The simulated time is stretched: the arm
-  stands still while the plant does not run, every consumer sees states exactly ``dt_s``
-  apart (the observer's and controller's time base stays the physics'), and the stamps lag
-  the wall clock by the time given up. Each such event counts in ``/diagnostics``
-  (``stretches``, ``stretched_s``, WARN).
-
-  A fault in the loop thread (an exception from a step; the plant core itself does not raise)
-  ends the node: the next ``/diagnostics`` report is ERROR ``realtime loop died``, the error is
-  logged and :class:`~fara_sim.nodes.pacing.LoopFault` (a ``SystemExit``) is raised in the
-  executor's thread, so the process exits with status 1 and that message, never staying up
-  without its loop.
-
-Invalid commands (NaN/Inf, not three values) are rejected and counted; the last valid torque
-is kept. More than one publisher on the command topic (two controllers) is warned about once
-and reported as ERROR while it lasts. No callback raises (a publish during shutdown is skipped).
-The state logic is in :mod:`fara_sim.nodes.plant_core`, the status in
-:mod:`fara_sim.nodes.plant_status`; this class only moves data.
+Invalid commands (NaN/Inf, not three values, bytes of no Float64MultiArray) are rejected and
+counted; the last valid torque is kept. No callback raises (a publish during shutdown is
+skipped). What the plant decides is in :class:`fara_sim.nodes.plant_core.PlantCore`, its status
+in :mod:`fara_sim.nodes.plant_status`; this class only moves data.
 """
 
 from __future__ import annotations
@@ -47,16 +33,29 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
 from fara_common import JOINT_NAMES
+from fara_common.contract import (
+    CLOCK,
+    COMMANDS,
+    DIAGNOSTICS,
+    JOINT_STATES,
+    PLANT_NODE,
+    ROBOT_DESCRIPTION,
+    TRUTH,
+)
 from fara_common.model.robot import urdf_text
 from fara_common.ros import messages as m
 from fara_common.ros.executor import freeze_heap, run_node
+from fara_common.ros.graph import publishers
+from fara_common.ros.qos import LATEST_QOS, publisher_qos
 from fara_common.ros.raw_clock import clock_bytes
 from fara_common.ros.raw_command import command_values
 from fara_common.ros.raw_joint_state import JointStateSerializer
@@ -68,6 +67,7 @@ from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import (
     PLANT_READ_ONLY,
     PlantNodeConfig,
+    all_plant_specs,
     plant_config,
     plant_node_config,
     plant_node_specs,
@@ -75,69 +75,62 @@ from fara_sim.plant.node_config import (
 )
 
 WATCHDOG_PERIOD_S = 0.01
-"""Lockstep: how often (wall) the plant checks for a missing command."""
-COMMAND_TOPIC = 'effort_controller/commands'
+"""Lockstep: how often (wall) the plant checks its gate, a missing command and unnamed
+command publishers."""
 
 
 class PlantNode(Node):
     """The plant node (see module docstring). ``kwargs`` go to :class:`rclpy.node.Node`."""
 
-    def __init__(self, node_name: str = 'fara_plant', **kwargs: Any) -> None:
+    def __init__(self, node_name: str = PLANT_NODE, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self._lock = threading.Lock()
         self._node_params = ParameterBinding(
-            self, plant_node_specs(), plant_node_config, self._set_node_config
-        )
+            self, plant_node_specs(), plant_node_config, self._set_node_config)
         self._plant_params = ParameterBinding(
-            self, plant_specs(), plant_config, self._set_plant_config, read_only=PLANT_READ_ONLY
-        )
-        self.core = PlantCore(self._plant_params.config, self._node_params.config)
-        self.lockstep = self.core.node_config.mode == 'lockstep'
+            self, plant_specs(), plant_config, self._set_plant_config, read_only=PLANT_READ_ONLY)
+        self.core = core = PlantCore(self._plant_params.config, self._node_params.config)
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warn('the plant is the clock source: ignoring use_sim_time=true')
             self.set_parameters([Parameter('use_sim_time', value=False)])
         # joint_states, disturbance_truth, /clock go out as CDR bytes (raw_joint_state, raw_clock)
-        self._js = self._truth = JointStateSerializer(JOINT_NAMES)
-        self._js_pub = self.create_publisher(JointState, 'joint_states', m.STATE_QOS)
-        self._truth_pub = self.create_publisher(JointState, 'disturbance_truth', m.STATE_QOS)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._desc_pub = self.create_publisher(String, 'robot_description', m.LATCHED_QOS)
-        self._desc_pub.publish(String(data=urdf_text()))
+        self._js = JointStateSerializer(JOINT_NAMES)
+        self._js_pub = self.create_publisher(JointState, JOINT_STATES.node_name,
+                                             publisher_qos(JOINT_STATES))
+        self._truth_pub = self.create_publisher(JointState, TRUTH.node_name, publisher_qos(TRUTH))
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS.node_name,
+                                               publisher_qos(DIAGNOSTICS))
+        desc = self.create_publisher(String, ROBOT_DESCRIPTION.node_name,
+                                     publisher_qos(ROBOT_DESCRIPTION))
+        desc.publish(String(data=urdf_text()))
         self._command_sub = self.create_subscription(
-            Float64MultiArray, COMMAND_TOPIC, self._on_command, m.LATEST_QOS, raw=True
-        )
+            Float64MultiArray, COMMANDS.node_name, self._on_command, LATEST_QOS, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
         self._health = PlantHealth()
-        self._publishers_warned = False
-        self._fault_logged = False
+        self._fault_logged = self._done_logged = False
         self.create_timer(m.DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self._loop: FixedRateThread | None = None
-        self._started = False
-        self._done_logged = False
-        self._last_publish_ns = time.monotonic_ns()
-        if self.lockstep:
-            self._clock_pub = self.create_publisher(Clock, '/clock', m.CLOCK_QOS)
+        if core.is_lockstep:
+            self._clock_pub = self.create_publisher(Clock, CLOCK.node_name, publisher_qos(CLOCK))
             self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
-        else:
-            self._wall_origin_ns = time.time_ns()
-            self._publish_state()
-            # Realtime: the loop thread must get the interpreter lock within a fraction of a
-            # period, and the full collection of freeze_heap must not run beside it.
-            set_switch_interval()
-            freeze_heap()
-            self._loop = FixedRateThread(self.core.plant.dt_ns, self._tick, name='fara_plant',
-                                         priority=self.core.node_config.realtime_priority)
-            self._loop.start()
-            if self._loop.priority_error is not None:
-                self.get_logger().warn(
-                    f'realtime_priority {self._loop.requested_priority}: not permitted '
-                    f'({self._loop.priority_error}); the loop runs on the normal scheduler')
-        mode = self.core.node_config.mode
-        hold = ''
-        if self._loop is not None:
-            how = (f'SCHED_FIFO priority {self._loop.priority}' if self._loop.priority
-                   else 'the normal scheduler')
-            hold = f' on {how} (safe torque until the first valid command)'
-        self.get_logger().info(f'plant running in {mode} mode{hold}')
+            self.get_logger().info('plant running in lockstep mode')
+            return
+        self._wall_origin_ns = time.time_ns()
+        self._publish_state()
+        # Realtime: the loop thread must get the interpreter lock within a fraction of a
+        # period, and the full collection of freeze_heap must not run beside it.
+        set_switch_interval()
+        freeze_heap()
+        self._loop = loop = FixedRateThread(core.plant.dt_ns, self._tick, name=PLANT_NODE,
+                                            priority=core.node_config.realtime_priority)
+        loop.start()
+        if loop.priority_error is not None:
+            self.get_logger().warn(
+                f'realtime_priority {loop.requested_priority}: not permitted '
+                f'({loop.priority_error}); the loop runs on the normal scheduler')
+        how = f'SCHED_FIFO priority {loop.priority}' if loop.priority else 'the normal scheduler'
+        self.get_logger().info(f'plant running in realtime mode on {how} (safe torque until '
+                               'the first valid command)')
 
     # --- parameters -----------------------------------------------------------------------
     def _set_node_config(self, config: PlantNodeConfig) -> None:
@@ -149,24 +142,44 @@ class PlantNode(Node):
             self.core.reconfigure(config)
 
     # --- callbacks ------------------------------------------------------------------------
+    def _on_matched(self, event: Any) -> None:
+        """A publisher matched or left the command subscription: who publishes now."""
+        sources = self.core.sources
+        before = sources.foreign
+        self._refresh_sources(event.current_count, event.total_count)
+        if sources.foreign > before:
+            self.get_logger().error(
+                f'a publisher that is not a fara controller matched {COMMANDS.name}: '
+                f'{sources.describe()}' + ('; lockstep: its commands are not taken, this run '
+                                           'is void' if self.core.is_lockstep else ''))
+
+    def _refresh_sources(self, matched: int | None = None, total: int | None = None) -> None:
+        sources = self.core.sources
+        sources.update(sources.matched if matched is None else matched,
+                       sources.total if total is None else total,
+                       publishers(self, self._command_sub.topic_name))
+
     def _on_command(self, raw: bytes) -> None:
-        now = time.monotonic_ns()
         data = command_values(raw)  # raw subscription: the values read from the CDR bytes
-        with self._lock:  # bytes of no Float64MultiArray at all: rejected like a bad command
-            ok = self.core.accept([] if data is None else data, now)
-        if not ok:
+        with self._lock:
+            action = self.core.command(data, time.monotonic_ns())
+        if action == 'step':
+            self._advance()
+        elif action == 'rejected':
             what = 'malformed command (no Float64MultiArray)' if data is None else (
                 f'rejected command {data[:6]} (need 3 finite values)')
-            self.get_logger().warn(
-                f'{what}; keeping {self.core.held_nm.tolist()} '
-                f'({self.core.rejected_commands} rejected)', throttle_duration_sec=1.0,
-            )
-        if self.lockstep and self._started and not self._finished():
-            self._advance(self.core.held_nm)
+            self.get_logger().warn(f'{what}; keeping {self.core.held_nm.tolist()} '
+                                   f'({self.core.rejected_commands} rejected)',
+                                   throttle_duration_sec=1.0)
+        elif action == 'contested':
+            self.get_logger().error(
+                f'command dropped: a publisher that is not a fara controller is on '
+                f'{COMMANDS.name} ({self.core.sources.describe()}; '
+                f'{self.core.lockstep.contested_commands} dropped)', throttle_duration_sec=1.0)
 
-    def _advance(self, tau: Any) -> None:
+    def _advance(self) -> None:
         with self._lock:
-            ok = self.core.step(tau)
+            ok = self.core.step(self.core.held_nm)
         if not ok:
             self._log_refusal()
         self._publish_state()
@@ -176,38 +189,37 @@ class PlantNode(Node):
             f'plant step refused ({self.core.last_refusal}); state kept '
             f'({self.core.non_finite_states} refused)', throttle_duration_sec=1.0)
 
-    def _finished(self) -> bool:
-        """Lockstep: the simulated time has reached ``stop_after_s`` (if set)."""
-        stop = self.core.node_config.stop_after_s
-        return stop > 0 and self.core.plant.time_ns >= round(stop * 1e9)
+    def _readers(self) -> list[str]:
+        """Node names of the joint_states subscribers the graph shows that can match the
+        state publisher: reliable and volatile, it matches any reader but one that asks for
+        transient local. (rclpy's ``qos_check_compatible`` takes the graph's infinite deadline
+        and lease duration of a remote reader for a requirement and answers ERROR.)"""
+        return [i.node_name for i in self.get_subscriptions_info_by_topic(
+                    self._js_pub.topic_name)
+                if i.qos_profile.durability != DurabilityPolicy.TRANSIENT_LOCAL]
 
     def _watchdog(self) -> None:
-        if not self._started:
-            need = self.core.node_config.min_subscribers
-            have = self._js_pub.get_subscription_count()
-            if have < need:
-                self.get_logger().info(f'waiting for {need} joint_states subscribers ({have})',
-                                       throttle_duration_sec=2.0)
-                return
-            self._started = True
-            self._publish_state()
+        core, cfg = self.core, self.core.node_config
+        if core.sources.unnamed or core.sources.contested:
+            self._refresh_sources()  # names arrive after the endpoints
+        step = core.lockstep
+        if not step.started:
+            waiting = step.gate(cfg, self._js_pub.get_subscription_count(), self._readers())
+            if waiting is not None:
+                self.get_logger().info(f'step 0 waits for {waiting}', throttle_duration_sec=2.0)
+            else:
+                self._publish_state()
             return
-        if self._finished():
+        if step.finished(cfg, core.plant.time_ns):
             if not self._done_logged:
                 self._done_logged = True
-                self.get_logger().info(
-                    f'reached stop_after_s = {self.core.node_config.stop_after_s}'
-                    f' s after {self.core.plant.step_count} steps; holding')
-            return
-        now = time.monotonic_ns()
-        if now - self._last_publish_ns > self.core.node_config.command_timeout_s * 1e9:
-            self.core.timeouts += 1
+                self.get_logger().info(f'reached stop_after_s = {cfg.stop_after_s} s after '
+                                       f'{core.plant.step_count} steps; holding')
+        elif step.due_republish(cfg, core.plant.time_ns, time.monotonic_ns()):
             self.get_logger().warn(
-                f'no command for step {self.core.plant.step_count} within '
-                f'{self.core.node_config.command_timeout_s} s; re-publishing the state '
-                f'({self.core.timeouts} timeouts)',
-                throttle_duration_sec=2.0,
-            )
+                f'no command for step {core.plant.step_count} within {cfg.command_timeout_s} '
+                f's; re-publishing the state ({step.timeouts} timeouts)',
+                throttle_duration_sec=2.0)
             self._publish_state()
 
     def _tick(self) -> None:
@@ -227,7 +239,7 @@ class PlantNode(Node):
     # --- publishing -----------------------------------------------------------------------
     def _stamp_ns(self) -> int:
         """t_k: simulated time (lockstep), wall time at start + simulated time (realtime)."""
-        if self.lockstep:
+        if self.core.is_lockstep:
             return self.core.plant.time_ns
         return self._wall_origin_ns + self.core.plant.time_ns
 
@@ -242,31 +254,34 @@ class PlantNode(Node):
     def _publish_state_now(self) -> None:
         if not self.context.ok():
             return
+        core = self.core
         with self._lock:
-            p, ns = self.core.plant, self._stamp_ns()
+            p, ns = core.plant, self._stamp_ns()
             state = self._js.serialize(ns, p.q_meas, p.qd_meas, p.applied_torque_nm)
             truth = None  # computed only when published and someone listens
-            if self.core.node_config.publish_truth and self._truth_pub.get_subscription_count():
-                psi = self.core.truth_nm()
+            if core.node_config.publish_truth and self._truth_pub.get_subscription_count():
+                psi = core.truth_nm()
                 if psi is not None:
-                    truth = self._truth.serialize(ns, p.q, p.qd, psi)
-        if self.lockstep and self.core.clock_due(ns):
+                    truth = self._js.serialize(ns, p.q, p.qd, psi)
+        if core.is_lockstep and core.clock_due(ns):
             self._clock_pub.publish(clock_bytes(ns))
         self._js_pub.publish(state)
         if truth is not None:
             self._truth_pub.publish(truth)
-        self._last_publish_ns = time.monotonic_ns()
+        core.lockstep.published(time.monotonic_ns())
 
     def _publish_diagnostics(self) -> None:
         """10 Hz: the status of :mod:`fara_sim.nodes.plant_status`; ends the node (raises
         :class:`LoopFault`) once the realtime loop has died."""
         if not self.context.ok():
             return
-        c, loop = self.core, self._loop
-        publishers = self._command_publishers()
+        c, loop, sources = self.core, self._loop, self.core.sources
+        if sources.unnamed or sources.contested:
+            self._refresh_sources()  # realtime has no watchdog
         counters = Counters(c.node_config.mode, c.plant.step_count, c.rejected_commands,
-                            c.timeouts, c.non_finite_states, len(publishers),
-                            c.timed_out and loop is not None)
+                            c.timeouts, c.non_finite_states, len(sources.followed),
+                            c.timed_out and loop is not None, sources.foreign,
+                            c.lockstep.contested_commands, sources.contested)
         state = None
         if loop is not None:
             last = loop.last_tick_ns
@@ -277,7 +292,7 @@ class PlantNode(Node):
                 None if loop.error is None else f'{type(loop.error).__name__}: {loop.error}',
                 loop.priority)
         report = self._health.report(counters, state)
-        ns = c.plant.time_ns if self.lockstep else time.time_ns()
+        ns = c.plant.time_ns if c.is_lockstep else time.time_ns()
         msg = m.diagnostics(ns, f'{self.get_name()}: loop', HARDWARE_ID, report.values,
                             bytes([report.level]), report.message)
         try:
@@ -293,19 +308,6 @@ class PlantNode(Node):
                 self.get_logger().fatal(text)
             raise LoopFault(text)
 
-    def _command_publishers(self) -> list[str]:
-        """Nodes publishing on the command topic; warns once when there are several."""
-        infos = self.get_publishers_info_by_topic(self._command_sub.topic_name)
-        names = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in infos]
-        if len(names) > 1 and not self._publishers_warned:
-            self._publishers_warned = True
-            self.get_logger().warn(
-                f'{len(names)} publishers on {self._command_sub.topic_name}: '
-                f'{", ".join(sorted(names))}; only one controller may drive the plant')
-        elif len(names) <= 1:
-            self._publishers_warned = False  # warn again if it happens again
-        return names
-
     def stop_loop(self) -> None:
         """Realtime: stop the loop thread (no state is published after this returns);
         idempotent, nothing to do in lockstep. A bringup stops the plant first with it."""
@@ -320,7 +322,7 @@ class PlantNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``fara_plant`` (``--ros-args --params-file config/plant.yaml``)."""
-    run_node(PlantNode, 'fara_plant', args, __doc__, plant_specs() + plant_node_specs())
+    run_node(PlantNode, PLANT_NODE, args, __doc__, all_plant_specs())
 
 
 if __name__ == '__main__':

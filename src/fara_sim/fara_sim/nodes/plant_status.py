@@ -4,7 +4,9 @@ One status per report, named ``"<node>: loop"`` (``fara_plant: loop``), hardware
 :data:`HARDWARE_ID`. Its level means something:
 
 * ERROR -- the realtime loop died (the node then exits non-zero) or has not ticked for
-  :data:`STALLED_S`; more than one publisher on the command topic (two controllers); a plant
+  :data:`STALLED_S`; a publisher that is not a fara controller is matched on the command topic
+  now, or one was since the last report, or lockstep commands were dropped for it since the
+  last report; more than one fara controller publishes commands (two controllers); a plant
   step was refused as non-finite since the last report;
 * WARN -- the safe torque is applied (command timeout); the realtime loop fell behind and
   stretched the simulated time since the last report; commands were rejected since the last
@@ -15,7 +17,10 @@ The message names every reason, most severe first. The key/values (docs/interfac
 cumulative since the node started unless said otherwise:
 
 ``mode``; ``steps``; ``rejected_commands``; ``timeouts``; ``non_finite_states``;
-``command_publishers`` (publishers on the command topic now); in realtime also
+``command_publishers`` (fara controllers publishing on the command topic now);
+``foreign_command_publishers`` (publishers ever matched on the command topic that were not
+fara controllers, :mod:`fara_sim.nodes.command_sources`); ``contested_commands`` (lockstep
+commands dropped while such a publisher was matched); in realtime also
 ``safe_torque_active`` (True/False), ``stretches`` (times the loop fell more than one period
 behind its deadlines and gave them up), ``stretched_s`` (simulated time given up, s: how far
 the stamps lag the wall clock), ``max_late_ms`` (largest delay of a step behind its deadline,
@@ -61,6 +66,10 @@ class Counters:
     non_finite_states: int
     command_publishers: int
     safe_torque_active: bool = False
+    foreign_command_publishers: int = 0
+    contested_commands: int = 0
+    contested: bool = False
+    """A publisher that is not a fara controller is matched on the command topic now."""
 
 
 @dataclass(frozen=True)
@@ -85,12 +94,22 @@ class PlantHealth:
             'mode': c.mode, 'steps': c.steps, 'rejected_commands': c.rejected_commands,
             'timeouts': c.timeouts, 'non_finite_states': c.non_finite_states,
             'command_publishers': c.command_publishers,
+            'foreign_command_publishers': c.foreign_command_publishers,
+            'contested_commands': c.contested_commands,
         }
         errors: list[str] = []
         warnings: list[str] = []
         new = self._since_last('non_finite_states', c.non_finite_states)
         if new:
             errors.append(f'{new} non-finite plant steps refused')
+        new = self._since_last('foreign_command_publishers', c.foreign_command_publishers)
+        if c.contested or new:
+            errors.append(f'{c.foreign_command_publishers} publishers on the command topic '
+                          'that are not fara controllers')
+        new = self._since_last('contested_commands', c.contested_commands)
+        if new:
+            errors.append(f'{new} commands dropped: a publisher that is not a fara controller '
+                          'was matched')
         if c.command_publishers > 1:
             errors.append(f'{c.command_publishers} publishers on the command topic '
                           '(more than one controller)')

@@ -10,6 +10,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from fara_common.contract import MODES
 from fara_common.limits import DAMPING_MAX_NMS
 from fara_common.parameters import (
     ParamSpec,
@@ -21,8 +22,6 @@ from fara_common.parameters import (
     specs,
 )
 from fara_sim.plant.config import PlantConfig
-
-MODES = ('lockstep', 'realtime')
 
 PLANT_READ_ONLY = tuple(s.name for s in specs(PlantConfig) if s.read_only)
 """Plant parameters fixed for the life of the node: the time base and the initial state
@@ -50,9 +49,15 @@ class PlantNodeConfig:
         True, 'publish the ground-truth lumped uncertainty on /disturbance_truth'
     )
     min_subscribers: int = param(
-        0, 'lockstep: publish step 0 only once joint_states has at least this many subscribers '
-        '(fara run sets it to the number of nodes it starts, so nothing misses step 0)',
-        low=0, high=1000,
+        0, 'lockstep: publish step 0 only once the joint_states publisher has matched at least '
+        'this many subscribers, and every subscriber the graph shows (fara run sets it to the '
+        'number of its nodes that subscribe)', low=0, high=1000,
+    )
+    gate_node: str = param(
+        '', 'lockstep: publish step 0 only once a node of this name subscribes joint_states '
+        "(fara run's gate node, which subscribes once the run's recorder, observer and "
+        'controller are connected, each checked by name: outside viewers cannot stand in for '
+        "them); '' = no such condition",
     )
     stop_after_s: float = param(
         0.0, 'lockstep: stop stepping once the simulated time reaches this (0: run until shut '
@@ -100,6 +105,11 @@ def plant_config(values: Mapping[str, Any]) -> PlantConfig:
 def plant_node_specs() -> list[ParamSpec]:
     """The node's own parameters (:class:`PlantNodeConfig`)."""
     return specs(PlantNodeConfig)
+
+
+def all_plant_specs() -> list[ParamSpec]:
+    """Every parameter of the plant node: the arm's, then the node's own."""
+    return plant_specs() + plant_node_specs()
 
 
 def plant_node_config(values: Mapping[str, Any]) -> PlantNodeConfig:
