@@ -417,7 +417,7 @@ def test_bag_problems_reads_the_recorders_account_from_the_metadata(
 ) -> None:
     """With fara.publishers and fara.stamps_backwards (fara_recorder writes both) the check
     needs no message; without them it reads the bag."""
-    from fara_bringup.analysis.integrity import bag_problems
+    from fara_bringup.analysis.integrity import bag_identity_problems as bag_problems
 
     pubs = {'/joint_states': [{'node': '/fara_plant', 'gid': '01'}]}
     custom = {'fara.publishers': json.dumps(pubs),
@@ -428,3 +428,32 @@ def test_bag_problems_reads_the_recorders_account_from_the_metadata(
     assert bag_problems(run4.write(tmp_path / 'said', custom_data=custom)) == [
         '/clock: 7 stamps go backwards in arrival order']
     assert bag_problems(bag4) == []  # no account: read from the messages
+
+
+def test_a_publisher_gone_before_the_graph_named_it_and_a_foreign_commander_are_flagged(
+        run4: Synthetic, tmp_path: Path) -> None:
+    """The recorder's matched count above the publishers it could name (a `ros2 topic pub
+    --once` that left before discovery named it), a publisher of the command topic that is not
+    a fara controller, and the plant's own count of such publishers: each FLAGGED."""
+    from fara_bringup.analysis.integrity import bag_identity_problems
+
+    pubs = {'/effort_controller/commands': [{'node': '/fara_controller', 'gid': '01'}]}
+    custom = {'fara.publishers': json.dumps(pubs), 'fara.stamps_backwards': '{}',
+              'fara.matched_publishers': json.dumps({'/effort_controller/commands': 1})}
+    assert bag_identity_problems(run4.write(tmp_path / 'clean', custom_data=custom)) == []
+    custom['fara.matched_publishers'] = json.dumps({'/effort_controller/commands': 2})
+    assert bag_identity_problems(run4.write(tmp_path / 'unnamed', custom_data=custom)) == [
+        '/effort_controller/commands: 2 publishers matched the recorder, 1 named (one came '
+        'and went before the graph could name it)']
+    pubs['/effort_controller/commands'].append({'node': '/_ros2cli_1234', 'gid': '02'})
+    custom.update({'fara.publishers': json.dumps(pubs)})
+    assert bag_identity_problems(run4.write(tmp_path / 'foreign', custom_data=custom)) == [
+        '/effort_controller/commands had publishers that are not fara controllers: '
+        '/_ros2cli_1234']
+    custom['fara.matched_publishers'] = json.dumps({'/effort_controller/commands': 2})
+    assert bag_identity_problems(run4.write(tmp_path / 'plant', custom_data={
+        **custom, 'fara.publishers': json.dumps({'/effort_controller/commands': pubs[
+            '/effort_controller/commands'][:1]}), 'fara.matched_publishers': '{}'}),
+        {'foreign_command_publishers': '1', 'contested_commands': '3'}) == [
+        'the plant saw 1 publisher(s) on /effort_controller/commands that are not fara '
+        'controllers', 'the plant dropped 3 commands while such a publisher was matched']

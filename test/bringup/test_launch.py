@@ -22,15 +22,16 @@ from typing import Any
 import pytest
 
 from fara_bringup.bringup import (
-    GATE_SUBSCRIBERS,
     RunError,
     RunRequest,
     control_period_s,
     node_arguments,
     run_parameters,
 )
+from fara_bringup.bringup.request import gate_readers
 from fara_bringup.config_files import config_dir
 from fara_bringup.registry import NODES
+from fara_common.contract import GATE_NODE, RUN_WATCH_NODE
 
 LAUNCH_FILE = Path(__file__).resolve().parents[2] / 'src/fara_bringup/launch/fara.launch.py'
 
@@ -126,11 +127,11 @@ def test_launch_starts_the_nodes_of_fara_run_with_its_parameters(launch, tmp_pat
     nodes = _nodes(actions)
     # the suite's nodes in the registry's order, then the supervisor
     assert [n.kwargs['executable'] for n in nodes] == [
-        *(i.executable for i in NODES), 'fara_run_watch']
+        *(i.executable for i in NODES), RUN_WATCH_NODE]
     req = RunRequest('smc', mode, 12.5, bag, config_dir=config)
     for info, node in zip(NODES, nodes):
         assert node.kwargs['package'] == info.package
-        assert node.kwargs['name'] == info.executable
+        assert node.kwargs['name'] == info.node_name
         params_file, overrides = node.kwargs['parameters']
         assert params_file == str(config / info.config_file)
         assert overrides == run_parameters(req, info.stem)
@@ -140,8 +141,10 @@ def test_launch_starts_the_nodes_of_fara_run_with_its_parameters(launch, tmp_pat
         assert run_values == {k: _as_text(v) for k, v in overrides.items()}
     plant = dict(nodes[[i.stem for i in NODES].index('plant')].kwargs['parameters'][1])
     if mode == 'lockstep':
-        assert plant == {'mode': 'lockstep', 'stop_after_s': 12.5,
-                         'min_subscribers': GATE_SUBSCRIBERS}
+        # observer, controller, recorder and the gate, which the plant waits for by name
+        assert plant == {'mode': 'lockstep', 'stop_after_s': 12.5, 'min_subscribers': 4,
+                         'gate_node': GATE_NODE}
+        assert gate_readers(req)[-1] == GATE_NODE
     else:
         assert plant == {'mode': 'realtime'}
     assert nodes[-1].kwargs['arguments'] == ['--mode', mode, '--duration', '12.5']
@@ -163,7 +166,7 @@ def test_without_a_bag_there_is_no_recorder_and_one_subscriber_fewer(launch) -> 
     nodes = _nodes(actions)
     assert 'fara_recorder' not in [n.kwargs['executable'] for n in nodes]
     plant = next(n for n in nodes if n.kwargs['executable'] == 'fara_plant')
-    assert plant.kwargs['parameters'][1]['min_subscribers'] == GATE_SUBSCRIBERS - 1
+    assert plant.kwargs['parameters'][1]['min_subscribers'] == 3  # no recorder
     assert nodes[-1].kwargs['arguments'][-1] == '--no-recorder'
 
 
@@ -190,7 +193,7 @@ def test_what_the_launch_starts_runs_ends_and_stops_like_fara_run(tmp_path: Path
 
     from test_run import check_bag_matches_offline
 
-    from fara_bringup.bringup import start_node_process
+    from fara_bringup.bringup.processes import start_node_process
     from fara_bringup.domains import lease_domain
 
     bag = tmp_path / 'bag'

@@ -16,7 +16,7 @@ import pytest
 
 from fara_bringup.analysis.bag import TOPIC_TYPES, read_bag
 from fara_bringup.nodes.derived_topics import DERIVED_TYPES
-from fara_bringup.nodes.recorder_node import HOLD_SETTLE_S
+from fara_bringup.recorder.config import HOLD_SETTLE_S
 from fara_common.errors import DomainError
 
 pytestmark = pytest.mark.ros

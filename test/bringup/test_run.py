@@ -206,12 +206,12 @@ def test_in_process_runs_drop_the_gate_once_the_plant_has_stepped() -> None:
     destroys it once the plant's time is past 0, not before, and only once."""
     from types import SimpleNamespace
 
-    from fara_bringup.bringup import _InProcess
+    from fara_bringup.bringup.in_process import InProcess
 
     destroyed = []
     gate = SimpleNamespace(destroy_subscription=destroyed.append)
     plant = SimpleNamespace(core=SimpleNamespace(plant=SimpleNamespace(time_ns=0)))
-    loop = _InProcess(SimpleNamespace(spin_once=lambda timeout_sec: None), plant, {})
+    loop = InProcess(SimpleNamespace(spin_once=lambda timeout_sec: None), plant, {})
     loop.gate = gate, 'subscription'
     loop.spin()
     assert destroyed == [] and loop.gate is not None  # step 0 not answered yet

@@ -10,17 +10,20 @@ from bag_writer import command_rows, joint_state_rows
 import numpy as np
 import pytest
 
-from fara_bringup import bringup
-from fara_bringup.analysis.integrity import lockstep_gaps
-from fara_bringup.analysis.topics import COMMAND_TOPIC
+from fara_bringup.analysis.integrity import bag_problems, lockstep_gaps
 from fara_bringup.bringup import RunError, RunOutcome, RunRequest, run
+from fara_common.contract import COMMANDS
+
+COMMAND_TOPIC = COMMANDS.name
 
 STAMPED = ['/joint_states', '/disturbance_estimate', '/reference']
 
 
-def lockstep_bag(path: Path, steps: int, lost: dict[str, int]) -> Path:
+def lockstep_bag(path: Path, steps: int, lost: dict[str, int],
+                 extra_commands: int = 0) -> Path:
     """A lockstep bag of states 0..steps (1 ms) whose topic t lacks its first ``lost[t]``
-    messages (a subscription matched late), commands for states 0..steps-1."""
+    messages (a subscription matched late), a command per reference (plus ``extra_commands``,
+    a foreign publisher's)."""
     stamp = np.arange(steps + 1, dtype=np.int64) * 1_000_000
     z = np.zeros((steps + 1, 3))
     rows = joint_state_rows(stamp, z, z, z)
@@ -30,36 +33,60 @@ def lockstep_bag(path: Path, steps: int, lost: dict[str, int]) -> Path:
         for topic in STAMPED:
             if k >= lost.get(topic, 0):
                 w.write(conns[topic], 10**18 + k, rows[k].tobytes())
-        if k < steps and k >= lost.get(COMMAND_TOPIC, 0):
+        if k >= lost.get(COMMAND_TOPIC, 0):
             w.write(conns[COMMAND_TOPIC], 10**18 + k, cmd[k].tobytes())
+    for k in range(extra_commands):
+        w.write(conns[COMMAND_TOPIC], 10**18 + steps + 1 + k, cmd[0].tobytes())
     w.close()
     return path
 
 
+TOPICS = {*STAMPED, COMMAND_TOPIC}
+
+
 def test_a_lockstep_bag_that_lost_its_start_is_flagged(tmp_path: Path) -> None:
-    assert lockstep_gaps(lockstep_bag(tmp_path / 'full', 300, {}), 300, 1_000_000) == []
+    def gaps(bag: Path, steps: int, topics=TOPICS) -> list[str]:
+        return bag_problems(bag, 'lockstep', 1_000_000, steps, topics)
+
+    assert gaps(lockstep_bag(tmp_path / 'full', 300, {}), 300) == []
     bag = lockstep_bag(tmp_path / 'lost', 300, {'/disturbance_estimate': 89, '/reference': 1,
                                                 COMMAND_TOPIC: 5})
-    assert lockstep_gaps(bag, 300, 1_000_000) == [
+    assert gaps(bag, 300) == [
         '/disturbance_estimate: 89 of the 301 steps missing (first: step 0, t = 0.000 s)',
         '/reference: 1 of the 301 steps missing (first: step 0, t = 0.000 s)',
-        f'{COMMAND_TOPIC}: 295 commands, the 300 states 0..N-1 need 300']
+        f'{COMMAND_TOPIC}: 296 commands for 300 references (one each per state acted on)']
     # a topic the recorder does not record is not asked for
-    assert lockstep_gaps(bag, 300, 1_000_000, {'/joint_states'}) == []
+    assert gaps(bag, 300, {'/joint_states'}) == []
     # the final state is part of the run
-    assert lockstep_gaps(lockstep_bag(tmp_path / 'full2', 299, {}), 300, 1_000_000)[0] == \
+    assert gaps(lockstep_bag(tmp_path / 'full2', 299, {}), 300)[0] == \
         '/joint_states: 1 of the 301 steps missing (first: step 300, t = 0.300 s)'
+
+
+def test_one_command_more_than_the_states_acted_on_is_flagged(tmp_path: Path) -> None:
+    """A foreign `[0, 0, 0]` that reached the recorder: every step is there, but one command
+    too many (the count is checked both ways, not only `fewer than`)."""
+    bag = lockstep_bag(tmp_path / 'one_more', 300, {}, extra_commands=1)
+    assert bag_problems(bag, 'lockstep', 1_000_000, 300, TOPICS) == [
+        f'{COMMAND_TOPIC}: 302 commands for 301 references (one each per state acted on)']
+
+
+def test_stamps_of_no_step_of_the_run_are_flagged() -> None:
+    stamps = {'/joint_states': np.array([0, 1_000_000, 1_500_000, 2_000_000])}
+    assert lockstep_gaps(stamps, {}, 2, 1_000_000) == [
+        '/joint_states: 1 stamps that are no step of this run (first: t = 0.001500 s)']
 
 
 def test_fara_run_fails_on_a_lockstep_bag_that_lost_its_start(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The run itself is replaced by one that leaves such a bag: ``run`` raises, not success."""
-    def lossy(req, progress, stop, started):
-        started.value = True
-        lockstep_bag(req.bag, 300, {'/disturbance_estimate': 563})
-        return RunOutcome(req.bag, 0.3, 1.0, {})
+    from fara_bringup.bringup import processes
 
-    monkeypatch.setattr(bringup, 'run_processes', lossy)
+    def lossy(state):
+        state.started = True
+        lockstep_bag(state.req.bag, 300, {'/disturbance_estimate': 563})
+        return RunOutcome(state.req.bag, 'lockstep', 0.3, 1.0, {})
+
+    monkeypatch.setattr(processes, 'run_processes', lossy)
     with pytest.raises(RunError, match='/disturbance_estimate: 301 of the 301 steps missing'):
         run(RunRequest('proposed', 'lockstep', 0.3, tmp_path / 'bag'), processes=True)
 
@@ -97,7 +124,8 @@ def test_standby_controllers_hide_no_foreign_controller() -> None:
     """``--processes --standby smc,nftsmc``: the standby nodes hold no command publisher, so a
     foreign controller's is still found; one of this run's nodes twice (a second system) is
     found too, a node the graph does not know by name yet is left for the next check."""
-    from fara_bringup.bringup import ForeignWatch, loop_publishers
+    from fara_bringup.bringup.graph_watch import ForeignWatch
+    from fara_bringup.bringup.request import loop_publishers
 
     own = loop_publishers(RunRequest('proposed', 'lockstep', 1.0, None, standby=('smc', 'nftsmc')))
     ours = {'/joint_states': ['fara_plant'], '/clock': ['fara_plant'],

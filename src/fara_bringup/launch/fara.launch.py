@@ -7,12 +7,12 @@ Arguments: ``controller`` (proposed | smc | nftsmc | ...), ``mode`` (lockstep | 
 ``duration`` (s: simulated in lockstep, wall in realtime), ``bag`` (output directory; empty:
 no recorder). The nodes, their order and their parameters come from the same place as
 ``fara run``'s: :data:`fara_bringup.registry.NODES` and
-:func:`fara_bringup.bringup.run_parameters` (``mode``, ``stop_after_s = duration``,
-``min_subscribers``, ``use_sim_time``, ``controller``, ``bag_path``) on top of
-``share/fara_bringup/config/<node>.yaml``. ``fara_run_watch`` plays the part of ``fara run``'s
-monitor: it is the plant's last ``min_subscribers`` once every node is connected (so step 0 is
-not lost) and exits when the run is done; its exit, or any node's, shuts the launch down
-(SIGINT to every node at once, which they handle: the bag is closed).
+:func:`fara_bringup.bringup.run_parameters` (``mode``, ``stop_after_s = duration``, the step-0
+gate ``min_subscribers`` and ``gate_node``, ``use_sim_time``, ``controller``, ``bag_path``) on
+top of ``share/fara_bringup/config/<node>.yaml``. ``fara_run_watch`` plays the part of
+``fara run``'s monitor: it opens the plant's step-0 gate once every node is connected, checked
+by name (so step 0 is not lost), and exits when the run is done; its exit, or any node's, shuts
+the launch down (SIGINT to every node at once, which they handle: the bag is closed).
 
 What the test suite exercises without ``launch`` (not on PyPI): the actions and parameters
 this description yields, with stand-in ``launch``/``launch_ros`` modules
@@ -44,6 +44,7 @@ RECORDER_SIGTERM_TIMEOUT_S = '30'
 def _nodes(context, *args, **kwargs):
     from fara_bringup.bringup import RunRequest, check_launch_request, run_parameters
     from fara_bringup.registry import NODES
+    from fara_common.contract import RUN_WATCH_NODE
 
     config = os.path.join(get_package_share_directory('fara_bringup'), 'config')
     mode = LaunchConfiguration('mode').perform(context)
@@ -58,13 +59,13 @@ def _nodes(context, *args, **kwargs):
         if info.stem == 'recorder' and req.bag is None:
             continue
         extra = {'sigterm_timeout': RECORDER_SIGTERM_TIMEOUT_S} if info.stem == 'recorder' else {}
-        node = Node(package=info.package, executable=info.executable, name=info.executable,
+        node = Node(package=info.package, executable=info.executable, name=info.node_name,
                     parameters=[os.path.join(config, info.config_file),
                                 run_parameters(req, info.stem)],
                     output='screen', **extra)
         actions += [node, RegisterEventHandler(OnProcessExit(
             target_action=node, on_exit=[Shutdown(reason=f'{info.executable} exited')]))]
-    watch = Node(package='fara_bringup', executable='fara_run_watch', name='fara_run_watch',
+    watch = Node(package='fara_bringup', executable=RUN_WATCH_NODE, name=RUN_WATCH_NODE,
                  arguments=['--mode', mode, '--duration', duration]
                  + ([] if req.bag is not None else ['--no-recorder']),
                  output='screen')
@@ -76,7 +77,7 @@ def _nodes(context, *args, **kwargs):
 def generate_launch_description() -> LaunchDescription:
     return LaunchDescription([
         DeclareLaunchArgument('controller', default_value='proposed',
-                              description='control law: proposed, smc or nftsmc'),
+                              description='control law: proposed, smc, nftsmc or ctc'),
         DeclareLaunchArgument('mode', default_value='lockstep',
                               description='plant mode: lockstep (publishes /clock) or realtime'),
         DeclareLaunchArgument('duration', default_value='30.0',

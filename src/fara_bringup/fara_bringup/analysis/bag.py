@@ -143,6 +143,9 @@ class RunData:
     or None if the bag does not say."""
     clock_backwards: int = 0
     """``/clock`` messages, in arrival order, below the one before."""
+    custom: Mapping[str, str] = field(default_factory=dict)
+    """The bag's ``metadata.yaml`` custom data (the recorder's account: publishers matched,
+    messages lost, log-time source)."""
 
     # the arrays of the contract, by their names in the paper
     @property
@@ -370,4 +373,5 @@ def read_bag(path: str | Path) -> RunData:
         warnings=tuple(warns),
         publishers=publishers,
         clock_backwards=clock_backwards,
+        custom=dict(src.custom),
     )

@@ -12,8 +12,8 @@ from fara_bringup.bringup import run as run_suite
 from fara_bringup.commands.argtypes import duration
 from fara_bringup.domains import lease_domain
 from fara_bringup.progress import ProgressBar
+from fara_common.contract import LAWS, MODES
 from fara_common.ros.signals import Interrupted
-from fara_controller.laws import LAWS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -29,8 +29,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         'other fara run on this host holds. SIGINT or SIGTERM stop the run in order and close '
         'the bag; the exit status is then 130 or 143.',
     )
-    p.add_argument('--controller', choices=sorted(LAWS), default='proposed', help='control law')
-    p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
+    p.add_argument('--controller', choices=LAWS, default='proposed', help='control law')
+    p.add_argument('--mode', choices=MODES, default=MODES[0],
                    help='lockstep: deterministic, /clock from the plant, as fast as possible; '
                    'realtime: 1 kHz wall clock (default: lockstep)')
     p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS',
@@ -100,8 +100,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if lease is not None:
             lease.release()
-    how = 'as 4 processes' if args.processes else 'in one process'
-    print(f'fara run: {args.controller}, {args.mode} {how}: {out.sim_time_s:.3f} s simulated in '
+    how = 'as processes' if args.processes else 'in one process'
+    print(f'fara run: {args.controller}, {args.mode} {how}: {out.sim_time_s:.3f} s simulated, '
           f'{out.wall_time_s:.2f} s wall (real-time factor {out.real_time_factor:.2f})')
     print(f'  bag: {out.bag}')
     for topic, n in sorted(out.recorded.items()):

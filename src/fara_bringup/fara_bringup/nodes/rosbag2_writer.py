@@ -16,6 +16,11 @@ and ``rosbag2_storage/yaml.hpp``):
 The records are the bytes rosbags writes; a message record and a chunk's message index are
 packed with one :mod:`struct` call each instead of one small write per field (the writer thread
 shares the interpreter with an in-process control loop: ~6000 messages/s).
+
+This module is the one place that uses rosbags' writer internals (``McapWriter``'s channels,
+chunk and ``bio``, ``close_chunk``, the ``write_*`` helpers of ``storage_mcap``), pinned in
+requirements.lock; ``test/bringup/test_rosbag2_writer_batches.py`` and the recorder tests fail
+if a rosbags release changes them.
 """
 
 from __future__ import annotations
@@ -177,6 +182,24 @@ class _McapStorage(McapWriter):
         super().close(version, _with_distro(metadata, self.distro))
 
 
+def offered_qos(latched: bool, depth: int) -> list[Any]:
+    """The ``offered_qos_profiles`` of a connection: reliable, keep last ``depth``, transient
+    local if ``latched`` (what the suite's publishers offer; used by a later replay)."""
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    zero = QosTime(sec=0, nsec=0)
+    durability = QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE
+    return [Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE, durability, zero, zero,
+                QosLiveliness.AUTOMATIC, zero, False)]
+
+
 class Rosbag2Writer(Writer):
     """``rosbags.rosbag2.Writer`` (version 9, MCAP) writing bags as rosbag2 does (module doc)."""
 
@@ -214,6 +237,15 @@ class Rosbag2Writer(Writer):
         stamps = [entry[1] for entry in batch]
         self.min_timestamp = min(min(stamps), self.min_timestamp)
         self.max_timestamp = max(max(stamps), self.max_timestamp)
+
+    def flush(self) -> None:
+        """Write the open chunk out now (if it holds messages), so a killed writer loses at
+        most what came after."""
+        storage = self.storage
+        assert isinstance(storage, _McapStorage)
+        if storage.chunk.msgs:
+            storage.close_chunk()
+            storage.bio.flush()
 
     def close(self) -> None:
         super().close()

@@ -3,10 +3,11 @@ from its monitor node), so that ``ros2 launch fara_bringup fara.launch.py`` ends
 
     ros2 run fara_bringup fara_run_watch --mode lockstep --duration 30 [--no-recorder]
 
-It waits until every node of the run is on the graph (each recorded topic with its publisher
-and the recorder, the loop's links with their subscribers), then subscribes to
-``/joint_states``: in lockstep that subscription is the plant's last ``min_subscribers``, so
-step 0 is published only once everyone listens, exactly as in ``fara run``. It exits 0 once
+It waits until every node of the run is on the graph by name (each recorded topic with its
+publisher and the recorder, the loop's links with their subscribers), then opens the gate: a
+node named ``fara_run_gate`` subscribes ``/joint_states``, which the lockstep plant waits for
+(its ``gate_node``), so step 0 is published only once everyone listens, exactly as in
+``fara run`` (:mod:`fara_bringup.bringup.gate`). It exits 0 once
 the run is done (lockstep: the plant's state at ``duration``, plus 0.5 s for the recorder to
 take what is in flight; realtime: ``duration`` wall seconds), and 2 with one line if the loop
 stalls or another system publishes on the loop's topics. The launch file turns its exit into
@@ -21,7 +22,8 @@ from pathlib import Path
 import sys
 import time
 
-NODE_NAME = 'fara_run_watch'
+from fara_common.contract import MODES
+from fara_common.contract import RUN_WATCH_NODE as NODE_NAME
 
 
 def parse(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -29,7 +31,7 @@ def parse(argv: Sequence[str] | None) -> argparse.Namespace:
     from fara_common.ros.usage import user_args
 
     p = argparse.ArgumentParser(prog=NODE_NAME, description=__doc__.split('\n\n')[0])
-    p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    p.add_argument('--mode', choices=MODES, default=MODES[0])
     p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS')
     p.add_argument('--no-recorder', action='store_true',
                    help='the launch records no bag (bag:=\'\')')
@@ -43,15 +45,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
-    from fara_bringup.bringup import (
-        ForeignWatch,
-        RunError,
-        RunRequest,
-        _Processes,
-        _Started,
-        loop_publishers,
-        watch_graph,
-    )
+    from fara_bringup.bringup import Run, RunError, RunRequest
+    from fara_bringup.bringup.graph_watch import ForeignWatch
+    from fara_bringup.bringup.processes import ProcessWatch, watch_graph
+    from fara_bringup.bringup.request import control_period_s, loop_publishers
     from fara_common.ros.signals import Interrupted, StopRequest, die_with_parent
 
     ros_args = list(sys.argv if argv is None else argv)
@@ -69,8 +66,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             own = loop_publishers(req)
             foreign = ForeignWatch(node, lambda: own)
-            watch = _Processes(executor, {})
-            sim_s, wall = watch_graph(req, node, watch, stop, _Started(), None, foreign)
+            watch = ProcessWatch(executor, node, {}, control_period_s(req))
+            sim_s, wall = watch_graph(Run(req, stop), node, watch, foreign)
             end = time.monotonic() + 0.5  # the recorder takes what is in flight
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.05)

@@ -1,0 +1,114 @@
+"""``fara run``'s half of the lockstep step-0 gate (the plant's half:
+:mod:`fara_sim.nodes.lockstep`).
+
+The lockstep plant publishes step 0 only once a node named
+:data:`~fara_common.contract.GATE_NODE` subscribes /joint_states (its ``gate_node``), among
+``min_subscribers`` matched readers. The run opens that subscription only once every topic it
+records is connected, each link checked by node identity, never by a count that an outside
+viewer could fill:
+
+* in one process (:func:`not_connected_in_process`): the recorder's subscriptions have matched
+  every publisher of this process (the recorder itself holds /joint_states back until its
+  other subscriptions had their publishers for a while: ``joint_states_last``), and every
+  subscription of the run's nodes has matched every publisher of its topic among them;
+* as processes or launched (:func:`not_connected_in_graph`): the graph shows, for every topic,
+  its publisher and every subscriber of this run by node name.
+
+:func:`open_gate` makes the gate node; in one process it is dropped once the plant has stepped
+(a callback per state otherwise).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Iterable
+from typing import Any
+
+from fara_bringup.bringup.request import RunRequest, gate_readers, published_topics
+from fara_bringup.registry import LAW_NODES
+from fara_common import contract
+
+
+def unmatched(nodes: Iterable[Any], topics: set[str]) -> list[str]:
+    """``node: topic`` for every subscription of ``nodes`` to one of ``topics`` that has not
+    yet matched every publisher of that topic among ``nodes``."""
+    nodes = list(nodes)
+    publishers = Counter(p.topic_name for n in nodes for p in n.publishers)
+    return [f'{n.get_name()}: {s.topic_name}' for n in nodes for s in n.subscriptions
+            if s.topic_name in topics and s.get_publisher_count() < publishers[s.topic_name]]
+
+
+def unrecorded(nodes: Iterable[Any], topics: set[str]) -> list[str]:
+    """``topic`` for every publisher of ``nodes`` on one of ``topics`` that has not matched a
+    subscription beyond those among ``nodes`` (a recorder process)."""
+    nodes = list(nodes)
+    local = Counter(s.topic_name for n in nodes for s in n.subscriptions)
+    return [p.topic_name for n in nodes for p in n.publishers
+            if p.topic_name in topics and p.get_subscription_count() < local[p.topic_name] + 1]
+
+
+def not_connected_in_process(req: RunRequest, nodes: list[Any], recorder: Any | None,
+                             recorded: Iterable[str]) -> list[str]:
+    """What is not connected yet in an in-process run (empty: open the gate)."""
+    expected = set(published_topics(req, recorded))
+    if recorder is None:  # the recorder runs as a process of its own
+        return unrecorded(nodes, expected)
+    held = [f'{recorder.get_name()}: {t}' for t, n in recorder.matched_publishers().items()
+            if t in expected and n < 1]
+    return held + unmatched(nodes, expected)
+
+
+def _graph_links(req: RunRequest, recorded: Iterable[str]) -> dict[str, tuple[str, list[str]]]:
+    """``{topic: (publisher node, [subscriber nodes])}`` this run needs before step 0."""
+    standby = [LAW_NODES[law].node_name for law in req.standby]
+    recorder = [contract.RECORDER_NODE] if req.bag is not None else []
+    loop = {
+        contract.JOINT_STATES.name: (contract.PLANT_NODE,
+                                     [contract.OBSERVER_NODE, contract.CONTROLLER_NODE,
+                                      *standby]),
+        contract.ESTIMATE.name: (contract.OBSERVER_NODE, [contract.CONTROLLER_NODE, *standby]),
+        contract.COMMANDS.name: (contract.CONTROLLER_NODE, [contract.PLANT_NODE]),
+    }
+    publisher = {contract.TRUTH.name: contract.PLANT_NODE,
+                 contract.ROBOT_DESCRIPTION.name: contract.PLANT_NODE,
+                 contract.CLOCK.name: contract.PLANT_NODE,
+                 contract.REFERENCE.name: contract.CONTROLLER_NODE,
+                 contract.DIAGNOSTICS.name: contract.PLANT_NODE}
+    topics = published_topics(req, recorded) if recorder else list(loop)
+    out = {}
+    for t in topics:
+        pub, subs = loop.get(t, (publisher.get(t, ''), []))
+        # the recorder subscribes /joint_states last (joint_states_last): the gate waits for it
+        out[t] = (pub, subs + recorder)
+    return out
+
+
+def not_connected_in_graph(node: Any, req: RunRequest, recorded: Iterable[str]) -> list[str]:
+    """What the graph (as ``node`` sees it) does not show yet of this run's links, by node
+    name (empty: open the gate)."""
+    missing = []
+    for topic, (pub, subs) in _graph_links(req, recorded).items():
+        pubs = {i.node_name for i in node.get_publishers_info_by_topic(topic)}
+        readers = {i.node_name for i in node.get_subscriptions_info_by_topic(topic)}
+        if pub and pub not in pubs:
+            missing.append(f'{pub} publishing {topic}')
+        missing += [f'{s} on {topic}' for s in subs if s not in readers]
+    return missing
+
+
+def open_gate(context: Any, on_state: Callable[[bytes], None] | None = None) -> tuple[Any, Any]:
+    """The gate node and its /joint_states subscription (raw: nothing is deserialized;
+    ``on_state`` gets the bytes, default: ignored). Returns ``(node, subscription)``."""
+    from rclpy.node import Node
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+
+    gate = Node(contract.GATE_NODE, context=context)
+    sub = gate.create_subscription(JointState, contract.JOINT_STATES.node_name,
+                                   on_state or (lambda _data: None), qos_profile_sensor_data,
+                                   raw=True)
+    return gate, sub
+
+
+__all__ = ['gate_readers', 'not_connected_in_graph', 'not_connected_in_process', 'open_gate',
+           'unmatched', 'unrecorded']

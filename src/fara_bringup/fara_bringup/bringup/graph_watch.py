@@ -1,0 +1,108 @@
+"""Another ROS system on the run's domain: refuse to start, or fail, rather than mix data.
+
+Before any node of the run starts, the domain is watched for :data:`PROBE_S`; while the nodes
+connect and once a second during the run, and at the end until the graph has been watched for
+:data:`SETTLE_WATCH_S` in all, :class:`ForeignWatch` looks for publishers on the loop's topics
+(:data:`fara_common.contract.LOOP_TOPICS`) that are not this run's nodes: a second plant,
+observer or controller would mix its messages into this run. This is a quick early check by
+sampling; the guarantee is event-based: the plant counts every publisher its command
+subscription matched (:mod:`fara_sim.nodes.command_sources`) and the recorder every publisher
+each of its subscriptions matched (:mod:`fara_bringup.recorder.subscriptions`), and the run
+fails on either (:mod:`fara_bringup.bringup.verify`).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Iterable, Mapping
+import time
+from typing import Any
+
+from fara_bringup.bringup.request import RunError
+from fara_common.contract import COMMANDS, LOOP_TOPICS, known
+from fara_common.ros.signals import StopRequest
+
+PROBE_S = 1.5
+"""How long the domain is watched for a second system before the nodes start (wall s).
+Discovery of a participant in another process took 0-0.6 s here."""
+SETTLE_WATCH_S = 4.0
+"""A run reports success only after the graph was watched this long in all (s, from the
+probe on): discovery of another system can take longer than a short lockstep run."""
+SETTLE_TIMEOUT_S = 5.0
+"""At most this long (s) waiting at the end for publishers' node names to be discovered."""
+
+
+def foreign_commands(who: str, domain: int) -> RunError:
+    """The error of a run whose plant saw ``who`` (not a fara controller) on its command
+    topic: the plant took no command while it was there (lockstep), the run is void."""
+    return RunError(f'another ROS system publishes in ROS domain {domain}: {who} on '
+                    f'{COMMANDS.name}, not a fara controller (the plant takes no command while '
+                    'such a publisher is there: this run is void); stop it, or run with '
+                    '--isolated (a domain of its own) or another ROS_DOMAIN_ID')
+
+
+class ForeignWatch:
+    """Publishers on the loop's topics that are not this run's: ``own()`` gives, per topic, the
+    names of this run's nodes that may publish there (each once; a name twice: two of that
+    node), ``node`` the graph. An endpoint whose node the graph has not named yet is left for
+    the next check. :meth:`check` raises RunError naming them."""
+
+    def __init__(self, node: Any, own: Callable[[], Mapping[str, Iterable[str]]],
+                 topics: Iterable[str] = LOOP_TOPICS) -> None:
+        self.node, self.own, self.topics = node, own, list(topics)
+        self._next = 0.0
+        self._since = time.monotonic()
+
+    def found(self) -> dict[str, int]:
+        """``{topic: foreign publishers}`` now."""
+        own = self.own()
+        out = {}
+        for t in self.topics:
+            names = Counter(i.node_name for i in self.node.get_publishers_info_by_topic(t)
+                            if known(i.node_name))
+            names.subtract(Counter(own.get(t, ())))
+            if (n := sum(c for c in names.values() if c > 0)) > 0:
+                out[t] = n
+        return out
+
+    def check(self, every_s: float = 0.0) -> None:
+        now = time.monotonic()
+        if now < self._next:
+            return
+        self._next = now + every_s
+        found = self.found()
+        if found:
+            domain = self.node.context.get_domain_id()
+            listing = ', '.join(f'{t} ({n} publisher{"s" if n > 1 else ""})'
+                                for t, n in found.items())
+            raise RunError(f'another ROS system already publishes in ROS domain {domain}: '
+                           f'{listing}; stop it, or run with --isolated (a domain of its own) '
+                           f'or another ROS_DOMAIN_ID')
+
+    def unnamed(self) -> bool:
+        """True while a publisher on the loop's topics has no discovered node name yet."""
+        return any(not known(i.node_name) for t in self.topics
+                   for i in self.node.get_publishers_info_by_topic(t))
+
+    def settle(self, spin: Callable[[], None], stop: StopRequest,
+               watch_s: float = SETTLE_WATCH_S, timeout_s: float = SETTLE_TIMEOUT_S) -> None:
+        """At the end of a run, before it reports success: watch until the graph has been
+        watched for ``watch_s`` in all and every publisher on the loop's topics has a node name
+        (up to ``timeout_s``), then :meth:`check` once more."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and (
+                time.monotonic() - self._since < watch_s or self.unnamed()):
+            stop.check()
+            spin()
+        self.check()
+
+    def probe(self, spin: Callable[[], None], stop: StopRequest,
+              duration_s: float = PROBE_S) -> None:
+        """Watch the graph for ``duration_s`` before the run's nodes exist."""
+        self._since = time.monotonic()
+        end = self._since + duration_s
+        while time.monotonic() < end:
+            self.check()
+            stop.check()
+            spin()
+        self.check()

@@ -1,0 +1,46 @@
+"""After a run, before it reports success: is its bag one complete run of this one system?
+
+:func:`verify` applies :func:`fara_bringup.analysis.integrity.bag_problems` (the checks
+``fara analyze`` flags a bag on) to the bag the run has just closed, with the plant's own
+counters, and raises RunError naming every problem: ``fara run`` exits 2 with that line
+instead of reporting success.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from fara_bringup.bringup.request import RunError, RunRequest, control_period_s, recorded_topics
+
+
+def verify(req: RunRequest, plant: Mapping[str, str] | None = None) -> None:
+    """Raise RunError if the bag of ``req`` is not one complete run of one system; ``plant``:
+    the plant's last /diagnostics values (foreign command publishers, realtime timeouts)."""
+    from fara_bringup.analysis.integrity import bag_identity_problems, bag_problems
+
+    if req.bag is None:
+        return
+    identity = bag_identity_problems(req.bag, plant)
+    if identity:
+        raise RunError(f'the bag {req.bag} is not one run of one system: {"; ".join(identity)} '
+                       '(another system on this ROS domain? use --isolated or another '
+                       'ROS_DOMAIN_ID)')
+    dt_ns = round(control_period_s(req) * 1e9)
+    steps = -(-round(req.duration_s * 1e9) // dt_ns)  # the lockstep plant stops at t >= duration
+    found = bag_problems(req.bag, req.mode, dt_ns, steps if req.lockstep else None,
+                         set(recorded_topics(req)), plant)
+    if found:
+        raise RunError(f'the bag {req.bag} misses part of the {req.mode} run: '
+                       f'{"; ".join(found)}')
+
+
+def bag_message_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic of a closed bag (its ``metadata.yaml``, read by rosbags)."""
+    from rosbags.rosbag2 import Reader
+
+    counts: dict[str, int] = {}
+    with Reader(bag) as reader:
+        for conn in reader.connections:
+            counts[conn.topic] = counts.get(conn.topic, 0) + conn.msgcount
+    return counts
