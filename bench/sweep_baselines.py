@@ -41,8 +41,8 @@ def main() -> None:
     base = dict(cfg.raw['controller'])
 
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
-    rec = loop.run(args.duration)
-    psi = loop.true_disturbance(rec)
+    rec = loop.run(args.duration, truth=True)
+    psi = rec.psi_nm
     model = RobotModel()
     y3 = np.array([np.linalg.solve(model.mass_matrix(q), -p) for q, p in zip(rec.q_rad, psi)])
     print(f'max |y3| = max |M_c^-1 psi| per joint along a proposed-law run: '

@@ -14,7 +14,7 @@ import bag_writer as bagmod
 from bag_writer import write_run_bag
 import numpy as np
 
-from fara_bringup.analysis.topics import TOPIC_TYPES
+from fara_common.contract import TOPIC_TYPES
 
 DT = 1e-3
 F_ERR_HZ = 5.0

@@ -12,9 +12,11 @@ from typing import Any
 import numpy as np
 
 from fara_bringup.analysis.layouts import Layout, template_rows, typestore
-from fara_bringup.analysis.topics import COMMAND_TOPIC, TOPIC_TYPES
 from fara_common import JOINT_NAMES
+from fara_common.contract import COMMANDS, TOPIC_TYPES
 from fara_common.mathutil import FloatArray
+
+COMMAND_TOPIC = COMMANDS.name
 
 IntArray = np.ndarray
 

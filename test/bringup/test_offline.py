@@ -26,7 +26,7 @@ def table3() -> dict[str, dict]:
     for law in LAWS:
         cfg = with_controller(base, law)
         loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
-        out[law] = summarise(loop, loop.run(30.0), 30.0)
+        out[law] = summarise(loop, loop.run(30.0, truth=True), 30.0)
     return out
 
 
@@ -122,3 +122,24 @@ def test_offline_checks_the_json_path_before_simulating(tmp_path: Path, capsys) 
         out, err = capsys.readouterr()
         assert out == '' and '--json' in err  # refused before the simulation
     assert sorted(p.name for p in tmp_path.iterdir()) == ['file']
+
+
+def test_the_offline_loop_refuses_a_non_finite_plant_step_as_the_node_does() -> None:
+    """The offline loop steps the plant's core: a step that would leave a non-finite state is
+    refused and counted (the state kept), and the ground truth it records is the core's."""
+    from fara_sim.plant.uncertainty import Disturbance
+
+    cfg = load_run_config('smc')
+    loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
+    # omega t overflows to inf from t = 1.8 s on, and sin(inf) raises (the declared bounds
+    # refuse such an omega; the disturbance is swapped in behind them)
+    loop.plant_core.plant.disturbance = Disturbance((4.0, 5.0, 6.0), 1e308)
+    loop.plant_core.plant.step_count = 1800
+    record = loop.run(0.01, truth=True)
+    # the first step is refused: the state is kept (the node keeps it and waits), the loop
+    # cannot go on from it; its rows are the times with no valid state
+    assert record.refused_steps == 1 and record.t_s.size == 10
+    np.testing.assert_allclose(record.t_s, 1.8 + np.arange(10) * 1e-3, rtol=0, atol=1e-12)
+    assert np.isfinite(record.q_rad[0]).all() and np.isnan(record.q_rad[1:]).all()
+    assert np.isnan(record.tau_nm[1:]).all()
+    assert record.psi_nm is not None and np.isnan(record.psi_nm).all()  # not computable

@@ -14,9 +14,10 @@ from bag_support import Ros
 import numpy as np
 import pytest
 
-from fara_bringup.analysis.bag import TOPIC_TYPES, read_bag
+from fara_bringup.analysis.bag import read_bag
 from fara_bringup.nodes.derived_topics import DERIVED_TYPES
 from fara_bringup.recorder.config import HOLD_SETTLE_S
+from fara_common.contract import TOPIC_TYPES
 from fara_common.errors import DomainError
 
 pytestmark = pytest.mark.ros
@@ -61,7 +62,7 @@ def test_round_trip_keeps_every_message_at_1khz(ros: Ros, tmp_path: Path) -> Non
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-    from fara_common.ros.messages import CLOCK_QOS, LATCHED_QOS, STATE_QOS
+    from fara_common.ros.qos import LATCHED_QOS, STATE_QOS
 
     pub_node = ros.add(Node('test_suite_publisher', context=ros.context))
     # published before the recorder exists: transient local must still deliver it
@@ -72,7 +73,7 @@ def test_round_trip_keeps_every_message_at_1khz(ros: Ros, tmp_path: Path) -> Non
     js_topics = ('/joint_states', '/disturbance_truth', '/disturbance_estimate', '/reference')
     pubs = {t: pub_node.create_publisher(JointState, t, STATE_QOS) for t in js_topics}
     cmd = pub_node.create_publisher(Float64MultiArray, '/effort_controller/commands', STATE_QOS)
-    clock = pub_node.create_publisher(Clock, '/clock', CLOCK_QOS)
+    clock = pub_node.create_publisher(Clock, '/clock', STATE_QOS)
     diag = pub_node.create_publisher(DiagnosticArray, '/diagnostics', 10)
     ros.spin_in_thread()
     _wait_matched(ros, [*pubs.values(), cmd, clock, diag, desc])
@@ -319,7 +320,7 @@ def _publish_joint_states(ros: Ros, n: int) -> None:
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from fara_common.ros.messages import STATE_QOS
+    from fara_common.ros.qos import STATE_QOS
 
     node = ros.add(Node('test_js_publisher', context=ros.context))
     pub = node.create_publisher(JointState, '/joint_states', STATE_QOS)
@@ -383,7 +384,7 @@ def test_joint_states_last_subscribes_joint_states_once_the_others_matched(
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from fara_common.ros.messages import STATE_QOS
+    from fara_common.ros.qos import STATE_QOS
 
     pub_node = ros.add(Node('test_gate_publisher', context=ros.context))
     states = pub_node.create_publisher(JointState, '/joint_states', STATE_QOS)

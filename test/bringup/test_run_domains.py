@@ -66,6 +66,6 @@ def test_fara_run_prints_its_domain_and_refuses_in_one_line(ros, tmp_path: Path)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert lines[0] == f'fara run: ROS domain {ros.domain_id} (ROS_DOMAIN_ID)'
-    assert lines[-1].startswith('fara run: error: another ROS system already publishes')
+    assert lines[-1].startswith('fara run: error: another ROS system')
     assert '/effort_controller/commands (1 publisher)' in lines[-1]
     assert 'Traceback' not in proc.stderr

@@ -154,8 +154,8 @@ def test_every_list_parameter_declares_its_length() -> None:
     assert all(s.length is not None for _, s in all_specs() if s.is_list)
 
 
-# --- the probe of issue 11, each value as it was set there ---------------------------------
-ISSUE_11 = [
+# --- values a hostile probe set on the running nodes, each as it was set there -------------
+PROBED = [
     ('plant', 'coulomb_nm', [-1.0, -1.0, -1.0], 'coulomb_nm must be >= 0'),
     ('plant', 'viscous_nms', [-1.0, -1.0, -1.0], 'viscous_nms must be >= 0'),
     ('plant', 'disturbance_omega_rad_s', math.inf, 'disturbance_omega_rad_s must be finite'),
@@ -170,21 +170,11 @@ ISSUE_11 = [
 ]
 
 
-@pytest.mark.parametrize(('group', 'name', 'value', 'reason'), ISSUE_11,
-                         ids=[f'{g}:{n}={v!r}' for g, n, v, _ in ISSUE_11])
-def test_issue_11_values_are_rejected_at_the_set(
+@pytest.mark.parametrize(('group', 'name', 'value', 'reason'), PROBED,
+                         ids=[f'{g}:{n}={v!r}' for g, n, v, _ in PROBED])
+def test_probed_values_are_rejected_at_the_set(
     group: str, name: str, value: Any, reason: str
 ) -> None:
     with pytest.raises(DomainError) as exc:
         GROUPS[group][1]({name: value})
     assert str(exc.value).startswith(reason)
-
-
-def test_the_old_failures_were_real() -> None:
-    """What the bounds now keep out: the crashes of issue 11 at the next step."""
-    with pytest.raises(OverflowError):
-        _ = 1e308 ** (1.0 / 0.6)  # ProposedLaw's kappa1^(1/rho1)
-    with pytest.raises(OverflowError):
-        _ = 1.5 * 1e308 ** 2  # Usosmdo's 1.5 gamma^2
-    with pytest.raises(ValueError):
-        math.sin(1e308 * 1e308)  # Disturbance.torque with w = 1e308 once w t overflows

@@ -24,7 +24,7 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
 from fara_bringup.domains import lease_domain
-from fara_common.ros import messages as m
+from fara_common.ros import qos
 from fara_common.ros.ros_params import to_overrides, to_python
 
 
@@ -99,10 +99,15 @@ class RosHarness:
         self._lease.release()
 
 
+def stamp_ns(stamp: Any) -> int:
+    """A ``builtin_interfaces/Time`` as integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
 class StateCollector:
     """Keeps the first JointState of every stamp on ``topic`` (arrays as float64)."""
 
-    def __init__(self, node: Node, topic: str, qos: QoSProfile = m.STATE_QOS) -> None:
+    def __init__(self, node: Node, topic: str, qos: QoSProfile = qos.STATE_QOS) -> None:
         self.by_ns: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.received = 0
         self.arrival: list[float] = []
@@ -111,10 +116,10 @@ class StateCollector:
     def _on_msg(self, msg: JointState) -> None:
         self.received += 1
         self.arrival.append(time.monotonic())
-        ns = m.stamp_ns(msg.header.stamp)
+        ns = stamp_ns(msg.header.stamp)
         if ns not in self.by_ns:
             self.by_ns[ns] = (
-                m.as_vector(msg.position), m.as_vector(msg.velocity), m.as_vector(msg.effort)
+                np.array(msg.position), np.array(msg.velocity), np.array(msg.effort)
             )
 
     def count(self) -> int:

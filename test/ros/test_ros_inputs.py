@@ -13,6 +13,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from fara_common.ros import messages as m
+from fara_common.ros import qos
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
 
@@ -38,21 +39,21 @@ class Rig:
         self.obs = ros.add(ObserverNode(context=ros.context))
         self.ctl = ros.add(ControllerNode(context=ros.context))
         out = ros.node('outside')
-        self.states = out.create_publisher(JointState, 'joint_states', m.STATE_QOS)
+        self.states = out.create_publisher(JointState, 'joint_states', qos.STATE_QOS)
         # an outside estimate publisher is a second one beside the observer (an ERROR)
         self.estimates_pub = out.create_publisher(
-            JointState, 'disturbance_estimate', m.STATE_QOS) if estimates else None
+            JointState, 'disturbance_estimate', qos.STATE_QOS) if estimates else None
         # an outside command publisher (for the observer) is foreign to the controller (an
         # ERROR in its status, see test_ros_law_nodes)
         self.commands_pub = out.create_publisher(
-            Float64MultiArray, 'effort_controller/commands', m.STATE_QOS) if commands else None
+            Float64MultiArray, 'effort_controller/commands', qos.STATE_QOS) if commands else None
         probe = ros.node('probe')
         self.estimates = StateCollector(probe, 'disturbance_estimate')
         self.references = StateCollector(probe, 'reference')
         self.commands: list[list[float]] = []
         probe.create_subscription(Float64MultiArray, 'effort_controller/commands',
                                   lambda msg: self.commands.append(list(msg.data)),
-                                  m.STATE_QOS)
+                                  qos.STATE_QOS)
         self.status: dict[str, DiagnosticStatus] = {}
         probe.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
         assert ros.spin_until(lambda: (
@@ -171,7 +172,7 @@ def test_a_second_publisher_on_the_inputs_is_an_error(ros) -> None:
     assert ros.spin_until(lambda: all(
         n in rig.status and rig.status[n].level == DiagnosticStatus.OK for n in ok), 5.0)
     second = ros.node('second_plant').create_publisher(JointState, 'joint_states',
-                                                       m.STATE_QOS)
+                                                       qos.STATE_QOS)
     assert ros.spin_until(lambda: all(
         rig.status[n].level == DiagnosticStatus.ERROR and 'publishers' in rig.status[n].message
         for n in ok), 5.0)

@@ -12,6 +12,7 @@ from ros_support import StateCollector, watch_diagnostics, with_sim_time
 from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
+from fara_common.ros import qos
 from fara_common.ros.ros_params import to_overrides
 from fara_controller.config import controller_setup
 from fara_controller.nodes.law_nodes import law_node
@@ -133,7 +134,7 @@ def test_a_foreign_publisher_on_the_command_topic_does_not_switch_the_controller
     _, active, _ = start(ros, cfg, lockstep=False)
     assert ros.spin_until(lambda: references.count() >= 100, 30.0)
     teleop = ros.node('teleop')  # e.g. ros2 topic pub, rqt: not a fara controller
-    teleop.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    teleop.create_publisher(Float64MultiArray, 'effort_controller/commands', qos.STATE_QOS)
     after = references.count()
     assert ros.spin_until(lambda: references.count() >= after + 200, 30.0)  # still commanding
     assert active.activation.publishing and active.get_parameter('active').value is True

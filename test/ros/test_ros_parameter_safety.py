@@ -23,7 +23,7 @@ from fara_bringup.nodes.recorder_node import RecorderConfig, RecorderNode, recor
 from fara_bringup.runs import load_run_config
 from fara_common.errors import DomainError
 from fara_common.parameters import ParamSpec, specs
-from fara_common.ros import messages as m
+from fara_common.ros import qos
 from fara_controller.config import controller_setup, controller_specs
 from fara_observer.config import observer_setup, observer_specs
 from fara_sim.plant.node_config import (
@@ -68,7 +68,7 @@ def test_hostile_values_at_run_time_keep_every_node_alive_and_finite(
     estimates = StateCollector(probe, 'disturbance_estimate')
     commands: list[list[float]] = []
     probe.create_subscription(Float64MultiArray, 'effort_controller/commands',
-                              lambda msg: commands.append(list(msg.data)), m.STATE_QOS)
+                              lambda msg: commands.append(list(msg.data)), qos.STATE_QOS)
     lockstep(cfg)
     recorder = ros.add(RecorderNode(context=ros.context, parameter_overrides=[
         Parameter('bag_path', value=str(tmp_path / 'bag'))]))

@@ -10,6 +10,7 @@ from std_msgs.msg import Float64MultiArray
 from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
+from fara_common.ros import qos
 from fara_common.trajectory import ReferenceSample
 from fara_controller.config import controller_setup
 from fara_controller.nodes.controller_node import ControllerNode
@@ -51,6 +52,9 @@ def test_invalid_parameters_are_rejected_with_reasons(ros):
     assert ctl.set('smc.kappa4', 12.5).successful
     assert ctl.get('smc.kappa4') == 12.5
     assert not ctl.set('nftsmc.q', 7).successful  # 7/3 > 2 with the current p
+    # one SetParameters call checks each against the other's current value (as documented)
+    assert [r.successful for r in ctl.set_many({'nftsmc.q': 7, 'nftsmc.p': 5})] == [False, False]
+    assert (ctl.get('nftsmc.q'), ctl.get('nftsmc.p')) == (5, 3)
     assert ctl.set_atomically({'nftsmc.q': 7, 'nftsmc.p': 5}).successful
     assert (ctl.get('nftsmc.q'), ctl.get('nftsmc.p')) == (7, 5)
 
@@ -79,7 +83,7 @@ def test_live_controller_swap_through_parameter_service(ros, lockstep):
     commands: list[list[float]] = []
     probe.create_subscription(
         Float64MultiArray, 'effort_controller/commands',
-        lambda msg: commands.append(list(msg.data)), m.STATE_QOS,
+        lambda msg: commands.append(list(msg.data)), qos.STATE_QOS,
     )
     diag = watch_diagnostics(probe, 'fara_controller: law')
     lockstep(cfg)

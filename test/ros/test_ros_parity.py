@@ -86,3 +86,33 @@ def test_lockstep_with_encoder_publishes_measured_state_and_true_state(ros, lock
     q_meas = states.field(0, stamps)
     np.testing.assert_allclose(q_meas / quantum, np.round(q_meas / quantum), atol=1e-6)
     assert np.max(np.abs(q_meas - offline.q_rad)) <= quantum / 2 + 1e-12
+
+
+@pytest.mark.ros
+def test_a_non_default_observer_file_keeps_lockstep_parity(ros, lockstep, tmp_path):
+    """observer.yaml with a shorter nominal sample period (two observer sub-steps a state):
+    the node runs it, and so does the offline loop (it takes the observer's whole setup, not
+    only its gains); with the default input handling the estimates would differ."""
+    import shutil
+
+    from fara_bringup.config_files import config_dir
+    from fara_observer.config import ObserverSetup
+
+    for name in ('plant', 'controller', 'recorder'):
+        shutil.copy(config_dir() / f'{name}.yaml', tmp_path / f'{name}.yaml')
+    text = (config_dir() / 'observer.yaml').read_text()
+    assert '    period_s: 0.001\n' in text
+    (tmp_path / 'observer.yaml').write_text(text.replace('    period_s: 0.001\n',
+                                                         '    period_s: 0.0005\n'))
+    cfg = load_run_config('proposed', config_dir=tmp_path)
+    assert cfg.observer.core.period_s == 0.0005
+    n = 300
+    estimates = StateCollector(ros.node('probe'), 'disturbance_estimate')
+    lockstep(cfg)
+    assert ros.spin_until(lambda: estimates.count() >= n, 60.0)
+    stamps = [k * 1_000_000 for k in range(n)]
+    offline = ClosedLoop(cfg.plant, cfg.observer, cfg.controller).run(n * cfg.plant.dt_s)
+    np.testing.assert_array_equal(estimates.field(2, stamps), offline.psi_hat_nm)
+    default = ClosedLoop(cfg.plant, ObserverSetup(cfg.observer.gains, type(cfg.observer.core)()),
+                         cfg.controller).run(n * cfg.plant.dt_s)
+    assert not np.array_equal(default.psi_hat_nm, offline.psi_hat_nm)

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
-from ros_support import StateCollector, watch_diagnostics
+from ros_support import StateCollector, stamp_ns, watch_diagnostics
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
 from fara_common.model.robot import RobotModel
-from fara_common.ros import messages as m
+from fara_common.ros import qos
 from fara_common.ros.ros_params import to_overrides
 from fara_sim.nodes.plant_node import PlantNode
 from fara_sim.plant.safety import safe_torque
@@ -32,20 +32,20 @@ def test_lockstep_rejects_bad_commands_without_stepping_and_reports_timeouts(ros
     probe = ros.node('fara_controller')  # a fara controller's name: the plant follows it
     states = StateCollector(probe, 'joint_states')
     diag = plant_diagnostics(probe)
-    pub = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    pub = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', qos.STATE_QOS)
     script = [[1.0, 2.0, 3.0], [math.nan, 0.0, 0.0], [0.0, math.inf, 0.0], [1.0, 2.0],
               [0.0, 0.0, -math.inf, 0.0], [4.0, 5.0, 6.0]]
     answers: list[int] = []
 
     def on_state(msg: JointState) -> None:  # every state received gets the next command
         if len(answers) < len(script):
-            answers.append(m.stamp_ns(msg.header.stamp) // DT_NS)
+            answers.append(stamp_ns(msg.header.stamp) // DT_NS)
             pub.publish(Float64MultiArray(data=script[len(answers) - 1]))
 
-    probe.create_subscription(JointState, 'joint_states', on_state, m.STATE_QOS)
+    probe.create_subscription(JointState, 'joint_states', on_state, qos.STATE_QOS)
     latched: list[str] = []
     ros.node('late_joiner').create_subscription(
-        String, 'robot_description', lambda msg: latched.append(msg.data), m.LATCHED_QOS
+        String, 'robot_description', lambda msg: latched.append(msg.data), qos.LATCHED_QOS
     )
     plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
         {'mode': 'lockstep', 'command_timeout_s': 0.05})))
@@ -73,7 +73,7 @@ def test_lockstep_takes_no_command_while_a_foreign_publisher_is_matched(ros):
     a foreign command publisher (ERROR) even once it has gone."""
     ctl = ros.node('fara_controller')
     status = plant_status(ctl)
-    pub = ctl.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    pub = ctl.create_publisher(Float64MultiArray, 'effort_controller/commands', qos.STATE_QOS)
     states = StateCollector(ctl, 'joint_states')
     plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
         {'mode': 'lockstep', 'command_timeout_s': 3600.0})))
@@ -82,7 +82,7 @@ def test_lockstep_takes_no_command_while_a_foreign_publisher_is_matched(ros):
     assert ros.spin_until(lambda: plant.core.plant.step_count == 1, 5.0)
     intruder = ros.node('teleop')
     bad = intruder.create_publisher(Float64MultiArray, 'effort_controller/commands',
-                                    m.STATE_QOS)
+                                    qos.STATE_QOS)
     assert ros.spin_until(lambda: plant.core.sources.contested, 5.0)
     bad.publish(Float64MultiArray(data=[0.0, 0.0, 0.0]))
     assert ros.spin_until(lambda: plant.core.lockstep.contested_commands == 1, 5.0)
@@ -104,7 +104,7 @@ def test_realtime_timeout_applies_safe_torque(ros):
     probe = ros.node('fake_controller')
     states = StateCollector(probe, 'joint_states')
     diag = plant_diagnostics(probe)
-    pub = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    pub = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', qos.STATE_QOS)
     command = Float64MultiArray(data=[10.0, 20.0, 5.0])
     sending = [True]
     probe.create_timer(0.005, lambda: sending[0] and pub.publish(command))
@@ -295,14 +295,14 @@ def test_second_command_publisher_is_an_error(ros):
     probe = ros.node('fara_controller')
     other = ros.node('fara_smc')
     status = plant_status(probe)
-    pub_a = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    pub_a = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', qos.STATE_QOS)
     ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
         {'mode': 'realtime', 'publish_truth': False})))
     command = Float64MultiArray(data=[0.0, 0.0, 0.0])
     probe.create_timer(0.002, lambda: pub_a.publish(command))
     assert ros.spin_until(lambda: status.get('values', {}).get('command_publishers') == '1', 5.0)
     assert status['level'] != b'\x02'
-    pub_b = other.create_publisher(Float64MultiArray, 'effort_controller/commands', m.STATE_QOS)
+    pub_b = other.create_publisher(Float64MultiArray, 'effort_controller/commands', qos.STATE_QOS)
     assert ros.spin_until(lambda: status['values'].get('command_publishers') == '2', 5.0)
     assert status['level'] == b'\x02' and 'publishers on the command topic' in status['message']
     other.destroy_publisher(pub_b)

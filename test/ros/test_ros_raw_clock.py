@@ -15,6 +15,7 @@ from ros_support import RosHarness
 from rosgraph_msgs.msg import Clock
 
 from fara_common.ros import messages as m
+from fara_common.ros import qos
 from fara_common.ros.raw_clock import RawClockTimeSource, use_raw_clock
 
 pytestmark = pytest.mark.ros
@@ -30,7 +31,7 @@ def test_the_node_clock_follows_clock_as_rclpys_does(ros: RosHarness) -> None:
     ros.add(raw)
     assert [s.raw for s in raw.subscriptions if s.topic_name == '/clock'] == [True]
     source = ros.node('clock_source')
-    pub = source.create_publisher(Clock, '/clock', m.CLOCK_QOS)
+    pub = source.create_publisher(Clock, '/clock', qos.STATE_QOS)
     assert ros.spin_until(lambda: pub.get_subscription_count() >= 2, 10.0)
     msg = Clock()
     for ns in (1, 999_999_999, 1_000_000_000, 12_345_678_901_234):

@@ -22,10 +22,6 @@ COMMANDS = ('offline', 'run', 'compare', 'analyze', 'study')
 """Sub-command modules, in the order ``fara --help`` lists them."""
 
 
-class CliError(FaraError):
-    """A usage error: reported as one line on stderr, exit status 2."""
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available sub-command."""
     parser = argparse.ArgumentParser(

@@ -11,8 +11,10 @@ loop exactly). For k = 0, 1, ..., N-1, with t_k = k h:
                                                                 (ROS: /effort_controller/commands)
 4. the plant holds tau_k over [t_k, t_(k+1)] and integrates.
 
-Steps 2 and 3 are :class:`fara_observer.core.ObserverCore` and
-:class:`fara_controller.core.ControllerCore`, the same objects the ROS nodes run (stamps
+Steps 1 and 4 are :class:`fara_sim.nodes.plant_core.PlantCore` (a step that would leave a
+non-finite state is refused and counted, the ground-truth lumped uncertainty is its
+``truth_nm``), steps 2 and 3 :class:`fara_observer.core.ObserverCore` and
+:class:`fara_controller.core.ControllerCore`: the same objects the ROS nodes run (stamps
 t_k = k h in integer ns, deduplication, resets, time origin), so the step order is written
 once.
 
@@ -43,6 +45,7 @@ import time
 
 import numpy as np
 
+from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_controller.config import ControllerSetup
@@ -50,7 +53,9 @@ from fara_controller.core import EXACT, NEWEST, ControllerCore
 from fara_observer.config import ObserverCoreConfig, ObserverSetup
 from fara_observer.core import ObserverCore
 from fara_observer.observer import ObserverGains
+from fara_sim.nodes.plant_core import PlantCore
 from fara_sim.plant.config import PlantConfig
+from fara_sim.plant.node_config import PlantNodeConfig
 
 
 @dataclass
@@ -75,6 +80,12 @@ class RunRecord:
     wall_time_s: float
     stale_estimate_steps: int = 0
     """Steps whose observer term was dropped (estimate older than max_estimate_age_s)."""
+    refused_steps: int = 0
+    """Plant steps refused (they would have left a non-finite state). The plant cannot go on
+    from there (a lockstep ROS run stalls at that state): the rows after it are NaN."""
+    psi_nm: FloatArray | None = None
+    """Ground-truth lumped uncertainty psi_k (N m) at each state, as the plant node publishes
+    it on /disturbance_truth (``run(truth=True)``; NaN where not finite), else None."""
 
 
 class ClosedLoop:
@@ -94,14 +105,15 @@ class ClosedLoop:
         if isinstance(observer, ObserverGains):
             observer = ObserverSetup(observer, ObserverCoreConfig())
         if min(estimate_delay_steps, command_delay_steps) < 0:
-            raise ValueError('loop delays must be >= 0 steps')
+            raise DomainError('loop delays must be >= 0 steps')
         if controller_velocity not in ('measured', 'observer'):
-            raise ValueError(f'controller_velocity must be measured or observer, got '
+            raise DomainError(f'controller_velocity must be measured or observer, got '
                              f'{controller_velocity!r}')
         self.velocity_from_observer = controller_velocity == 'observer'
         self.nominal = RobotModel()
         self.plant_config = plant
-        self.plant = plant.build(self.nominal)
+        self.plant_core = PlantCore(plant, PlantNodeConfig(), self.nominal)
+        self.plant = self.plant_core.plant
         self.observer = ObserverCore(self.nominal, observer.gains, observer.core,
                                      observer.stamps)
         pairing = NEWEST if estimate_delay_steps else EXACT
@@ -113,13 +125,17 @@ class ClosedLoop:
 
     def run(
         self, duration_s: float, progress: Callable[[float], None] | None = None,
-        final_state: bool = False,
+        final_state: bool = False, truth: bool = False,
     ) -> RunRecord:
         """Run N = ``round(duration_s / h)`` control steps; ``progress(t_s)`` is called every
         0.1 s. ``final_state``: also record state N (observer and controller step on it, its
         command not applied), as a lockstep ROS run records states 0..N (``fara offline`` and
-        ``fara analyze`` of such a bag then use the same samples)."""
-        plant, obs, core = self.plant, self.observer, self.core
+        ``fara analyze`` of such a bag then use the same samples). ``truth``: also record the
+        ground-truth lumped uncertainty at each state (one more model evaluation per step)."""
+        plant_core, obs, core = self.plant_core, self.observer, self.core
+        plant = plant_core.plant
+        truths: list[FloatArray] = []
+        nan3 = np.full(N_JOINTS, np.nan)
         n = int(round(duration_s / plant.dt_s))
         rows: list[tuple] = []  # one tuple per step: the cheapest per-step record
         every = max(1, int(round(0.1 / plant.dt_s)))
@@ -131,7 +147,11 @@ class ClosedLoop:
         unobserved = np.full(N_JOINTS, np.nan)  # the record's psi_hat when it is not run
         start = time.perf_counter()
         for k in range(n + 1 if final_state else n):
+            plant = plant_core.plant
             ns = plant.time_ns
+            if truth:
+                psi = plant_core.truth_nm()
+                truths.append(nan3 if psi is None else psi)
             q_true, qd_true = plant.q, plant.qd
             q, qd = plant.q_meas, plant.qd_meas
             # decided per step: a staged law that reads the estimate starts the observer, which
@@ -151,18 +171,23 @@ class ClosedLoop:
             out = core.step()
             assert out is not None  # one fresh state per sample: every pairing acts on it
             r, step = out.ref, out.step
+            stepped = True
             if k == n:
                 pass  # the final state: recorded, its command not applied
             elif d_c:
                 commands.append(step.tau_nm)
-                plant.step(commands.popleft())
+                stepped = plant_core.step(commands.popleft())
             else:
-                plant.step(step.tau_nm)
+                stepped = plant_core.step(step.tau_nm)
             tk = ns / 1e9
             rows.append((tk, q_true, qd_true, r.q, r.qd, step.tau_nm, psi_hat,
                          step.guard_active, step.saturated))
             if progress is not None and k % every == 0:
                 progress(tk)
+            if not stepped:  # refused (non-finite): a lockstep run stalls here; no valid state
+                self._pad(rows, truths if truth else None, k + 1, n + 1 if final_state else n,
+                          ns - k * plant.dt_ns, plant.dt_ns)
+                break
         wall = time.perf_counter() - start
         if rows:
             t_s, *vectors = zip(*rows)
@@ -174,21 +199,17 @@ class ClosedLoop:
         return RunRecord(
             ctl.law.name, t_s, q, qd, qr, qdr, tau, psi, guard.astype(bool), sat.astype(bool),
             ctl.counters.non_finite, wall, core.stale_estimate_steps,
+            plant_core.non_finite_states,
+            np.array(truths).reshape(-1, N_JOINTS) if truth else None,
         )
 
-    def true_disturbance(self, record: RunRecord) -> FloatArray:
-        """Ground-truth ``psi_k`` per step (N m), as the plant node publishes it: eq 3's lumped
-        uncertainty at (q_k, qd_k, t_k) under the torque applied before t_k. Computed after the
-        run, outside the timed loop."""
-        cfg = self.plant_config
-        probe = cfg.build(self.nominal)
-        n = record.t_s.size
-        truth = np.empty((n, N_JOINTS))
-        tau_prev = np.zeros(N_JOINTS)
-        for k in range(n):
-            q, qd = record.q_rad[k], record.qd_rad_s[k]
-            probe.q, probe.qd, probe.step_count = q, qd, k
-            probe.applied_torque_nm = tau_prev
-            truth[k] = probe.lumped_disturbance_nm()
-            tau_prev = record.tau_nm[k]
-        return truth
+    @staticmethod
+    def _pad(rows: list[tuple], truths: list[FloatArray] | None, start: int, end: int,
+             t0_ns: int, dt_ns: int) -> None:
+        """Rows ``start..end-1`` after a refused plant step: their times, NaN everywhere else
+        (the plant has no valid state past a refusal; the metrics see a run that failed)."""
+        nan3, no = np.full(N_JOINTS, np.nan), np.zeros(N_JOINTS, dtype=bool)
+        for k in range(start, end):
+            rows.append(((t0_ns + k * dt_ns) / 1e9, nan3, nan3, nan3, nan3, nan3, nan3, no, no))
+            if truths is not None:
+                truths.append(nan3)

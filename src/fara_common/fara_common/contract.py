@@ -43,6 +43,16 @@ CLOCK_ROLE = 'clock'
 STATUS = 'status'
 """``/diagnostics``: reliable, depth 10."""
 
+PUBLISHER_DEPTH = 5000
+"""History of every data publisher (:data:`STATE`, :data:`CLOCK_ROLE`): a reliable KEEP_LAST
+writer drops its oldest sample when its history is full, acknowledged or not, so a recorder
+process descheduled for 0.6 s on a loaded machine lost ~640 lockstep states with depth 10. 5000
+samples are 5 s at 1 kHz (less in a fast lockstep run), a few MB per topic."""
+STATUS_DEPTH = 10
+"""History of /diagnostics (10 Hz) at either end, as diagnostic_updater uses it."""
+DEPTHS = {STATE: PUBLISHER_DEPTH, CLOCK_ROLE: PUBLISHER_DEPTH, LATCHED: 1, STATUS: STATUS_DEPTH}
+"""Publisher history depth of each QoS role."""
+
 
 @dataclass(frozen=True)
 class Topic:

@@ -35,6 +35,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.stamps import NEW as NEW_STAMP
@@ -63,7 +64,7 @@ class ControllerCore:
 
     def __init__(self, setup: ControllerSetup, model: RobotModel, pairing: str) -> None:
         if pairing not in (EXACT, NEWEST):
-            raise ValueError(f'pairing must be exact or newest, got {pairing!r}')
+            raise DomainError(f'pairing must be exact or newest, got {pairing!r}')
         self.pairing = pairing
         self.model = model
         self.setup = setup

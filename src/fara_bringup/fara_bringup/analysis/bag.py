@@ -40,14 +40,20 @@ import numpy as np
 
 from fara_bringup.analysis.bag_io import Raw, open_bag
 from fara_bringup.analysis.layouts import decode_topic, typestore
-from fara_bringup.analysis.topics import (  # noqa: F401 - re-exported: the contract's names
-    COMMAND_TOPIC,
+from fara_bringup.errors import BagError
+from fara_common.contract import (
+    CLOCK,
+    COMMANDS,
+    DIAGNOSTICS,
+    ESTIMATE,
     JOINT_STATE_TOPICS,
+    JOINT_STATES,
     LOG_TIME_KEY,
     PUBLISHERS_KEY,
-    TOPIC_TYPES,
+    REFERENCE,
+    ROBOT_DESCRIPTION,
+    TRUTH,
 )
-from fara_bringup.errors import BagError
 from fara_common.mathutil import FloatArray
 
 _WALL_CLOCK_NS = 10**15
@@ -320,38 +326,38 @@ def read_bag(path: str | Path) -> RunData:
     src = open_bag(p, warns)
     raw = src.raw
     counts = {t: len(r.data) for t, r in raw.items()}
-    js_raw = raw.get('/joint_states')
+    js_raw = raw.get(JOINT_STATES.name)
     if js_raw is None or not js_raw.data:
         present = ', '.join(f'{t} ({n})' for t, n in counts.items() if n) or 'none'
         note = f'; {warns[-1]}' if warns else ''
-        raise BagError(f'{p}: no /joint_states messages (suite topics in the bag: '
+        raise BagError(f'{p}: no {JOINT_STATES.name} messages (suite topics in the bag: '
                        f'{present}){note}')
 
     def origin(stamp: IntArray) -> int:
         return int(stamp[0]) if stamp[0] >= _WALL_CLOCK_NS else 0
 
-    js, t0 = _joint_series('/joint_states', js_raw, origin, warns)
+    js, t0 = _joint_series(JOINT_STATES.name, js_raw, origin, warns)
     if js is None:
-        raise BagError(f'{p}: none of the {counts["/joint_states"]} /joint_states messages can be '
-                       'decoded')
+        raise BagError(f'{p}: none of the {counts[JOINT_STATES.name]} {JOINT_STATES.name} '
+                       'messages can be decoded')
     others: dict[str, JointSeries | None] = {}
     for topic in JOINT_STATE_TOPICS[1:]:
         r = raw.get(topic)
         others[topic] = _joint_series(topic, r, lambda _s: t0, warns)[0] if r and r.data else None
 
     commands = None
-    r = raw.get(COMMAND_TOPIC)
+    r = raw.get(COMMANDS.name)
     if r is not None and r.data:
-        dec = decode_topic(COMMAND_TOPIC, r.msgtype, r.data, warns)
+        dec = decode_topic(COMMANDS.name, r.msgtype, r.data, warns)
         log = np.asarray(r.log_ns, dtype=np.int64)[dec.ok]
         order = np.argsort(log, kind='stable')
         commands = CommandSeries(log[order], dec.fields[0][dec.ok][order])
 
     clock = None
     clock_backwards = 0
-    r = raw.get('/clock')
+    r = raw.get(CLOCK.name)
     if r is not None and r.data:
-        dec = decode_topic('/clock', r.msgtype, r.data, warns)
+        dec = decode_topic(CLOCK.name, r.msgtype, r.data, warns)
         clock_backwards = backwards_count(dec.stamp_ns[dec.ok],
                                           np.asarray(r.log_ns, dtype=np.int64)[dec.ok])
         clock = np.sort(dec.stamp_ns[dec.ok])
@@ -360,13 +366,13 @@ def read_bag(path: str | Path) -> RunData:
     return RunData(
         path=p,
         joint_states=js,
-        reference=others['/reference'],
-        estimate=others['/disturbance_estimate'],
-        truth=others['/disturbance_truth'],
+        reference=others[REFERENCE.name],
+        estimate=others[ESTIMATE.name],
+        truth=others[TRUTH.name],
         commands=commands,
         clock_ns=clock,
-        diagnostics=_diagnostics(raw.get('/diagnostics'), warns),
-        robot_description=_last_string(raw.get('/robot_description')),
+        diagnostics=_diagnostics(raw.get(DIAGNOSTICS.name), warns),
+        robot_description=_last_string(raw.get(ROBOT_DESCRIPTION.name)),
         message_counts=counts,
         time_origin_ns=t0,
         log_time_source=src.custom.get(LOG_TIME_KEY, 'unknown'),

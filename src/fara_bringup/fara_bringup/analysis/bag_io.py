@@ -15,8 +15,8 @@ from pathlib import Path
 import struct
 from typing import Any, NamedTuple
 
-from fara_bringup.analysis.topics import TOPIC_TYPES
 from fara_bringup.errors import BagError
+from fara_common.contract import TOPIC_TYPES
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 WANTED_TYPES = TOPIC_TYPES

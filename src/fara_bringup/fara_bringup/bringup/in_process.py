@@ -138,7 +138,8 @@ def run_in_process(run: Run) -> RunOutcome:
         by_name = {n.get_name(): n for n in nodes}
         recorder = by_name.get(contract.RECORDER_NODE)
         plant = by_name[contract.PLANT_NODE]
-        freeze_heap()
+        if req.lockstep:  # a realtime plant froze it before its loop started: no full
+            freeze_heap()  # collection beside the loop (a stall the controller cannot answer)
         loop = InProcess(executor, plant, procs)
         recorded = recorded_topics(req)
 

@@ -54,7 +54,9 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
             f'--duration must exceed the RMSE window start ({RMSE_WINDOW_START_S:g} s)'
         )
     err = record.q_rad - record.q_ref_rad
-    psi_true, psi_hat = loop.true_disturbance(record), record.psi_hat_nm
+    psi_true, psi_hat = record.psi_nm, record.psi_hat_nm
+    if psi_true is None:
+        raise DomainError('the offline run recorded no ground truth (run it with truth=True)')
     guard_frac = record.guard_active.mean(axis=0)
     sat_frac = record.saturated.mean(axis=0)
     return {
@@ -140,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         check_json_path(Path(args.json))
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
-    record = loop.run(args.duration, final_state=True)  # states 0..N, as a lockstep bag
+    record = loop.run(args.duration, final_state=True, truth=True)  # states 0..N, as a bag
     summary = summarise(loop, record, args.duration)
     print(format_summary(summary))
     if args.json:

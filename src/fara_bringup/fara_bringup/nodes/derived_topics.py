@@ -29,11 +29,19 @@ import numpy as np
 from fara_bringup.analysis.layouts import decode_topic, template_rows, typestore
 from fara_bringup.analysis.tf import TF_PERIOD_NS, LinkTransforms, decimate, tf_rows
 from fara_common import JOINT_NAMES
+from fara_common.contract import (
+    DERIVED,
+    JOINT_STATES,
+    REFERENCE,
+    TF,
+    TF_STATIC,
+    TRACKING_ERROR,
+    TRUTH,
+)
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
-DERIVED_TYPES = {'/tf': 'tf2_msgs/msg/TFMessage', '/tf_static': 'tf2_msgs/msg/TFMessage',
-                 '/tracking_error': JOINT_STATE}
-SOURCES = ('/joint_states', '/reference', '/disturbance_truth')
+DERIVED_TYPES = {t.name: t.type for t in DERIVED}
+SOURCES = (JOINT_STATES.name, REFERENCE.name, TRUTH.name)
 """Recorded topics the derived ones are computed from (kept by the recorder until it closes)."""
 
 _STAMP = struct.Struct('<iI').unpack_from
@@ -114,11 +122,11 @@ class DerivedTopics:
         state."""
         out: list[tuple[str, int, bytes, int]] = []
         kept, self._kept = self._kept, {t: ([], []) for t in SOURCES}
-        js = _series(kept, '/joint_states')
+        js = _series(kept, JOINT_STATES.name)
         if js is not None:
             out += self._tf(js)
-        ref = _series(kept, '/reference')
-        truth = _series(kept, '/disturbance_truth')
+        ref = _series(kept, REFERENCE.name)
+        truth = _series(kept, TRUTH.name)
         base = truth if truth is not None else js
         waiting = np.empty(0, dtype=int)
         if ref is not None:
@@ -158,7 +166,7 @@ class DerivedTopics:
         for topic in SOURCES:
             logs, datas = kept[topic]
             for i, st in enumerate(_stamps(datas)):
-                if (st in refs) if topic == '/reference' else (st >= first):
+                if (st in refs) if topic == REFERENCE.name else (st >= first):
                     self.add(topic, logs[i], datas[i])
 
     def _tf(self, js: tuple[np.ndarray, np.ndarray, list[np.ndarray]]
@@ -176,10 +184,11 @@ class DerivedTopics:
         if not self._static_done and kin.fixed():
             i0 = idx[:1]
             static = tf_rows(stamp[i0], kin.fixed(), *kin.compute(q[i0], kin.fixed()))
-            out.append(('/tf_static', int(log[i0[0]]), static[0].tobytes(), int(stamp[i0[0]])))
+            out.append((TF_STATIC.name, int(log[i0[0]]), static[0].tobytes(),
+                        int(stamp[i0[0]])))
             self._static_done = True
         rows = tf_rows(stamp[idx], kin.moving(), *kin.compute(q[idx], kin.moving()))
-        out += [('/tf', int(log[i]), r.tobytes(), int(stamp[i]))
+        out += [(TF.name, int(log[i]), r.tobytes(), int(stamp[i]))
                 for r, i in zip(rows, idx, strict=True)]
         return out
 
@@ -203,7 +212,7 @@ def _tracking_error(base: tuple[np.ndarray, np.ndarray, list[np.ndarray]] | None
     if ir.size == 0:
         return [], waiting
     rows = joint_state_rows(r_stamp[ir], bq[ib] - q_d[ir], bqd[ib] - qd_d[ir], tau[ir])
-    return ([('/tracking_error', int(r_log[i]), r.tobytes(), int(r_stamp[i]))
+    return ([(TRACKING_ERROR.name, int(r_log[i]), r.tobytes(), int(r_stamp[i]))
              for r, i in zip(rows, ir, strict=True)], waiting)
 
 

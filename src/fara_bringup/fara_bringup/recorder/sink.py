@@ -29,11 +29,14 @@ from fara_bringup.nodes.derived_topics import SOURCES as DERIVED_SOURCES
 from fara_bringup.recorder.config import LATCHED_TOPICS, RecorderConfig
 from fara_common.contract import (
     BACKWARDS_KEY,
+    BY_NAME,
     CLOCK,
+    DEPTHS,
     HEADER_STAMPED_TYPES,
     JOINT_STATE_TYPE,
     LOG_TIME_KEY,
     RECORDER_KEY,
+    STATE,
     TF_STATIC,
 )
 from fara_common.errors import DomainError
@@ -104,9 +107,10 @@ class BagSink:
         try:
             for topic, msgtype in types.items():
                 latched = topic in LATCHED_TOPICS  # the profile its publishers offer
+                role = BY_NAME[topic].qos if topic in BY_NAME else STATE
                 conn = self.conns[topic] = writer.add_connection(
                     topic, msgtype, typestore=self._typestore,
-                    offered_qos_profiles=offered_qos(latched, 1 if latched else 10))
+                    offered_qos_profiles=offered_qos(latched, DEPTHS[role]))
                 if msgtype in HEADER_STAMPED_TYPES:
                     self._stamped.add(conn.id)
                 if msgtype in ORDERED_TYPES:  # one publisher: stamps only grow

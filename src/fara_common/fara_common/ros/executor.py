@@ -2,8 +2,7 @@
 
 ``rclpy.experimental.EventsExecutor`` (C++ event queue) handles a message in about a tenth of
 the CPU time of the default ``SingleThreadedExecutor`` (measured here: ~30 us against ~300 us
-per hop), which is what lets three Python nodes keep a 1 kHz loop. ``FARA_EXECUTOR=single``
-selects the default executor instead (e.g. to rule the experimental one out).
+per hop), which is what lets three Python nodes keep a 1 kHz loop.
 
 With rclpy 7.1.6 ``EventsExecutor.spin()`` ran no callback at all here and ignored SIGINT, so
 :func:`spin` loops over ``spin_once`` instead: the main thread returns to Python at least every
@@ -15,13 +14,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 import gc
-import os
 import sys
 import time
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 
 from fara_common.parameters import ParamSpec
@@ -30,9 +28,7 @@ from fara_common.ros.usage import exit_on_help
 
 
 def make_executor(context: Context | None = None) -> Executor:
-    """EventsExecutor unless ``FARA_EXECUTOR=single`` (then SingleThreadedExecutor)."""
-    if os.environ.get('FARA_EXECUTOR', 'events') == 'single':
-        return SingleThreadedExecutor(context=context)
+    """rclpy's EventsExecutor on ``context``."""
     from rclpy.experimental import EventsExecutor
 
     return EventsExecutor(context=context)

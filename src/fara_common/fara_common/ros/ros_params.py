@@ -13,8 +13,9 @@ A rejected set returns ``SetParametersResult(successful=False, reason=<the Domai
 so the parameter keeps its old value and ``ros2 param set`` prints the reason.
 
 Several parameters that must change together (e.g. ``nftsmc.q`` and ``nftsmc.p``) have to be
-set atomically (``SetParametersAtomically``): each one alone is validated against the others'
-current values.
+set atomically (``set_parameters_atomically``, the ``SetParametersAtomically`` service): rclpy's
+``set_parameters`` (the ``SetParameters`` service, ``ros2 param set``) hands the callback one
+parameter at a time, so each is validated against the others' current values.
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ def _declare(node: Node, spec: ParamSpec, desc: ParameterDescriptor) -> None:
                                     additional_constraints=desc.additional_constraints)
         node.declare_parameter(spec.name, spec.default, loose)  # to read the override
         check_spec(spec, to_python(node.get_parameter(spec.name).value))
-        raise  # not reached: what rclpy's range refuses, the declaration refuses too
+        raise  # a value rclpy's range refuses and the declaration accepts: rclpy's error
 
 
 def to_python(value: Any) -> Any:

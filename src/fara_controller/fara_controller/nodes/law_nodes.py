@@ -14,6 +14,7 @@ from typing import Any
 from rclpy.parameter import Parameter
 
 from fara_common.contract import LAWS, law_node_name
+from fara_common.errors import DomainError
 from fara_common.parameters import ParamSpec
 from fara_common.ros.executor import run_node
 from fara_controller.config import controller_specs
@@ -31,7 +32,7 @@ def law_node_specs() -> list[ParamSpec]:
 def law_node(law: str, **kwargs: Any) -> ControllerNode:
     """The controller node of ``law``, named ``fara_<law>`` (``kwargs`` go to the node)."""
     if law not in LAWS:
-        raise ValueError(f'no control law {law!r}; the laws are {", ".join(LAWS)}')
+        raise DomainError(f'no control law {law!r}; the laws are {", ".join(LAWS)}')
     overrides = list(kwargs.pop('parameter_overrides', []))
     overrides.append(Parameter(FIXED, value=law))  # last: it wins over a parameters file
     return ControllerNode(law_node_name(law), parameter_overrides=overrides, fixed_law=True,

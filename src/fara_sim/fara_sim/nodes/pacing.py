@@ -39,6 +39,8 @@ import sys
 import threading
 import time
 
+from fara_common.errors import DomainError
+
 SWITCH_INTERVAL_S = 2e-4
 """Interpreter-lock switch interval for a process that runs a 1 kHz loop thread (s).
 
@@ -88,7 +90,7 @@ class FixedRateThread:
         priority: int = 0,
     ) -> None:
         if int(period_ns) <= 0:
-            raise ValueError(f'period_ns must be > 0, got {period_ns}')
+            raise DomainError(f'period_ns must be > 0, got {period_ns}')
         self.period_ns = int(period_ns)
         self._tick = tick
         self._on_error = on_error

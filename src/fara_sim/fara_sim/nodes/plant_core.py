@@ -45,8 +45,9 @@ from fara_sim.plant.safety import safe_torque
 class PlantCore:
     """The simulated arm plus the node's command bookkeeping (see module docstring)."""
 
-    def __init__(self, config: PlantConfig, node_config: PlantNodeConfig) -> None:
-        self.nominal = RobotModel()
+    def __init__(self, config: PlantConfig, node_config: PlantNodeConfig,
+                 nominal: RobotModel | None = None) -> None:
+        self.nominal = nominal or RobotModel()
         self.config = config
         self.node_config = node_config
         self.plant: Plant = config.build(self.nominal)
