@@ -3,11 +3,12 @@
 <package format="3">
   <name>fara_controller</name>
   <version>0.1.0</version>
-  <description>Proposed fixed-time law (eq 13, 17), SMC (eq 29) and NFTSMC (eq 30) and the controller node</description>
+  <description>Proposed fixed-time law (eq 13, 17), SMC (eq 29) and NFTSMC (eq 30), the controller node, and fara_control: the observer and a controller in one process</description>
   <maintainer email="maintainers@fara-fxsmc.invalid">fara-fxsmc maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>fara_common</exec_depend>
+  <exec_depend>fara_observer</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>

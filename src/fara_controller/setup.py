@@ -28,6 +28,7 @@ setup(
             'smc = fara_controller.nodes.law_nodes:smc',
             'nftsmc = fara_controller.nodes.law_nodes:nftsmc',
             'ctc = fara_controller.nodes.law_nodes:ctc',
+            'fara_control = fara_controller.nodes.composed:main',
         ],
     },
 )

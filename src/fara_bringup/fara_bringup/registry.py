@@ -99,12 +99,19 @@ standby controllers stop with the controller)."""
 
 BY_STEM: dict[str, NodeInfo] = {n.stem: n for n in NODES}
 
+COMPOSED = ('fara_controller', 'fara_control', 'fara_controller.nodes.composed:main')
+"""``(package, console script, module:function)`` of the composed executable: the observer and
+a controller node in one process (on a robot, or ``fara run --composed``)."""
+COMPOSED_STEMS = ('observer', 'controller')
+"""The nodes of a run that :data:`COMPOSED` runs in one process."""
+
 TOOLS: tuple[tuple[str, str, str], ...] = (
     ('fara_bringup', 'fara', 'fara_bringup.cli:main'),
     ('fara_bringup', contract.RUN_WATCH_NODE, 'fara_bringup.nodes.run_watch:main'),
+    COMPOSED,
 )
-"""``(package, console script, module:function)`` of the executables that are not nodes of a
-run: the ``fara`` command and the launch file's run watch."""
+"""``(package, console script, module:function)`` of the executables that are not one node of
+a run: the ``fara`` command, the launch file's run watch and the composed executable."""
 
 PARAMETER_NODES: tuple[NodeInfo, ...] = (PLANT, OBSERVER, CONTROLLER, RECORDER)
 """The nodes whose parameters are documented and have a config file, in the docs' order."""

@@ -46,31 +46,35 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
-def spin(node: Node, executor: Executor | None = None, poll_s: float = 0.1,
+def spin(nodes: Node | Sequence[Node], executor: Executor | None = None, poll_s: float = 0.1,
          stop: StopRequest | None = None) -> None:
-    """Like ``rclpy.spin(node)`` on :func:`make_executor`: until the context shuts down or
-    ``stop`` has recorded SIGINT/SIGTERM (checked between two ``spin_once``, at least every
-    ``poll_s``).
+    """Like ``rclpy.spin(node)`` on :func:`make_executor`, for one node or several on one
+    executor (a composed process): until the context shuts down or ``stop`` has recorded
+    SIGINT/SIGTERM (checked between two ``spin_once``, at least every ``poll_s``).
 
     An exception from a callback once the context is shut down or a stop was requested is the
     shutdown itself (a publisher of a context that is gone) and ends the spin quietly; any
     other propagates, like ``rclpy.spin``.
     """
-    executor = executor if executor is not None else make_executor(node.context)
-    executor.add_node(node)
+    nodes = [nodes] if isinstance(nodes, Node) else list(nodes)
+    context = nodes[0].context
+    executor = executor if executor is not None else make_executor(context)
+    for node in nodes:
+        executor.add_node(node)
     freeze_heap()
     try:
-        while node.context.ok() and not (stop is not None and stop.requested):
+        while context.ok() and not (stop is not None and stop.requested):
             try:
                 executor.spin_once(timeout_sec=poll_s)
             except ExternalShutdownException:
                 break
             except Exception:
-                if node.context.ok() and not (stop is not None and stop.requested):
+                if context.ok() and not (stop is not None and stop.requested):
                     raise
                 break
     finally:
-        executor.remove_node(node)
+        for node in nodes:
+            executor.remove_node(node)
         executor.shutdown()
 
 
@@ -116,12 +120,21 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
     first take what its subscriptions already hold (:func:`spin_until_quiet`): a recorder a
     little behind a fast lockstep loop still records its last states.
     """
+    exit_on_help(args, name, doc or '', specs, node_name or name)
+    run_nodes([make_node], name, args, drain)
+
+
+def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None,
+              drain: Callable[[Node], int] | None = None) -> None:
+    """:func:`run_node` after ``--help``, for one node or several (one per maker, built in
+    order) in one context on one executor: a composed executable, whose nodes get the same
+    command line, each taking the parameters it declares; they are destroyed in reverse
+    order. ``drain`` applies to the first node."""
     from rclpy.signals import SignalHandlerOptions
 
     from fara_common.errors import FaraError
     from fara_common.ros.startup import check_ros_args, describe_startup_error
 
-    exit_on_help(args, name, doc or '', specs, node_name or name)
     with StopRequest() as stop:
         if not die_with_parent():
             return
@@ -134,9 +147,13 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
                 raise
             print(f'{name}: error: {line}', file=sys.stderr)
             raise SystemExit(2) from None
+        nodes: list[Node] = []
         try:
-            node = make_node()
+            for make in makers:
+                nodes.append(make())
         except Exception as exc:
+            for node in reversed(nodes):
+                node.destroy_node()
             rclpy.try_shutdown()
             line = describe_startup_error(exc)
             if line is None:
@@ -145,15 +162,16 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
             raise SystemExit(2) from None
         status = 0
         try:
-            spin(node, stop=stop)
-            if drain is not None and node.context.ok():
-                spin_until_quiet(node, lambda: drain(node))
+            spin(nodes, stop=stop)
+            if drain is not None and nodes[0].context.ok():
+                spin_until_quiet(nodes[0], lambda: drain(nodes[0]))
         finally:
-            try:
-                node.destroy_node()
-            except FaraError as exc:
-                print(f'{name}: error: {exc}', file=sys.stderr)
-                status = 2
+            for node in reversed(nodes):
+                try:
+                    node.destroy_node()
+                except FaraError as exc:
+                    print(f'{name}: error: {exc}', file=sys.stderr)
+                    status = 2
             rclpy.try_shutdown()
     if status:
         raise SystemExit(status)
