@@ -27,13 +27,15 @@
     encoder_bits: 0
     # lockstep: step k -> k+1 once the command for step k arrived, publishes /clock; realtime: wall-clock fixed rate with zero-order hold on the latest command (one of: lockstep, realtime)
     mode: lockstep
-    # wall time without a valid command after which the plant reports a timeout (lockstep: re-publishes the current state; realtime: applies the safe torque) [s] (in [0.001, 3600])
+    # time without a valid command after which the plant reports a timeout (lockstep: wall time, then it re-publishes the current state; realtime: its own time, steps of dt_s, then it applies the safe torque) [s] (in [0.001, 3600])
     command_timeout_s: 0.1
     # publish the ground-truth lumped uncertainty on /disturbance_truth
     publish_truth: true
-    # lockstep: publish step 0 only once the joint_states publisher has matched at least this many subscribers, and every subscriber the graph shows (fara run sets it to the number of its nodes that subscribe) (in [0, 1000])
+    # publish step 0 (realtime: start the loop) only once the joint_states publisher has matched at least this many subscribers, and every subscriber the graph shows (fara run sets it to the number of its nodes that subscribe) (in [0, 1000])
     min_subscribers: 0
-    # lockstep: publish step 0 only once a node of this name subscribes joint_states (fara run's gate node, which subscribes once the run's recorder, observer and controller are connected, each checked by name: outside viewers cannot stand in for them); '' = no such condition
+    # the node names (in the plant's namespace) whose commands the lockstep plant follows; a command while any other publisher is matched on the command topic is dropped (counted, ERROR). fara run gives its own controller nodes (1 to 64 values)
+    command_sources: [fara_controller, fara_ctc, fara_nftsmc, fara_proposed, fara_smc]
+    # publish step 0 (realtime: start the loop) only once a node of this name subscribes joint_states (fara run's gate node, which subscribes once the run's recorder, observer and controller are connected, each checked by name: outside viewers cannot stand in for them); '' = no such condition
     gate_node: ''
     # lockstep: stop stepping once the simulated time reaches this (0: run until shut down); the last state stays published [s] (in [0, 1000000000])
     stop_after_s: 0.0

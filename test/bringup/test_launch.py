@@ -110,6 +110,8 @@ def _parse_ros_args(args: list[str]) -> tuple[str, dict[str, str]]:
 def _as_text(value: Any) -> str:
     if isinstance(value, bool):
         return 'true' if value else 'false'
+    if isinstance(value, list):  # YAML flow sequence, as rcl parses -p name:=[a, b]
+        return '[' + ', '.join(_as_text(v) for v in value) + ']'
     return repr(value) if isinstance(value, float) else str(value)
 
 
@@ -140,13 +142,14 @@ def test_launch_starts_the_nodes_of_fara_run_with_its_parameters(launch, tmp_pat
         assert run_file == params_file
         assert run_values == {k: _as_text(v) for k, v in overrides.items()}
     plant = dict(nodes[[i.stem for i in NODES].index('plant')].kwargs['parameters'][1])
+    # observer, controller, recorder and the gate, which the plant waits for by name (step 0,
+    # or in realtime its loop), and the run's controller node, whose commands it follows
+    gate = {'min_subscribers': 4, 'gate_node': GATE_NODE, 'command_sources': ['fara_controller']}
+    assert gate_readers(req)[-1] == GATE_NODE
     if mode == 'lockstep':
-        # observer, controller, recorder and the gate, which the plant waits for by name
-        assert plant == {'mode': 'lockstep', 'stop_after_s': 12.5, 'min_subscribers': 4,
-                         'gate_node': GATE_NODE}
-        assert gate_readers(req)[-1] == GATE_NODE
+        assert plant == {'mode': 'lockstep', 'stop_after_s': 12.5, **gate}
     else:
-        assert plant == {'mode': 'realtime'}
+        assert plant == {'mode': 'realtime', **gate}
     assert nodes[-1].kwargs['arguments'] == ['--mode', mode, '--duration', '12.5']
 
 

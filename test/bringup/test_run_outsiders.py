@@ -130,7 +130,7 @@ def test_a_realtime_run_that_lost_states_or_its_controller_fails(
         err_lines = Output(proc.stderr)
         target = _descendant(proc.pid, node)
         # the controller answers: the run is under way (the progress line says so)
-        assert err_lines.wait_for(r'simulated', 120.0), err_lines.lines
+        assert err_lines.wait_for(r' s wall', 120.0), err_lines.lines
         time.sleep(1.0)
         os.kill(target, signal.SIGSTOP)
         time.sleep(pause_s)
@@ -159,11 +159,13 @@ def test_realtime_simulated_time_is_the_plant_s_not_the_wall_s() -> None:
     from fara_bringup.bringup.processes import ProcessWatch
 
     watch = ProcessWatch.__new__(ProcessWatch)
-    watch.dt_ns, watch.last_ns = 1_000_000, 1_797_000_000_000_000_000  # a wall-clock stamp
-    watch.plant = {'mode': 'realtime', 'steps': '11800'}
-    assert watch.sim_ns() == 11_800_000_000  # 11.8 s, whatever the wall time was
+    watch.dt_ns, watch.first_ns = 1_000_000, 1_797_000_000_000_000_000  # a wall-clock stamp
+    watch.last_ns = watch.first_ns + 11_800_000_000
+    watch.plant = {'mode': 'realtime', 'steps': '15000'}  # its count from before the run too
+    assert watch.sim_ns() == 11_800_000_000  # 11.8 s between the states seen: the run's
+    watch.first_ns, watch.last_ns = 0, 5_000_000
     watch.plant = {'mode': 'lockstep', 'steps': '5'}
-    assert watch.sim_ns() == watch.last_ns  # lockstep: the state's stamp is simulated time
+    assert watch.sim_ns() == 5_000_000  # lockstep: the state's stamp is simulated time
     plant = SimpleNamespace(core=SimpleNamespace(plant=SimpleNamespace(time_ns=12_800_000_000)))
     assert InProcess(None, plant, {}).sim_ns() == 12_800_000_000
 

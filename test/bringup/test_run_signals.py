@@ -145,17 +145,27 @@ def test_nodes_die_with_a_killed_fara_run(tmp_path: Path) -> None:
 def test_all_nodes_signalled_at_once_under_load_exit_0_without_traceback(
         tmp_path: Path, sig: int) -> None:
     """The four executables in realtime (the plant's 1 kHz thread publishing), then the signal
-    to every one of them at the same moment, as a launch file's Ctrl-C does."""
+    to every one of them at the same moment, as a launch file's Ctrl-C does. The run's gate
+    (which starts the realtime plant's loop) is opened from here."""
+    import rclpy
+    from rclpy.context import Context
+
+    from fara_bringup.bringup.gate import open_gate
+
     lease = lease_domain()
     bag = tmp_path / 'bag'
     req = RunRequest('proposed', 'realtime', 10.0, bag, domain_id=lease.domain_id)
     env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
     procs = {}
+    context = Context()
+    rclpy.init(context=context, domain_id=lease.domain_id)
+    gate = None
     try:
         for info in NODES:
             procs[info.stem] = start_node_process(req, info.stem, env, stdout=subprocess.PIPE,
                                                   stderr=subprocess.STDOUT, text=True)
         outputs = {stem: Output(p.stdout) for stem, p in procs.items()}
+        gate, _ = open_gate(context)
         assert outputs['plant'].wait_for('plant running in realtime', 120)
         assert outputs['recorder'].wait_for('recording', 120)
         time.sleep(3.0)  # the loop under way: commands at 1 kHz
@@ -168,6 +178,9 @@ def test_all_nodes_signalled_at_once_under_load_exit_0_without_traceback(
             if p.poll() is None:
                 p.kill()
                 p.wait()
+        if gate is not None:
+            gate.destroy_node()
+        context.try_shutdown()
         lease.release()
     for stem, p in procs.items():
         text = outputs[stem].text()

@@ -44,9 +44,30 @@ def test_standby_request_and_idempotence() -> None:
 
 def test_only_fara_controllers_count_a_foreign_publisher_is_neither() -> None:
     controllers, foreign = split_publishers(
-        ['fara_smc', 'teleop', 'my_law', '_NODE_NAME_UNKNOWN_', '_ros2cli_1234'], ['my_law'])
-    assert controllers == ['fara_smc', 'my_law']  # by name, or by its ": law" announcement
-    assert foreign == ['teleop', '_ros2cli_1234']  # e.g. ros2 topic pub
+        ['/fara_smc', '/teleop', '/my_law', '/_NODE_NAME_UNKNOWN_', '/_ros2cli_1234',
+         '/evil/fara_controller'], ['my_law'])
+    assert controllers == ['/fara_smc', '/my_law']  # by name, or by its ": law" announcement
+    # e.g. ros2 topic pub; a controller's name in another namespace is another system's
+    assert foreign == ['/teleop', '/_ros2cli_1234', '/evil/fara_controller']
+    assert split_publishers(['/robot1/fara_smc', '/fara_smc'], namespace='/robot1') == (
+        ['/robot1/fara_smc'], ['/fara_smc'])
     a = Activation('fara_proposed', True, False)
     assert a.tick(1) is None  # alone among controllers: a foreign publisher never counts
     assert a.tick(1 + len(controllers[:0])) is None and a.publishing
+
+
+def test_a_new_activation_publishes_only_once_its_publishers_are_ready() -> None:
+    """Ready: each new publisher has matched every reader the graph shows (the recorder's):
+    before that its first commands and references would be lost to the bag."""
+    lockstep = Activation('fara_smc', False, False)
+    lockstep.request(True)
+    assert lockstep.tick(1, ready=False) is None and lockstep.state == ACTIVATING
+    assert lockstep.tick(1, ready=True) is not None and lockstep.publishing
+    realtime = Activation('fara_smc', False, True)
+    realtime.request(True)
+    assert realtime.state == ACTIVE and not realtime.publishing  # at once, once ready
+    realtime.tick(2, ready=False)
+    assert not realtime.publishing
+    realtime.tick(2, ready=True)
+    assert realtime.publishing
+    assert Activation('fara_proposed', True, True).publishing  # started active: as before

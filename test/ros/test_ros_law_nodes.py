@@ -138,5 +138,5 @@ def test_a_foreign_publisher_on_the_command_topic_does_not_switch_the_controller
     after = references.count()
     assert ros.spin_until(lambda: references.count() >= after + 200, 30.0)  # still commanding
     assert active.activation.publishing and active.get_parameter('active').value is True
-    assert ros.spin_until(lambda: diag.get('foreign_command_publishers') == 'teleop', 10.0)
+    assert ros.spin_until(lambda: diag.get('foreign_command_publishers') == '/teleop', 10.0)
     assert active.foreign_episodes == 1  # one ERROR line, however long it stays

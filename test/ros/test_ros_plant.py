@@ -209,11 +209,11 @@ def test_realtime_stall_stretches_simulated_time_instead_of_jumping(ros):
     real = plant.core.realtime_torque
     stalled = []
 
-    def stall_once(now_ns):
+    def stall_once():
         if not stalled:
-            stalled.append(now_ns)
+            stalled.append(_time.monotonic_ns())
             _time.sleep(0.06)
-        return real(now_ns)
+        return real()
 
     plant.core.realtime_torque = stall_once
     assert ros.spin_until(lambda: bool(stalled) and plant._loop.stretches >= 1, 5.0)
@@ -243,7 +243,7 @@ def test_realtime_loop_fault_ends_the_node_loudly(ros):
         {'mode': 'realtime', 'publish_truth': False})))
     assert ros.spin_until(lambda: states.count() > 50, 5.0)
 
-    def fault(now_ns):
+    def fault():
         raise RuntimeError('injected fault')
 
     plant.core.realtime_torque = fault
@@ -266,11 +266,11 @@ def test_realtime_loop_fault_ends_the_process_with_status_1(ros):
         'from fara_sim.nodes import plant_core\n'
         'real = plant_core.PlantCore.realtime_torque\n'
         'calls = [0]\n'
-        'def faulty(self, now_ns):\n'
+        'def faulty(self):\n'
         '    calls[0] += 1\n'
         '    if calls[0] > 300:\n'
         '        raise OverflowError("injected fault")\n'
-        '    return real(self, now_ns)\n'
+        '    return real(self)\n'
         'plant_core.PlantCore.realtime_torque = faulty\n'
         'from fara_sim.nodes.plant_node import main\n'
         'main(sys.argv)\n'

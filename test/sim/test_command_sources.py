@@ -50,8 +50,19 @@ def test_a_match_the_graph_never_showed_is_foreign() -> None:
     assert not s.contested and s.foreign == 1
 
 
-def test_a_node_renamed_like_a_controller_but_namespaced_elsewhere_is_followed() -> None:
-    # identity is the node name (the last path element): the contract's names
+def test_a_controller_s_name_in_another_namespace_is_foreign() -> None:
+    """Identity is the node name in the plant's namespace: /evil/fara_controller is another
+    system's, /robot1/fara_proposed is followed by a plant in /robot1."""
     s = CommandSources()
+    s.update(2, 2, [CTL, ('g2', '/evil/fara_controller')])
+    assert s.contested and s.foreign == 1
+    s = CommandSources(namespace='/robot1')
     s.update(1, 1, [('g1', '/robot1/fara_proposed')])
     assert s.followed and not s.contested
+
+
+def test_only_the_named_sources_are_followed() -> None:
+    """fara run names its own controller nodes: a fara_smc it did not start is foreign."""
+    s = CommandSources(names={'fara_controller'})
+    s.update(2, 2, [CTL, ('g2', '/fara_smc')])
+    assert s.contested and s.foreign == 1 and 'fara_smc' in s.describe()

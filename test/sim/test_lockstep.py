@@ -12,7 +12,7 @@ from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
 
 CTL = ('g1', '/fara_controller')
-RUN = ['fara_observer', 'fara_controller', 'fara_recorder', 'fara_run_gate']
+RUN = ['/fara_observer', '/fara_controller', '/fara_recorder', '/fara_run_gate']
 
 
 def followed() -> CommandSources:
@@ -24,11 +24,12 @@ def followed() -> CommandSources:
 def test_viewers_cannot_stand_in_for_the_gate_node() -> None:
     cfg = PlantNodeConfig(min_subscribers=4, gate_node='fara_run_gate')
     step = Lockstep(followed())
-    viewers = ['fara_observer', 'fara_controller', 'rviz', 'foxglove_bridge']
+    viewers = ['/fara_observer', '/fara_controller', '/rviz', '/foxglove_bridge']
     assert 'fara_run_gate' in step.gate(cfg, 4, viewers)  # four matched, but not ours
+    assert 'fara_run_gate' in step.gate(cfg, 5, [*viewers, '/mine/fara_run_gate'])  # by full name
     assert not step.started
-    assert 'matched' in step.gate(cfg, 5, [*viewers, 'fara_recorder', 'fara_run_gate'])
-    assert step.gate(cfg, 6, [*viewers, 'fara_recorder', 'fara_run_gate']) is None
+    assert 'matched' in step.gate(cfg, 5, [*viewers, '/fara_recorder', '/fara_run_gate'])
+    assert step.gate(cfg, 6, [*viewers, '/fara_recorder', '/fara_run_gate']) is None
     assert step.started
 
 
@@ -36,11 +37,11 @@ def test_step_0_waits_for_every_reader_the_graph_shows_and_an_uncontested_comman
     cfg = PlantNodeConfig(min_subscribers=0)
     sources = CommandSources()
     step = Lockstep(sources)
-    assert step.gate(cfg, 1, ['fara_observer', 'fara_controller']) is not None  # one unmatched
+    assert step.gate(cfg, 1, ['/fara_observer', '/fara_controller']) is not None  # 1 unmatched
     sources.update(1, 1, [('g1', '/_NODE_NAME_UNKNOWN_')])
-    assert 'fara controller' in step.gate(cfg, 2, ['fara_observer', 'fara_controller'])
+    assert 'fara controller' in step.gate(cfg, 2, ['/fara_observer', '/fara_controller'])
     sources.update(1, 1, [CTL])
-    assert step.gate(cfg, 2, ['fara_observer', 'fara_controller']) is None
+    assert step.gate(cfg, 2, ['/fara_observer', '/fara_controller']) is None
 
 
 def test_only_a_valid_command_from_a_followed_publisher_steps() -> None:

@@ -74,3 +74,19 @@ def test_a_new_clock_period_applies_from_the_next_state_on() -> None:
     core.node_config = PlantNodeConfig(clock_period_s=0.0012)
     assert [core.clock_due(ns) for ns in (6_000_000, 7_000_000, 7_200_000)] == [
         True, False, True]
+
+
+def test_a_realtime_timeout_counts_the_plant_s_own_steps_not_wall_time() -> None:
+    """A plant that stood still (its process stopped, the machine busy) does not count that
+    time against the controller: the command's age is the plant's steps since it came."""
+    core = PlantCore(PlantConfig(), PlantNodeConfig(mode='realtime', command_timeout_s=0.01))
+    assert core.realtime_torque()[1] is None and core.timed_out  # no command yet: safe torque
+    assert core.accept([1.0, 2.0, 3.0], 0)
+    tau, change = core.realtime_torque()
+    assert change is False and not core.timed_out
+    np.testing.assert_array_equal(tau, [1.0, 2.0, 3.0])
+    for _ in range(10):  # 10 steps of 1 ms: 10 ms, not more than the timeout
+        core.step(core.realtime_torque()[0])
+    assert not core.timed_out and core.realtime_timeouts == 0
+    core.step(core.realtime_torque()[0])
+    assert core.realtime_torque()[1] is True and core.realtime_timeouts == 1

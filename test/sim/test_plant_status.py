@@ -33,7 +33,7 @@ def test_ok_and_the_documented_keys() -> None:
     assert r.values == {
         'mode': 'realtime', 'steps': '100', 'rejected_commands': '0', 'timeouts': '0',
         'non_finite_states': '0', 'command_publishers': '1', 'foreign_command_publishers': '0',
-        'contested_commands': '0', 'safe_torque_active': 'False',
+        'foreign_command_nodes': 'none', 'contested_commands': '0', 'safe_torque_active': 'False',
         'stretches': '0', 'stretched_s': '0.000', 'max_late_ms': '0.200', 'loop_priority': '0',
         'loop': 'running'}
     lockstep = PlantHealth().report(counters(mode='lockstep'))

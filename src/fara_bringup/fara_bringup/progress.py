@@ -9,11 +9,13 @@ from typing import TextIO
 
 class ProgressBar:
     """``label [#######.....] 12.3/30.0 s`` redrawn in place on a terminal; on a pipe, one
-    line per 10 %, so logs stay readable."""
+    line per 10 %, so logs stay readable. ``what`` says which seconds they are (``simulated``
+    in lockstep, ``wall`` in realtime)."""
 
     def __init__(self, label: str, total_s: float, stream: TextIO | None = None,
-                 width: int = 30, unit: str = 's') -> None:
+                 width: int = 30, unit: str = 's', what: str = 'simulated') -> None:
         self.label, self.total, self.width, self.unit = label, total_s, width, unit
+        self.what = what
         self.stream = stream if stream is not None else sys.stderr
         self.tty = self.stream.isatty()
         self._last_draw = 0.0
@@ -37,7 +39,7 @@ class ProgressBar:
                 self._last_decile = decile
                 done = f'{done_s:.1f}' if self.unit == 's' else f'{done_s:g}'
                 self.stream.write(f'{self.label}: {done}/{self.total:g} {self.unit}'
-                                  + (' simulated\n' if self.unit == 's' else '\n'))
+                                  + (f' {self.what}\n' if self.unit == 's' else '\n'))
                 self.stream.flush()
 
     def finish(self) -> None:

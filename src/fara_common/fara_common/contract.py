@@ -154,9 +154,19 @@ CONTROLLER_NODES: frozenset[str] = frozenset(
 """Every name a fara controller node has by default."""
 
 
-def is_controller_node(name: str) -> bool:
-    """True if ``name`` (a node name, with or without namespace) is a fara controller's."""
-    return name.rsplit('/', 1)[-1] in CONTROLLER_NODES
+def split_name(full: str) -> tuple[str, str]:
+    """``'/ns/name'`` -> (``'/ns'``, ``'name'``); the root namespace is ``'/'``."""
+    ns, _, base = full.rpartition('/')
+    return ns or '/', base
+
+
+def is_controller_node(full: str, namespace: str = '/',
+                       names: frozenset[str] | set[str] = CONTROLLER_NODES) -> bool:
+    """True if ``full`` (``'/ns/name'``, as the graph names a node) is a fara controller of
+    ``namespace``: one of ``names`` in that namespace (a ``fara_controller`` of another
+    namespace is another system's)."""
+    ns, base = split_name(full)
+    return ns == (namespace.rstrip('/') or '/') and base in names
 
 
 def known(name: str) -> bool:

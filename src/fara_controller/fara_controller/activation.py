@@ -30,13 +30,18 @@ switch the arm's controller off).
 In realtime (``newest`` pairing) an activation is ``active`` at once: the old node yields at
 its next tick, so for at most a tick both publish and the plant holds the newest command of
 either, instead of a gap with no command at all.
+
+Either way a node that has just created its publishers publishes only once they are *ready*
+(each has matched every reader the graph shows: the recorder's, the plant's), so that nothing
+it sends is lost to a reader that is there but not matched yet (a bag would miss the first
+references of the new law).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
-from fara_common.contract import is_controller_node, known
+from fara_common.contract import CONTROLLER_NODES, is_controller_node, known
 
 STANDBY, ACTIVATING, ACTIVE = 'standby', 'activating', 'active'
 OVERLAP_TICKS = 10
@@ -44,17 +49,19 @@ OVERLAP_TICKS = 10
 
 
 def split_publishers(
-    others: Iterable[str], announced: Iterable[str] = ()
+    others: Iterable[str], announced: Iterable[str] = (), namespace: str = '/'
 ) -> tuple[list[str], list[str]]:
-    """The other publishers' node names on the command topic as ``(controllers, foreign)``.
+    """The other publishers on the command topic (``'/ns/name'``, as the graph names their
+    nodes) as ``(controllers, foreign)``.
 
-    A controller is a node with a fara controller's name or one in ``announced`` (nodes that
-    published a ``"<node>: law"`` status); a publisher whose node is not discovered yet is
+    A controller is a node of ``namespace`` with a fara controller's name, or one of
+    ``announced`` there (nodes that published a ``"<node>: law"`` status); a node of another
+    namespace is foreign whatever its name; a publisher whose node is not discovered yet is
     neither."""
-    announced = set(announced)
+    names = CONTROLLER_NODES | set(announced)
     controllers, foreign = [], []
     for name in others:
-        if is_controller_node(name) or name in announced:
+        if is_controller_node(name, namespace, names):
             controllers.append(name)
         elif known(name):
             foreign.append(name)
@@ -70,6 +77,9 @@ class Activation:
         """True (realtime): activate at once, accepting a short overlap; False: never
         overlap (lockstep)."""
         self.state = ACTIVE if active else STANDBY
+        self.ready = True
+        """The publishers have matched every reader the graph shows (see module docstring);
+        False from an activation request until a tick says so."""
         self._alone = False
         self._conflict = 0
         self._patience = 1
@@ -78,7 +88,7 @@ class Activation:
     @property
     def publishing(self) -> bool:
         """True if this node publishes its commands."""
-        return self.state == ACTIVE
+        return self.state == ACTIVE and self.ready
 
     @property
     def has_publisher(self) -> bool:
@@ -89,6 +99,7 @@ class Activation:
         """The ``active`` parameter was set; returns a log line if the state changed."""
         if active and self.state == STANDBY:
             self.state = ACTIVE if self.overlap else ACTIVATING
+            self.ready = False
             self._alone, self._conflict = False, 0
             self._patience = OVERLAP_TICKS if self.overlap else 1
             return f'{self.name}: {self.state}'
@@ -97,12 +108,15 @@ class Activation:
             return f'{self.name}: standby (requested)'
         return None
 
-    def tick(self, publishers: int, others: Sequence[str] = ()) -> str | None:
-        """Take the number of controller publishers on the command topic (ours included) and
-        the other controllers' node names (foreign publishers excluded:
-        :func:`split_publishers`); returns a log line if the state changed."""
+    def tick(self, publishers: int, others: Sequence[str] = (),
+             ready: bool = True) -> str | None:
+        """Take the number of controller publishers on the command topic (ours included), the
+        other controllers' node names (foreign publishers excluded: :func:`split_publishers`)
+        and whether this node's publishers are ready; returns a log line if the state
+        changed."""
+        self.ready = self.ready or ready
         if self.state == ACTIVATING:
-            if publishers <= 1:
+            if publishers <= 1 and self.ready:
                 self.state, self._alone = ACTIVE, True
                 return f'{self.name}: active (the only controller on the command topic)'
             return None

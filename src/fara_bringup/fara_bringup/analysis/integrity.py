@@ -7,8 +7,9 @@ One system (:func:`identity_problems`)
       recorder's subscriptions matched, node name and gid); a topic several nodes may publish
       (/diagnostics, the controller's command and /reference) had two publishers with the same
       node name (two systems: two ``fara_controller``);
-    - a publisher on the command topic or /reference that is not a fara controller by name
-      (``ros2 topic pub``, a teleop node), or one the graph never named;
+    - a publisher on the command topic or /reference that is not a fara controller by name in
+      the plant's namespace (``ros2 topic pub``, a teleop node, a ``/evil/fara_controller``),
+      or one the graph never named;
     - a subscription matched more publishers than the graph named (``fara.matched_publishers``:
       a publisher came and went before the graph could name it);
     - stamps go backwards in arrival (log time) order on a JointState topic or /clock (one
@@ -63,6 +64,7 @@ from fara_common.contract import (
     TOPIC_TYPES,
     is_controller_node,
     known,
+    split_name,
 )
 
 MAX_STALL_S = 1.0
@@ -72,6 +74,8 @@ MAX_UNANSWERED_S = 0.1
 """Realtime: the longest stretch of consecutive states the controller may leave without a
 /reference once it has started (s; the plant's default ``command_timeout_s``, after which it
 falls back to its safe torque)."""
+SIMULATED_MAX_NS = 10**15
+"""Stamps at or above this (11.6 days) are wall-clock times, never a lockstep run's."""
 PLANT_STATUS = f'{PLANT_NODE}: loop'
 COMMAND_TOPICS = frozenset({COMMANDS.name, REFERENCE.name})
 """Topics only a fara controller may publish."""
@@ -86,6 +90,8 @@ def identity_problems(publishers: Mapping[str, Iterable[str]] | None,
     """What makes a bag more than one system's (see module docstring); empty if nothing."""
     out: list[str] = []
     named: dict[str, list[str]] = {t: list(nodes) for t, nodes in (publishers or {}).items()}
+    plants = [n for n in named.get(JOINT_STATES.name, []) if known(n)]
+    namespace = split_name(plants[0])[0] if plants else '/'  # the run's: the plant's
     for topic, nodes in sorted(named.items()):
         if topic in SINGLE_PUBLISHER_TOPICS and len(nodes) > 1:
             out.append(f'{topic} had {len(nodes)} publishers ({", ".join(nodes)})')
@@ -94,7 +100,8 @@ def identity_problems(publishers: Mapping[str, Iterable[str]] | None,
             if twice:
                 out.append(f'{topic} had two publishers named {", ".join(twice)}')
         if topic in COMMAND_TOPICS:
-            foreign = sorted({n for n in nodes if known(n) and not is_controller_node(n)})
+            foreign = sorted({n for n in nodes
+                              if known(n) and not is_controller_node(n, namespace)})
             if foreign:
                 out.append(f'{topic} had publishers that are not fara controllers: '
                            f'{", ".join(foreign)}')
@@ -176,9 +183,11 @@ def lockstep_gaps(stamps: Mapping[str, np.ndarray], counts: Mapping[str, int], s
 
 
 def realtime_gaps(js_stamp: np.ndarray, js_log: np.ndarray, ref_stamp: np.ndarray | None,
-                  dt_ns: int, plant: Mapping[str, str] | None = None) -> list[str]:
+                  dt_ns: int, plant: Mapping[str, str] | None = None,
+                  est_stamp: np.ndarray | None = None) -> list[str]:
     """What a realtime run lost (see module docstring): ``js_stamp``/``js_log`` the stamps and
-    log times (ns) of /joint_states, ``ref_stamp`` those of /reference (None: not recorded)."""
+    log times (ns) of /joint_states, ``ref_stamp`` and ``est_stamp`` those of /reference and
+    /disturbance_estimate (None: not recorded)."""
     out = []
     stamps = np.unique(np.asarray(js_stamp, dtype=np.int64))
     if stamps.size >= 2:
@@ -196,13 +205,16 @@ def realtime_gaps(js_stamp: np.ndarray, js_log: np.ndarray, ref_stamp: np.ndarra
         if gaps[i] > MAX_STALL_S * 1e9:
             out.append(f'{JOINT_STATES.name}: nothing recorded for {gaps[i] / 1e9:.3f} s (> '
                        f'{MAX_STALL_S:g} s: the plant or the recorder stood still)')
-    if ref_stamp is not None and stamps.size:
-        answered = np.isin(stamps, np.asarray(ref_stamp, dtype=np.int64))
+    for answers, who, what in ((ref_stamp, 'the controller', REFERENCE.name),
+                               (est_stamp, 'the observer', ESTIMATE.name)):
+        if answers is None or not stamps.size:
+            continue
+        answered = np.isin(stamps, np.asarray(answers, dtype=np.int64))
         if answered.any():
             first = int(np.argmax(answered))
             run = _longest_false(answered[first:])
             if run * dt_ns > MAX_UNANSWERED_S * 1e9:
-                out.append(f'{REFERENCE.name}: the controller left {run} consecutive states '
+                out.append(f'{what}: {who} left {run} consecutive states '
                            f'({run * dt_ns / 1e9:.3f} s > {MAX_UNANSWERED_S:g} s) unanswered')
     if plant and _int(plant.get('timeouts')):
         out.append(f'the plant fell back to its safe torque {plant["timeouts"]} time(s): no '
@@ -232,14 +244,17 @@ def problems(run: Any) -> list[str]:
     if run.diagnostics.mode == LOCKSTEP:
         stamps = {s.topic: s.stamp_ns for s in (js, run.estimate, run.reference)
                   if s is not None}
-        steps = int(js.stamp_ns[-1] // dt_ns)
+        # N from the stamps on the grid of simulated time (a foreign wall-clock stamp, say
+        # 1.8e18 ns, is one that is no step of the run, not a run of 1.8e15 steps)
+        grid = js.stamp_ns[(js.stamp_ns < SIMULATED_MAX_NS) & (js.stamp_ns % dt_ns == 0)]
+        steps = int(grid.max() // dt_ns) if grid.size else 0
         counts = {t: run.message_counts[t] for t in (COMMANDS.name, REFERENCE.name)
                   if t in run.message_counts}
         out += lockstep_gaps(stamps, counts, steps, dt_ns)
     elif run.diagnostics.mode == REALTIME:
         out += realtime_gaps(js.stamp_ns, js.log_time_ns,
                              None if run.reference is None else run.reference.stamp_ns, dt_ns,
-                             plant)
+                             plant, None if run.estimate is None else run.estimate.stamp_ns)
     return out
 
 
@@ -334,7 +349,7 @@ def bag_problems(path: str | Path, mode: str, dt_ns: int, steps: int | None,
                              dt_ns)
     elif mode == REALTIME and JOINT_STATES.name in arrays:
         out += realtime_gaps(arrays[JOINT_STATES.name], np.asarray(logs, dtype=np.int64),
-                             arrays.get(REFERENCE.name), dt_ns, plant)
+                             arrays.get(REFERENCE.name), dt_ns, plant, arrays.get(ESTIMATE.name))
     return out
 
 

@@ -81,7 +81,7 @@ def run(req: RunRequest, processes: bool = False,
     os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     check_request(req)
     assert req.bag is not None
-    created = _make_parents(req.bag)
+    created = _make_parents(Path(os.path.normpath(req.bag)))  # nonexist/../a creates no nonexist
     with StopRequest() as stop:
         state = Run(req, stop, progress)
         try:

@@ -10,9 +10,12 @@ viewer could fill:
 * in one process (:func:`not_connected_in_process`): the recorder's subscriptions have matched
   every publisher of this process (the recorder itself holds /joint_states back until its
   other subscriptions had their publishers for a while: ``joint_states_last``), and every
-  subscription of the run's nodes has matched every publisher of its topic among them;
+  subscription of the run's nodes has matched every publisher of its topic among them; with
+  the recorder as a process of its own, the graph shows it on every topic by name and each
+  publisher of this process has matched every reader the graph shows;
 * as processes or launched (:func:`not_connected_in_graph`): the graph shows, for every topic,
-  its publisher and every subscriber of this run by node name.
+  its publisher and every subscriber of this run by full node name (``/fara_recorder``: a
+  ``/mine/fara_recorder`` is not this run's).
 
 :func:`open_gate` makes the gate node; in one process it is dropped once the plant has stepped
 (a callback per state otherwise).
@@ -27,6 +30,8 @@ from typing import Any
 from fara_bringup.bringup.request import RunRequest, gate_readers, published_topics
 from fara_bringup.registry import LAW_NODES
 from fara_common import contract
+from fara_common.ros.graph import endpoint_node
+from fara_common.ros.qos import ready_publisher
 
 
 def unmatched(nodes: Iterable[Any], topics: set[str]) -> list[str]:
@@ -38,21 +43,21 @@ def unmatched(nodes: Iterable[Any], topics: set[str]) -> list[str]:
             if s.topic_name in topics and s.get_publisher_count() < publishers[s.topic_name]]
 
 
-def unrecorded(nodes: Iterable[Any], topics: set[str]) -> list[str]:
-    """``topic`` for every publisher of ``nodes`` on one of ``topics`` that has not matched a
-    subscription beyond those among ``nodes`` (a recorder process)."""
-    nodes = list(nodes)
-    local = Counter(s.topic_name for n in nodes for s in n.subscriptions)
+def unready(node: Any, nodes: Iterable[Any], topics: set[str]) -> list[str]:
+    """``topic`` for every publisher of ``nodes`` on one of ``topics`` that has not matched
+    every reader the graph of ``node`` shows there (a recorder process's, a viewer's)."""
     return [p.topic_name for n in nodes for p in n.publishers
-            if p.topic_name in topics and p.get_subscription_count() < local[p.topic_name] + 1]
+            if p.topic_name in topics and not ready_publisher(node, p)]
 
 
 def not_connected_in_process(req: RunRequest, nodes: list[Any], recorder: Any | None,
                              recorded: Iterable[str]) -> list[str]:
-    """What is not connected yet in an in-process run (empty: open the gate)."""
+    """What is not connected yet in an in-process run (empty: open the gate); ``nodes[0]``
+    looks at the graph."""
     expected = set(published_topics(req, recorded))
     if recorder is None:  # the recorder runs as a process of its own
-        return unrecorded(nodes, expected)
+        return not_connected_in_graph(nodes[0], req, expected) + unready(nodes[0], nodes,
+                                                                         expected)
     held = [f'{recorder.get_name()}: {t}' for t, n in recorder.matched_publishers().items()
             if t in expected and n < 1]
     return held + unmatched(nodes, expected)
@@ -84,15 +89,15 @@ def _graph_links(req: RunRequest, recorded: Iterable[str]) -> dict[str, tuple[st
 
 
 def not_connected_in_graph(node: Any, req: RunRequest, recorded: Iterable[str]) -> list[str]:
-    """What the graph (as ``node`` sees it) does not show yet of this run's links, by node
-    name (empty: open the gate)."""
+    """What the graph (as ``node`` sees it) does not show yet of this run's links, by full
+    node name in the root namespace (empty: open the gate)."""
     missing = []
     for topic, (pub, subs) in _graph_links(req, recorded).items():
-        pubs = {i.node_name for i in node.get_publishers_info_by_topic(topic)}
-        readers = {i.node_name for i in node.get_subscriptions_info_by_topic(topic)}
-        if pub and pub not in pubs:
+        pubs = {endpoint_node(i) for i in node.get_publishers_info_by_topic(topic)}
+        readers = {endpoint_node(i) for i in node.get_subscriptions_info_by_topic(topic)}
+        if pub and f'/{pub}' not in pubs:
             missing.append(f'{pub} publishing {topic}')
-        missing += [f'{s} on {topic}' for s in subs if s not in readers]
+        missing += [f'{s} on {topic}' for s in subs if f'/{s}' not in readers]
     return missing
 
 
@@ -111,4 +116,4 @@ def open_gate(context: Any, on_state: Callable[[bytes], None] | None = None) -> 
 
 
 __all__ = ['gate_readers', 'not_connected_in_graph', 'not_connected_in_process', 'open_gate',
-           'unmatched', 'unrecorded']
+           'unmatched', 'unready']

@@ -32,13 +32,16 @@ SETTLE_TIMEOUT_S = 5.0
 """At most this long (s) waiting at the end for publishers' node names to be discovered."""
 
 
-def foreign_commands(who: str, domain: int) -> RunError:
-    """The error of a run whose plant saw ``who`` (not a fara controller) on its command
-    topic: the plant took no command while it was there (lockstep), the run is void."""
+def foreign_commands(who: str, domain: int, lockstep: bool) -> RunError:
+    """The error of a run whose plant saw ``who`` (not this run's controller) on its command
+    topic: in lockstep the plant took no command while it was there, in realtime it drove on
+    with the latest, which may be the intruder's; the run is void either way."""
+    what = ('the lockstep plant takes no command while such a publisher is there' if lockstep
+            else 'the realtime plant drives on with the latest command, which may be its')
     return RunError(f'another ROS system publishes in ROS domain {domain}: {who} on '
-                    f'{COMMANDS.name}, not a fara controller (the plant takes no command while '
-                    'such a publisher is there: this run is void); stop it, or run with '
-                    '--isolated (a domain of its own) or another ROS_DOMAIN_ID')
+                    f'{COMMANDS.name}, not this run\'s controller ({what}: this run is void); '
+                    'stop it, or run with --isolated (a domain of its own) or another '
+                    'ROS_DOMAIN_ID')
 
 
 class ForeignWatch:

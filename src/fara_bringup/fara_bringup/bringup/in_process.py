@@ -49,7 +49,8 @@ class InProcess(Spinner):
                 raise RunError(f'{stem} exited early with status {proc.returncode}')
         sources = self.plant.core.sources
         if sources.foreign:
-            raise foreign_commands(sources.describe(), self.plant.context.get_domain_id())
+            raise foreign_commands(sources.describe(), self.plant.context.get_domain_id(),
+                                   self.plant.core.is_lockstep)
 
     def spin(self) -> None:
         for _ in range(SPIN_BATCH):
@@ -61,6 +62,9 @@ class InProcess(Spinner):
 
     def sim_ns(self) -> int | None:
         return self.plant.core.plant.time_ns
+
+    def waiting(self) -> str | None:
+        return self.plant.core.lockstep.waiting
 
 
 def _drain(executor: Any, recorder: Any, quiet_s: float = 0.3, limit_s: float = 5.0) -> None:
@@ -99,7 +103,7 @@ def run_in_process(run: Run) -> RunOutcome:
     from rclpy.node import Node
 
     from fara_common.errors import DomainError
-    from fara_common.ros.executor import freeze_heap, make_executor
+    from fara_common.ros.executor import flush_publishers, freeze_heap, make_executor
 
     req = run.req
     context = Context()
@@ -163,6 +167,8 @@ def run_in_process(run: Run) -> RunOutcome:
         closing_error = None
         if plant is not None:  # plant first: no state after this (realtime), none unanswered
             plant.stop_loop()
+        if procs:  # a recorder process: what this process sent is in its queue before it stops
+            flush_publishers(nodes)
         if recorder is not None:
             try:
                 recorder.close()

@@ -43,6 +43,8 @@ from fara_common.ros.signals import PARENT_PID_ENV, blocked_signals
 STOP_TIMEOUT_S = 30.0
 """How long a node may take to stop on SIGINT before it is killed (a long bag's summary)."""
 PLANT_STATUS = f'{contract.PLANT_NODE}: loop'
+REALTIME_STAMP_NS = 10**15
+"""Stamps at or above this are wall-clock times: a realtime plant's."""
 
 
 def executable(package: str, name: str) -> Path:
@@ -157,11 +159,14 @@ class ProcessWatch(Spinner):
         self.executor.spin_once(timeout_sec=0.05)
 
     def sim_ns(self) -> int | None:
-        """Lockstep: the latest state's stamp; realtime: the plant's steps times dt (its
-        /diagnostics: the stamps are wall-clock times)."""
-        if self.plant.get('mode') == contract.REALTIME:
-            steps = self.plant.get('steps', '')
-            return int(steps) * self.dt_ns if steps.isdigit() else None
+        """Lockstep: the latest state's stamp; realtime: the simulated time between the first
+        and the latest state seen (stamps ``t_start + k dt``; the gate opens, and the realtime
+        plant starts, when the watch starts seeing states)."""
+        if self.plant.get('mode') == contract.REALTIME or (
+                self.first_ns is not None and self.first_ns >= REALTIME_STAMP_NS):
+            if self.first_ns is None or self.last_ns is None:
+                return None
+            return self.last_ns - self.first_ns
         return self.last_ns
 
     def check(self) -> None:
@@ -170,7 +175,9 @@ class ProcessWatch(Spinner):
                 raise RunError(f'{stem} exited early with status {proc.returncode}')
         foreign = self.plant.get('foreign_command_publishers', '0')
         if foreign.isdigit() and int(foreign) > 0:
-            raise foreign_commands(f'{foreign} publisher(s)', self.monitor.context.get_domain_id())
+            raise foreign_commands(self.plant.get('foreign_command_nodes', f'{foreign} node(s)'),
+                                   self.monitor.context.get_domain_id(),
+                                   self.plant.get('mode') != contract.REALTIME)
 
 
 def watch_graph(run: Run, monitor: Any, watch: ProcessWatch, foreign: ForeignWatch

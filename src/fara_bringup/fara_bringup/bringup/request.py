@@ -178,6 +178,11 @@ def loop_publishers(req: RunRequest) -> dict[str, list[str]]:
             contract.CLOCK.name: [contract.PLANT_NODE] if req.lockstep else []}
 
 
+def controller_nodes(req: RunRequest) -> list[str]:
+    """The controller nodes of this run (the plant follows their commands only)."""
+    return [contract.CONTROLLER_NODE, *(LAW_NODES[law].node_name for law in req.standby)]
+
+
 def gate_readers(req: RunRequest) -> list[str]:
     """The nodes of this run that subscribe /joint_states: the plant's step 0 waits for each
     by name (the gate node last)."""
@@ -189,16 +194,18 @@ def gate_readers(req: RunRequest) -> list[str]:
 
 
 # --- each node's command line -------------------------------------------------------------
-def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float | str]:
+def run_parameters(req: RunRequest, stem: str
+                   ) -> dict[str, bool | int | float | str | list[str]]:
     """The parameters a run sets on node ``stem`` on top of its parameter file (typed values;
     the launch file passes the same dict). Overrides of ``req`` are not included."""
-    params: dict[str, bool | int | float | str] = {}
+    params: dict[str, bool | int | float | str | list[str]] = {}
     if stem == 'plant':
         params['mode'] = req.mode
+        params['min_subscribers'] = len(gate_readers(req))
+        params['gate_node'] = contract.GATE_NODE  # step 0 (realtime: the loop) waits for it
+        params['command_sources'] = controller_nodes(req)
         if req.lockstep:
             params['stop_after_s'] = float(req.duration_s)
-            params['min_subscribers'] = len(gate_readers(req))
-            params['gate_node'] = contract.GATE_NODE
             if req.bag is not None and recorder_log_time(req) == 'clock':
                 # the recorder's log times are its node clock: /clock with every state, or
                 # up to clock_period_s / dt_s states would share one (an override still wins)
@@ -209,7 +216,7 @@ def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float |
         params['use_sim_time'] = req.lockstep and recorder_log_time(req) == 'clock'
         params['bag_path'] = str(req.bag)
         if req.lockstep:  # the plant's gate waits for /joint_states: the recorder's last one
-            params['joint_states_last'] = True
+            params['joint_states_last'] = True  # (it waits for /clock too: lockstep only)
     else:
         params['use_sim_time'] = req.lockstep and BY_STEM[stem].sim_time
     if stem == 'controller':
@@ -217,12 +224,14 @@ def run_parameters(req: RunRequest, stem: str) -> dict[str, bool | int | float |
     return params
 
 
-def _ros_value(value: bool | int | float | str) -> str:
+def _ros_value(value: bool | int | float | str | list[str]) -> str:
     """A parameter value as ``-p name:=VALUE`` text (YAML, as rcl parses it)."""
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float):
         return repr(value)
+    if isinstance(value, list):
+        return '[' + ', '.join(_ros_value(v) for v in value) + ']'
     return str(value)
 
 

@@ -53,6 +53,10 @@ class Spinner:
     def check(self) -> None:
         """Raise RunError if a node failed or the plant reports foreign commands."""
 
+    def waiting(self) -> str | None:
+        """What the plant's step 0 waits for, where known (None otherwise)."""
+        return None
+
 
 def wait_until(spin: Callable[[], None], ready: Callable[[], bool], why: Callable[[], str],
                stop: StopRequest, foreign: ForeignWatch,
@@ -90,8 +94,10 @@ def supervise(run: Run, loop: Spinner, foreign: ForeignWatch) -> tuple[float, fl
                     run.started = True
                 last_ns, last_change = ns, now
             elif now - last_change > STALL_S:
+                why = loop.waiting()
                 raise RunError(f'lockstep run stalled at t = {(last_ns or 0) / 1e9:.3f} s: no '
-                               f'new state for {STALL_S:g} s')
+                               f'new state for {STALL_S:g} s'
+                               + (f' (step 0 waits for {why})' if why else ''))
             shown = (last_ns or 0) / 1e9
             done = last_ns is not None and last_ns >= stop_ns
         else:

@@ -88,7 +88,8 @@ def run(args: argparse.Namespace) -> int:
                          domain_id=lease.domain_id if lease else None,
                          recorder_process=args.recorder_process,
                          standby=tuple(x.strip() for x in args.standby.split(',') if x.strip()))
-        bar = ProgressBar(f'fara run {args.controller} ({args.mode})', args.duration)
+        bar = ProgressBar(f'fara run {args.controller} ({args.mode})', args.duration,
+                          what='simulated' if args.mode == 'lockstep' else 'wall')
         try:
             out = run_suite(req, processes=args.processes, progress=bar)
         except Interrupted as exc:

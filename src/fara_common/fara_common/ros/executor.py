@@ -78,6 +78,31 @@ def spin(nodes: Node | Sequence[Node], executor: Executor | None = None, poll_s:
         executor.shutdown()
 
 
+ACK_TIMEOUT_S = 1.0
+"""How long a stopping node waits for every reader to acknowledge what it published (s)."""
+
+
+def flush_publishers(nodes: Sequence[Node], timeout_s: float = ACK_TIMEOUT_S) -> None:
+    """Wait (at most ``timeout_s`` in all) until every reliable reader has acknowledged what
+    the publishers of ``nodes`` sent: a node stopped right after its last message (the last
+    state, command or reference of a run) does not take it with it, it reaches the recorder's
+    queue. Nothing to do once the context is gone."""
+    from rclpy.duration import Duration
+
+    end = time.monotonic() + timeout_s
+    for node in nodes:
+        if not node.context.ok():
+            return
+        for pub in node.publishers:
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            try:
+                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            except Exception:  # noqa: BLE001 - a publisher of a context going down
+                return
+
+
 def spin_until_quiet(node: Node, progress: Callable[[], int], quiet_s: float = 1.0,
                      limit_s: float = 20.0) -> None:
     """Spin ``node`` until ``progress()`` (e.g. messages taken so far) has not changed for
@@ -166,6 +191,7 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
             if drain is not None and nodes[0].context.ok():
                 spin_until_quiet(nodes[0], lambda: drain(nodes[0]))
         finally:
+            flush_publishers(nodes)
             for node in reversed(nodes):
                 try:
                     node.destroy_node()

@@ -7,7 +7,15 @@ realtime a node that falls behind works on the newest state instead of a queue o
 
 from __future__ import annotations
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from typing import Any
+
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 
 from fara_common.contract import CLOCK_ROLE, LATCHED, STATE, STATUS, Topic
 
@@ -41,3 +49,30 @@ def publisher_qos(topic: Topic) -> QoSProfile:
     """What a publisher of ``topic`` offers (rclpy's time source reads /clock best effort,
     which matches a reliable writer)."""
     return _PUBLISHER[topic.qos]
+
+
+_INFINITE_NS = 2**63 - 1
+"""What the ROS graph reports for an unset (infinite) deadline or lease duration."""
+
+
+def matches_our_writer(reader: Any) -> bool:
+    """True if a reader's QoS (``TopicEndpointInfo.qos_profile`` from the graph) can match the
+    suite's volatile, reliable publishers with no deadline and automatic liveliness: it asks
+    for no transient local durability, no deadline, no manual liveliness and no finite lease.
+    (rclpy's ``qos_check_compatible`` takes the graph's infinite deadline and lease of a
+    remote reader for requirements and answers ERROR, so it cannot decide this.)"""
+    def unset(duration: Any) -> bool:
+        return duration.nanoseconds in (0, _INFINITE_NS)
+
+    return (reader.durability != DurabilityPolicy.TRANSIENT_LOCAL
+            and reader.liveliness in (LivelinessPolicy.AUTOMATIC,
+                                      LivelinessPolicy.SYSTEM_DEFAULT)
+            and unset(reader.deadline) and unset(reader.liveliness_lease_duration))
+
+
+def ready_publisher(node: Any, publisher: Any) -> bool:
+    """True once ``publisher`` has matched every reader the graph of ``node`` shows on its
+    topic that can match it: nothing it sends is lost to a reader already discovered."""
+    readers = sum(1 for i in node.get_subscriptions_info_by_topic(publisher.topic_name)
+                  if matches_our_writer(i.qos_profile))
+    return publisher.get_subscription_count() >= readers

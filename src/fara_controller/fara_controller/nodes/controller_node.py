@@ -32,6 +32,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -50,8 +51,9 @@ from fara_common.joints import MALFORMED, JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.executor import run_node
+from fara_common.ros.graph import publishers
 from fara_common.ros.node_diagnostics import NodeDiagnostics
-from fara_common.ros.qos import LATEST_QOS, STATUS_QOS, publisher_qos
+from fara_common.ros.qos import LATEST_QOS, STATUS_QOS, publisher_qos, ready_publisher
 from fara_common.ros.raw_clock import use_raw_clock
 from fara_common.ros.raw_command import CommandSerializer
 from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
@@ -60,6 +62,9 @@ from fara_controller.activation import ACTIVE, Activation, split_publishers
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
 from fara_controller.core import EXACT, NEWEST, ControllerCore, ControlOutput
 
+ACK_TIMEOUT_S = 0.5
+"""Going standby: how long the node waits for its last command and reference to be
+acknowledged by every reader before it destroys their publishers (s)."""
 ACTIVATION_PERIOD_S = 0.02
 """How often the publishers on the command topic are counted (wall s; see activation.py)."""
 
@@ -130,9 +135,10 @@ class ControllerNode(Node):
             self._ref_pub = self.create_publisher(JointState, REFERENCE.node_name,
                                                   publisher_qos(REFERENCE))
         elif not want and self._cmd_pub is not None:
-            self.destroy_publisher(self._cmd_pub)
-            if self._ref_pub is not None:
-                self.destroy_publisher(self._ref_pub)
+            for pub in (self._cmd_pub, self._ref_pub):  # what it sent reaches every reader
+                if pub is not None:
+                    pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+                    self.destroy_publisher(pub)
             self._cmd_pub = self._ref_pub = None
 
     def _log_activation(self, line: str | None) -> None:
@@ -160,18 +166,20 @@ class ControllerNode(Node):
         act = self.activation
         if not act.has_publisher:
             return
-        topic = COMMANDS.node_name
+        topic = self._cmd_pub.topic_name
         n = self.count_publishers(topic)
-        others = [i.node_name for i in self.get_publishers_info_by_topic(topic)
-                  if i.node_name != self.get_name()] if n > 1 else []
-        controllers, foreign = split_publishers(others, self._announced)
+        me = self.get_fully_qualified_name()
+        others = [name for _, name in publishers(self, topic) if name != me] if n > 1 else []
+        controllers, foreign = split_publishers(others, self._announced, self.get_namespace())
         if foreign and not self.foreign:
             self.foreign_episodes += 1
             self.get_logger().error(
                 f'foreign publisher(s) on {topic}: {", ".join(foreign)} (not a fara controller: '
                 'their commands mix with ours; this node keeps publishing)')
         self.foreign = foreign
-        line = act.tick(1 + len(controllers), controllers)
+        ready = act.ready or (ready_publisher(self, self._cmd_pub)
+                              and ready_publisher(self, self._ref_pub))
+        line = act.tick(1 + len(controllers), controllers, ready)
         self._log_activation(line)
         if line is not None and not act.has_publisher:
             self.set_parameters([Parameter('active', value=False)])  # says so in its params

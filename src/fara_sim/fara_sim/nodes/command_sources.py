@@ -8,8 +8,10 @@ matched event counts every match (``total_count``), however short-lived the publ
 such event (and while a publisher is still unnamed) the node hands :meth:`CommandSources.update`
 the matched counts and the graph's publishers of the command topic, ``(gid, node name)``.
 
-Identity is by node name (:func:`fara_common.contract.is_controller_node`): the plant follows
-the fara controller nodes. A publisher of any other name, one the graph has not named yet, and a
+Identity is by node name in the plant's namespace (:func:`fara_common.contract
+.is_controller_node`): the plant follows the nodes its ``command_sources`` name (by default
+every fara controller name; ``fara run`` gives its own controller and standby nodes), in its own
+namespace. A publisher of any other name or namespace, one the graph has not named yet, and a
 match the graph never showed at all (the publisher left before the graph named it) are not
 followed. While such a publisher is matched the plant is *contested*: in lockstep it takes no
 command (it could be that publisher's; :class:`~fara_sim.nodes.lockstep.Lockstep`), counts them
@@ -22,13 +24,16 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from fara_common.contract import is_controller_node, known
+from fara_common.contract import CONTROLLER_NODES, is_controller_node, known
 
 
 class CommandSources:
-    """The command topic's publishers as the plant's subscription matched them."""
+    """The command topic's publishers as the plant's subscription matched them; ``names``: the
+    node names followed, in ``namespace``."""
 
-    def __init__(self) -> None:
+    def __init__(self, names: Iterable[str] = CONTROLLER_NODES, namespace: str = '/') -> None:
+        self.names = frozenset(names)
+        self.namespace = namespace
         self.matched = 0
         """Publishers matched now (the subscription's ``current_count``)."""
         self.total = 0
@@ -40,7 +45,10 @@ class CommandSources:
         """gid -> node name of the publishers the graph shows now."""
         self.foreign_names: dict[str, str] = {}
         """gid -> node name of every publisher that was ever shown with a name that is not a
-        fara controller's."""
+        followed controller's."""
+        self.contested = False
+        """True while a matched publisher is not a followed controller: one named otherwise,
+        one not named yet, or a match the graph does not show (updated by :meth:`update`)."""
 
     def update(self, matched: int, total: int, publishers: Iterable[tuple[str, str]]) -> None:
         """Take the subscription's matched counts and the graph's ``(gid, node)`` publishers."""
@@ -49,25 +57,23 @@ class CommandSources:
         for gid, node in self.present.items():
             if known(node) or gid not in self.named:
                 self.named[gid] = node
-            if known(node) and not is_controller_node(node):
+            if known(node) and not self._follows(node):
                 self.foreign_names[gid] = node
+        self.contested = (self.unnamed or any(g in self.foreign_names for g in self.present)
+                          or self.matched > len(self.followed))
+
+    def _follows(self, node: str) -> bool:
+        return is_controller_node(node, self.namespace, self.names)
 
     @property
     def followed(self) -> list[str]:
-        """Node names of the fara controllers publishing on the topic now."""
-        return [n for n in self.present.values() if known(n) and is_controller_node(n)]
+        """Node names of the followed controllers publishing on the topic now."""
+        return [n for n in self.present.values() if known(n) and self._follows(n)]
 
     @property
     def unnamed(self) -> bool:
         """True while a publisher shown now has no node name yet."""
         return any(not known(n) for n in self.present.values())
-
-    @property
-    def contested(self) -> bool:
-        """True while a matched publisher is not a followed fara controller: one named
-        otherwise, one not named yet, or a match the graph does not show."""
-        return (self.unnamed or any(g in self.foreign_names for g in self.present)
-                or self.matched > len(self.followed))
 
     @property
     def foreign(self) -> int:

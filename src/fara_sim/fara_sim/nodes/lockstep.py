@@ -48,26 +48,34 @@ class Lockstep:
         """States re-published because no command came within ``command_timeout_s``."""
         self.last_publish_ns: int | None = None
         """Monotonic time (ns) of the last state published."""
+        self.waiting: str | None = None
+        """What step 0 waited for at the last :meth:`gate` (None once it went out)."""
 
     def gate(self, config: PlantNodeConfig, matched: int,
              readers: Iterable[str]) -> str | None:
         """None once step 0 may go out (then :attr:`started`); else what it waits for.
-        ``matched``: readers the state publisher matched; ``readers``: the node names of the
-        compatible readers the graph shows on joint_states."""
+        ``matched``: readers the state publisher matched; ``readers``: the node names
+        (``/ns/name``) of the compatible readers the graph shows on joint_states."""
         names = list(readers)
         need = max(config.min_subscribers, len(names))
         waiting = []
         if matched < need:
             waiting.append(f'{need} joint_states subscribers matched (have {matched})')
-        if config.gate_node and config.gate_node not in {n.rsplit('/', 1)[-1] for n in names}:
-            waiting.append(f'the gate node {config.gate_node} on joint_states')
+        if config.gate_node and self._gate(config) not in names:
+            waiting.append(f'the gate node {self._gate(config)} on joint_states')
         if self.sources.contested:
             waiting.append('every command publisher to be a fara controller '
                            f'(not: {self.sources.describe()})')
         if waiting:
-            return '; '.join(waiting)
-        self.started = True
+            self.waiting = '; '.join(waiting)
+            return self.waiting
+        self.started, self.waiting = True, None
         return None
+
+    def _gate(self, config: PlantNodeConfig) -> str:
+        """The gate node's full name: in the plant's namespace."""
+        ns = self.sources.namespace.rstrip('/')
+        return f'{ns}/{config.gate_node}'
 
     @staticmethod
     def finished(config: PlantNodeConfig, time_ns: int) -> bool:

@@ -46,7 +46,7 @@ class PlantCore:
     """The simulated arm plus the node's command bookkeeping (see module docstring)."""
 
     def __init__(self, config: PlantConfig, node_config: PlantNodeConfig,
-                 nominal: RobotModel | None = None) -> None:
+                 nominal: RobotModel | None = None, namespace: str = '/') -> None:
         self.nominal = nominal or RobotModel()
         self.config = config
         self.node_config = node_config
@@ -55,6 +55,9 @@ class PlantCore:
         """Last valid command (N m); zero before the first one."""
         self.last_valid_ns: int | None = None
         """Monotonic time (ns) of the last valid command; None before the first one."""
+        self.last_valid_step: int | None = None
+        """The plant's step count when the last valid command came (realtime timeouts count
+        the plant's own steps: a plant that stood still does not blame the controller)."""
         self.rejected_commands = 0
         self.realtime_timeouts = 0
         """Realtime: times the safe torque was entered for want of a valid command."""
@@ -63,7 +66,7 @@ class PlantCore:
         """Why the last refused step was refused (None before the first)."""
         self.timed_out = node_config.mode == REALTIME
         """Realtime: the safe torque is applied (from the start until the first command)."""
-        self.sources = CommandSources()
+        self.sources = CommandSources(node_config.command_sources, namespace)
         self.lockstep = Lockstep(self.sources)
         self._clock_window: tuple[int, int] | None = None
         """(period ns, window index ``stamp // period``) of the last /clock sent."""
@@ -98,6 +101,7 @@ class PlantCore:
             return False
         self.held_nm = tau
         self.last_valid_ns = now_ns
+        self.last_valid_step = self.plant.step_count
         return True
 
     def command(self, data: Sequence[float] | None, now_ns: int) -> Command:
@@ -121,14 +125,17 @@ class PlantCore:
             p.torque_limits_nm,
         )
 
-    def realtime_torque(self, now_ns: int) -> tuple[FloatArray, bool | None]:
-        """Torque to hold over the next period in realtime mode at monotonic ``now_ns``.
+    def realtime_torque(self) -> tuple[FloatArray, bool | None]:
+        """Torque to hold over the next period in realtime mode.
 
-        Returns ``(tau, change)`` where ``change`` is True on entering the timed-out state,
-        False on leaving it and None otherwise.
+        No valid command (yet), or none for more than ``command_timeout_s`` of the plant's own
+        time (its steps of ``dt_s``: while the plant itself stands still, the controller is
+        not late), is a timeout: the safe torque. Returns ``(tau, change)`` where ``change`` is
+        True on entering the timed-out state, False on leaving it and None otherwise.
         """
         timeout_ns = int(self.node_config.command_timeout_s * 1e9)
-        late = self.last_valid_ns is None or now_ns - self.last_valid_ns > timeout_ns
+        since = self.last_valid_step
+        late = since is None or (self.plant.step_count - since) * self.plant.dt_ns > timeout_ns
         change = None
         if late != self.timed_out:
             change = late

@@ -36,7 +36,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -54,8 +53,8 @@ from fara_common.contract import (
 from fara_common.model.robot import urdf_text
 from fara_common.ros import messages as m
 from fara_common.ros.executor import freeze_heap, run_node
-from fara_common.ros.graph import publishers
-from fara_common.ros.qos import LATEST_QOS, publisher_qos
+from fara_common.ros.graph import endpoint_node, publishers
+from fara_common.ros.qos import LATEST_QOS, matches_our_writer, publisher_qos
 from fara_common.ros.raw_clock import clock_bytes
 from fara_common.ros.raw_command import command_values
 from fara_common.ros.raw_joint_state import JointStateSerializer
@@ -89,7 +88,8 @@ class PlantNode(Node):
             self, plant_node_specs(), plant_node_config, self._set_node_config)
         self._plant_params = ParameterBinding(
             self, plant_specs(), plant_config, self._set_plant_config, read_only=PLANT_READ_ONLY)
-        self.core = core = PlantCore(self._plant_params.config, self._node_params.config)
+        self.core = core = PlantCore(self._plant_params.config, self._node_params.config,
+                                     namespace=self.get_namespace())
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warn('the plant is the clock source: ignoring use_sim_time=true')
             self.set_parameters([Parameter('use_sim_time', value=False)])
@@ -115,10 +115,21 @@ class PlantNode(Node):
             self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
             self.get_logger().info('plant running in lockstep mode')
             return
+        self._wall_origin_ns = 0
+        cfg = core.node_config
+        if cfg.gate_node or cfg.min_subscribers:
+            self._gate_timer = self.create_timer(WATCHDOG_PERIOD_S, self._realtime_gate)
+            self.get_logger().info('plant in realtime mode: the loop starts once its gate opens')
+        else:
+            self._start_loop()
+
+    def _start_loop(self) -> None:
+        """Realtime: state 0 now (its stamp: the wall clock), then the loop thread."""
+        core = self.core
         self._wall_origin_ns = time.time_ns()
         self._publish_state()
-        # Realtime: the loop thread must get the interpreter lock within a fraction of a
-        # period, and the full collection of freeze_heap must not run beside it.
+        # The loop thread must get the interpreter lock within a fraction of a period, and
+        # the full collection of freeze_heap must not run beside it.
         set_switch_interval()
         freeze_heap()
         self._loop = loop = FixedRateThread(core.plant.dt_ns, self._tick, name=PLANT_NODE,
@@ -131,6 +142,23 @@ class PlantNode(Node):
         how = f'SCHED_FIFO priority {loop.priority}' if loop.priority else 'the normal scheduler'
         self.get_logger().info(f'plant running in realtime mode on {how} (safe torque until '
                                'the first valid command)')
+
+    def _realtime_gate(self) -> None:
+        """Realtime with a gate: start the loop once the run's nodes listen (as step 0 of a
+        lockstep run waits), so that a run's bag holds its first state and every node sees
+        it."""
+        core = self.core
+        if self._loop is not None:  # a tick queued before the timer was destroyed
+            return
+        if core.sources.unnamed or core.sources.contested:
+            self._refresh_sources()
+        waiting = core.lockstep.gate(core.node_config, self._js_pub.get_subscription_count(),
+                                     self._readers())
+        if waiting is not None:
+            self.get_logger().info(f'the loop waits for {waiting}', throttle_duration_sec=2.0)
+            return
+        self.destroy_timer(self._gate_timer)
+        self._start_loop()
 
     # --- parameters -----------------------------------------------------------------------
     def _set_node_config(self, config: PlantNodeConfig) -> None:
@@ -190,13 +218,10 @@ class PlantNode(Node):
             f'({self.core.non_finite_states} refused)', throttle_duration_sec=1.0)
 
     def _readers(self) -> list[str]:
-        """Node names of the joint_states subscribers the graph shows that can match the
-        state publisher: reliable and volatile, it matches any reader but one that asks for
-        transient local. (rclpy's ``qos_check_compatible`` takes the graph's infinite deadline
-        and lease duration of a remote reader for a requirement and answers ERROR.)"""
-        return [i.node_name for i in self.get_subscriptions_info_by_topic(
-                    self._js_pub.topic_name)
-                if i.qos_profile.durability != DurabilityPolicy.TRANSIENT_LOCAL]
+        """``/ns/name`` of the joint_states subscribers the graph shows that can match the
+        state publisher (:func:`fara_common.ros.qos.matches_our_writer`)."""
+        return [endpoint_node(i) for i in self.get_subscriptions_info_by_topic(
+                    self._js_pub.topic_name) if matches_our_writer(i.qos_profile)]
 
     def _watchdog(self) -> None:
         core, cfg = self.core, self.core.node_config
@@ -226,7 +251,7 @@ class PlantNode(Node):
         if not self.context.ok():  # shutting down: nothing to publish to
             return
         with self._lock:
-            tau, change = self.core.realtime_torque(time.monotonic_ns())
+            tau, change = self.core.realtime_torque()
             ok = self.core.step(tau)
         if not ok:
             self._log_refusal()
@@ -281,7 +306,8 @@ class PlantNode(Node):
         counters = Counters(c.node_config.mode, c.plant.step_count, c.rejected_commands,
                             c.timeouts, c.non_finite_states, len(sources.followed),
                             c.timed_out and loop is not None, sources.foreign,
-                            c.lockstep.contested_commands, sources.contested)
+                            c.lockstep.contested_commands, sources.contested,
+                            sources.describe())
         state = None
         if loop is not None:
             last = loop.last_tick_ns

@@ -19,7 +19,8 @@ cumulative since the node started unless said otherwise:
 ``mode``; ``steps``; ``rejected_commands``; ``timeouts``; ``non_finite_states``;
 ``command_publishers`` (fara controllers publishing on the command topic now);
 ``foreign_command_publishers`` (publishers ever matched on the command topic that were not
-fara controllers, :mod:`fara_sim.nodes.command_sources`); ``contested_commands`` (lockstep
+fara controllers, :mod:`fara_sim.nodes.command_sources`) and ``foreign_command_nodes``
+(their names); ``contested_commands`` (lockstep
 commands dropped while such a publisher was matched); in realtime also
 ``safe_torque_active`` (True/False), ``stretches`` (times the loop fell more than one period
 behind its deadlines and gave them up), ``stretched_s`` (simulated time given up, s: how far
@@ -70,6 +71,8 @@ class Counters:
     contested_commands: int = 0
     contested: bool = False
     """A publisher that is not a fara controller is matched on the command topic now."""
+    foreign_command_nodes: str = 'none'
+    """Those publishers' node names (or how many were never named)."""
 
 
 @dataclass(frozen=True)
@@ -95,6 +98,7 @@ class PlantHealth:
             'timeouts': c.timeouts, 'non_finite_states': c.non_finite_states,
             'command_publishers': c.command_publishers,
             'foreign_command_publishers': c.foreign_command_publishers,
+            'foreign_command_nodes': c.foreign_command_nodes,
             'contested_commands': c.contested_commands,
         }
         errors: list[str] = []

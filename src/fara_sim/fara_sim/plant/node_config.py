@@ -10,7 +10,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from fara_common.contract import MODES
+from fara_common.contract import CONTROLLER_NODES, MODES
 from fara_common.limits import DAMPING_MAX_NMS
 from fara_common.parameters import (
     ParamSpec,
@@ -41,23 +41,30 @@ class PlantNodeConfig:
     )
     command_timeout_s: float = param(
         0.1,
-        'wall time without a valid command after which the plant reports a timeout '
-        '(lockstep: re-publishes the current state; realtime: applies the safe torque)',
+        'time without a valid command after which the plant reports a timeout (lockstep: wall '
+        'time, then it re-publishes the current state; realtime: its own time, steps of dt_s, '
+        'then it applies the safe torque)',
         unit='s', low=1e-3, high=3600.0,
     )
     publish_truth: bool = param(
         True, 'publish the ground-truth lumped uncertainty on /disturbance_truth'
     )
     min_subscribers: int = param(
-        0, 'lockstep: publish step 0 only once the joint_states publisher has matched at least '
-        'this many subscribers, and every subscriber the graph shows (fara run sets it to the '
-        'number of its nodes that subscribe)', low=0, high=1000,
+        0, 'publish step 0 (realtime: start the loop) only once the joint_states publisher has '
+        'matched at least this many subscribers, and every subscriber the graph shows (fara '
+        'run sets it to the number of its nodes that subscribe)', low=0, high=1000,
+    )
+    command_sources: list[str] = param(
+        sorted(CONTROLLER_NODES), 'the node names (in the plant\'s namespace) whose commands the '
+        'lockstep plant follows; a command while any other publisher is matched on the command '
+        'topic is dropped (counted, ERROR). fara run gives its own controller nodes',
+        length=(1, 64), read_only=True,
     )
     gate_node: str = param(
-        '', 'lockstep: publish step 0 only once a node of this name subscribes joint_states '
-        "(fara run's gate node, which subscribes once the run's recorder, observer and "
-        'controller are connected, each checked by name: outside viewers cannot stand in for '
-        "them); '' = no such condition",
+        '', 'publish step 0 (realtime: start the loop) only once a node of this name subscribes '
+        "joint_states (fara run's gate node, which subscribes once the run's recorder, observer "
+        'and controller are connected, each checked by name: outside viewers cannot stand in '
+        "for them); '' = no such condition", read_only=True,
     )
     stop_after_s: float = param(
         0.0, 'lockstep: stop stepping once the simulated time reaches this (0: run until shut '
