@@ -75,7 +75,7 @@ def test_lockstep_is_bit_exact_with_every_core_busy(tmp_path: Path, processes: b
 @pytest.mark.slow
 def test_lockstep_is_bit_exact_with_callbacks_delayed_past_the_command_timeout(
         tmp_path: Path, monkeypatch) -> None:
-    from fara_common.ros.messages import raw_stamp_ns
+    from fara_common.cdr import stamp_ns
     from fara_controller.nodes.controller_node import ControllerNode
     from fara_observer.nodes.observer_node import ObserverNode
     from fara_sim.nodes.plant_node import PlantNode
@@ -89,7 +89,7 @@ def test_lockstep_is_bit_exact_with_callbacks_delayed_past_the_command_timeout(
 
     def delayed(original, who: str, long_every: int):
         def callback(self, msg):  # the nodes subscribe raw: msg is the CDR bytes
-            ns = raw_stamp_ns(msg)
+            ns = stamp_ns(msg)
             seen[who].append(ns)
             k = len(seen[who])
             # mostly a little late, now and then longer than the plant's command timeout

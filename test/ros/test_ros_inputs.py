@@ -230,7 +230,7 @@ def test_a_bad_clock_message_is_dropped_and_the_clock_goes_on(ros) -> None:
     from rclpy.parameter import Parameter
     from rosgraph_msgs.msg import Clock
 
-    from fara_common.ros.raw_clock import clock_bytes
+    from fara_common.cdr import clock_bytes
 
     obs = ros.add(ObserverNode(context=ros.context,
                                parameter_overrides=[Parameter('use_sim_time', value=True)]))

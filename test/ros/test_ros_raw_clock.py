@@ -7,6 +7,8 @@ off at run time.
 
 from __future__ import annotations
 
+import struct
+
 import pytest
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
@@ -49,3 +51,24 @@ def test_the_node_clock_follows_clock_as_rclpys_does(ros: RosHarness) -> None:
     m.set_stamp(msg.clock, 7)
     pub.publish(msg)
     assert ros.spin_until(lambda: raw.get_clock().now().nanoseconds == 7, 10.0)
+
+
+def test_a_big_endian_clock_is_read_as_rclpy_reads_it(ros: RosHarness) -> None:
+    """/clock bytes in CDR big endian (another middleware's valid encapsulation), published
+    raw: the raw clock reads them itself (no rclpy fallback) and gets rclpy's time."""
+    raw = Node('raw_clock_be', context=ros.context,
+               parameter_overrides=[Parameter('use_sim_time', value=True)])
+    source = use_raw_clock(raw)
+
+    def fallback(msg: Clock) -> None:
+        raise AssertionError('the big-endian bytes went to rclpy')
+
+    source.clock_callback = fallback
+    plain = ros.node('plain_clock_be', parameter_overrides=[Parameter('use_sim_time', value=True)])
+    ros.add(raw)
+    pub = ros.node('clock_source_be').create_publisher(Clock, '/clock', qos.STATE_QOS)
+    assert ros.spin_until(lambda: pub.get_subscription_count() >= 2, 10.0)
+    pub.publish(b'\x00\x00\x00\x00' + struct.pack('>iI', 3, 5))
+    assert ros.spin_until(lambda: plain.get_clock().now().nanoseconds == 3_000_000_005, 10.0)
+    assert ros.spin_until(lambda: raw.get_clock().now().nanoseconds == 3_000_000_005, 10.0)
+    assert source.dropped == 0

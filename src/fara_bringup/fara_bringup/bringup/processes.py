@@ -138,9 +138,9 @@ class ProcessWatch(Spinner):
                                     self._on_diagnostics, STATUS_QOS)
 
     def on_state(self, data: bytes) -> None:
-        from fara_common.ros.messages import raw_stamp_ns
+        from fara_common.cdr import stamp_ns
 
-        ns = raw_stamp_ns(data)
+        ns = stamp_ns(data)
         if ns is None:  # not a well-formed JointState: not the plant's
             return
         if self.first_ns is None:

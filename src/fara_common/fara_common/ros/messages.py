@@ -7,7 +7,6 @@ Per-message work is kept small: messages are allocated once and refilled, arrays
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-import struct
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -24,22 +23,6 @@ HARDWARE_ID = 'fara_at2'
 def status_name(node_name: str, task: str) -> str:
     """A status name as diagnostic_updater makes it: ``"<node>: <task>"``."""
     return f'{node_name}: {task}'
-
-
-_STAMP_LE = struct.Struct('<iI').unpack_from
-_STAMP_BE = struct.Struct('>iI').unpack_from
-
-
-def raw_stamp_ns(data: bytes) -> int | None:
-    """The ``header.stamp`` (integer ns) of a serialized message that starts with a
-    ``std_msgs/Header`` (e.g. JointState), read from its CDR bytes without deserializing: the
-    4-byte encapsulation header (byte 1: 1 little-endian, 0 big-endian), then ``sec`` (int32)
-    and ``nanosec`` (uint32), as ``sec * 1e9 + nanosec``. None if ``data`` is too short or of
-    another encapsulation."""
-    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
-        return None
-    sec, nsec = (_STAMP_LE if data[1] == 1 else _STAMP_BE)(data, 4)
-    return sec * NS_PER_S + nsec
 
 
 def set_stamp(stamp: Time, ns: int) -> None:

@@ -7,9 +7,9 @@ read their clock only for the /diagnostics stamp (10 Hz), at every /clock of the
 (its ``clock_period_s``: 100 Hz by default, every step at ``dt_s``).
 :class:`RawClockTimeSource` is that TimeSource with one difference: it subscribes ``/clock`` raw
 (same topic, same QoS) and reads ``clock.sec`` and ``clock.nanosec`` from the CDR bytes
-(:func:`~fara_common.ros.messages.raw_stamp_ns`'s layout), then does exactly what
-``TimeSource.clock_callback`` does with them (``Time(seconds=sec, nanoseconds=nanosec)``, set on
-every clock attached). Bytes of another layout go through rclpy's deserialization and
+(:func:`fara_common.cdr.clock_time`), then does exactly what ``TimeSource.clock_callback`` does
+with them (``Time(seconds=sec, nanoseconds=nanosec)``, set on every clock attached). Bytes the
+CDR reader does not take (another encapsulation) go through rclpy's deserialization and
 ``clock_callback`` itself. ``use_sim_time`` set at run time still switches the subscription on
 and off (the TimeSource logic is inherited).
 
@@ -18,12 +18,9 @@ default one; rclpy 7.1, see requirements.lock). It relies on rclpy's private Tim
 (``_subscribe_to_clock_topic``, ``_clock_sub``, ``_get_node``, ``_last_time_set``,
 ``_associated_clocks``, ``_on_parameter_event``, ``Node._time_source``): an rclpy update that
 renames them breaks it (test/ros/test_ros_raw_clock.py then fails), so rclpy is pinned.
-:func:`clock_bytes` writes a /clock message as those bytes.
 """
 
 from __future__ import annotations
-
-import struct
 
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
@@ -32,16 +29,7 @@ from rclpy.time import Time
 from rclpy.time_source import CLOCK_TOPIC, TimeSource
 from rosgraph_msgs.msg import Clock
 
-_SEC_NSEC = struct.Struct('<iI').unpack_from
-_CLOCK = struct.Struct('<BBBBiI').pack
-
-
-def clock_bytes(ns: int) -> bytes:
-    """A ``rosgraph_msgs/Clock`` of ``ns`` (sec, nanosec = divmod(ns, 1e9)) as CDR bytes, for
-    ``publisher.publish`` (the plant's lockstep /clock: ~10 us less than rclpy's conversion of a
-    Clock message)."""
-    sec, nanosec = divmod(ns, 1_000_000_000)
-    return _CLOCK(0x00, 0x01, 0, 0, sec, nanosec)
+from fara_common.cdr import clock_time
 
 
 class RawClockTimeSource(TimeSource):
@@ -72,12 +60,13 @@ class RawClockTimeSource(TimeSource):
                                        f'{exc}', throttle_duration_sec=5.0)
 
     def _take(self, data: bytes) -> None:
-        if len(data) < 12 or data[0] != 0 or data[1] != 1:  # not little-endian CDR
+        sec_nanosec = clock_time(data)
+        if sec_nanosec is None:  # not plain CDR: rclpy decides
             from rclpy.serialization import deserialize_message
 
             self.clock_callback(deserialize_message(data, Clock))
             return
-        sec, nanosec = _SEC_NSEC(data, 4)
+        sec, nanosec = sec_nanosec
         time = Time(seconds=sec, nanoseconds=nanosec, clock_type=ClockType.ROS_TIME)
         self._last_time_set = time
         for clock in self._associated_clocks:

@@ -38,6 +38,7 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from fara_common.cdr import CommandSerializer, JointStateSerializer
 from fara_common.contract import (
     COMMANDS,
     CONTROLLER_NODE,
@@ -49,12 +50,11 @@ from fara_common.contract import (
 from fara_common.joints import MALFORMED, JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
+from fara_common.ros.decode import joint_state_fields
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.qos import LATEST_QOS, STATUS_QOS, publisher_qos
 from fara_common.ros.raw_clock import use_raw_clock
-from fara_common.ros.raw_command import CommandSerializer
-from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_controller.activation import ACTIVE, Activation, split_publishers
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
@@ -84,7 +84,7 @@ class ControllerNode(Node):
         self.core = ControllerCore(setup, RobotModel(), pairing)
         self.joints = JointSelector(setup.config.joints)
         n = self.joints.n
-        self._cmd = CommandSerializer(n, 'joints')  # commands as CDR bytes (raw_command)
+        self._cmd = CommandSerializer(n, 'joints')  # commands as CDR bytes (fara_common.cdr)
         self._ref = JointStateSerializer(self.joints.joints)  # reference as CDR bytes
         self.activation = Activation(self.get_name(), setup.config.active, pairing == NEWEST)
         self._cmd_pub: Publisher | None = None
@@ -101,7 +101,7 @@ class ControllerNode(Node):
         self._bursts = 0
         self.diagnostics = d = NodeDiagnostics(
             self, 'law', {JOINT_STATES.node_name: 1, ESTIMATE.node_name: 1}, self._report)
-        # raw: the fields are read from the CDR bytes (raw_joint_state; ~20 us a message less)
+        # raw: the fields are read from the CDR bytes (fara_common.cdr; ~20 us a message less)
         self.create_subscription(JointState, JOINT_STATES.node_name, d.guarded(
             self._on_state, self._on_error), LATEST_QOS, raw=True)
         self.create_subscription(JointState, ESTIMATE.node_name, d.guarded(

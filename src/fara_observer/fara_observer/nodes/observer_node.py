@@ -19,16 +19,16 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from fara_common.cdr import JointStateSerializer
 from fara_common.contract import COMMANDS, ESTIMATE, JOINT_STATES, OBSERVER_NODE
 from fara_common.joints import MALFORMED, JointSelector, command_vector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
+from fara_common.ros.decode import command_values, joint_state_fields
 from fara_common.ros.executor import run_node
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.qos import LATEST_QOS, STATE_QOS
 from fara_common.ros.raw_clock import use_raw_clock
-from fara_common.ros.raw_command import command_values
-from fara_common.ros.raw_joint_state import JointStateSerializer, joint_state_fields
 from fara_common.ros.ros_params import ParameterBinding
 from fara_observer.config import ObserverSetup, observer_setup, observer_specs
 from fara_observer.core import NEW, REPEAT, ObserverCore
@@ -51,7 +51,7 @@ class ObserverNode(Node):
         self._pub = self.create_publisher(JointState, ESTIMATE.node_name, STATE_QOS)
         self.diagnostics = d = NodeDiagnostics(
             self, 'estimate', {JOINT_STATES.node_name: 1}, self._diagnostic_values)
-        # raw: the fields are read from the CDR bytes (raw_joint_state; ~20 us a state less)
+        # raw: the fields are read from the CDR bytes (fara_common.cdr; ~20 us a state less)
         self.create_subscription(JointState, JOINT_STATES.node_name, d.guarded(
             self._on_state, self._on_error), LATEST_QOS, raw=True)
         self.create_subscription(Float64MultiArray, COMMANDS.node_name, d.guarded(

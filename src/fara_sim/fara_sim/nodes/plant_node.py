@@ -42,6 +42,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
 from fara_common import JOINT_NAMES
+from fara_common.cdr import JointStateSerializer, clock_bytes
 from fara_common.contract import (
     CLOCK,
     COMMANDS,
@@ -53,12 +54,10 @@ from fara_common.contract import (
 )
 from fara_common.model.robot import urdf_text
 from fara_common.ros import messages as m
+from fara_common.ros.decode import command_values
 from fara_common.ros.executor import freeze_heap, run_node
 from fara_common.ros.graph import publishers
 from fara_common.ros.qos import LATEST_QOS, publisher_qos
-from fara_common.ros.raw_clock import clock_bytes
-from fara_common.ros.raw_command import command_values
-from fara_common.ros.raw_joint_state import JointStateSerializer
 from fara_common.ros.ros_params import ParameterBinding
 from fara_sim.nodes.pacing import FixedRateThread, LoopFault, set_switch_interval
 from fara_sim.nodes.plant_core import PlantCore
@@ -93,7 +92,7 @@ class PlantNode(Node):
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warn('the plant is the clock source: ignoring use_sim_time=true')
             self.set_parameters([Parameter('use_sim_time', value=False)])
-        # joint_states, disturbance_truth, /clock go out as CDR bytes (raw_joint_state, raw_clock)
+        # joint_states, disturbance_truth, /clock go out as CDR bytes (fara_common.cdr)
         self._js = JointStateSerializer(JOINT_NAMES)
         self._js_pub = self.create_publisher(JointState, JOINT_STATES.node_name,
                                              publisher_qos(JOINT_STATES))
