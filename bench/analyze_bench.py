@@ -55,22 +55,34 @@ def write_bag(path: Path, duration_s: float) -> Path:
                          saturated=guard, robot_description=urdf_text())
 
 
+def other_read_bag(src: Path):  # noqa: ANN201
+    """``read_bag`` of another checkout (``src``: its ``src/fara_bringup``): its
+    ``fara_bringup`` and ``fara_common`` imported under their own names, this tree's put back in
+    ``sys.modules`` afterwards (the function keeps the other tree's modules it was defined
+    with, whatever the two trees' module layouts)."""
+    import importlib
+
+    roots = ('fara_bringup', 'fara_common')
+    mine = {k: sys.modules.pop(k) for k in list(sys.modules) if k.split('.')[0] in roots}
+    sys.path[:0] = [str(src.parent / root) for root in roots]
+    try:
+        return importlib.import_module('fara_bringup.analysis.bag').read_bag
+    finally:
+        del sys.path[:len(roots)]
+        for k in [k for k in sys.modules if k.split('.')[0] in roots]:
+            del sys.modules[k]
+        sys.modules.update(mine)
+
+
 def against(src: Path, durations: list[float], repeat: int) -> None:
     """Best read_bag time of the version in ``src`` and of this one, interleaved."""
-    import importlib.util
-
-    name = 'fara_bringup_against_bag'
-    spec = importlib.util.spec_from_file_location(
-        name, src / 'fara_bringup' / 'analysis' / 'bag.py')
-    other = importlib.util.module_from_spec(spec)
-    sys.modules[name] = other
-    spec.loader.exec_module(other)
+    other_read = other_read_bag(src)
     with tempfile.TemporaryDirectory(prefix='fara-analyze-ab-') as tmp:
         for d in durations:
             bag = write_bag(Path(tmp) / f'ab_{d:g}s', d)
             best = {'this': float('inf'), 'other': float('inf')}
             for i in range(repeat):
-                pair = [('this', read_bag), ('other', other.read_bag)]
+                pair = [('this', read_bag), ('other', other_read)]
                 for key, fn in pair if i % 2 else pair[::-1]:
                     start = time.process_time()  # CPU time: less sensitive to a loaded machine
                     fn(bag)

@@ -1,7 +1,7 @@
 """A test-only bag writer: arrays of one run as a rosbag2 bag (MCAP) in the suite's topic layout,
-serialised vectorised (one template message serialised by ``rosbags``, its numbers overwritten at
-the offsets of ``fara_bringup.analysis.layouts``). Used by the tests and bench/analyze_bench.py
-(which puts this directory on ``sys.path``); not part of the installed package."""
+serialised vectorised by the writers of :mod:`fara_common.cdr` (the bytes ``rosbags`` writes).
+Used by the tests and bench/analyze_bench.py (which puts this directory on ``sys.path``); not
+part of the installed package."""
 
 from __future__ import annotations
 
@@ -11,28 +11,14 @@ from typing import Any
 
 import numpy as np
 
-from fara_bringup.analysis.layouts import Layout, template_rows, typestore
-from fara_common import JOINT_NAMES
+from fara_bringup.analysis.typestore import typestore
+from fara_common import JOINT_NAMES, cdr
 from fara_common.contract import COMMANDS, TOPIC_TYPES
 from fara_common.mathutil import FloatArray
 
 COMMAND_TOPIC = COMMANDS.name
 
 IntArray = np.ndarray
-
-
-def _put_stamps(rows: np.ndarray, lay: Layout, stamp_ns: IntArray) -> None:
-    s = lay.stamp
-    assert s is not None
-    sec, nsec = np.divmod(stamp_ns, 10**9)
-    rows[:, s:s + 4] = sec.astype('<i4').view(np.uint8).reshape(-1, 4)
-    rows[:, s + 4:s + 8] = nsec.astype('<u4').view(np.uint8).reshape(-1, 4)
-
-
-def _put_floats(rows: np.ndarray, lay: Layout, i: int, values: FloatArray) -> None:
-    off, n = lay.fields[i]
-    v = np.ascontiguousarray(np.asarray(values, dtype='<f8').reshape(-1, n))
-    rows[:, off:off + 8 * n] = v.view(np.uint8).reshape(-1, 8 * n)
 
 
 def _new(msgtype: str, **fields: Any) -> Any:
@@ -48,34 +34,17 @@ def _time(stamp_ns: int = 0) -> Any:
 def joint_state_rows(stamp_ns: IntArray, position: FloatArray, velocity: FloatArray,
                      effort: FloatArray) -> np.ndarray:
     """CDR bytes of K ``sensor_msgs/JointState`` messages (names joint1..3), one per row."""
-    z = np.zeros(len(JOINT_NAMES))
-    msg = _new('sensor_msgs/msg/JointState',
-               header=_new('std_msgs/msg/Header', stamp=_time(), frame_id=''),
-               name=list(JOINT_NAMES), position=z, velocity=z, effort=z)
-    rows, lay = template_rows(msg, 'sensor_msgs/msg/JointState', len(stamp_ns))
-    _put_stamps(rows, lay, np.asarray(stamp_ns, dtype=np.int64))
-    for i, v in enumerate((position, velocity, effort)):
-        _put_floats(rows, lay, i, v)
-    return rows
+    return cdr.JointStateSerializer(JOINT_NAMES).rows(stamp_ns, position, velocity, effort)
 
 
 def command_rows(tau: FloatArray) -> np.ndarray:
     """CDR bytes of K ``std_msgs/Float64MultiArray`` commands (layout of docs/interfaces.md)."""
-    dim = _new('std_msgs/msg/MultiArrayDimension', label='joints', size=3, stride=3)
-    msg = _new('std_msgs/msg/Float64MultiArray',
-               layout=_new('std_msgs/msg/MultiArrayLayout', dim=[dim], data_offset=0),
-               data=np.zeros(3))
-    rows, lay = template_rows(msg, 'std_msgs/msg/Float64MultiArray', len(tau))
-    _put_floats(rows, lay, 0, tau)
-    return rows
+    return cdr.CommandSerializer(len(JOINT_NAMES), 'joints').rows(tau)
 
 
 def clock_rows(stamp_ns: IntArray) -> np.ndarray:
     """CDR bytes of K ``rosgraph_msgs/Clock`` messages."""
-    msg = _new('rosgraph_msgs/msg/Clock', clock=_time())
-    rows, lay = template_rows(msg, 'rosgraph_msgs/msg/Clock', len(stamp_ns))
-    _put_stamps(rows, lay, np.asarray(stamp_ns, dtype=np.int64))
-    return rows
+    return cdr.clock_rows(stamp_ns)
 
 
 def diagnostics_message(stamp_ns: int, statuses: Mapping[str, Mapping[str, str]]) -> bytes:

@@ -292,34 +292,6 @@ def test_a_bag_without_metadata_but_complete_mcap_reads_all(run4: Synthetic, bag
     assert not any('cut short' in w for w in run.warnings)
 
 
-def test_a_layout_of_another_shape_is_located_by_its_sentinel(tmp_path: Path) -> None:
-    """Joints in another order with an extra joint, an empty effort and a frame id: the offsets
-    come from rosbags' serialisation of a sentinel copy, the values from every message."""
-    from bag_support import _writer
-
-    from fara_bringup.analysis.layouts import typestore
-
-    ts = typestore()
-    js, hdr, tm = (ts.types[n] for n in ('sensor_msgs/msg/JointState', 'std_msgs/msg/Header',
-                                         'builtin_interfaces/msg/Time'))
-    w, conns = _writer(tmp_path / 'odd', ['/joint_states'])
-    n = 50
-    for k in range(n):
-        msg = js(header=hdr(stamp=tm(sec=0, nanosec=k * 1_000_000), frame_id='base_link'),
-                 name=['joint3', 'gripper', 'joint1', 'joint2'],
-                 position=np.array([3.0, 9.0, 1.0, 2.0]) + k, velocity=-np.arange(4.0) - k,
-                 effort=np.array([]))
-        w.write(conns['/joint_states'], k, bytes(ts.serialize_cdr(msg, js.__msgtype__)))
-    w.close()
-    run = read_bag(tmp_path / 'odd')
-    assert run.warnings == ()
-    k = np.arange(n)[:, None]
-    np.testing.assert_array_equal(run.q, np.array([1.0, 2.0, 3.0]) + k)
-    np.testing.assert_array_equal(run.qd, -np.array([2.0, 3.0, 0.0]) - k)
-    assert np.isnan(run.effort).all()
-    np.testing.assert_array_equal(run.joint_states.stamp_ns, np.arange(n) * 1_000_000)
-
-
 # --- one run of one system -----------------------------------------------------------------
 def test_a_clean_bag_has_no_integrity_problems(bag4: Path) -> None:
     assert analyze_run(read_bag(bag4))['integrity_problems'] == []

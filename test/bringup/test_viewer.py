@@ -12,8 +12,8 @@ from bag_writer import joint_state_rows
 import numpy as np
 import pytest
 
-from fara_bringup.analysis.layouts import typestore
 from fara_bringup.analysis.tf import LinkTransforms, register_tf2
+from fara_bringup.analysis.typestore import typestore
 from fara_bringup.nodes.derived_topics import DERIVED_TYPES, derived_messages
 from fara_common.contract import TOPIC_TYPES
 from fara_common.model.robot import RobotModel, urdf_text

@@ -4,14 +4,15 @@ Reading
 -------
 :func:`read_bag` takes a bag directory (``metadata.yaml`` + ``*.mcap``) or a bare ``.mcap`` file.
 It collects the serialized messages of the suite's topics (docs/interfaces.md) per topic with
-:mod:`rosbags` and decodes each topic in one vectorised pass: the messages of a topic share one
-CDR layout (same joint names, same sequence lengths), so one message is walked to find the byte
-offsets of the stamp and of the float64 sequences, every message of that layout is checked to
-carry the same non-numeric bytes, and the numbers are read for all of them at once with
+:mod:`rosbags` and decodes each topic in one vectorised pass (:func:`fara_common.cdr.decode_topic`,
+the CDR walkers the nodes read with): the messages of a topic share one CDR layout (same joint
+names, same sequence lengths), so one message is walked to find the byte offsets of the stamp
+and of the float64 sequences, every message of that layout is checked to carry the same
+non-numeric bytes, and the numbers are read for all of them at once with
 :func:`numpy.frombuffer`. The walked message is also decoded by the ``rosbags`` typestore
-(``Stores.ROS2_JAZZY``) and the two results are compared, so the fast path never silently
-disagrees with the reference deserializer. Messages of another layout are decoded one by one.
-No per-message object is kept.
+(``Stores.ROS2_JAZZY``, :mod:`fara_bringup.analysis.typestore`) and the two results are
+compared bit for bit, so the fast path never silently disagrees with the reference
+deserializer. No per-message object is kept.
 
 A bag cut short (the recorder was killed: no ``metadata.yaml``, or an MCAP without its summary
 and footer) still yields every complete message it holds, read with the ``mcap`` stream reader
@@ -39,8 +40,9 @@ from pathlib import Path
 import numpy as np
 
 from fara_bringup.analysis.bag_io import Raw, open_bag
-from fara_bringup.analysis.layouts import decode_topic, typestore
+from fara_bringup.analysis.typestore import rosbags_message, typestore
 from fara_bringup.errors import BagError
+from fara_common.cdr import decode_topic
 from fara_common.contract import (
     CLOCK,
     COMMANDS,
@@ -225,7 +227,7 @@ def _publishers(custom: Mapping[str, str],
 
 def _joint_series(topic: str, r: Raw, origin: Callable[[IntArray], int] | None,
                   warns: list[str]) -> tuple[JointSeries | None, int]:
-    dec = decode_topic(topic, r.msgtype, r.data, warns)
+    dec = decode_topic(topic, r.msgtype, r.data, warns, rosbags_message)
     log = np.asarray(r.log_ns, dtype=np.int64)[dec.ok]
     stamp = dec.stamp_ns[dec.ok]
     if stamp.size == 0:
@@ -348,7 +350,7 @@ def read_bag(path: str | Path) -> RunData:
     commands = None
     r = raw.get(COMMANDS.name)
     if r is not None and r.data:
-        dec = decode_topic(COMMANDS.name, r.msgtype, r.data, warns)
+        dec = decode_topic(COMMANDS.name, r.msgtype, r.data, warns, rosbags_message)
         log = np.asarray(r.log_ns, dtype=np.int64)[dec.ok]
         order = np.argsort(log, kind='stable')
         commands = CommandSeries(log[order], dec.fields[0][dec.ok][order])
@@ -357,7 +359,7 @@ def read_bag(path: str | Path) -> RunData:
     clock_backwards = 0
     r = raw.get(CLOCK.name)
     if r is not None and r.data:
-        dec = decode_topic(CLOCK.name, r.msgtype, r.data, warns)
+        dec = decode_topic(CLOCK.name, r.msgtype, r.data, warns, rosbags_message)
         clock_backwards = backwards_count(dec.stamp_ns[dec.ok],
                                           np.asarray(r.log_ns, dtype=np.int64)[dec.ok])
         clock = np.sort(dec.stamp_ns[dec.ok])

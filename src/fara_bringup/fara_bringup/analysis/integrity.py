@@ -39,11 +39,11 @@ from collections import Counter
 from collections.abc import Collection, Iterable, Mapping
 import json
 from pathlib import Path
-import struct
 from typing import Any
 
 import numpy as np
 
+from fara_common.cdr import stamp_ns
 from fara_common.contract import (
     BACKWARDS_KEY,
     CLOCK,
@@ -77,7 +77,6 @@ COMMAND_TOPICS = frozenset({COMMANDS.name, REFERENCE.name})
 """Topics only a fara controller may publish."""
 LOCKSTEP_STAMPED = (JOINT_STATES.name, ESTIMATE.name, REFERENCE.name)
 """Loop topics that carry the stamp of every lockstep step 0..N (one message per state)."""
-_STAMP = struct.Struct('<iI').unpack_from
 
 
 def identity_problems(publishers: Mapping[str, Iterable[str]] | None,
@@ -305,7 +304,7 @@ def bag_problems(path: str | Path, mode: str, dt_ns: int, steps: int | None,
     """Is the bag ``fara run`` made one complete run (the identity is
     :func:`bag_identity_problems`'s)? :func:`lost_messages` from its metadata, and
     :func:`lockstep_gaps` (``steps``: the run's N) or :func:`realtime_gaps` from its stamps,
-    read without deserializing (bytes 4..12 of each message) for the loop ``topics`` it
+    read without deserializing (:func:`fara_common.cdr.stamp_ns`) for the loop ``topics`` it
     recorded."""
     from rosbags.rosbag2 import Reader
 
@@ -322,9 +321,8 @@ def bag_problems(path: str | Path, mode: str, dt_ns: int, steps: int | None,
         for conn, log_ns, data in reader.messages(connections=conns):
             if conn.topic == COMMANDS.name:
                 commands += 1
-            elif len(data) >= 12:
-                sec, nsec = _STAMP(data, 4)
-                stamps[conn.topic].append(sec * 1_000_000_000 + nsec)
+            elif (ns := stamp_ns(data)) is not None:
+                stamps[conn.topic].append(ns)
                 if conn.topic == JOINT_STATES.name:
                     logs.append(log_ns)
     arrays = {t: np.asarray(v, dtype=np.int64) for t, v in stamps.items()}

@@ -9,9 +9,9 @@ fixed joints (``tool_joint``) to ``/tf_static``.
 
 ``tf2_msgs`` is not among the PyPI wheels here, so ``tf2_msgs/msg/TFMessage`` is registered in
 the ``rosbags`` typestore from its .msg text (``geometry_msgs/TransformStamped[] transforms``,
-as in ros2/geometry2) and serialised by ``rosbags``: one template message per layout, its stamps
-and numbers located with sentinels (as in :mod:`fara_bringup.analysis.layouts`) and overwritten
-for all samples at once.
+as in ros2/geometry2) for the recorder's connections; the messages are written by
+:class:`fara_common.cdr.TFMessageSerializer`, all samples at once (the bytes ``rosbags``
+writes).
 """
 
 from __future__ import annotations
@@ -22,8 +22,9 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from fara_bringup.analysis.layouts import LayoutError, typestore
+from fara_bringup.analysis.typestore import typestore
 from fara_common import JOINT_NAMES
+from fara_common.cdr import TFMessageSerializer
 from fara_common.mathutil import FloatArray
 
 TFMESSAGE = 'tf2_msgs/msg/TFMessage'
@@ -97,52 +98,12 @@ class LinkTransforms:
         return trans, quat
 
 
-_SEC0 = 0x5A173C00
-_NSEC0 = 0x1B2C3D00
-
-
 def tf_rows(stamp_ns: np.ndarray, edges: tuple[Edge, ...], trans: FloatArray,
             quat: FloatArray) -> np.ndarray:
     """CDR bytes of K ``TFMessage`` (one TransformStamped per edge, header.frame_id = parent,
     child_frame_id = child, stamped ``stamp_ns``), one message per row."""
-    ts = register_tf2()
-    T = ts.types  # noqa: N806
-    k, n = trans.shape[0], len(edges)
-    sentinel_vals = 1.0 + np.arange(1, 7 * n + 1).reshape(n, 7) * 2.0**-33 + np.pi * 2.0**-45
-
-    def message(i_stamp: bool) -> Any:
-        transforms = []
-        for e, edge in enumerate(edges):
-            v = sentinel_vals[e]
-            stamp = T['builtin_interfaces/msg/Time'](sec=_SEC0 + e if i_stamp else 0,
-                                                     nanosec=_NSEC0 + e if i_stamp else 0)
-            transforms.append(T['geometry_msgs/msg/TransformStamped'](
-                header=T['std_msgs/msg/Header'](stamp=stamp, frame_id=edge.parent),
-                child_frame_id=edge.child,
-                transform=T['geometry_msgs/msg/Transform'](
-                    translation=T['geometry_msgs/msg/Vector3'](x=v[0], y=v[1], z=v[2]),
-                    rotation=T['geometry_msgs/msg/Quaternion'](x=v[3], y=v[4], z=v[5], w=v[6]))))
-        return T[TFMESSAGE](transforms=transforms)
-
-    buf = bytes(ts.serialize_cdr(message(True), TFMESSAGE, little_endian=True))
-
-    def find(pattern: bytes, what: str) -> int:
-        pos = buf.find(pattern)
-        if pos < 0 or buf.find(pattern, pos + 1) >= 0:
-            raise LayoutError(f'TFMessage: the sentinel {what} does not occur exactly once')
-        return pos
-
-    rows = np.tile(np.frombuffer(buf, np.uint8), (k, 1))
-    sec, nsec = np.divmod(np.asarray(stamp_ns, dtype=np.int64), 10**9)
-    sec_b = sec.astype('<i4').view(np.uint8).reshape(-1, 4)
-    nsec_b = nsec.astype('<u4').view(np.uint8).reshape(-1, 4)
     values = np.concatenate([trans, quat], axis=2)  # (K, E, 7)
-    for e in range(n):
-        s = find(np.array([_SEC0 + e, _NSEC0 + e], '<u4').tobytes(), f'stamp {e}')
-        rows[:, s:s + 4], rows[:, s + 4:s + 8] = sec_b, nsec_b
-        off = find(sentinel_vals[e].astype('<f8').tobytes(), f'transform {e}')
-        rows[:, off:off + 56] = np.ascontiguousarray(values[:, e], '<f8').view(np.uint8)
-    return rows
+    return TFMessageSerializer([(e.parent, e.child) for e in edges]).rows(stamp_ns, values)
 
 
 def decimate(stamp_ns: np.ndarray, period_ns: int = TF_PERIOD_NS) -> np.ndarray:

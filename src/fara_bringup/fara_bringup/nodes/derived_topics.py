@@ -14,7 +14,8 @@ viewers (Foxglove, RViz, PlotJuggler):
     measured one of ``/joint_states``.
 
 Computed from the serialized messages with the vectorised decoding of
-:mod:`fara_bringup.analysis.layouts`, by the recorder's writer thread about once a second
+:func:`fara_common.cdr.decode_topic` (checked against ``rosbags`` as in ``fara analyze``) and
+written with :mod:`fara_common.cdr`'s writers, by the recorder's writer thread about once a second
 (:class:`DerivedTopics`: bounded memory, whatever the length of the recording) and when it
 closes; nothing is deserialized in the subscription callbacks.
 """
@@ -22,13 +23,12 @@ closes; nothing is deserialized in the subscription callbacks.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-import struct
 
 import numpy as np
 
-from fara_bringup.analysis.layouts import decode_topic, template_rows, typestore
 from fara_bringup.analysis.tf import TF_PERIOD_NS, LinkTransforms, decimate, tf_rows
-from fara_common import JOINT_NAMES
+from fara_bringup.analysis.typestore import rosbags_message
+from fara_common import JOINT_NAMES, cdr
 from fara_common.contract import (
     DERIVED,
     JOINT_STATES,
@@ -44,7 +44,6 @@ DERIVED_TYPES = {t.name: t.type for t in DERIVED}
 SOURCES = (JOINT_STATES.name, REFERENCE.name, TRUTH.name)
 """Recorded topics the derived ones are computed from (kept by the recorder until it closes)."""
 
-_STAMP = struct.Struct('<iI').unpack_from
 Kept = Mapping[str, tuple[Sequence[int], Sequence[bytes]]]
 """topic -> (log times ns, serialized messages)."""
 
@@ -55,7 +54,7 @@ def _series(kept: Kept, topic: str) -> tuple[np.ndarray, np.ndarray, list[np.nda
     if topic not in kept or not kept[topic][1]:
         return None
     logs, datas = kept[topic]
-    dec = decode_topic(topic, JOINT_STATE, datas, [])
+    dec = cdr.decode_topic(topic, JOINT_STATE, datas, [], rosbags_message)
     stamp, log = dec.stamp_ns[dec.ok], np.asarray(logs, dtype=np.int64)[dec.ok]
     fields = [f[dec.ok] for f in dec.fields]
     order = np.lexsort((log, stamp))
@@ -66,25 +65,13 @@ def _series(kept: Kept, topic: str) -> tuple[np.ndarray, np.ndarray, list[np.nda
     return stamp[first], log[idx], [f[idx] for f in fields]
 
 
+_JOINT_STATES = cdr.JointStateSerializer(JOINT_NAMES)
+
+
 def joint_state_rows(stamp_ns: np.ndarray, position: np.ndarray, velocity: np.ndarray,
                      effort: np.ndarray) -> np.ndarray:
-    """CDR bytes of K JointState messages (joint1..3), one per row (rosbags' serialisation)."""
-    ts = typestore()
-    T = ts.types  # noqa: N806
-    z = np.zeros(len(JOINT_NAMES))
-    msg = T[JOINT_STATE](
-        header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0),
-                                        frame_id=''),
-        name=list(JOINT_NAMES), position=z, velocity=z, effort=z)
-    rows, lay = template_rows(msg, JOINT_STATE, len(stamp_ns))
-    assert lay.stamp is not None
-    sec, nsec = np.divmod(np.asarray(stamp_ns, dtype=np.int64), 10**9)
-    rows[:, lay.stamp:lay.stamp + 4] = sec.astype('<i4').view(np.uint8).reshape(-1, 4)
-    rows[:, lay.stamp + 4:lay.stamp + 8] = nsec.astype('<u4').view(np.uint8).reshape(-1, 4)
-    for (off, n), values in zip(lay.fields, (position, velocity, effort), strict=True):
-        v = np.ascontiguousarray(np.asarray(values, dtype='<f8').reshape(-1, n))
-        rows[:, off:off + 8 * n] = v.view(np.uint8).reshape(-1, 8 * n)
-    return rows
+    """CDR bytes of K JointState messages (joint1..3), one per row (the bytes rosbags writes)."""
+    return _JOINT_STATES.rows(stamp_ns, position, velocity, effort)
 
 
 
@@ -194,8 +181,8 @@ class DerivedTopics:
 
 
 def _stamps(datas: Sequence[bytes]) -> list[int]:
-    """Header stamps (ns) of JointState messages (sec int32, nanosec uint32 at byte 4)."""
-    return [_STAMP(d, 4)[0] * 10**9 + _STAMP(d, 4)[1] if len(d) >= 12 else -1 for d in datas]
+    """Header stamps (ns) of JointState messages (-1 where the bytes have none)."""
+    return [-1 if (ns := cdr.stamp_ns(d)) is None else ns for d in datas]
 
 
 def _tracking_error(base: tuple[np.ndarray, np.ndarray, list[np.ndarray]] | None,

@@ -19,7 +19,6 @@ import json
 from pathlib import Path
 import queue
 import shutil
-import struct
 import threading
 import time
 from typing import Any
@@ -27,6 +26,7 @@ from typing import Any
 from fara_bringup.nodes.derived_topics import DERIVED_TYPES, DerivedTopics
 from fara_bringup.nodes.derived_topics import SOURCES as DERIVED_SOURCES
 from fara_bringup.recorder.config import LATCHED_TOPICS, RecorderConfig
+from fara_common.cdr import read_time
 from fara_common.contract import (
     BACKWARDS_KEY,
     BY_NAME,
@@ -51,7 +51,6 @@ memory stays bounded."""
 ORDERED_TYPES = frozenset({JOINT_STATE_TYPE, CLOCK.type})
 """Types whose stamps the recorder checks for order (``fara.stamps_backwards``)."""
 _STOP = object()
-_STAMP = struct.Struct('<iI').unpack_from
 
 
 class BagSink:
@@ -193,8 +192,8 @@ class BagSink:
     def _publish_time(self, conn: Any, log_ns: int, data: bytes) -> int:
         """The message's header stamp (ns) as its publish time where it starts with one
         (JointState, DiagnosticArray: header.stamp; Clock: clock), else the log time."""
-        if conn.id in self._stamped and len(data) >= 12 and data[1] == 1:
-            sec, nsec = _STAMP(data, 4)
+        if conn.id in self._stamped and (stamp := read_time(data)) is not None:
+            sec, nsec = stamp
             if sec >= 0 and nsec < 10**9:
                 return sec * 10**9 + nsec
         return log_ns
