@@ -4,6 +4,8 @@ in both byte orders, and the one run of values of a layout."""
 from __future__ import annotations
 
 import struct
+import subprocess
+import sys
 
 from cdr_messages import joint_states, rosbags_joint_state, serialize_rosbags
 from diagnostic_msgs.msg import DiagnosticArray
@@ -48,3 +50,16 @@ def test_the_value_run_holds_every_sequence() -> None:
     for (offset, n), (a, b) in zip(fields, slices, strict=True):
         assert run[a:b].tobytes() == data[offset:offset + 8 * n]
     assert value_run(((20, 0),)) == (4, 0, ((0, 0),))
+
+
+def test_the_package_and_the_bag_analysis_import_without_ros() -> None:
+    """The bag analysis runs where no ROS is installed: fara_common.cdr and the analysis
+    modules that read bytes import with rclpy and the message packages unavailable."""
+    code = ("import sys\n"
+            "for m in ('rclpy', 'sensor_msgs', 'std_msgs', 'rosgraph_msgs',\n"
+            "          'builtin_interfaces'):\n"
+            "    sys.modules[m] = None\n"
+            "import fara_common.cdr, fara_bringup.analysis.bag, fara_bringup.analysis.integrity\n"
+            "import fara_bringup.nodes.derived_topics\n")
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr

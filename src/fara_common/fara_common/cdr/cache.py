@@ -32,11 +32,11 @@ class LayoutCache:
         """The layout of ``data``: remembered, else walked (and remembered unless its
         structural bytes exceed :data:`MAX_HEAD`); None where the walker refuses the bytes."""
         size = len(data)
-        if size > 1:
+        if size > 1 and data[0] == 0:
             order = data[1]
             startswith = data.startswith
             for lay in self.layouts:
-                if lay.size == size and lay.order == order and data[0] == 0:
+                if lay.size == size and lay.order == order:
                     for at, text in lay.head:
                         if not startswith(text, at):
                             break

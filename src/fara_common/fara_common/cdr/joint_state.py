@@ -150,10 +150,10 @@ _HEAD = struct.Struct('<4siI').pack
 
 class JointStateSerializer:
     """Serialized JointStates of fixed ``names`` and ``frame_id``, built from a stamp and three
-    float64 arrays without a JointState object (~2 us; a publish of the bytes costs ~3 us less
-    than rclpy's conversion of a filled message). Little-endian CDR, padding zero (rclpy's own
-    serialization leaves it as it finds it); rclpy and rosbags read the bytes back as the same
-    message, and rosbags writes the same bytes."""
+    float64 arrays without a JointState object (~1.4 us here, bench/cdr_bench.py; a publish of
+    the bytes costs ~3 us less than rclpy's conversion of a filled message). Little-endian CDR,
+    padding zero (rclpy's own serialization leaves it as it finds it); rclpy and rosbags read
+    the bytes back as the same message, and rosbags writes the same bytes."""
 
     def __init__(self, names: tuple[str, ...] | list[str], frame_id: str = '') -> None:
         self.names = tuple(names)

@@ -7,12 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from fara_common.cdr.wire import LITTLE, NS_PER_S
+from fara_common.cdr.wire import BIG, LITTLE, NS_PER_S
 from fara_common.mathutil import FloatArray
 
 IntArray = np.ndarray
 
-_ORDER = {LITTLE: '<', 0: '>'}
+_ORDER = {LITTLE: '<', BIG: '>'}
 
 
 def template(data: bytes, k: int) -> np.ndarray:

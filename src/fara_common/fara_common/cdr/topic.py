@@ -7,8 +7,8 @@ numbers sit at the same offsets in every message. For the first message of each 
 1. the walker of its type (the one the nodes parse with) finds its
    :class:`~fara_common.cdr.wire.Layout`;
 2. every message of the same length, byte order and structural bytes (``Layout.head``: all but
-   padding, stamp and values) has that layout; the numbers of all of them are read at once with
-   :mod:`fara_common.cdr.rows` (:func:`numpy.frombuffer` views);
+   padding, stamp and values) has that layout; the numbers of all of them are read at once, one
+   NumPy operation per field over the messages as rows of bytes (:mod:`fara_common.cdr.rows`);
 3. the first message is also decoded by ``reference``, an independent deserializer (the
    analysis passes ``rosbags``' typestore), and the two readings must agree bit for bit, or the
    whole layout is skipped.
