@@ -5,6 +5,11 @@ message type (its walker: a function of the bytes giving a :class:`~fara_common.
 or None) is done once per shape: a message of the same size and byte order that holds the
 layout's structural bytes (``Layout.head``) at their offsets has that layout, and a walk would
 find exactly the same. Its stamp and values are still read from its own bytes by the caller.
+
+A cache is shared by the threads of a process (the nodes' executor and the recorder's writer
+thread in a one-process ``fara run``) without a lock: a lookup returns only a layout whose
+structural bytes it compared with the message, and a concurrent insertion can at worst make it
+miss and walk (list iteration does not fail when another thread changes the list).
 """
 
 from __future__ import annotations
