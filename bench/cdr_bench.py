@@ -1,17 +1,19 @@
-"""Benchmark of the nodes' per-message CDR work (not a test): us per call, best of ``--rounds``.
+"""Benchmark of the nodes' per-message CDR work (not a test): us per call, best and median of
+``--rounds`` short rounds.
 
 Times what a node does with each message's bytes, through :mod:`fara_common.ros.decode` and
 :mod:`fara_common.cdr`: a JointState of joint1..3 read (a shape seen before: the layout cache),
 a command read, a JointState, a command and a /clock written, a header stamp read.
 
-    .venv/bin/python bench/cdr_bench.py [--rounds 30] [--number 20000]
+    .venv/bin/python bench/cdr_bench.py [--rounds 300] [--number 2000]
 
 ``--against DIR`` also times the same work with the modules of a checkout from before
 :mod:`fara_common.cdr` (DIR: its root, e.g. ``git worktree add /tmp/old <commit>``; its
 ``fara_common/ros/raw_joint_state.py``, ``raw_command.py``, ``raw_clock.py`` and
 ``messages.raw_stamp_ns``, loaded from their files), interleaved with this tree's in the same
-process, round by round in alternating order, and prints each ratio this / other (a
-before/after on a shared machine: only the ratio means something).
+process, round by round in alternating order, and prints each ratio this / other of the best
+and of the median round (a before/after on a shared machine: only the ratios mean something;
+short rounds, so that a burst of load elsewhere spoils few of them).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import argparse
 from collections.abc import Callable
 import importlib.util
 from pathlib import Path
+import statistics
 import sys
 import timeit
 from types import ModuleType
@@ -76,28 +79,31 @@ def old_tree(root: Path) -> Work:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument('--rounds', type=int, default=30, help='best of N rounds (default 30)')
-    p.add_argument('--number', type=int, default=20000, help='calls per round (default 20000)')
+    p.add_argument('--rounds', type=int, default=300, help='rounds (default 300)')
+    p.add_argument('--number', type=int, default=2000, help='calls per round (default 2000)')
     p.add_argument('--against', metavar='DIR', help='root of a checkout from before '
                    'fara_common.cdr: time its modules interleaved with this tree')
     args = p.parse_args()
     trees = {'this': this_tree()}
     if args.against:
         trees['other'] = old_tree(Path(args.against))
-    best = {(tree, what): float('inf') for tree in trees for what in trees['this']}
+    times: dict[tuple[str, str], list[float]] = {
+        (tree, what): [] for tree in trees for what in trees['this']}
     for r in range(args.rounds):
         order = list(trees) if r % 2 == 0 else list(trees)[::-1]
         for what in trees['this']:
             for tree in order:
                 t = timeit.timeit(trees[tree][what], number=args.number) / args.number
-                best[tree, what] = min(best[tree, what], t)
-    print(f'us per call, best of {args.rounds} rounds of {args.number} calls')
+                times[tree, what].append(t * 1e6)
+    print(f'us per call, best | median of {args.rounds} rounds of {args.number} calls')
     for what in trees['this']:
-        line = f'{what:<17} this {best["this", what] * 1e6:6.3f}'
+        mine = times['this', what]
+        line = f'{what:<17} this {min(mine):6.3f} | {statistics.median(mine):6.3f}'
         if 'other' in trees:
-            other = best['other', what]
-            line += (f'  {args.against} {other * 1e6:6.3f}  this / other = '
-                     f'{best["this", what] / other:.3f}')
+            other = times['other', what]
+            line += (f'   {args.against} {min(other):6.3f} | {statistics.median(other):6.3f}'
+                     f'   this / other = {min(mine) / min(other):.3f} | '
+                     f'{statistics.median(mine) / statistics.median(other):.3f}')
         print(line)
 
 
