@@ -1,20 +1,40 @@
-"""``fara study NAME``: a study of many offline runs, spread over processes or a Dask cluster."""
+"""``fara study NAME``: a study of many offline runs, spread over processes or a Dask cluster.
+
+Order of work, so that a bad input costs nothing: options, then every run's settings, then the
+scheduler (a bad or unreachable address: one line, exit 2, nothing written), then ``--out``
+(:func:`~fara_bringup.study.output.open_output`), then the runs. The runs' records go to
+OUT/results.json as they finish; SIGINT or SIGTERM stops the study within a second or so
+(:class:`~fara_bringup.study.runner.Runner`), leaves that file (``"partial": true``) and exits
+128 + the signal number with one line.
+"""
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 import shlex
+import signal
 import sys
 import time
+from typing import Any
 
 from fara_bringup.bringup import MAX_DURATION_S
 from fara_bringup.commands.argtypes import duration
 from fara_bringup.progress import ProgressBar
 from fara_bringup.study import STUDIES
 from fara_bringup.study import report as study_report
+from fara_bringup.study.common import Study
 from fara_bringup.study.metrics import WINDOW_START_S
-from fara_bringup.study.runner import check_all, default_jobs, run_all
+from fara_bringup.study.output import ResultsFile, open_output
+from fara_bringup.study.runner import (
+    Runner,
+    WorkerLostError,
+    check_address,
+    check_all,
+    default_jobs,
+)
+from fara_common.ros.signals import Interrupted
 from fara_controller.laws import LAWS
 
 
@@ -46,12 +66,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         'with its controller, settings and metrics, or its error) and OUT/figures/*.png. Every '
         'option and every run is checked before any run starts (a bad one: one line, exit 2, '
         'nothing written). A run that raises is recorded as failed (its error in results.json '
-        'and report.md) and the others go on; the study then exits 1.',
+        'and report.md) and the others go on; the study then exits 1. results.json is written '
+        'as the runs finish ("partial": true until the last); SIGINT or SIGTERM stops the '
+        'study, keeps that file and exits 130 or 143. OUT must be new or empty; --force '
+        'moves an earlier results.json, report.md and figures/ in OUT to OUT/replaced-<time>/ '
+        '(nothing is deleted).',
     )
     studies = p.add_subparsers(dest='study', metavar='NAME', required=True)
     for study in STUDIES.values():
         q = studies.add_parser(study.name, help=study.help, description=study.help)
-        q.add_argument('--out', required=True, metavar='DIR', help='output directory')
+        q.add_argument('--out', required=True, metavar='DIR', help='output directory (new or '
+                       'empty, unless --force)')
+        q.add_argument('--force', action='store_true',
+                       help='use a non-empty --out: its results.json, report.md and figures/ '
+                       'are moved to DIR/replaced-<time>/, every other file stays')
         q.add_argument('--jobs', type=positive_int, default=None, metavar='N',
                        help=f'local worker processes (default: the core count, {default_jobs()})')
         q.add_argument('--duration', type=duration, default=study.default_duration_s,
@@ -62,7 +90,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         q.add_argument('--laws', type=laws_list, default=study.default_laws, metavar='LIST',
                        help=f'laws to run (default {",".join(study.default_laws)})')
         q.add_argument('--scheduler', metavar='ADDRESS',
-                       help='send the runs to this Dask distributed scheduler (tcp://host:port) '
+                       help='send the runs to this Dask distributed scheduler (tcp://HOST:PORT) '
                        'instead of local processes')
         q.add_argument('--config-dir', metavar='DIR', help="directory with the nodes' "
                        "parameter files (default: the suite's config/)")
@@ -70,27 +98,68 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         q.set_defaults(func=run)
 
 
+def _command(study: Study, args: argparse.Namespace) -> str:
+    if sys.argv[1:2] == ['study']:
+        return 'fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:])
+    return f'fara study {study.name} --out {args.out}'
+
+
 def run(args: argparse.Namespace) -> int:
     study = STUDIES[args.study]
+    if args.scheduler is not None:
+        check_address(args.scheduler)  # its form, before any work
     specs = study.specs(args)
     if args.config_dir:
-        from dataclasses import replace
         specs = [replace(s, config_dir=args.config_dir) for s in specs]
     check_all(specs)  # every run's settings and duration, before any work
-    report_dir = Path(args.out)
-    study_report.prepare(report_dir)
-    jobs = args.jobs or default_jobs()
-    where = (f'Dask scheduler {args.scheduler}' if args.scheduler
-             else f'{min(jobs, len(specs))} local process(es)')
-    bar = ProgressBar(f'fara study {study.name} ({where})', len(specs), unit='runs')
-    start = time.perf_counter()
-    records = run_all(specs, jobs, args.scheduler, bar, checked=True)
-    bar.finish()
-    wall = time.perf_counter() - start
-    command = 'fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == [
-        'study'] else f'fara study {study.name} --out {args.out}'
-    path = study_report.write(study, records, args, report_dir, command, wall, where)
+    planned = getattr(study, 'planned_runs', lambda a, s: len(s))(args, specs)
+    out = Path(args.out)
+    command = _command(study, args)
+    with Runner(args.jobs, args.scheduler) as runner:  # reaches the scheduler, or one line
+        kept = open_output(out, args.force)
+        if kept is not None:
+            print(f'fara study {study.name}: --force: the earlier outputs of {out} are now in '
+                  f'{kept}', file=sys.stderr)
+        where = runner.where if args.scheduler else \
+            f'{min(runner.jobs, planned)} local process(es)'
+        results = ResultsFile(out / 'results.json', {'study': study.name, 'command': command,
+                                                       'where': where}, planned)
+        results.write(partial=True)
+        bar = ProgressBar(f'fara study {study.name} ({where})', planned, unit='runs')
+
+        def finished(i: int, record: dict[str, Any]) -> None:
+            results.add(i, record)
+            bar(len(results.records))
+
+        start = time.perf_counter()
+        try:
+            if hasattr(study, 'execute'):
+                records = study.execute(runner, specs, args, finished)
+            else:
+                records = runner.run(specs, finished)
+        except (Interrupted, WorkerLostError) as exc:
+            bar.finish()
+            wall = time.perf_counter() - start
+            signum = exc.signum if isinstance(exc, Interrupted) else None
+            results.write(partial=True, wall_time_s=wall,
+                          interrupted=signal.Signals(signum).name if signum else None,
+                          error=None if signum else str(exc))
+            kept_text = (f'{len(results.records)} of {planned} runs finished, kept in '
+                         f'{results.path} (partial)')
+            if signum is None:
+                print(f'fara study {study.name}: error: {exc}; {kept_text}', file=sys.stderr)
+                return 1
+            print(f'fara study {study.name}: interrupted by {signal.Signals(signum).name}; '
+                  f'{kept_text}', file=sys.stderr)
+            return 128 + signum
+        bar.finish()
+        wall = time.perf_counter() - start
+        path = study_report.write(study, records, args, out, results, wall, where)
     print(f'fara study {study.name}: {len(records)} runs in {wall:.1f} s; report: {path}')
+    if runner.signum is not None:  # came while the report was written: it is complete
+        print(f'fara study {study.name}: interrupted by {signal.Signals(runner.signum).name} '
+              'after the last run; the report is complete', file=sys.stderr)
+        return 128 + runner.signum
     failed = [r for r in records if r.get('error') is not None]
     if failed:
         first = failed[0]

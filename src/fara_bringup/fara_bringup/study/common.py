@@ -12,6 +12,7 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
+from fara_bringup.study.output import write_atomic  # noqa: E402
 from fara_bringup.study.run import RunSpec  # noqa: E402
 
 ALL_LAWS = ('proposed', 'smc', 'nftsmc', 'ctc')
@@ -87,8 +88,10 @@ def save(fig: Any, figures: Path, name: str) -> str:
     """Save ``fig`` as figures/NAME.png; returns the markdown image line."""
     figures.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(figures / f'{name}.png', dpi=110)
-    plt.close(fig)
+    try:
+        write_atomic(figures / f'{name}.png', lambda tmp: fig.savefig(tmp, dpi=110, format='png'))
+    finally:
+        plt.close(fig)
     return f'![{name}](figures/{name}.png)'
 
 

@@ -1,4 +1,5 @@
-"""Write a study's outputs: DIR/report.md, DIR/results.json, DIR/figures/*.png.
+"""Write a study's outputs: DIR/report.md, DIR/results.json, DIR/figures/*.png (every file
+written to a temporary name and renamed, :mod:`fara_bringup.study.output`).
 
 results.json holds every record, failed runs included (``error``: the exception's text, no
 metrics); the study's own tables and figures use the runs that succeeded, and report.md lists
@@ -9,23 +10,12 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 from datetime import UTC, datetime
-import json
 from pathlib import Path
 import platform
-from typing import Any
 
 from fara_bringup.study.common import Record, Study, joints, succeeded, table
+from fara_bringup.study.output import ResultsFile, write_text
 from fara_common.errors import DomainError
-
-
-def prepare(out: Path) -> None:
-    """Create the output directory ``out`` now (before any run), or raise DomainError."""
-    if out.exists() and not out.is_dir():
-        raise DomainError(f'--out {out}: not a directory')
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise DomainError(f'--out {out}: cannot create it: {exc.strerror}') from None
 
 
 def failures(records: Sequence[Record]) -> str:
@@ -43,18 +33,17 @@ def failures(records: Sequence[Record]) -> str:
 
 
 def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out: Path,
-          command: str, wall_s: float, where: str) -> Path:
-    """Write the three outputs into ``out``; returns the report's path."""
+          results: ResultsFile, wall_s: float, where: str) -> Path:
+    """Write the figures, report.md and the final results.json (``"partial": false``) into
+    ``out``; returns the report's path."""
     try:
-        out.mkdir(parents=True, exist_ok=True)
         ok = succeeded(records)
         body = (study.report(ok, args, out / 'figures') if ok else 'No run succeeded.') \
             + failures(records)
-        results: dict[str, Any] = {
-            'study': study.name, 'command': command, 'runs': list(records),
-            'wall_time_s': wall_s, 'where': where,
-        }
-        (out / 'results.json').write_text(json.dumps(results, indent=1) + '\n', encoding='utf-8')
+        extra = getattr(study, 'results_extra', None)
+        results.write(partial=False, wall_time_s=wall_s, **(extra(records, args) if extra
+                                                             else {}))
+        command = results.head['command']
         header = [
             f'# fara study {study.name}',
             '',
@@ -71,7 +60,7 @@ def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out
             '',
         ]
         path = out / 'report.md'
-        path.write_text('\n'.join(header) + body + '\n', encoding='utf-8')
+        write_text(path, '\n'.join(header) + body + '\n')
     except OSError as exc:
         raise DomainError(f'cannot write {out}: {exc}') from exc
     return path
