@@ -32,6 +32,7 @@ def test_results_json_holds_every_finished_run_while_the_study_runs(
     finished so far; the last write marks it complete."""
     out = tmp_path / 'out'
     monkeypatch.setattr(study_output, 'PARTIAL_WRITE_INTERVAL_S', 0.0)
+    monkeypatch.setattr(study_output, 'WRITE_COST_FACTOR', 0.0)
     real = study_run.execute
     seen: list[tuple[bool, list[int]]] = []
 

@@ -11,9 +11,10 @@
 
 :class:`ResultsFile` keeps DIR/results.json current while the runs finish: every finished
 record, in spec order, marked ``"partial": true``, rewritten at most every
-:data:`PARTIAL_WRITE_INTERVAL_S` (a rewrite of a few thousand records costs ~0.1 s) and at
-once when asked (an interrupt), so a stopped study keeps what it did; the final write marks it
-``"partial": false``. Every write goes to a temporary file in DIR and is renamed over the
+:data:`PARTIAL_WRITE_INTERVAL_S` or :data:`WRITE_COST_FACTOR` times the last write's duration,
+whichever is longer (a few thousand records are ~10 MB), and at once when asked (an
+interrupt), so a stopped study keeps what it did; the final write marks it ``"partial":
+false``. Every write goes to a temporary file in DIR and is renamed over the
 target (:func:`write_atomic`), so a reader never sees half a file.
 """
 
@@ -33,6 +34,8 @@ OWN = ('results.json', 'report.md', 'figures')
 """What a study writes into its directory."""
 PARTIAL_WRITE_INTERVAL_S = 2.0
 """Least time between two partial writes of results.json (s)."""
+WRITE_COST_FACTOR = 20.0
+"""... and at least this many times the last write took (a big file costs <= 5 % of the time)."""
 
 
 def write_atomic(path: Path, write: Callable[[Path], None]) -> None:
@@ -113,11 +116,13 @@ class ResultsFile:
         self.total = total
         self.records: dict[int, dict[str, Any]] = {}
         self._last_write = -float('inf')
+        self._write_cost = 0.0
 
     def add(self, position: int, record: dict[str, Any]) -> None:
         """Record the run at ``position`` (its place in the study's run list)."""
         self.records[position] = record
-        if time.monotonic() - self._last_write >= PARTIAL_WRITE_INTERVAL_S:
+        wait = max(PARTIAL_WRITE_INTERVAL_S, WRITE_COST_FACTOR * self._write_cost)
+        if time.monotonic() - self._last_write >= wait:
             self.write(partial=True)
 
     def runs(self) -> list[dict[str, Any]]:
@@ -125,6 +130,7 @@ class ResultsFile:
 
     def write(self, partial: bool, **extra: Any) -> None:
         """Write every record so far (``extra``: more top-level fields)."""
+        start = time.monotonic()
         data = {**self.head, 'partial': partial, 'runs_finished': len(self.records),
                 'runs_planned': self.total, **extra, 'runs': self.runs()}
         try:
@@ -132,3 +138,4 @@ class ResultsFile:
         except OSError as exc:
             raise DomainError(f'cannot write {self.path}: {exc.strerror or exc}') from None
         self._last_write = time.monotonic()
+        self._write_cost = self._last_write - start
