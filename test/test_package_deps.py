@@ -48,6 +48,7 @@ MODULE_KEYS: dict[str, str] = {
 OPTIONAL: dict[str, str] = {
     'dask': 'only with `fara study --scheduler`; no rosdep key exists (pip install distributed)',
     'distributed': 'only with `fara study --scheduler`; no rosdep key exists',
+    'optuna': 'only with `fara study tuning`; no rosdep key exists (pip install optuna)',
 }
 """Modules without a rosdep key, allowed only inside functions (never at module level)."""
 
