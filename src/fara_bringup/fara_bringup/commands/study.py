@@ -131,10 +131,13 @@ def run(args: argparse.Namespace) -> int:
             results.add(i, record)
             bar(len(results.records))
 
+        def replan(total: int) -> None:  # a study that knows its run count only as it goes
+            results.total = bar.total = total
+
         start = time.perf_counter()
         try:
             if hasattr(study, 'execute'):
-                records = study.execute(runner, specs, args, finished)
+                records = study.execute(runner, specs, args, finished, replan)
             else:
                 records = runner.run(specs, finished)
         except (Interrupted, WorkerLostError) as exc:

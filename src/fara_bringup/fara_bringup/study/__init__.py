@@ -14,10 +14,11 @@ from fara_bringup.study.epsilon import EpsilonStudy
 from fara_bringup.study.robustness import RobustnessStudy
 from fara_bringup.study.sensing import SensingStudy
 from fara_bringup.study.settling import SettlingStudy
+from fara_bringup.study.tuning import TuningStudy
 
 STUDIES: dict[str, Study] = {s.name: s for s in (
     SettlingStudy(), RobustnessStudy(), DelayStudy(), SensingStudy(), EpsilonStudy(),
-    AblationStudy())}
+    AblationStudy(), TuningStudy())}
 """Studies by name, in the order ``fara study --help`` lists them."""
 
 __all__ = ['STUDIES', 'Study']

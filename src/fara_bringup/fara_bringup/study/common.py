@@ -84,10 +84,12 @@ def joints(values: Sequence[float | None] | None, spec: str = '.3g') -> str:
     return ', '.join(fmt(v, spec) for v in values)
 
 
-def save(fig: Any, figures: Path, name: str) -> str:
-    """Save ``fig`` as figures/NAME.png; returns the markdown image line."""
+def save(fig: Any, figures: Path, name: str, tight: bool = True) -> str:
+    """Save ``fig`` as figures/NAME.png (``tight``: after ``tight_layout``); returns the
+    markdown image line."""
     figures.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    if tight:
+        fig.tight_layout()
     try:
         write_atomic(figures / f'{name}.png', lambda tmp: fig.savefig(tmp, dpi=110, format='png'))
     finally:

@@ -38,7 +38,8 @@ def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out
     ``out``; returns the report's path."""
     try:
         ok = succeeded(records)
-        body = (study.report(ok, args, out / 'figures') if ok else 'No run succeeded.') \
+        shown = records if getattr(study, 'reports_failed', False) else ok
+        body = (study.report(shown, args, out / 'figures') if ok else 'No run succeeded.') \
             + failures(records)
         extra = getattr(study, 'results_extra', None)
         results.write(partial=False, wall_time_s=wall_s, **(extra(records, args) if extra
