@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from fara_bringup.cli import main
+from fara_bringup.study import STUDIES
 from fara_bringup.study import run as study_run
 from fara_bringup.study.metrics import eq14_time_s, eq27_time_s, paper_t_max_s, tol_key
 from fara_bringup.study.robustness import draw
@@ -255,3 +256,18 @@ def test_a_failing_run_is_recorded_and_the_study_exits_1(
     assert '2 runs (1 failed)' in report and '**Failed runs** (1 of 2' in report
     assert 'RuntimeError: boom \\| at step 7' in report
     assert (out / 'figures' / 'settling_time.png').exists()
+
+
+@pytest.mark.parametrize('argv', [['study', '--help'], *[['study', name, '--help']
+                                                        for name in STUDIES]])
+def test_help_is_plain_text(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    """Every study's help (its one-liner appears in `fara study --help`, where argparse
+    %-formats it: "20 % mass" once broke it)."""
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith('usage: fara study') and 'Traceback' not in out
+    for study in STUDIES.values():
+        if argv == ['study', '--help']:
+            assert study.name in out

@@ -74,7 +74,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     studies = p.add_subparsers(dest='study', metavar='NAME', required=True)
     for study in STUDIES.values():
-        q = studies.add_parser(study.name, help=study.help, description=study.help)
+        # argparse %-formats a sub-command's help (not its description): "20 % mass".
+        q = studies.add_parser(study.name, help=study.help.replace('%', '%%'),
+                               description=study.help)
         q.add_argument('--out', required=True, metavar='DIR', help='output directory (new or '
                        'empty, unless --force)')
         q.add_argument('--force', action='store_true',
