@@ -210,3 +210,31 @@ def test_a_worker_killed_alone_ends_the_study_in_one_line_and_keeps_the_runs(
         'fara study robustness: error: a worker process died during a run')
     data = json.loads((out / 'results.json').read_text())
     assert data['partial'] is True and len(data['runs']) >= 60
+
+
+def test_the_tuning_study_stops_on_a_signal_and_keeps_its_evaluations(tmp_path: Path) -> None:
+    proc, out, err = start(['tuning', '--budget', '200', '--laws', 'proposed', '--conditions',
+                            'ideal', '--duration', '2.3', '--jobs', '2'], tmp_path)
+    try:
+        deadline = time.monotonic() + 60
+        done = 0
+        while time.monotonic() < deadline and done < 20:
+            assert proc.poll() is None, err.read_text()
+            time.sleep(0.2)
+            try:
+                done = json.loads((out / 'results.json').read_text())['runs_finished']
+            except (OSError, ValueError, KeyError):
+                done = 0
+        workers = children(proc.pid)
+        os.kill(proc.pid, signal.SIGINT)
+        rc = proc.wait(timeout=STOP_WITHIN_S)
+    finally:
+        if alive(proc.pid):
+            os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert rc == 130, err.read_text()
+    assert wait_gone(workers, 2.0) == []
+    assert 'Traceback' not in err.read_text()
+    data = json.loads((out / 'results.json').read_text())
+    assert data['partial'] is True and len(data['runs']) >= 20
+    assert all(r['role'] in ('reference', 'search') for r in data['runs'])

@@ -93,11 +93,18 @@ def answer(results: Sequence[an.SearchResult], condition: str) -> list[str]:
         return [f'**{condition}**: no re-evaluated point converged on every held-out sample; '
                 'there is no front to compare.']
     segs = an.segments(front)
-    parts = [f"{g['variant']} (RMSE {_range(g['rmse_rad'])} rad at chattering "
-             f"{_range(g['chattering_nm'][::-1])} N m, {g['points']} "
-             f"point{'s' if g['points'] > 1 else ''})" for g in segs]
-    lines.append(f'**{condition}**: the combined front of every variant (held-out means), from '
-                 'the most accurate end to the smoothest: ' + '; then '.join(parts) + '.')
+    shares: dict[str, list[an.HeldOut]] = {}
+    for sr, p, src in front:
+        label = sr.variant.label + (' at its configured gains' if src == 'configured' else '')
+        shares.setdefault(label, []).append(p)
+    parts = [f"{label}: {len(ps)} point{'s' if len(ps) > 1 else ''}, RMSE "
+             f"{_range([min(p.rmse for p in ps), max(p.rmse for p in ps)])} rad at chattering "
+             f"{_range([max(p.chattering for p in ps), min(p.chattering for p in ps)])} N m"
+             for label, ps in shares.items()]  # type: ignore[type-var]
+    lines.append(f'**{condition}**: the combined front of every variant (held-out means, '
+                 f'{len(front)} points), by its most accurate point: ' + '; '.join(parts)
+                 + '. Along it, from the most accurate end: '
+                 + ' -> '.join(g['variant'] for g in segs) + '.')
     owners = {(g['law'], g['observer']) for g in segs}
     others = [s.variant.label for s in results if s.candidates()
               and (s.variant.law, s.variant.observer) not in owners]
@@ -124,9 +131,11 @@ def answer(results: Sequence[an.SearchResult], condition: str) -> list[str]:
                                                             if src[law] == 'configured' else '')
                            for law, name in (('smc', 'SMC'), ('nftsmc', 'NFTSMC'),
                                              ('proposed', 'proposed + observer')))
+        steps = [f"SMC > NFTSMC {'holds' if b['smc'] > b['nftsmc'] else 'fails'}",
+                 f"NFTSMC > proposed {'holds' if b['nftsmc'] > b['proposed'] else 'fails'}"]
         lines.append("The paper's ordering, SMC > NFTSMC > proposed in RMSE (the paper's "
-                     'configurations, each law at its most accurate point): '
-                     f'{values}: **{verdict}**.')
+                     'configurations, the observer for the proposed law only; each law at its '
+                     f'most accurate point): {values}: **{verdict}** ({"; ".join(steps)}).')
     beaten = [s.variant.label for s in results if s.reference_held is not None
               and s.reference_held.ok and not s.configured_unbeaten()]
     unbeaten = [s.variant.label for s in results if s.configured_unbeaten()]
