@@ -1,14 +1,15 @@
 """The tuning study's figure: one per condition, searched fronts beside held-out fronts.
 
 Both panels: chattering (x) against worst-joint RMSE (y), log axes; a law's colour is the
-suite's (``COLOURS``), solid line and filled markers with the observer term, dashed and hollow
-without. Left: every converged search evaluation (small faint dots) and each search's front;
-the reference (configured gains on the nominal sample): a star for the paper's printed gains
-(proposed, Table 2), a diamond for our defaults, filled with the observer term, hollow without,
-a black cross on it if the run did not converge. Right: the re-evaluated front points, as the
-mean over the held-out samples (a cross: not every held-out run converged), each variant's
-held-out front, and the references' held-out means. The axes span the fronts and references
-of both panels (the clouds may run off them), so the panels compare directly.
+suite's (``COLOURS``) and its front marker its own (:data:`MARKERS`); solid line and filled
+markers with the observer term, dashed and hollow without. Left: every converged search
+evaluation (small faint dots) and each search's front; the reference (configured gains on the
+nominal sample): a star for the paper's printed gains (proposed, Table 2), a diamond for our
+defaults, filled with the observer term, hollow without, a black cross on it if the run did
+not converge. Right: the re-evaluated front points, as the mean over the held-out samples (a
+cross: not every held-out run converged), each variant's held-out front, and the references'
+held-out means. The axes span the fronts and references of both panels (the clouds may run
+off them), so the panels compare directly.
 """
 
 from __future__ import annotations
@@ -21,11 +22,15 @@ import numpy as np
 from fara_bringup.study.common import COLOURS, new_figure, save
 from fara_bringup.study.tuning.analysis import SearchResult
 
+MARKERS = {'proposed': 'o', 'smc': 's', 'nftsmc': '^', 'ctc': 'v'}
+"""Front markers per law, so that fronts that overlap stay apart."""
+
 
 def _style(s: SearchResult) -> dict[str, object]:
     colour = COLOURS.get(s.variant.law, 'k')
     return {'color': colour, 'ls': '-' if s.variant.observer else '--',
-            'mfc': colour if s.variant.observer else 'white', 'mec': colour}
+            'mfc': colour if s.variant.observer else 'white', 'mec': colour,
+            'marker': MARKERS.get(s.variant.law, 'o')}
 
 
 def _limits(values: Sequence[float]) -> tuple[float, float]:
@@ -72,7 +77,8 @@ def front_figure(results: Sequence[SearchResult], condition: str, figures: Path)
         if s.front:
             x = [r['chattering_worst_nm'] for r in s.front]
             y = [r['rmse_worst_rad'] for r in s.front]
-            (h,) = left.plot(x, y, marker='o', ms=4, lw=1.4, color=st['color'], ls=st['ls'],
+            (h,) = left.plot(x, y, marker=st['marker'], ms=4.5, lw=1.2, color=st['color'],
+                             ls=st['ls'],
                              mfc=st['mfc'], mec=st['mec'],
                              label=f'{s.variant.label} ({len(s.front)} front / '
                              f'{s.converged} converged of {len(s.evaluations)})')
@@ -80,7 +86,8 @@ def front_figure(results: Sequence[SearchResult], condition: str, figures: Path)
             xs += x
             ys += y
         else:
-            (h,) = left.plot([], [], color=st['color'], ls=st['ls'],
+            (h,) = left.plot([], [], color=st['color'], ls=st['ls'], marker=st['marker'],
+                             mfc=st['mfc'], mec=st['mec'],
                              label=f'{s.variant.label} (nothing converged of '
                              f'{len(s.evaluations)})')
             handles.append(h)
@@ -88,8 +95,8 @@ def front_figure(results: Sequence[SearchResult], condition: str, figures: Path)
         if held:
             x = [p.chattering for p in held]
             y = [p.rmse for p in held]
-            right.plot(x, y, marker='o', ms=4, lw=1.4, color=st['color'], ls=st['ls'],
-                       mfc=st['mfc'], mec=st['mec'])
+            right.plot(x, y, marker=st['marker'], ms=4.5, lw=1.2, color=st['color'],
+                       ls=st['ls'], mfc=st['mfc'], mec=st['mec'])
             xs += x
             ys += y
         shaky = [p for p in s.points if not p.ok and p.rmse is not None
