@@ -1,4 +1,4 @@
-"""config/*.yaml, the declared parameters and the README cannot drift apart."""
+"""config/*.yaml, the declared parameters and docs/parameters.md cannot drift apart."""
 
 from __future__ import annotations
 
@@ -55,11 +55,19 @@ def test_table2_gains_are_what_the_config_ships() -> None:
     assert ctl['smc.kappa4'] == ctl['nftsmc.kappa6']  # "the same switching gain"
 
 
-def test_readme_parameter_tables_are_generated_from_the_declarations() -> None:
-    readme = (ROOT / 'README.md').read_text()
-    start, end = readme.index(param_docs.BEGIN), readme.index(param_docs.END) + len(param_docs.END)
-    assert readme[start:end] == param_docs.markdown(), (
-        'README parameter tables are stale: paste the output of python -m fara_bringup.param_docs')
+def test_parameters_md_is_generated_from_the_declarations() -> None:
+    text = (ROOT / 'docs' / 'parameters.md').read_text()
+    assert text == param_docs.markdown(), (
+        'docs/parameters.md is stale: run .venv/bin/python -m fara_bringup.param_docs --write')
     missing = [s.name for specs_ in DECLARED.values() for s in specs_
-               if f'`{s.name}`' not in readme]
+               if f'| `{s.name}` |' not in text]
     assert not missing
+
+
+def test_parameters_md_tables_have_five_columns_on_every_row() -> None:
+    """A description with an unescaped | would split its row into more cells on GitHub."""
+    rows = [line for line in (ROOT / 'docs' / 'parameters.md').read_text().splitlines()
+            if line.startswith('| `')]
+    assert rows
+    bad = [r for r in rows if r.replace('\\|', '').count('|') != 6]
+    assert not bad, bad
