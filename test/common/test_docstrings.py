@@ -44,3 +44,13 @@ def test_rst_leaves_google_sections_to_napoleon() -> None:
     out = rst_lines(lines)
     assert out[2] == 'Args:' and out[5] == 'Returns:'
     assert out[7] == '    the torque \\|tau\\| (N m).'  # not made a literal block
+
+
+def test_plain_text_rewraps_paragraphs_but_not_indented_blocks() -> None:
+    doc = ('The :class:`~fara_controller.nodes.controller_node.ControllerNode` named\n'
+           '``fara_<law>`` with the safe torque ``clip(G_c(q) - D qd)`` applied.\n\n'
+           '    ros2 run fara_controller smc --ros-args -p active:=false\n')
+    out = plain_text(doc, width=40)
+    assert out.split('\n\n')[0] == ('The ControllerNode named fara_<law> with\n'
+                                    'the safe torque clip(G_c(q) - D qd)\napplied.')
+    assert out.endswith('\n\n    ros2 run fara_controller smc --ros-args -p active:=false\n')

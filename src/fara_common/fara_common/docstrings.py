@@ -19,6 +19,7 @@ No Sphinx import here: the module is imported by the nodes for :func:`plain_text
 from __future__ import annotations
 
 import re
+import textwrap
 from typing import Any
 
 _ROLE = re.compile(r':(?:py:)?[a-z]+:`(?P<body>[^`]+)`')
@@ -42,14 +43,64 @@ def _role_text(match: re.Match[str]) -> str:
     return body.lstrip('!')
 
 
-def plain_text(doc: str) -> str:
+def plain_text(doc: str, width: int | None = None) -> str:
     """``doc`` as a terminal shows it: roles become the name they show (``~a.b.C`` -> ``C``,
     ``title <target>`` -> ``title``), inline literals lose their backticks, a paragraph's
-    closing ``::`` becomes ``:``."""
+    closing ``::`` becomes ``:``. With ``width``, the paragraphs and list items (lines
+    indented less than 4 columns) are re-wrapped to it, so that removed markup leaves no
+    ragged lines; indented blocks (equations, commands) are kept as they are."""
     text = _ROLE.sub(_role_text, doc)
-    text = _LITERAL.sub(lambda m: m.group('body'), text)
+    keep = _NBSP if width else ' '  # a literal is not broken across lines
+    text = _LITERAL.sub(lambda m: m.group('body').replace(' ', keep), text)
     text = re.sub(r'(?<=\S)::$', ':', text, flags=re.MULTILINE)
-    return re.sub(r'\s+::$', '', text, flags=re.MULTILINE)
+    text = re.sub(r'\s+::$', '', text, flags=re.MULTILINE)
+    return _reflow(text, width).replace(_NBSP, ' ') if width else text
+
+
+_NBSP = '\x00'
+"""Stands for a space inside an inline literal while paragraphs are re-wrapped."""
+
+
+_ITEM = re.compile(r'(\s*(?:[-*+]|\d+[.)])\s+)\S')
+
+
+def _wrap_block(block: list[str], width: int, body: bool = False) -> list[str]:
+    first = block[0]
+    m = _ITEM.match(first)
+    lead = _indent(first)
+    hang = len(m.group(1)) if m else lead
+    rest = {_indent(line) for line in block[1:]}
+    if not m and len(rest) == 1 and rest.pop() > lead and lead < 4:
+        # a definition: its term, then its body indented under it
+        return [first] + _wrap_block(block[1:], width, body=True)
+    if any(_indent(line) != hang for line in block[1:]) or hang - lead > 4 or \
+            (lead >= 4 and not body):
+        return block  # not a plain paragraph or list item: keep it
+    words = ' '.join(line.strip() for line in block)
+    return textwrap.wrap(words, width, initial_indent=' ' * lead, subsequent_indent=' ' * hang,
+                         break_long_words=False, break_on_hyphens=False) or block
+
+
+def _reflow(text: str, width: int) -> str:
+    out: list[str] = []
+    block: list[str] = []
+
+    def flush() -> None:
+        if block:
+            out.extend(_wrap_block(block, width))
+            block.clear()
+
+    for line in text.split('\n'):
+        if not line.strip():
+            flush()
+            out.append(line)
+        elif block and _ITEM.match(line) and _indent(line) <= _indent(block[0]):
+            flush()  # the next item of a list without blank lines between
+            block.append(line)
+        else:
+            block.append(line)
+    flush()
+    return '\n'.join(out)
 
 
 # --- reStructuredText ---------------------------------------------------------------------

@@ -50,7 +50,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     studies = p.add_subparsers(dest='study', metavar='NAME', required=True)
     for study in STUDIES.values():
-        q = studies.add_parser(study.name, help=study.help, description=study.help)
+        text = study.help.replace('%', '%%')  # argparse %-formats help ("+20 % mass")
+        q = studies.add_parser(study.name, help=text, description=text)
         q.add_argument('--out', required=True, metavar='DIR', help='output directory')
         q.add_argument('--jobs', type=positive_int, default=None, metavar='N',
                        help=f'local worker processes (default: the core count, {default_jobs()})')

@@ -1,5 +1,5 @@
-"""``fara_run_watch``: the supervisor of a launched run (what ``fara run --processes`` does
-from its monitor node), so that ``ros2 launch fara_bringup fara.launch.py`` ends by itself.
+"""fara_run_watch: the supervisor of a launched run (what fara run --processes does from its
+monitor node), so that ros2 launch fara_bringup fara.launch.py ends by itself.
 
     ros2 run fara_bringup fara_run_watch --mode lockstep --duration 30 [--no-recorder]
 
