@@ -198,5 +198,6 @@ def test_fara_compare_on_sigterm_exits_143_and_leaves_nothing(tmp_path: Path) ->
     text = err.text()
     assert proc.returncode == 143, text
     assert not [s for s in FAILURE_SIGNS if s in text], text
-    assert text.strip().splitlines()[-1] == 'fara compare: interrupted by SIGTERM'
+    assert text.strip().splitlines()[-1] == ('fara compare: interrupted by SIGTERM: stopped; '
+                                             'nothing written')
     assert list(tmp_path.iterdir()) == []  # no OUT, no staging directory

@@ -51,8 +51,10 @@ def _figure(w: float, h: float):  # noqa: ANN202 - matplotlib Figure
 
 
 def _save(fig, path: Path) -> Path:  # noqa: ANN001
-    fig.savefig(path, format='png')
-    return path
+    """Write the PNG whole or not at all (a full disk leaves no truncated file)."""
+    from fara_bringup.files import write_atomically
+
+    return write_atomically(path, lambda f: fig.savefig(f, format='png'))
 
 
 class _Run:

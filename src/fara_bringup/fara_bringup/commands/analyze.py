@@ -12,6 +12,7 @@ from fara_bringup.analysis import report
 from fara_bringup.analysis.bag import read_bag
 from fara_bringup.commands.argtypes import parse_window, positive_float
 from fara_bringup.errors import AnalysisError
+from fara_bringup.files import write_text_atomically
 
 DESCRIPTION = """\
 Read one or more rosbag2 bags (MCAP storage) of the suite, one per controller, and print per
@@ -61,11 +62,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _write(path: Path, text: str) -> None:
+    """Write ``path`` whole or not at all (a full disk leaves no empty or truncated file)."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding='utf-8')
     except OSError as exc:
         raise AnalysisError(f'cannot write {path}: {exc.strerror}') from exc
+    write_text_atomically(path, text)
 
 
 def run(args: argparse.Namespace) -> int:

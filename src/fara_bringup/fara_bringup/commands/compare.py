@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from fara_bringup import deviations
+from fara_bringup import deviations, files
 from fara_bringup.analysis import report
 from fara_bringup.analysis.bag import read_bag
 from fara_bringup.bringup import MAX_DURATION_S, RunRequest
@@ -26,8 +26,11 @@ from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.commands.argtypes import duration
 from fara_bringup.domains import lease_domain
 from fara_bringup.errors import BringupError
+from fara_bringup.interrupts import raise_on_signals
 from fara_bringup.progress import ProgressBar
 from fara_bringup.runs import load_run_config, with_controller
+from fara_common.errors import FaraError
+from fara_common.ros.signals import Interrupted, blocked_signals
 from fara_controller.config import GAIN_GROUPS
 
 ORDER = ('smc', 'nftsmc', 'proposed')
@@ -44,9 +47,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         'deviations from the printed paper; Figs 4-10 embedded), OUT/results.json and '
         'OUT/figures/*.png, then print the table. The offline loop is run too, as a check that '
         'the ROS runs reproduce it. The runs use a ROS domain of their own (leased on this '
-        'host); everything is written into a staging directory beside OUT and renamed to OUT '
-        'at the end, so a failed or interrupted comparison (SIGINT: exit 130, SIGTERM: 143) '
-        'leaves nothing behind.',
+        'host). Everything is written into a staging directory beside OUT and renamed to OUT '
+        'at the end, with the mode your umask gives; an earlier OUT (--force) stays as it was '
+        'until then. If the comparison fails or is stopped (SIGINT: exit 130, SIGTERM: 143) '
+        'the bags of the runs that finished are kept in OUT/bags (when OUT is new), with '
+        'OUT/INCOMPLETE.txt; nothing else is left. OUT may be a symbolic link: the results '
+        'go to its target.',
     )
     p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS',
                    help='length of each run, more than the RMSE window start (2 s) and at most '
@@ -58,7 +64,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help='comma-separated subset of smc,nftsmc,proposed (default: all three)')
     p.add_argument('--processes', action='store_true',
                    help='start the nodes as separate OS processes (as ros2 run would)')
-    p.add_argument('--force', action='store_true', help='replace OUT if it exists')
+    p.add_argument('--force', action='store_true',
+                   help='replace OUT if it is an earlier output of fara compare')
     p.add_argument('--config-dir', metavar='DIR',
                    help="directory with the nodes' parameter files (default: the suite's config/)")
     p.set_defaults(func=run)
@@ -73,20 +80,32 @@ def _controllers(text: str) -> list[str]:
     return [c for c in ORDER if c in names]
 
 
-def _check_out(out: Path, force: bool) -> None:
-    """Refuse an --out that cannot be written or replaced, before any work."""
-    if out.exists() or out.is_symlink():
+MARKER = '.fara-compare'
+"""File in every output of fara compare (finished or kept after an interrupt), so that
+``--force`` knows it may replace the directory."""
+
+
+def _is_ours(out: Path) -> bool:
+    return (out / 'results.json').is_file() or (out / MARKER).is_file()
+
+
+def _check_out(out: Path, force: bool, given: str) -> None:
+    """Refuse an --out that cannot be written or replaced, before any work (``out``: the
+    directory :func:`fara_bringup.files.results_dir` made of ``given``)."""
+    if out.exists():
         if not out.is_dir():
-            raise BringupError(f'--out {out} is a file, not a directory; choose another --out')
+            raise BringupError(f'--out {given} is a file, not a directory; choose another --out')
         if not force:
-            raise BringupError(f'{out} exists; pass --force to replace it or choose another --out')
-        if not (out / 'results.json').is_file() and any(out.iterdir()):
-            raise BringupError(f'{out} exists and is not a fara compare output; not replacing it')
-    parent = next((p for p in out.parents if p.exists()), Path('.'))
+            raise BringupError(f'{given} exists; pass --force to replace it or choose another '
+                               '--out')
+        if not _is_ours(out) and any(out.iterdir()):
+            raise BringupError(f'{given} exists and is not a fara compare output; not replacing '
+                               'it')
+    parent = next((p for p in out.parents if p.exists()), Path('/'))
     if not parent.is_dir():
-        raise BringupError(f'cannot create {out}: {parent} is not a directory')
+        raise BringupError(f'cannot create {given}: {parent} is not a directory')
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise BringupError(f'cannot create {out}: {parent} is not writable')
+        raise BringupError(f'cannot create {given}: {parent} is not writable')
 
 
 def _check_duration(duration_s: float, cfg) -> None:
@@ -97,17 +116,6 @@ def _check_duration(duration_s: float, cfg) -> None:
     if duration_s < dt or duration_s <= t0:
         raise BringupError(f'--duration must exceed the RMSE window start ({t0:g} s) and one '
                            f'control step ({dt:g} s), got {duration_s:g} s')
-
-
-def _publish(staging: Path, out: Path) -> None:
-    """Move the finished output from ``staging`` to ``out`` (replacing an old one)."""
-    old = None
-    if out.exists():
-        old = out.with_name(f'.{out.name}.old-{os.getpid()}')
-        out.rename(old)
-    staging.rename(out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def _offline_check(cfg, law: str, duration_s: float, bag_q: np.ndarray) -> dict[str, Any]:
@@ -255,34 +263,83 @@ def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
 
 def run(args: argparse.Namespace) -> int:
     laws = _controllers(args.controllers)
-    out = Path(args.out)
+    out = files.results_dir(args.out)  # a link: its target; '.': refused
     cfg = load_run_config(config_dir=args.config_dir)  # validate before anything starts
     _check_duration(args.duration, cfg)
-    _check_out(out, args.force)
-    created = next((p for p in reversed(out.parents) if not p.exists()), None)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    # Everything is written into a staging directory beside OUT and renamed at the end: a
-    # failed or interrupted comparison leaves nothing half-written.
-    staging = Path(tempfile.mkdtemp(prefix=f'.{out.name}.partial-', dir=out.parent))
-    lease = lease_domain()  # a ROS domain of its own: no other fara run can mix in
-    try:
-        print(f'fara compare: ROS domain {lease.domain_id} (a domain of its own)',
-              file=sys.stderr)
-        _compare(args, laws, cfg, staging, out, lease.domain_id)
-        _publish(staging, out)
-    except BaseException:
-        shutil.rmtree(created or staging, ignore_errors=True)
-        raise
-    finally:
-        lease.release()
-    print(f'\nfara compare: wrote {out / "report.md"}, {out / "results.json"} and the figures '
-          f'in {out / "figures"}')
+    _check_out(out, args.force, args.out)
+    replacing = out.exists()
+    finished: list[str] = []
+    published = False
+    with raise_on_signals() as signals:  # outside the ROS runs (which stop themselves)
+        made = files.make_parents(out.parent)
+        # Everything is written into a staging directory beside OUT and renamed at the end, so
+        # an earlier OUT stays whole until the new one is.
+        staging = Path(tempfile.mkdtemp(prefix=f'.{out.name}.partial-', dir=out.parent))
+        (staging / MARKER).write_text('made by fara compare\n', encoding='utf-8')
+        lease = None
+        try:
+            lease = lease_domain()  # a ROS domain of its own: no other fara run can mix in
+            print(f'fara compare: ROS domain {lease.domain_id} (a domain of its own)',
+                  file=sys.stderr)
+            _compare(args, laws, cfg, staging, out, lease.domain_id, finished)
+            with blocked_signals():  # the two renames of publish go through together
+                files.publish(staging, out)
+                published = True
+        except (Interrupted, FaraError, OSError) as exc:
+            signals.disarm()
+            if published:  # the signal came while publishing: the results are complete
+                kept = f'the results are complete in {args.out}'
+            else:
+                kept = _keep_finished(staging, out, args.out, replacing, finished, exc, made)
+            if isinstance(exc, Interrupted):
+                print(f'fara compare: {exc}: stopped; {kept}', file=sys.stderr)
+                return exc.exit_status
+            why = exc if isinstance(exc, FaraError) else f'cannot write the results: {exc}'
+            raise BringupError(f'{why}; {kept}') from None
+        except BaseException:
+            signals.disarm()
+            shutil.rmtree(staging, ignore_errors=True)
+            files.remove_empty(made)
+            raise
+        finally:
+            if lease is not None:
+                lease.release()
+    print(f'\nfara compare: wrote {args.out}/report.md, results.json and figures/')
     return 0
 
 
+def _keep_finished(staging: Path, out: Path, shown: str, replacing: bool, finished: list[str],
+                   exc: BaseException, made: list[Path]) -> str:
+    """After a failure or an interrupt: keep the bags of the runs that finished as OUT (when
+    OUT is new; an OUT being replaced stays as it was) and say what was kept."""
+    if replacing or not finished:
+        shutil.rmtree(staging, ignore_errors=True)
+        files.remove_empty(made)
+        return f'{shown} left as it was' if replacing else 'nothing written'
+    for entry in list((staging / 'bags').iterdir()):
+        if entry.name not in finished:  # the run that was cut short or failed
+            shutil.rmtree(entry, ignore_errors=True)
+    for entry in list(staging.iterdir()):
+        if entry.name not in ('bags', MARKER):
+            shutil.rmtree(entry, ignore_errors=True) if entry.is_dir() else entry.unlink()
+    when = datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')
+    (staging / 'INCOMPLETE.txt').write_text(
+        f'fara compare stopped on {when} ({exc}) after the runs of {", ".join(finished)}; '
+        f'their bags are in bags/ (fara analyze reads them). No report. '
+        f'fara compare --out {shown} --force replaces this directory.\n', encoding='utf-8')
+    try:
+        files.publish(staging, out)
+    except FaraError:
+        shutil.rmtree(staging, ignore_errors=True)
+        files.remove_empty(made)
+        return 'nothing written'
+    return f'the bags of {", ".join(finished)} are in {shown}/bags (no report)'
+
+
 def _compare(args: argparse.Namespace, laws: list[str], cfg, out: Path, final: Path,
-             domain_id: int) -> None:
-    """The three runs, their analysis and the report, written into ``out``."""
+             domain_id: int, finished: list[str]) -> None:
+    """The three runs, their analysis and the report, written into ``out``; each run that
+    finished is appended to ``finished``."""
     (out / 'bags').mkdir()
     runs_info: dict[str, dict[str, float]] = {}
     bags = []
@@ -299,6 +356,7 @@ def _compare(args: argparse.Namespace, laws: list[str], cfg, out: Path, final: P
         runs_info[law] = {'sim_time_s': outcome.sim_time_s, 'wall_time_s': outcome.wall_time_s,
                           'real_time_factor': outcome.real_time_factor}
         bags.append(bag)
+        finished.append(law)
     print('fara compare: analysing the bags', file=sys.stderr)
     data = [read_bag(b) for b in bags]
     for d in data:
