@@ -152,9 +152,13 @@ def test_cli_prints_table3_and_writes_json(bag4: Path, bag4_smc: Path, tmp_path:
     assert main(['analyze', str(bag4_smc), str(bag4), '--json', str(out_json),
                  '--window', '3,3.599', '--tolerance', '1e-4']) == 0
     out = capsys.readouterr().out
-    assert '| bag | controller | RMSE joint1 (rad) | paper joint1 | ours / paper |' in out
-    assert '| smc | smc | 7.071e-04 | 6.000e-04 | 1.18 |' in out
-    assert '| proposed | proposed | 7.071e-05 | 2.740e-06 | 25.8 |' in out
+    assert '| controller | E1 (rad) | paper E1 (rad) | ours / paper | E2 (rad) |' in out
+    assert '| smc | 7.071e-04 | 6.000e-04 | 1.18 |' in out  # the bag's name is the label
+    assert '| proposed | 7.071e-05 | 2.740e-06 | 25.8 |' in out
+    assert ('RMSE of eq 31 over [3 s, 3.599 s] (ours); Table 3 of the paper: over '
+            '[2 s, 30 s].') in out
+    assert 'RMSE eq 31 over [3 s, 3.599 s] (rad)' in out
+    assert 'max |e| over [3 s, 3.599 s] (rad)' in out
     data = json.loads(out_json.read_text())
     assert [d['controller'] for d in data] == ['smc', 'proposed']
     for d in data:
@@ -168,11 +172,45 @@ def test_cli_prints_table3_and_writes_json(bag4: Path, bag4_smc: Path, tmp_path:
                                rtol=1e-9)
 
 
-def test_table3_markdown_handles_an_unknown_controller(bag4: Path) -> None:
-    s = analyze_run(read_bag(bag4))
-    s = {**s, 'controller': None, 'paper_rmse_rad': None, 'rmse_ratio': None}
+def test_table3_markdown_handles_an_unknown_controller(run4, tmp_path: Path) -> None:
+    bag = run4.write(tmp_path / 'run7', controller=None)  # no /diagnostics: the bag's name
+    s = analyze_run(read_bag(bag))
+    assert s['controller'] is None and s['label'] == 'run7'
     row = table3_markdown([s]).splitlines()[2]
-    assert row.startswith('| proposed | ? | 7.071e-05 | - | - |')
+    assert row.startswith('| run7 | 7.071e-05 | - | - |')
+
+
+def test_the_window_note_says_when_it_is_the_papers(bag4: Path) -> None:
+    s = analyze_run(read_bag(bag4))
+    s = {**s, 'window_s': [2.0, 30.0]}
+    assert table3_markdown([s]).endswith(
+        'RMSE of eq 31 over [2 s, 30 s], the window of Table 3 of the paper.')
+
+
+def test_two_runs_in_one_bag_are_labelled_ambiguous(run4, tmp_path: Path, capsys) -> None:
+    """The MCAP files of two runs in one directory without metadata.yaml: FLAGGED, and no
+    label the data does not support (it was 'smc' on the proposed law's numbers)."""
+    first = run4.write(tmp_path / 'proposed', 'proposed')
+    later = synthetic(4.0, scale=10.0)
+    second = later.write(tmp_path / 'smc', 'smc',
+                         log_time_ns=np.round(later.t * 1e9).astype(np.int64) + 3600 * 10**9)
+    mixed = tmp_path / 'mixed'
+    mixed.mkdir()
+    for bag in (first, second):
+        for f in bag.glob('*.mcap'):
+            shutil.copy(f, mixed / f'{bag.name}.mcap')
+    run = read_bag(mixed)
+    assert run.controllers == ('proposed', 'smc') and run.controller is None
+    s = analyze_run(run)
+    assert s['label'] == 'ambiguous (proposed, smc)'
+    assert s['paper_rmse_rad'] is None and s['rmse_ratio'] is None
+    assert s['integrity_problems']
+    assert main(['analyze', str(mixed)]) == 0
+    out = capsys.readouterr()
+    assert 'FLAGGED' in out.err
+    assert '| mixed | ambiguous (proposed, smc) | 7.071e-05 | - | - |' in out.out
+    assert '| smc |' not in out.out and '| mixed | smc |' not in out.out
+
 
 
 def test_figures_are_written_and_readable(bag4: Path, bag4_smc: Path, tmp_path: Path,
@@ -457,3 +495,19 @@ def test_a_publisher_gone_before_the_graph_named_it_and_a_foreign_commander_are_
         {'foreign_command_publishers': '1', 'contested_commands': '3'}) == [
         'the plant saw 1 publisher(s) on /effort_controller/commands that are not fara '
         'controllers', 'the plant dropped 3 commands while such a publisher was matched']
+
+
+def test_a_lockstep_plant_has_no_falling_behind_figure_and_says_so() -> None:
+    from fara_bringup.analysis.loop_timing import fell_behind_text, format_loop_timing
+
+    lockstep = {'states': 10, 'acted_on_fraction': 1.0, 'latency_ms_p50': 0.1,
+                'latency_ms_p99': 0.2, 'latency_ms_max': 0.3, 'latency_source': 'log times',
+                'largest_stall_ms': 1.0, 'largest_stall_at_s': 0.5, 'plant_stretches': None,
+                'plant_stretched_s': None, 'plant_max_late_ms': None}
+    line = format_loop_timing(lockstep, 'lockstep')
+    assert line.endswith('plant fell behind: n/a (lockstep)')  # was "- times, - s given up"
+    assert ' - ' not in line
+    realtime = {**lockstep, 'plant_stretches': 4, 'plant_stretched_s': 0.012,
+                'plant_max_late_ms': 3.14}
+    assert fell_behind_text(realtime, 'realtime') == (
+        '4 times, 0.012 simulated s given up, max late 3.14 ms')

@@ -23,7 +23,7 @@ def test_compare_writes_report_results_and_figures(tmp_path: Path, monkeypatch, 
     assert main(['compare', '--duration', '2.5', '--out', str(out),
                  '--controllers', 'smc,proposed']) == 0
     printed = capfd.readouterr().out  # capfd: the EventsExecutor enables faulthandler on fd 2
-    assert '| smc | smc |' in printed and '| proposed | proposed |' in printed
+    assert '\n| smc | ' in printed and '\n| proposed | ' in printed  # one label column
     results = json.loads((out / 'results.json').read_text())
     runs = {r['controller']: r for r in results['runs']}
     assert set(runs) == {'smc', 'proposed'}

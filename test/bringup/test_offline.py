@@ -71,7 +71,8 @@ def test_offline_cli_writes_the_documented_json(tmp_path: Path, capsys) -> None:
     assert main(['offline', '--controller', 'smc', '--duration', '2.5', '--q0', '0.05,0,0',
                  '--json', str(out)]) == 0
     printed = capsys.readouterr().out
-    assert 'RMSE eq 31' in printed and 'paper Table 3' in printed
+    assert 'RMSE eq 31 over [2 s, 2.5 s] (rad)' in printed
+    assert "paper's Table 3, over [2 s, 30 s] (rad)" in printed
     data = json.loads(out.read_text())
     for key in ('controller', 'duration_s', 'steps', 'rmse_rad', 'mean_abs_dtau_nm',
                 'max_abs_tau_nm', 'observer_rms_error', 'guard_active_fraction',
@@ -143,3 +144,27 @@ def test_the_offline_loop_refuses_a_non_finite_plant_step_as_the_node_does() -> 
     assert np.isfinite(record.q_rad[0]).all() and np.isnan(record.q_rad[1:]).all()
     assert np.isnan(record.tau_nm[1:]).all()
     assert record.psi_nm is not None and np.isnan(record.psi_nm).all()  # not computable
+
+
+def test_offline_and_analyze_label_their_rows_alike(tmp_path: Path, capsys) -> None:
+    """The same figures, the same window: the same label (they used to read "[2 s, end]" /
+    "[2, 5] s" and "after 2 s" / "in the window")."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from bag_support import synthetic
+
+    bag = synthetic(4.001).write(tmp_path / 'proposed')  # states 0..4000: t up to 4 s
+    assert main(['analyze', str(bag)]) == 0
+    analyzed = capsys.readouterr().out.splitlines()
+    assert main(['offline', '--duration', '4']) == 0  # states 0..4000 as well
+    offline = capsys.readouterr().out.splitlines()
+
+    def labels(lines: list[str]) -> list[str]:
+        return [line[:48].strip() for line in lines if line.startswith('  ') and
+                ('(rad)' in line[:48] or '(N m)' in line[:48] or 'fraction' in line[:48])]
+
+    shared = [x for x in labels(analyzed) if not x.startswith('settling')]
+    assert shared == labels(offline)
+    assert 'RMSE eq 31 over [2 s, 4 s] (rad)' in shared
+    assert 'observer RMS error over [1 s, 4 s] (N m)' in shared

@@ -105,6 +105,11 @@ class Diagnostics:
     holds the run's totals up to 100 ms before its end)."""
 
     controller: str | None = None
+    """The law the run's active controller named; None if none did, or several did (see
+    :attr:`controllers`)."""
+    controllers: tuple[str, ...] = ()
+    """Every law an active controller named on ``/diagnostics``, in the order first seen (more
+    than one: a law switched during the run, or the messages of several runs in one bag)."""
     steps: int | None = None
     """Control steps the controller counted (its own ``steps``; the plant reports its own)."""
     guard_active_steps: tuple[int, ...] | None = None
@@ -173,8 +178,13 @@ class RunData:
 
     @property
     def controller(self) -> str | None:
-        """Control law named on ``/diagnostics``, if recorded."""
+        """Control law named on ``/diagnostics``, if recorded and unambiguous."""
         return self.diagnostics.controller
+
+    @property
+    def controllers(self) -> tuple[str, ...]:
+        """Every law named on ``/diagnostics`` (see :attr:`Diagnostics.controllers`)."""
+        return self.diagnostics.controllers
 
     @property
     def name(self) -> str:
@@ -260,6 +270,7 @@ def _diagnostics(r: Raw | None, warns: list[str]) -> Diagnostics:
         return Diagnostics()
     ts = typestore()
     last: dict[str, dict[str, str]] = {}
+    laws: dict[str, None] = {}  # ordered set
     bad = 0
     for i in np.argsort(np.asarray(r.log_ns), kind='stable'):
         try:
@@ -268,7 +279,10 @@ def _diagnostics(r: Raw | None, warns: list[str]) -> Diagnostics:
             bad += 1
             continue
         for st in msg.status:
-            last.setdefault(st.name, {}).update({kv.key: kv.value for kv in st.values})
+            values = {kv.key: kv.value for kv in st.values}
+            last.setdefault(st.name, {}).update(values)
+            if 'controller' in values and values.get('activation', 'active') == 'active':
+                laws[values['controller']] = None
     if bad:
         warns.append(f'/diagnostics: skipped {bad} messages that cannot be deserialized')
     # controller and plant both report 'steps': take each counter from its own status
@@ -289,7 +303,8 @@ def _diagnostics(r: Raw | None, warns: list[str]) -> Diagnostics:
         return int(sum(v)) if v else None
 
     return Diagnostics(
-        controller=ctl.get('controller'),
+        controller=ctl.get('controller') if len(laws) <= 1 else None,
+        controllers=tuple(laws),
         steps=one_int(ctl, 'steps'),
         guard_active_steps=ints(ctl, 'guard_active_steps'),
         saturated_steps=ints(ctl, 'saturated_steps'),

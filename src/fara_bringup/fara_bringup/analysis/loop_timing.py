@@ -1,4 +1,4 @@
-"""How well a run kept up with its states (issue 7): figures from a bag's stamps and log times.
+"""How well a run kept up with its states: figures from a bag's stamps and log times.
 
 * acted-on fraction: states of ``/joint_states`` that got a ``/reference`` with their stamp
   (the controller publishes ``/reference`` k, stamped t_k, with the command for state k);
@@ -52,8 +52,19 @@ def loop_timing(run: RunData) -> dict[str, Any]:
     return out
 
 
-def format_loop_timing(s: dict[str, Any]) -> str:
-    """One line of :func:`loop_timing`'s figures."""
+def fell_behind_text(s: dict[str, Any], mode: str | None) -> str:
+    """``4 times, 0.012 simulated s given up, max late 3.1 ms``; ``n/a (lockstep)`` for a
+    lockstep plant, which waits for every command and so never falls behind."""
+    if s['plant_stretches'] is None:
+        return 'n/a (lockstep)' if mode == 'lockstep' else 'not recorded'
+    late = '-' if s['plant_max_late_ms'] is None else format(s['plant_max_late_ms'], '.3g')
+    given = '-' if s['plant_stretched_s'] is None else format(s['plant_stretched_s'], '.3f')
+    return f"{s['plant_stretches']:d} times, {given} simulated s given up, max late {late} ms"
+
+
+def format_loop_timing(s: dict[str, Any], mode: str | None = None) -> str:
+    """One line of :func:`loop_timing`'s figures (``mode``: the plant's, for what a lockstep
+    plant does not have)."""
     def f(v: Any, fmt: str) -> str:
         return '-' if v is None else format(v, fmt)
 
@@ -64,6 +75,4 @@ def format_loop_timing(s: dict[str, Any]) -> str:
             f"{f(s['latency_ms_max'], '.3f')} ms ({s['latency_source']}); largest stall "
             f"{f(s['largest_stall_ms'], '.3g')} ms "
             f"(at t = {f(s['largest_stall_at_s'], '.3f')} s); "
-            f"plant fell behind {f(s['plant_stretches'], 'd')} times, "
-            f"{f(s['plant_stretched_s'], '.3f')} s given up (max late "
-            f"{f(s['plant_max_late_ms'], '.3g')} ms)")
+            f"plant fell behind: {fell_behind_text(s, mode)}")

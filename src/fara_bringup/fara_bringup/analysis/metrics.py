@@ -40,6 +40,16 @@ def window_bounds(t: FloatArray, t0: float, t1: float | None = None) -> list[flo
     return [float(t0), float(t[window_mask(t, t0, t1)][-1])]
 
 
+def window_text(bounds: tuple[float, float] | list[float]) -> str:
+    """A window as every printout and report names it: ``[2 s, 30 s]``."""
+    a, b = bounds
+    return f'[{a:g} s, {b:g} s]'
+
+
+PAPER_WINDOW_TEXT = window_text((2.0, 30.0))
+"""The window of the paper's Table 3 (eq 31 over t in [2 s, 30 s])."""
+
+
 def rmse(t: FloatArray, err: FloatArray, t0: float = 2.0, t1: float | None = None) -> FloatArray:
     """Eq 31: ``E_j = sqrt(1/K sum_i e_ij^2)`` over the K samples with t in [t0, t1]."""
     e = np.asarray(err, dtype=float)[window_mask(t, t0, t1)]

@@ -17,7 +17,7 @@ import numpy as np
 
 from fara_bringup.analysis import integrity, metrics
 from fara_bringup.analysis.bag import RunData, align
-from fara_bringup.analysis.loop_timing import format_loop_timing, loop_timing
+from fara_bringup.analysis.loop_timing import fell_behind_text, format_loop_timing, loop_timing
 from fara_bringup.errors import AnalysisError
 from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray
@@ -95,8 +95,14 @@ def observer_track(run: RunData) -> ObserverTrack | None:
 
 
 def label(run: RunData) -> str:
-    """Controller name, or the bag's name if ``/diagnostics`` did not say."""
-    return run.controller or run.name
+    """The controller the data says ran: its name; ``ambiguous (a, b)`` if ``/diagnostics``
+    names several laws (a switch during the run, or several runs in one bag: the samples
+    cannot be told apart); the bag's name if no controller said."""
+    if run.controller:
+        return run.controller
+    if len(run.controllers) > 1:
+        return f'ambiguous ({", ".join(run.controllers)})'
+    return run.name
 
 
 def _period_s(t: FloatArray) -> float:
@@ -165,10 +171,13 @@ def analyze_run(
     out: dict[str, Any] = {
         'bag': str(run.path),
         'name': run.name,
+        'label': label(run),
         'controller': ctl,
+        'controllers': list(run.controllers),
         'samples': int(t.size),
         'duration_s': float(t[-1] - t[0]),
         'dt_s': _period_s(t),
+        'run_window_s': [float(t[0]), float(t[-1])],
         'window_s': metrics.window_bounds(t, t0, t1),
         'rmse_rad': rmse,
         'paper_rmse_rad': list(paper) if paper else None,
@@ -186,7 +195,9 @@ def analyze_run(
     out['observer_rms_error_unit'] = (
         f'N m (psi_hat - psi over t >= {OBSERVER_WINDOW_START_S:g} s; smoothed: '
         f'{OBSERVER_SMOOTH_S * 1e3:g} ms moving mean of psi_hat)')
+    out['observer_window_s'] = None
     if obs is not None and obs.t_s[-1] >= OBSERVER_WINDOW_START_S:
+        out['observer_window_s'] = metrics.window_bounds(obs.t_s, OBSERVER_WINDOW_START_S)
         n = max(1, int(round(OBSERVER_SMOOTH_S / _period_s(obs.t_s))))
         out['observer_rms_error'] = metrics.rms_error(obs.t_s, obs.psi_hat, obs.psi,
                                                       OBSERVER_WINDOW_START_S)
@@ -227,30 +238,54 @@ def _fmt(v: Any, fmt: str = '{:.3e}') -> str:
     return '-' if v is None else fmt.format(v)
 
 
+LABEL_WIDTH = 46
+"""Width of the label column of the per-joint printouts (offline and analyze)."""
+
+
+def joint_rows(rows: Sequence[tuple[str, Any, str]]) -> list[str]:
+    """Per-joint printout lines under a ``joint1 joint2 joint3`` header: ``(label, three
+    values or None, format)``; a missing value is ``-`` (not recorded). The labels name their
+    window and unit the same way in ``fara offline`` and ``fara analyze``."""
+    lines = [f"  {'':<{LABEL_WIDTH}}{'joint1':>12}{'joint2':>12}{'joint3':>12}"]
+    for label_, values, fmt in rows:
+        cells = [None] * 3 if values is None else list(values)
+        lines.append(f'  {label_:<{LABEL_WIDTH}}' + ''.join(
+            f'{"-":>12}' if v is None else format(v, f'>12{fmt}') for v in cells))
+    return lines
+
+
+def metric_rows(s: dict[str, Any], window: str, run_window: str,
+                observer_window: str) -> list[tuple[str, Any, str]]:
+    """The rows both printouts share, from keys both summaries have."""
+    paper = s.get('paper_rmse_rad')
+    ratio = None if not paper else [None if a is None else a / b
+                                    for a, b in zip(s['rmse_rad'], paper)]
+    return [
+        (f'RMSE eq 31 over {window} (rad)', s['rmse_rad'], '.3e'),
+        (f"paper's Table 3, over {metrics.PAPER_WINDOW_TEXT} (rad)", paper, '.3e'),
+        ('ours / paper', ratio, '.3g'),
+        (f'max |e| over {window} (rad)', s['max_abs_error_rad'], '.3e'),
+        (f'mean |dtau| per step over {run_window} (N m)', s['mean_abs_dtau_nm'], '.3e'),
+        (f'max |tau| over {run_window} (N m)', s['max_abs_tau_nm'], '.3e'),
+        (f'observer RMS error over {observer_window} (N m)', s['observer_rms_error'], '.3e'),
+        ('  same, 10 ms mean of the estimate (N m)', s['observer_rms_error_smoothed'], '.3e'),
+        ('guard active (fraction of steps)', s['guard_active_fraction'], '.4f'),
+        ('saturated (fraction of steps)', s['saturated_fraction'], '.4f'),
+    ]
+
+
 def format_summary(s: dict[str, Any]) -> str:
     """Readable multi-line summary of :func:`analyze_run`'s result."""
-    def row(label_: str, values: Any, fmt: str = '{:>12.3e}') -> str:
-        if values is None:
-            return f'  {label_:<36}' + f'{"-":>12}' * 3
-        return f'  {label_:<36}' + ''.join(
-            f'{"-":>12}' if v is None else fmt.format(v) for v in values)
-
-    w0, w1 = s['window_s']
+    window = metrics.window_text(s['window_s'])
+    run_window = metrics.window_text(s['run_window_s'])
+    obs = s.get('observer_window_s')
+    rows = metric_rows(s, window, run_window, metrics.window_text(obs) if obs else '-')
+    rows.insert(4, (f"settling to |e| <= {s['tolerance_rad']:g} rad (s)", s['settling_time_s'],
+                    '.3f'))
+    named = s['label'] if s['label'] == s['name'] else f"{s['label']}, bag {s['name']}"
     lines = [
-        f"{s['name']}: {s['controller'] or 'controller unknown'}, {s['samples']} samples over "
-        f"{s['duration_s']:.3f} s ({s['bag']})",
-        f"  {'':<36}{'joint1':>12}{'joint2':>12}{'joint3':>12}",
-        row(f'RMSE eq 31 [{w0:g}, {w1:g}] s (rad)', s['rmse_rad']),
-        row('paper Table 3 (rad)', s['paper_rmse_rad']),
-        row('ours / paper', s['rmse_ratio'], '{:>12.3g}'),
-        row('max |e| in the window (rad)', s['max_abs_error_rad']),
-        row(f"settling to {s['tolerance_rad']:g} rad (s)", s['settling_time_s'], '{:>12.3f}'),
-        row('mean |dtau| per step (N m)', s['mean_abs_dtau_nm']),
-        row('max |tau| (N m)', s['max_abs_tau_nm']),
-        row('observer RMS error (N m)', s['observer_rms_error']),
-        row('  same, 10 ms mean (N m)', s['observer_rms_error_smoothed']),
-        row('guard active (fraction)', s['guard_active_fraction'], '{:>12.4f}'),
-        row('saturated (fraction)', s['saturated_fraction'], '{:>12.4f}'),
+        f"{named}: {s['samples']} samples over {run_window} ({s['bag']})",
+        *joint_rows(rows),
         f"  /joint_states: {_fmt(s['joint_states_rate_hz'], '{:.1f}')} Hz by header stamps, "
         f"largest gap {_fmt(s['max_gap_ms'], '{:.3g}')} ms, "
         f"{_fmt(s['missing_joint_states'], '{:d}')} missing; by log times "
@@ -258,7 +293,7 @@ def format_summary(s: dict[str, Any]) -> str:
         f"largest gap {_fmt(s['max_log_gap_ms'], '{:.3g}')} ms",
     ]
     if s.get('loop'):
-        lines.append(format_loop_timing(s['loop']))
+        lines.append(format_loop_timing(s['loop'], s.get('plant_mode')))
     for problem in s.get('integrity_problems') or ():
         lines.append(f'  FLAGGED (not one run of one system): {problem}')
     if s['non_finite_steps'] or s['rejected_commands'] or s['timeouts']:
@@ -267,23 +302,32 @@ def format_summary(s: dict[str, Any]) -> str:
     return '\n'.join(lines)
 
 
+def _window_note(summaries: Sequence[dict[str, Any]]) -> str:
+    windows = sorted({tuple(s['window_s']) for s in summaries})
+    ours = '; '.join(metrics.window_text(w) for w in windows)
+    if ours == metrics.PAPER_WINDOW_TEXT:
+        return f'RMSE of eq 31 over {ours}, the window of Table 3 of the paper.'
+    return (f'RMSE of eq 31 over {ours} (ours); Table 3 of the paper: over '
+            f'{metrics.PAPER_WINDOW_TEXT}.')
+
+
 def table3_markdown(summaries: Sequence[dict[str, Any]]) -> str:
-    """Table 3 of the paper beside ours, one row per bag (Markdown)."""
-    head = ['bag', 'controller']
+    """Table 3 of the paper beside ours, one row per bag (Markdown). The first column is the
+    controller the data says ran (:func:`label`); a ``bag`` column is added when a bag's name
+    says something else."""
+    with_bag = any(s['name'] != s['label'] for s in summaries)
+    head = (['bag'] if with_bag else []) + ['controller']
     for j in (1, 2, 3):
-        head += [f'RMSE joint{j} (rad)', f'paper joint{j}', 'ours / paper']
-    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * 2 + '---:|' * 9]
+        head += [f'E{j} (rad)', f'paper E{j} (rad)', 'ours / paper']
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head[:-9]) + '---:|' * 9]
     for s in summaries:
-        cells = [s['name'], s['controller'] or '?']
+        cells = ([s['name']] if with_bag else []) + [s['label']]
         paper = s['paper_rmse_rad'] or [None] * 3
         ratio = s['rmse_ratio'] or [None] * 3
         for j in range(3):
             cells += [_fmt(s['rmse_rad'][j]), _fmt(paper[j]), _fmt(ratio[j], '{:.3g}')]
         lines.append('| ' + ' | '.join(cells) + ' |')
-    windows = sorted({tuple(s['window_s']) for s in summaries})
-    span = '; '.join(f'[{a:g}, {b:g}] s' for a, b in windows)
-    lines.append('')
-    lines.append(f'RMSE of eq 31 over {span} (ours) and over [2, 30] s (paper, Table 3).')
+    lines += ['', _window_note(summaries)]
     return '\n'.join(lines)
 
 
@@ -299,7 +343,7 @@ def table3_beside_markdown(realtime: Sequence[dict[str, Any]],
     lines = ['| ' + ' | '.join(head) + ' |', '|---|' + '---:|' * 10]
     for s in realtime:
         lock = lockstep.get(s['controller'] or '') or [None] * 3
-        cells = [s['controller'] or s['name']]
+        cells = [s['label']]
         for j in range(3):
             rt, ls = s['rmse_rad'][j], lock[j]
             ratio = rt / ls if rt is not None and ls else None
@@ -313,14 +357,14 @@ def table3_beside_markdown(realtime: Sequence[dict[str, Any]],
 def loop_timing_markdown(summaries: Sequence[dict[str, Any]]) -> str:
     """The loop figures of :mod:`fara_bringup.analysis.loop_timing`, one row per bag."""
     lines = ['| controller | states acted on | latency p50 / p99 / max (ms) | largest stall (ms) '
-             '| plant fell behind: times, s given up, max late (ms) |', '|---|---|---|---|---|']
+             '| plant fell behind: times, simulated s given up, max late (ms) |',
+             '|---|---|---|---|---|']
     for s in summaries:
         t = s['loop']
         acted = _fmt(t['acted_on_fraction'] and 100 * t['acted_on_fraction'], '{:.2f} %')
         lines.append(
-            f"| {s['controller'] or s['name']} | {acted} of {t['states']} "
+            f"| {s['label']} | {acted} of {t['states']} "
             f"| {_fmt(t['latency_ms_p50'], '{:.3f}')} / {_fmt(t['latency_ms_p99'], '{:.3f}')} / "
             f"{_fmt(t['latency_ms_max'], '{:.3f}')} | {_fmt(t['largest_stall_ms'], '{:.3g}')} "
-            f"| {_fmt(t['plant_stretches'], '{:d}')}, {_fmt(t['plant_stretched_s'], '{:.3f}')}, "
-            f"{_fmt(t['plant_max_late_ms'], '{:.3g}')} |")
+            f"| {fell_behind_text(t, s.get('plant_mode'))} |")
     return '\n'.join(lines)

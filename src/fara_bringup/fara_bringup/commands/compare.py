@@ -212,7 +212,7 @@ def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
     ]
     for s in summaries:
         lines.append(
-            f"| {s['controller']} | {_fmt3(s['mean_abs_dtau_nm'])} | {_fmt3(s['max_abs_tau_nm'])} "
+            f"| {s['label']} | {_fmt3(s['mean_abs_dtau_nm'])} | {_fmt3(s['max_abs_tau_nm'])} "
             f"| {_fmt3(s['guard_active_fraction'], '{:.3f}')} "
             f"| {_fmt3(s['saturated_fraction'], '{:.4f}')} "
             f"| {_fmt3(s['observer_rms_error'])} / {_fmt3(s['observer_rms_error_smoothed'])} "
@@ -244,7 +244,7 @@ def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
         '',
         'Proposed law and observer: Table 2 of the paper (epsilon is our singularity guard). '
         'SMC and NFTSMC: the paper gives none; ours use the same switching gain, as the paper '
-        'says (see the README, "Baseline gains", for the choice and a sensitivity sweep).',
+        'says (docs/paper.md, "Baseline gains", gives the choice and a sensitivity sweep).',
         '',
         _gains_markdown(cfg),
         '',

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 import sys
 from typing import Any
 
-from fara_bringup.analysis import metrics
+from fara_bringup.analysis import metrics, report
 from fara_bringup.bringup import MAX_DURATION_S
 from fara_bringup.closed_loop import ClosedLoop, RunRecord
 from fara_bringup.commands.argtypes import duration, parse_triple
@@ -68,9 +67,11 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
         'q0_rad': list(loop.plant_config.q0_rad),
         'encoder_bits': loop.plant_config.encoder_bits,
         'rmse_window_s': metrics.window_bounds(t, RMSE_WINDOW_START_S),
+        'run_window_s': [float(t[0]), float(t[-1])],
+        'observer_window_s': metrics.window_bounds(t, OBSERVER_WINDOW_START_S),
         'rmse_rad': metrics.rmse(t, err, RMSE_WINDOW_START_S).tolist(),
-        'paper_rmse_rad': list(
-            metrics.PAPER_TABLE3_RMSE_RAD.get(record.controller, [math.nan] * 3)),
+        'paper_rmse_rad': (list(metrics.PAPER_TABLE3_RMSE_RAD[record.controller])
+                           if record.controller in metrics.PAPER_TABLE3_RMSE_RAD else None),
         'max_abs_error_rad': metrics.max_abs_after(t, err, RMSE_WINDOW_START_S).tolist(),
         'mean_abs_dtau_nm': metrics.mean_abs_dtau(record.tau_nm).tolist(),
         'max_abs_tau_nm': metrics.max_abs(record.tau_nm).tolist(),
@@ -78,7 +79,8 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
             t, psi_hat, psi_true, OBSERVER_WINDOW_START_S).tolist(),
         'observer_rms_error_smoothed': metrics.rms_error(
             t, psi_hat, psi_true, OBSERVER_WINDOW_START_S, smooth_n=10).tolist(),
-        'observer_rms_error_unit': 'N m (psi_hat - psi over t >= 1 s; smoothed: 10 ms mean)',
+        'observer_rms_error_unit': 'N m (psi_hat - psi over [1 s, end]; smoothed: 10 ms mean of '
+                                   'psi_hat)',
         'guard_active_fraction': guard_frac.tolist(),
         'saturated_fraction': sat_frac.tolist(),
         'non_finite_steps': record.non_finite_steps,
@@ -88,26 +90,16 @@ def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[st
 
 
 def format_summary(s: dict[str, Any]) -> str:
-    """Readable multi-line summary of :func:`summarise`'s result."""
-    def row(label: str, values: list[float], fmt: str = '{:>12.3e}') -> str:
-        return f'  {label:<34}' + ''.join(fmt.format(v) for v in values)
-
+    """Readable multi-line summary of :func:`summarise`'s result (the rows and labels of
+    ``fara analyze``)."""
+    rows = report.metric_rows(s, metrics.window_text(s['rmse_window_s']),
+                              metrics.window_text(s['run_window_s']),
+                              metrics.window_text(s['observer_window_s']))
     lines = [
         f"fara offline: {s['controller']}, {s['duration_s']:g} s simulated, {s['steps']} steps "
         f"of {s['dt_s'] * 1e3:g} ms, q0 = {s['q0_rad']} rad, "
         + (f"{s['encoder_bits']}-bit encoders" if s['encoder_bits'] else 'ideal sensing'),
-        f"  {'':<34}{'joint1':>12}{'joint2':>12}{'joint3':>12}",
-        row(f"RMSE eq 31 [{s['rmse_window_s'][0]:g} s, end] (rad)", s['rmse_rad']),
-        row('paper Table 3 (rad)', s['paper_rmse_rad']),
-        row('ours / paper', [a / b for a, b in zip(s['rmse_rad'], s['paper_rmse_rad'])],
-            '{:>12.3g}'),
-        row('max |e| after 2 s (rad)', s['max_abs_error_rad']),
-        row('mean |dtau| per step (N m)', s['mean_abs_dtau_nm']),
-        row('max |tau| (N m)', s['max_abs_tau_nm']),
-        row('observer RMS error (N m)', s['observer_rms_error']),
-        row('  same, 10 ms mean (N m)', s['observer_rms_error_smoothed']),
-        row('guard active (fraction)', s['guard_active_fraction'], '{:>12.4f}'),
-        row('saturated (fraction)', s['saturated_fraction'], '{:>12.4f}'),
+        *report.joint_rows(rows),
         f"  wall time {s['wall_time_s']:.2f} s ({s['us_per_step']:.1f} us per step)",
     ]
     return '\n'.join(lines)

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import os
 from pathlib import Path
 import sys
 
-from fara_bringup.bringup import MAX_DURATION_S, RunError, RunRequest
+from fara_bringup.bringup import MAX_DURATION_S, RunError, RunRequest, check_request
 from fara_bringup.bringup import run as run_suite
 from fara_bringup.commands.argtypes import duration
 from fara_bringup.domains import lease_domain
@@ -78,16 +79,18 @@ def environment_domain() -> int:
 
 def run(args: argparse.Namespace) -> int:
     env_domain = None if args.isolated else environment_domain()  # before anything starts
+    req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
+                     Path(args.config_dir) if args.config_dir else None,
+                     recorder_process=args.recorder_process,
+                     standby=tuple(x.strip() for x in args.standby.split(',') if x.strip()))
+    check_request(req)  # an error is the first and only line (an existing bag, ...)
     lease = lease_domain() if args.isolated else None
     try:
         domain = lease.domain_id if lease else env_domain
         how = 'a domain of its own' if lease else 'ROS_DOMAIN_ID'
         print(f'fara run: ROS domain {domain} ({how})', file=sys.stderr)
-        req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
-                         Path(args.config_dir) if args.config_dir else None,
-                         domain_id=lease.domain_id if lease else None,
-                         recorder_process=args.recorder_process,
-                         standby=tuple(x.strip() for x in args.standby.split(',') if x.strip()))
+        if lease is not None:
+            req = replace(req, domain_id=lease.domain_id)
         bar = ProgressBar(f'fara run {args.controller} ({args.mode})', args.duration)
         try:
             out = run_suite(req, processes=args.processes, progress=bar)

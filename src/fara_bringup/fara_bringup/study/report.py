@@ -42,6 +42,20 @@ def failures(records: Sequence[Record]) -> str:
                        table(['run', 'law', 'settings', 'error'], rows)])
 
 
+def _window(records: Sequence[Record], args: argparse.Namespace) -> str:
+    """The metrics window as every printout names it, ``[2 s, 9.999 s]`` (a study's run ends
+    one period before its duration), or ``[2 s, end of run]`` when the periods differ."""
+    from fara_bringup.analysis.metrics import window_text
+    from fara_bringup.runs import load_run_config
+    from fara_bringup.study.metrics import WINDOW_START_S
+
+    default = load_run_config(config_dir=getattr(args, 'config_dir', None)).plant.dt_s
+    dts = {(r.get('spec') or {}).get('plant', {}).get('dt_s', default) for r in records}
+    if len(dts) == 1:
+        return window_text((WINDOW_START_S, round(args.duration - dts.pop(), 9)))
+    return f'[{WINDOW_START_S:g} s, end of run]'
+
+
 def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out: Path,
           command: str, wall_s: float, where: str) -> Path:
     """Write the three outputs into ``out``; returns the report's path."""
@@ -64,9 +78,9 @@ def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out
             f'simulated each, {where}; '
             f'{wall_s:.1f} s wall on {platform.node()} '
             f"({datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')}). Control period 1 ms unless "
-            'a run says otherwise; RMSE (eq 31) over [2 s, end]; chattering = mean |tau_k - '
-            'tau_(k-1)| over the same window (N m per step). Every run, its settings and its '
-            'metrics are in results.json.',
+            f'a run says otherwise; RMSE (eq 31) over {_window(ok, args)}; '
+            'chattering = mean |tau_k - tau_(k-1)| over the same window (N m per step). Every '
+            'run, its settings and its metrics are in results.json.',
             '',
             '',
         ]

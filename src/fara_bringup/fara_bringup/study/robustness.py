@@ -103,8 +103,8 @@ class RobustnessStudy:
             rm = [worst(r['rmse_rad']) or np.inf for r in recs]
             ch = [worst(r['chattering_nm']) or np.inf for r in recs]
             q_rm, q_ch = quantiles(rm), quantiles(ch)
-            conv = np.mean([r['converged'] for r in recs])
-            rows.append([law, len(recs), f'{conv:.3f}', fmt(q_rm[0]), fmt(q_rm[1]),
+            conv = sum(bool(r['converged']) for r in recs)
+            rows.append([law, len(recs), f'{conv} of {len(recs)}', fmt(q_rm[0]), fmt(q_rm[1]),
                          f'{fmt(q_rm[2])} .. {fmt(q_rm[3])}', fmt(q_ch[0]), fmt(q_ch[1])])
         lines.append(table(['law', 'runs', 'converged', 'RMSE median (rad)', 'RMSE p90 (rad)',
                             'RMSE range (rad)', 'chattering median (N m)',
@@ -116,9 +116,9 @@ class RobustnessStudy:
                 per_sample.setdefault(r['sample'], {})[r['controller']] = \
                     worst(r['rmse_rad']) or np.inf
             full = [v for v in per_sample.values() if all(k in v for k in order)]
-            held = np.mean([v['smc'] > v['nftsmc'] > v['proposed'] for v in full])
+            held = sum(v['smc'] > v['nftsmc'] > v['proposed'] for v in full)
             lines += ['', f'Table 3 ordering (SMC > NFTSMC > proposed, worst-joint RMSE) holds '
-                      f'on {held:.3f} of the {len(full)} samples.']
+                      f'on {held} of the {len(full)} samples.']
         fig, axes = new_figure(2)
         for ax, key, label in ((axes[0][0], 'rmse_rad', 'worst-joint RMSE (rad)'),
                                (axes[0][1], 'chattering_nm', 'worst-joint chattering (N m)')):
