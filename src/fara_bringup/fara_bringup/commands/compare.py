@@ -255,9 +255,9 @@ def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
         '## Figures',
         '',
     ]
-    for path in figures:
-        rel = path.relative_to(out)
-        lines += [f'![{path.stem}]({rel.as_posix()})', '']
+    for fig in figures:
+        rel = fig.path.relative_to(out)
+        lines += [f'![{fig.path.stem}]({rel.as_posix()})', '', fig.caption, '']
     return '\n'.join(lines) + '\n'
 
 

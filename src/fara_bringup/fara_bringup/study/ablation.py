@@ -92,5 +92,11 @@ class AblationStudy:
             ax.invert_yaxis()
             ax.set(xlabel='worst-joint RMSE (rad)', title=f'mass_error = {mass:g}')
             ax.grid(True, axis='x', which='both', alpha=0.3)
+        from matplotlib.patches import Patch
+
+        axes[0][-1].legend(handles=[Patch(color='tab:green', label='with the observer term'),
+                                    Patch(color='0.6', label='without it')],
+                           fontsize=8, loc='upper left', bbox_to_anchor=(1.01, 1.0))
+        fig.suptitle('worst-joint RMSE of each variant over the RMSE window (log scale)')
         lines.append(save(fig, figures, 'ablation_rmse'))
         return '\n'.join(lines)

@@ -88,6 +88,6 @@ class DelayStudy:
                        title='chattering vs delay')
         for ax in axes[0]:
             ax.grid(True, which='both', alpha=0.3)
-            ax.legend(fontsize=8)
+            ax.legend(fontsize=8, loc='upper left', bbox_to_anchor=(1.01, 1.0))
         lines += ['', save(fig, figures, 'delay')]
         return '\n'.join(lines)

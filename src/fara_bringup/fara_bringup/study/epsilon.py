@@ -93,7 +93,8 @@ class EpsilonStudy:
             for ax in axes[0][:2]:
                 if unstable:
                     ax.axvspan(min(eps) / 1.2, max(unstable), color='0.85',
-                               label='K h >= 2')
+                               label='K h >= 2: beyond the\nsampling limit of the guard')
+                    ax.legend(fontsize=8, loc='upper center', bbox_to_anchor=(0.5, -0.18))
                 ax.set_xlabel('epsilon (rad/s)')
                 ax.grid(True, which='both', alpha=0.3)
             axes[0][0].set(ylabel='worst-joint RMSE (rad)', title='proposed: RMSE vs epsilon')
@@ -106,6 +107,9 @@ class EpsilonStudy:
         axes[0][2].set(xlabel='control period h (s)', ylabel='worst-joint RMSE (rad)',
                        title='RMSE vs control period')
         axes[0][2].grid(True, which='both', alpha=0.3)
-        axes[0][2].legend(fontsize=8)
+        axes[0][2].legend(fontsize=8, loc='upper left', bbox_to_anchor=(1.01, 1.0))
+        from matplotlib.ticker import NullFormatter
+
+        axes[0][2].xaxis.set_minor_formatter(NullFormatter())  # 3e-4, 4e-4 ... overlapped
         lines += ['', save(fig, figures, 'epsilon_period')]
         return '\n'.join(lines)

@@ -119,17 +119,25 @@ class RobustnessStudy:
             held = sum(v['smc'] > v['nftsmc'] > v['proposed'] for v in full)
             lines += ['', f'Table 3 ordering (SMC > NFTSMC > proposed, worst-joint RMSE) holds '
                       f'on {held} of the {len(full)} samples.']
+        from matplotlib.ticker import MaxNLocator
+
         fig, axes = new_figure(2)
+        fig.suptitle(f'{args.runs} sampled plants, each run by every law: distribution of '
+                     'the worst joint')
         for ax, key, label in ((axes[0][0], 'rmse_rad', 'worst-joint RMSE (rad)'),
                                (axes[0][1], 'chattering_nm', 'worst-joint chattering (N m)')):
             data = [[worst(r[key]) or np.nan for r in laws[law]] for law in laws]
             bins = np.logspace(np.log10(np.nanmin([np.nanmin(d) for d in data]) / 1.5),
                                np.log10(np.nanmax([np.nanmax(d) for d in data]) * 1.5), 40)
-            for law, d in zip(laws, data):
-                ax.hist(d, bins=bins, alpha=0.6, color=COLOURS.get(law), label=law)
+            for law, d in zip(laws, data):  # filled, and outlined so overlaps stay visible
+                ax.hist(d, bins=bins, alpha=0.35, color=COLOURS.get(law))
+                ax.hist(d, bins=bins, histtype='step', lw=1.4, color=COLOURS.get(law),
+                        label=law)
             ax.set_xscale('log')
-            ax.set(xlabel=label, ylabel='runs')
-            ax.legend(fontsize=8)
+            ax.set(xlabel=label, ylabel='runs (count)', title=label.replace('worst-joint ', ''))
+            ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # a count has no 0.5
+        axes[0][1].legend(fontsize=8, loc='upper left', bbox_to_anchor=(1.01, 1.0))
+        for ax in axes[0]:
             ax.grid(True, alpha=0.3)
         lines += ['', save(fig, figures, 'robustness_distributions')]
         return '\n'.join(lines)

@@ -114,6 +114,6 @@ class SensingStudy:
                        title='measurement noise, differenced velocity')
         for ax in axes[0]:
             ax.grid(True, which='both', alpha=0.3)
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=7, loc='upper left', bbox_to_anchor=(1.01, 1.0))
         lines += ['', save(fig, figures, 'sensing')]
         return '\n'.join(lines)

@@ -155,6 +155,6 @@ class SettlingStudy:
                        title='reaching |s| <= 1e-3 |s(0)| (worst joint)')
         for ax in axes[0]:
             ax.grid(True, which='both', alpha=0.3)
-            ax.legend(fontsize=8)
+            ax.legend(fontsize=8, loc='upper left', bbox_to_anchor=(1.01, 1.0))
         lines += ['', save(fig, figures, 'settling_time')]
         return '\n'.join(lines)
