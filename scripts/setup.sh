@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Create .venv/ in the repository root and install the pinned dependencies and the four
+# Create .venv/ in the repository root and install the pinned dependencies and the five
 # packages (editable). Idempotent: a second run with unchanged requirements does nothing.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -86,7 +86,7 @@ def test_compare_out_that_is_a_file_is_refused_before_any_run(tmp_path: Path, ca
     assert target.read_text() == 'a file'
 
 
-def test_readme_states_every_deviation() -> None:
-    readme = (ROOT / 'README.md').read_text().replace('\\|', '|')
-    missing = [d.implemented for d in DEVIATIONS if d.implemented not in readme]
-    assert not missing, f'README lacks: {missing}'
+def test_the_paper_page_states_every_deviation() -> None:
+    page = (ROOT / 'docs' / 'paper.md').read_text().replace('\\|', '|')
+    missing = [d.implemented for d in DEVIATIONS if d.implemented not in page]
+    assert not missing, f'docs/paper.md lacks: {missing}'

@@ -161,8 +161,8 @@ def test_offline_and_analyze_label_their_rows_alike(tmp_path: Path, capsys) -> N
     offline = capsys.readouterr().out.splitlines()
 
     def labels(lines: list[str]) -> list[str]:
-        return [line[:48].strip() for line in lines if line.startswith('  ') and
-                ('(rad)' in line[:48] or '(N m)' in line[:48] or 'fraction' in line[:48])]
+        return [line[:54].strip() for line in lines if line.startswith('  ') and
+                ('(rad)' in line[:54] or '(N m)' in line[:54] or 'fraction' in line[:54])]
 
     shared = [x for x in labels(analyzed) if not x.startswith('settling')]
     assert shared == labels(offline)

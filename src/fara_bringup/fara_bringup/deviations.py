@@ -1,7 +1,7 @@
 """Where this implementation departs from the printed paper: one list, for the report.
 
-Each entry names the module whose docstring carries the derivation. The README's table says
-the same in prose; a test checks every entry's ``implemented`` text appears there.
+Each entry names the module whose docstring carries the derivation. The table of docs/paper.md
+says the same in prose; a test checks every entry's ``implemented`` text appears there.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ DEVIATIONS: tuple[Deviation, ...] = (
               "Table 2's reaching gains ask for kN m from a 0.1 rad error",
               'fara_common urdf/fara_at2.urdf'),
     Deviation('Table 2', 'no SMC / NFTSMC gains', 'chosen, documented and swept',
-              'README "Baseline gains", bench/sweep_baselines.py', 'config/controller.yaml'),
+              'docs/paper.md "Baseline gains", bench/sweep_baselines.py', 'config/controller.yaml'),
 )
 
 

@@ -1,7 +1,7 @@
 """Documented ceilings of the declared parameters (the maxima in every parameter's range).
 
 Each bound keeps every accepted value physically meaningful and every quantity derived from it
-finite; none is a tuning limit. The README parameter tables show each parameter's range.
+finite; none is a tuning limit. docs/parameters.md shows each parameter's range.
 
 * ``TORQUE_MAX_NM``: torque limits. The URDF's effort limits are 300, 300, 150 N m; 1e4 N m
   is over 30 times that. Through the smallest eigenvalue of the nominal inertia matrix (0.63 kg m^2

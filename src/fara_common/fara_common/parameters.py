@@ -6,7 +6,7 @@ else is derived from that one declaration:
 * :func:`specs` lists the parameters (:class:`ParamSpec`: name, default, description, unit,
   bounds, list length, choices); ``fara_common.ros.ros_params`` turns a spec into the ROS
   ``ParameterDescriptor`` (range, constraints text, read-only), ``fara_bringup.param_docs``
-  into ``config/*.yaml`` and the README tables;
+  into ``config/*.yaml`` and docs/parameters.md;
 * :func:`check_spec` is the one validation of a value against its spec (type, finiteness,
   bounds, list length, choices). Every declared dataclass calls :func:`check_fields` first in
   its ``__post_init__``, which then holds only the rules that involve several fields (e.g.
@@ -19,7 +19,7 @@ Bounds: ``low``/``high`` are inclusive, ``gt``/``lt`` exclusive. Numbers must be
 declared ``finite=False`` (NaN is never accepted). A list has the default's length unless
 declared with ``length=(min, max)``; its bounds and kind apply to each element. Every numeric
 parameter of the suite declares both bounds (a test checks), so its maximum is documented in
-``ros2 param describe``, the YAML comments and the README.
+``ros2 param describe``, the YAML comments and docs/parameters.md.
 
 Errors are :class:`ParamError` (a :class:`~fara_common.errors.DomainError`) whose text names the
 parameter and the rule, e.g. ``proposed.kappa1 must be > 0 and <= 10000, got 1e+308``.
@@ -190,7 +190,7 @@ def param(
 
     Args:
         default: the default value; its type is the parameter's (a list: of its elements).
-        description: what the parameter is, for ``ros2 param describe``, YAML and README.
+        description: what the parameter is, for ``ros2 param describe``, YAML and the docs.
         unit: the unit of the value (of each element).
         low, high: inclusive bounds; gt, lt: exclusive bounds (give ``low`` or ``gt``, not
             both; ``high`` or ``lt``, not both).

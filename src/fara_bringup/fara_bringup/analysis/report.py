@@ -238,7 +238,7 @@ def _fmt(v: Any, fmt: str = '{:.3e}') -> str:
     return '-' if v is None else fmt.format(v)
 
 
-LABEL_WIDTH = 46
+LABEL_WIDTH = 52
 """Width of the label column of the per-joint printouts (offline and analyze)."""
 
 

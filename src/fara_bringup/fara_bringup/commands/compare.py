@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from fara_bringup import deviations, files
-from fara_bringup.analysis import report
+from fara_bringup.analysis import metrics, report
 from fara_bringup.analysis.bag import read_bag
 from fara_bringup.bringup import MAX_DURATION_S, RunRequest
 from fara_bringup.bringup import run as run_suite
@@ -35,6 +35,8 @@ from fara_controller.config import GAIN_GROUPS
 
 ORDER = ('smc', 'nftsmc', 'proposed')
 """Controllers in the order of Table 3."""
+GUARDED = frozenset({'proposed'})
+"""The laws with a singularity guard (the others' guard column is n/a, not zeros)."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -124,8 +126,6 @@ def _offline_check(cfg, law: str, duration_s: float, bag_q: np.ndarray) -> dict[
     loop = ClosedLoop(c.plant, c.observer, c.controller)
     rec = loop.run(duration_s, final_state=True)  # states 0..N, as the bag
     n = min(rec.q_rad.shape[0], bag_q.shape[0])
-    from fara_bringup.analysis import metrics
-
     return {
         'rmse_rad': metrics.rmse(rec.t_s, rec.q_rad - rec.q_ref_rad, 2.0).tolist()
         if rec.t_s[-1] >= 2.0 else None,
@@ -187,12 +187,16 @@ def _realtime_sections(mode: str, summaries, checks) -> list[str]:
 
 def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
     now = datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')
+    first = summaries[0]
+    run_w = metrics.window_text(first['run_window_s'])
+    obs_w = (metrics.window_text(first['observer_window_s'])
+             if first.get('observer_window_s') else '[1 s, end]')
     cmd = ('fara ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:]
            else 'fara compare')
     lines = [
         '# FARA-AT2: fixed-time sliding-mode control with active disturbance rejection',
         '',
-        f'Reproduction of Table 3 and Figs 4-10 of Nguyen et al., *Machines* 2023, 11(2), 140, '
+        f'Table 3 and Figs 4-10 of Nguyen et al., *Machines* 2023, 11(2), 140, '
         f'over ROS 2 ({args.mode} mode, '
         f'{"separate processes" if args.processes else "one process"}'
         f'), {args.duration:g} s per controller. Made {now} on {platform.node()} '
@@ -205,22 +209,23 @@ def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
         *_realtime_sections(args.mode, summaries, checks),
         '## Chattering, saturation, observer and timing',
         '',
-        '| controller | mean \\|dtau\\| per step (N m) | max \\|tau\\| (N m) | guard active '
-        '| saturated | observer RMS error, raw / 10 ms mean (N m) | /joint_states rate (Hz) '
+        f'| controller | mean \\|dtau\\| per step over {run_w} (N m) | max \\|tau\\| (N m) '
+        '| guard active (fraction of steps) | saturated (fraction of steps) '
+        f'| observer RMS error over {obs_w}, raw / 10 ms mean (N m) | /joint_states rate (Hz) '
         '| largest gap (ms) |',
         '|---|---|---|---|---|---|---|---|',
     ]
     for s in summaries:
         lines.append(
             f"| {s['label']} | {_fmt3(s['mean_abs_dtau_nm'])} | {_fmt3(s['max_abs_tau_nm'])} "
-            f"| {_fmt3(s['guard_active_fraction'], '{:.3f}')} "
+            f"| {_fmt3(s['guard_active_fraction'], '{:.3f}') if s['label'] in GUARDED else 'n/a'} "
             f"| {_fmt3(s['saturated_fraction'], '{:.4f}')} "
             f"| {_fmt3(s['observer_rms_error'])} / {_fmt3(s['observer_rms_error_smoothed'])} "
             f"| {s['joint_states_rate_hz'] or 0:.1f} | {s['max_gap_ms'] or 0:.3g} |")
     lines += [
         '',
         'The guard fraction is the share of control steps on which the proposed law replaced '
-        '|Y| by epsilon (eq 17); SMC and NFTSMC have no guard. The observer error compares '
+        '|Y| by epsilon (eq 17); SMC and NFTSMC have no guard (n/a). The observer error compares '
         '/disturbance_estimate with the plant\'s ground truth on /disturbance_truth.',
         '',
         '## The ROS runs reproduce the offline loop',

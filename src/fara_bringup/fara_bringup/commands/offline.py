@@ -46,7 +46,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def summarise(loop: ClosedLoop, record: RunRecord, duration_s: float) -> dict[str, Any]:
-    """The metrics of one offline run (keys as documented in the README)."""
+    """The metrics of one offline run (the keys of its --json output)."""
     t = record.t_s
     if t[-1] < RMSE_WINDOW_START_S:
         raise DomainError(

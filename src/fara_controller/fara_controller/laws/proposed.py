@@ -42,7 +42,7 @@ Deviations from the printed paper, and why:
    While the guard is inactive the first term vanishes and ``s s_dot <= 0`` (up to the
    observer error). While it is active (``|Y| < eps``) the first term is a fraction of e_dot
    with no sign relation to s, so ``s s_dot <= 0`` does NOT hold, and sampling adds to that.
-   Measured (``fara study settling``, README "Results"): after the reaching phase the guard is
+   Measured (``fara study settling``, docs/paper.md): after the reaching phase the guard is
    active on every step of the RMSE window and |s| grows from one step to the next on about
    half of them. What acts in steady state is the guarded term, a fixed velocity gain
    ``K = rho1 kappa1^(1/rho1) eps^(1-1/rho1)`` (~1.09e3 1/s for Table 2 and eps = 2e-4, i.e.
