@@ -69,3 +69,29 @@ def test_a_failed_rewrite_keeps_the_old_file(tiny_disk: Path) -> None:
         write_text_atomically(path, 'x' * 100_000)
     assert path.read_text() == '{"old": true}'
     assert sorted(p.name for p in tiny_disk.iterdir()) == ['filler', 'metrics.json']
+
+
+SIGTERM_WHILE_READING = '''
+import os, signal, sys, time
+from fara_bringup.commands import analyze
+
+def read_bag(path):  # SIGTERM arrives while the bags are read
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(30)
+    raise AssertionError('not interrupted')
+
+analyze.read_bag = read_bag
+from fara_bringup.cli import main
+sys.exit(main(sys.argv[1:]))
+'''
+
+
+def test_sigterm_ends_analyze_with_one_line_and_143(bag4: Path, tmp_path: Path) -> None:
+    import sys
+
+    proc = subprocess.run([sys.executable, '-c', SIGTERM_WHILE_READING, 'analyze', str(bag4),
+                           '--json', str(tmp_path / 'm.json')],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 143, (proc.returncode, proc.stderr)  # was killed: -15, silent
+    assert proc.stderr == 'fara analyze: interrupted by SIGTERM\n'
+    assert list(tmp_path.iterdir()) == []

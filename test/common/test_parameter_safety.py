@@ -144,7 +144,7 @@ def test_each_declared_extreme_keeps_a_1s_run_finite(group: str, spec: ParamSpec
 
 
 def test_every_numeric_parameter_declares_both_bounds() -> None:
-    """So every one has a documented maximum (docs/parameters.md range column, ros2 param describe)."""
+    """So every one has a documented maximum (docs/parameters.md, ros2 param describe)."""
     unbounded = [s.name for _, s in all_specs()
                  if s.is_number and (s.low is None or s.high is None or not s.finite)]
     assert not unbounded

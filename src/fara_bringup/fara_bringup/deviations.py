@@ -53,7 +53,8 @@ DEVIATIONS: tuple[Deviation, ...] = (
               "Table 2's reaching gains ask for kN m from a 0.1 rad error",
               'fara_common urdf/fara_at2.urdf'),
     Deviation('Table 2', 'no SMC / NFTSMC gains', 'chosen, documented and swept',
-              'docs/paper.md "Baseline gains", bench/sweep_baselines.py', 'config/controller.yaml'),
+              'docs/paper.md "Baseline gains", bench/sweep_baselines.py',
+              'config/controller.yaml'),
 )
 
 

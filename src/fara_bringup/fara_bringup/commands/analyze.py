@@ -13,6 +13,7 @@ from fara_bringup.analysis.bag import read_bag
 from fara_bringup.commands.argtypes import parse_window, positive_float
 from fara_bringup.errors import AnalysisError
 from fara_bringup.files import write_text_atomically
+from fara_bringup.interrupts import raise_on_signals
 
 DESCRIPTION = """\
 Read one or more rosbag2 bags (MCAP storage) of the suite, one per controller, and print per
@@ -71,6 +72,11 @@ def _write(path: Path, text: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    with raise_on_signals():  # SIGTERM: one line and exit 143, no temporary file left
+        return _analyze(args)
+
+
+def _analyze(args: argparse.Namespace) -> int:
     runs = []
     for bag in args.bags:
         r = read_bag(bag)
@@ -95,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         from fara_bringup.analysis.figures import make_figures
 
         start = time.perf_counter()
-        paths = make_figures(runs, args.plots, args.window)
-        print(f'fara analyze: {len(paths)} figures written to {args.plots} '
+        drawn = make_figures(runs, args.plots, args.window)
+        print(f'fara analyze: {len(drawn)} figures written to {args.plots} '
               f'({time.perf_counter() - start:.1f} s)', file=sys.stderr)
     return 0

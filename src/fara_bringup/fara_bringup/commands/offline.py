@@ -12,6 +12,7 @@ from fara_bringup.analysis import metrics, report
 from fara_bringup.bringup import MAX_DURATION_S
 from fara_bringup.closed_loop import ClosedLoop, RunRecord
 from fara_bringup.commands.argtypes import duration, parse_triple
+from fara_bringup.files import write_text_atomically
 from fara_bringup.runs import load_run_config
 from fara_common.errors import DomainError
 from fara_controller.laws import LAWS
@@ -141,8 +142,8 @@ def run(args: argparse.Namespace) -> int:
         path = Path(args.json)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(summary, indent=2) + '\n', encoding='utf-8')
         except OSError as exc:
-            raise DomainError(f'cannot write {path}: {exc}') from exc
+            raise DomainError(f'cannot write {path}: {exc.strerror}') from exc
+        write_text_atomically(path, json.dumps(summary, indent=2) + '\n')  # whole or none
         print(f'  metrics written to {path}', file=sys.stderr)
     return 0
