@@ -44,6 +44,8 @@ def test_api_docs_build_without_a_warning(tmp_path: Path) -> None:
     # |Y| is text, not a substitution; a type alias is shown by its name
     assert '|Y|' in page.replace('&#124;', '|')
     assert 'TypeAliasForwardRef' not in page and 'Alias for field number' not in page
+    for html in out.glob('*/*.html'):  # no escape of |x| shows, even in a literal
+        assert '\\|' not in html.read_text().replace('\\n', ''), html.name
     # intersphinx: fara_controller links into fara_common's pages
     config = (out / 'fara_controller' / 'fara_controller.config.html').read_text()
     assert 'href="../fara_common/fara_common.' in config

@@ -12,8 +12,8 @@ import pytest
 
 from fara_bringup.cli import COMMANDS, main
 from fara_bringup.registry import LAW_NODES, NODES
-from fara_common import contract
 from fara_bringup.study import STUDIES
+from fara_common import contract
 
 MARKUP = re.compile(r':[a-z]+:`|``|`[^`\s][^`]*`_?|\.\. [a-z]+::')
 """Sphinx roles, inline literals, interpreted text and directives."""
@@ -99,4 +99,4 @@ def test_a_law_executable_does_not_offer_to_change_its_law(law: str) -> None:
                           timeout=60).stdout
     params = text[text.index('parameters of node'):]
     assert not re.search(r'^\s+controller\s+default', params, re.MULTILINE)
-    assert 'controller is not a parameter of these nodes' in text
+    assert 'controller is not a parameter of these nodes' in ' '.join(text.split())

@@ -29,7 +29,7 @@ from fara_bringup.commands import compare
 def run_suite(req, processes=False, progress=None):
     req.bag.mkdir(parents=True)
     (req.bag / 'metadata.yaml').write_text('fake bag')
-    return RunOutcome(req.bag, 3.0, 0.1, {})
+    return RunOutcome(req.bag, req.mode, 3.0, 0.1, {})
 
 def read_bag(path):  # the analysis: SIGTERM arrives while it works
     os.kill(os.getpid(), signal.SIGTERM)
@@ -56,7 +56,7 @@ def fake_runs(monkeypatch, interrupt_at: str | None = None, hook=None) -> list[s
             if hook is not None:
                 hook(req)
             raise Interrupted(signal.SIGINT)
-        return RunOutcome(req.bag, 3.0, 0.1, {})
+        return RunOutcome(req.bag, req.mode, 3.0, 0.1, {})
 
     monkeypatch.setattr(compare, 'run_suite', run_suite)
     return started
@@ -192,7 +192,7 @@ def test_a_failed_run_keeps_the_finished_bags_and_says_so_in_one_line(tmp_path: 
         req.bag.mkdir(parents=True)
         if req.controller == 'nftsmc':
             raise RunError('the loop stalled')
-        return RunOutcome(req.bag, 3.0, 0.1, {})
+        return RunOutcome(req.bag, req.mode, 3.0, 0.1, {})
 
     monkeypatch.setattr(compare, 'run_suite', run_suite)
     out = tmp_path / 'cmp'

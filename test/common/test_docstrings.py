@@ -54,3 +54,15 @@ def test_plain_text_rewraps_paragraphs_but_not_indented_blocks() -> None:
     assert out.split('\n\n')[0] == ('The ControllerNode named fara_<law> with\n'
                                     'the safe torque clip(G_c(q) - D qd)\napplied.')
     assert out.endswith('\n\n    ros2 run fara_controller smc --ros-args -p active:=false\n')
+
+
+def test_rst_separates_a_list_from_a_construct_it_does_not_know() -> None:
+    lines = ['1.-3. the stamp, judged', '   by the gate;', '4. the gap;', '5. the step.']
+    assert rst_lines(lines) == ['1.-3. the stamp, judged', '   by the gate;', '', '4. the gap;',
+                                '5. the step.']
+
+
+def test_rst_leaves_an_inline_literal_across_two_lines_alone() -> None:
+    lines = ['finite with ``|psi_hat| <=', '   max_estimate_nm`` on |every| joint']
+    assert rst_lines(lines) == ['finite with ``|psi_hat| <=',
+                                '   max_estimate_nm`` on \\|every\\| joint']

@@ -126,17 +126,30 @@ def _escape(segment: str) -> str:
     return ''.join(out)
 
 
-def _escape_line(line: str) -> str:
-    marker = re.match(r'\s*[-*+] (?=\S)', line)  # a bullet's marker is markup
-    if marker:
-        return marker.group(0) + _escape_line(line[marker.end():])
+def _escape_outside(text: str) -> str:
     out, pos = [], 0
-    for m in _PROTECTED.finditer(line):
-        out.append(_escape(line[pos:m.start()]))
+    for m in _PROTECTED.finditer(text):
+        out.append(_escape(text[pos:m.start()]))
         out.append(m.group(0))
         pos = m.end()
-    out.append(_escape(line[pos:]))
+    out.append(_escape(text[pos:]))
     return ''.join(out)
+
+
+def _escape_line(line: str, in_literal: bool = False) -> tuple[str, bool]:
+    """``line`` escaped outside inline literals, roles and links; ``in_literal``: the line
+    starts inside an inline literal opened on an earlier line. Returns the line and whether
+    it ends inside one."""
+    marker = re.match(r'\s*[-*+] (?=\S)', line)  # a bullet's marker is markup
+    if marker and not in_literal:
+        rest, still = _escape_line(line[marker.end():])
+        return marker.group(0) + rest, still
+    parts = line.split('``')
+    out = []
+    for i, part in enumerate(parts):
+        inside = in_literal if i % 2 == 0 else not in_literal
+        out.append(part if inside else _escape_outside(part))
+    return '``'.join(out), in_literal if len(parts) % 2 else not in_literal
 
 
 def _indent(line: str) -> int:
@@ -174,17 +187,27 @@ def rst_lines(lines: list[str]) -> list[str]:
     literal: int | None = None  # in a literal block: the indent it must exceed
     head: int | None = None  # index in out of the last line of the paragraph before
     body = 0  # the text indent of that paragraph
+    in_item = False  # that paragraph is a list item
+    open_literal = False  # an inline literal continues from the line before
     after_blank = True
     for line in lines:
         if not line.strip():
             out.append(line)
             after_blank = True
+            open_literal = False  # an inline literal ends with its paragraph
             continue
         ind = _indent(line)
         if literal is not None and ind > literal:
             out.append(line)
             continue
         literal = None
+        if (not after_blank and head is not None and _ITEM.match(line)
+                and _indent(out[head]) > ind and not in_item):
+            # a list item right after the indented end of another construct (e.g. a hanging
+            # "1.-3. ..." item RST does not know): RST wants a blank line between them
+            out.append('')
+            after_blank = True
+            body = ind
         if (after_blank and head is not None and ind > body and not _starts_markup(line)
                 and not _is_section(out[head])):
             text = out[head].rstrip()
@@ -196,7 +219,11 @@ def rst_lines(lines: list[str]) -> list[str]:
             continue
         if after_blank or head is None:
             body = _body_indent(line)
-        out.append(_escape_line(line))
+            in_item = bool(_ITEM.match(line))
+        elif _ITEM.match(line) and ind <= body:
+            in_item = True  # the next item of a list without blank lines between
+        escaped, open_literal = _escape_line(line, open_literal)
+        out.append(escaped)
         if line.rstrip().endswith('::'):
             literal = body
         head = len(out) - 1
