@@ -38,5 +38,5 @@ def test_realtime_report_puts_table3_beside_lockstep(tmp_path: Path, monkeypatch
     assert '| realtime E1 (rad) | lockstep E1 (rad) | realtime / lockstep |' in report
     assert '## Realtime loop: states acted on, latency, stalls' in report
     row = next(line for line in report.splitlines() if line.startswith('| proposed | ')
-               and ' of ' in line and 'ms' not in line)
+               and ' % of ' in line)  # the loop table's row
     assert f"{100 * loop['acted_on_fraction']:.2f} % of {loop['states']}" in row

@@ -245,10 +245,4 @@ def _process(app: Any, what: str, name: str, obj: Any, options: Any, lines: list
 def setup(app: Any) -> dict[str, Any]:
     """Sphinx extension entry point: :func:`rst_lines` on every docstring before napoleon."""
     app.connect('autodoc-process-docstring', _process, priority=100)
-    try:  # Sphinx 9 shows an aliased type inside a generic as "TypeAliasForwardRef('X')"
-        from sphinx.util.inspect import TypeAliasForwardRef
-
-        TypeAliasForwardRef.__repr__ = lambda self: str(self.name)  # type: ignore[method-assign]
-    except ImportError:  # pragma: no cover - another Sphinx: nothing to mend
-        pass
     return {'parallel_read_safe': True, 'parallel_write_safe': True}

@@ -31,3 +31,12 @@ html_theme_options = {
     'navigation_depth': 4,
     'titles_only': False,
 }
+
+# Sphinx 9 shows an aliased type inside a generic as "TypeAliasForwardRef('FloatArray')": show
+# its name, as it does outside one.
+try:
+    from sphinx.util.inspect import TypeAliasForwardRef
+
+    TypeAliasForwardRef.__repr__ = lambda self: str(self.name)
+except ImportError:  # another Sphinx: nothing to mend
+    pass
