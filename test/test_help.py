@@ -11,16 +11,17 @@ import sys
 import pytest
 
 from fara_bringup.cli import COMMANDS, main
-from fara_bringup.registry import LAW_NODES, NODES
+from fara_bringup.registry import COMPOSED, LAW_NODES, NODES
 from fara_bringup.study import STUDIES
 from fara_common import contract
 
 MARKUP = re.compile(r':[a-z]+:`|``|`[^`\s][^`]*`_?|\.\. [a-z]+::')
 """Sphinx roles, inline literals, interpreted text and directives."""
 
-NODE_NAMES = {
-    **{n.executable: n.node_name for n in (*NODES, *LAW_NODES.values())},
-    contract.RUN_WATCH_NODE: contract.RUN_WATCH_NODE,
+NODE_NAMES: dict[str, set[str]] = {
+    **{n.executable: {n.node_name} for n in (*NODES, *LAW_NODES.values())},
+    contract.RUN_WATCH_NODE: {contract.RUN_WATCH_NODE},
+    COMPOSED[1]: {contract.OBSERVER_NODE, contract.CONTROLLER_NODE},  # fara_control: both
 }
 """Node executable -> the name of the node it starts (the registry's, which the nodes are
 built with; test_registry checks it against setup.py, test_ros_law_nodes sees fara_proposed's
@@ -29,7 +30,7 @@ status on /diagnostics)."""
 PARAMETER = {'fara_plant': 'command_timeout_s', 'fara_observer': 'xi2',
              'fara_controller': 'proposed.rho1', 'fara_recorder': 'bag_path',
              'proposed': 'proposed.rho1', 'smc': 'smc.kappa4', 'nftsmc': 'nftsmc.q',
-             'ctc': 'ctc.kp'}
+             'ctc': 'ctc.kp', 'fara_control': 'xi2'}
 """A parameter each node's --help must list."""
 
 
@@ -84,12 +85,12 @@ def test_every_node_executable_has_a_plain_help_naming_its_node(exe: str) -> Non
     text = proc.stdout
     assert text.startswith(f'usage: {exe} ')
     _plain(text + proc.stderr)
-    node = NODE_NAMES[exe]
+    nodes = NODE_NAMES[exe]
     named = set(re.findall(r'/(\w+) NAME', text)) | set(re.findall(r'node (fara_\w+)', text))
     if exe in PARAMETER:  # a node with parameters: their list names the node to describe
-        assert f'ros2 param describe /{node} NAME' in text
+        assert all(f'/{node} NAME' in text for node in nodes)
         assert PARAMETER[exe] in text
-    assert named <= {node}, f'{exe} --help names node(s) {named}, but its node is {node}'
+    assert named <= nodes, f'{exe} --help names node(s) {named}, but its nodes are {nodes}'
 
 
 @pytest.mark.parametrize('law', sorted(LAW_NODES))

@@ -46,3 +46,16 @@ def test_an_argparse_error_prints_the_usage_then_one_error_line(capsys) -> None:
     lines = err.strip().splitlines()
     assert lines[0].startswith('usage: fara run ')
     assert lines[-1] == "fara run: error: argument --duration: expected a number, got 'x'"
+
+
+@pytest.mark.parametrize('command', ['{fara} analyze {bag}', '{bin}/fara_control --help'])
+def test_output_into_a_closed_pipe_gives_no_traceback(command: str, bag4: Path) -> None:
+    """`fara analyze ... | head -c 1`: the reader leaves early; a traceback was printed."""
+    import subprocess
+    import sys
+
+    exe = Path(sys.executable)
+    cmd = command.format(fara=exe.with_name('fara'), bag=bag4, bin=exe.parent)
+    proc = subprocess.run(['bash', '-c', f'{cmd} | head -c 1 > /dev/null'], capture_output=True,
+                          text=True, timeout=120)
+    assert 'Traceback' not in proc.stderr and 'BrokenPipe' not in proc.stderr, proc.stderr

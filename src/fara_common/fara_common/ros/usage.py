@@ -9,6 +9,7 @@ markup in a terminal) and the declared parameters, wrapped to 100 columns.
 from __future__ import annotations
 
 from collections.abc import Sequence
+import os
 import sys
 import textwrap
 
@@ -28,11 +29,16 @@ def user_args(argv: Sequence[str] | None) -> list[str]:
 def help_text(name: str, doc: str, specs: Sequence[ParamSpec],
               node_name: str | None = None) -> str:
     """The ``--help`` of executable ``name`` whose node is named ``node_name`` (default
-    ``name``): the docstring as plain text, then every parameter, wrapped."""
-    node = node_name or name
+    ``name``; ``'a or /b'`` for an executable that runs several): the docstring as plain text,
+    then every parameter, wrapped."""
+    nodes = [n.strip().lstrip('/') for n in (node_name or name).split(' or ')]
+    if len(nodes) == 1:
+        heading = f'parameters of node {nodes[0]} (ranges: ros2 param describe /{nodes[0]} NAME):'
+    else:  # an executable with several nodes (fara_control): "a or /b"
+        heading = (f'parameters of nodes {", ".join(nodes[:-1])} and {nodes[-1]} (ranges: ros2 '
+                   f'param describe {" or ".join(f"/{n} NAME" for n in nodes)}):')
     lines = [f'usage: {name} [--ros-args --params-file FILE -p NAME:=VALUE ...]', '',
-             plain_text((doc or '').strip(), WIDTH), '',
-             f'parameters of node {node} (ranges: ros2 param describe /{node} NAME):']
+             plain_text((doc or '').strip(), WIDTH), '', heading]
     width = max((len(s.name) for s in specs), default=0)
     indent = ' ' * (width + 4)
     for s in specs:
@@ -47,5 +53,8 @@ def exit_on_help(argv: Sequence[str] | None, name: str, doc: str,
     """Print :func:`help_text` and exit 0 if ``-h``/``--help`` was asked for."""
     if not {'-h', '--help'} & set(user_args(argv)):
         return
-    print(help_text(name, doc, specs, node_name))
+    try:
+        print(help_text(name, doc, specs, node_name), flush=True)
+    except BrokenPipeError:  # `fara_plant --help | head`: the reader left, not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     raise SystemExit(0)
