@@ -23,7 +23,7 @@ def test_compare_writes_report_results_and_figures(tmp_path: Path, monkeypatch, 
     assert main(['compare', '--duration', '2.5', '--out', str(out),
                  '--controllers', 'smc,proposed']) == 0
     printed = capfd.readouterr().out  # capfd: the EventsExecutor enables faulthandler on fd 2
-    assert '| smc | smc |' in printed and '| proposed | proposed |' in printed
+    assert '\n| smc | ' in printed and '\n| proposed | ' in printed  # one label column
     results = json.loads((out / 'results.json').read_text())
     runs = {r['controller']: r for r in results['runs']}
     assert set(runs) == {'smc', 'proposed'}
@@ -86,7 +86,7 @@ def test_compare_out_that_is_a_file_is_refused_before_any_run(tmp_path: Path, ca
     assert target.read_text() == 'a file'
 
 
-def test_readme_states_every_deviation() -> None:
-    readme = (ROOT / 'README.md').read_text().replace('\\|', '|')
-    missing = [d.implemented for d in DEVIATIONS if d.implemented not in readme]
-    assert not missing, f'README lacks: {missing}'
+def test_the_paper_page_states_every_deviation() -> None:
+    page = (ROOT / 'docs' / 'paper.md').read_text().replace('\\|', '|')
+    missing = [d.implemented for d in DEVIATIONS if d.implemented not in page]
+    assert not missing, f'docs/paper.md lacks: {missing}'

@@ -12,6 +12,8 @@ from fara_bringup.analysis import report
 from fara_bringup.analysis.bag import read_bag
 from fara_bringup.commands.argtypes import parse_window, positive_float
 from fara_bringup.errors import AnalysisError
+from fara_bringup.files import write_text_atomically
+from fara_bringup.interrupts import raise_on_signals
 
 DESCRIPTION = """\
 Read one or more rosbag2 bags (MCAP storage) of the suite, one per controller, and print per
@@ -61,14 +63,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _write(path: Path, text: str) -> None:
+    """Write ``path`` whole or not at all (a full disk leaves no empty or truncated file)."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding='utf-8')
     except OSError as exc:
         raise AnalysisError(f'cannot write {path}: {exc.strerror}') from exc
+    write_text_atomically(path, text)
 
 
 def run(args: argparse.Namespace) -> int:
+    with raise_on_signals():  # SIGTERM: one line and exit 143, no temporary file left
+        return _analyze(args)
+
+
+def _analyze(args: argparse.Namespace) -> int:
     runs = []
     for bag in args.bags:
         r = read_bag(bag)
@@ -93,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         from fara_bringup.analysis.figures import make_figures
 
         start = time.perf_counter()
-        paths = make_figures(runs, args.plots, args.window)
-        print(f'fara analyze: {len(paths)} figures written to {args.plots} '
+        drawn = make_figures(runs, args.plots, args.window)
+        print(f'fara analyze: {len(drawn)} figures written to {args.plots} '
               f'({time.perf_counter() - start:.1f} s)', file=sys.stderr)
     return 0
