@@ -1,9 +1,9 @@
 """The tuning study's report.md body and the summary in results.json (no ROS import).
 
 Everything said is computed from the records: the searched dimensions, per condition the
-figure (:mod:`.figures`), a table per search, the tuned gains of three points per front
+figure (:mod:`fara_bringup.study.tuning.figures`), a table per search, the tuned gains of three points per front
 (lowest RMSE, knee, lowest chattering) with their searched and held-out objectives, and the
-answer (:mod:`.analysis`): who owns the combined held-out front, each variant's most accurate
+answer (:mod:`fara_bringup.study.tuning.analysis`): who owns the combined held-out front, each variant's most accurate
 held-out point, whether the paper's ordering survives tuning, and how the configured gains
 compare with the tuned fronts.
 """
@@ -86,7 +86,8 @@ def gains_table(results: Sequence[an.SearchResult]) -> str:
 
 
 def answer(results: Sequence[an.SearchResult], condition: str) -> list[str]:
-    """The plain answer for one condition, from its held-out values (see :mod:`.analysis`)."""
+    """The plain answer for one condition, from its held-out values (see
+    :mod:`fara_bringup.study.tuning.analysis`)."""
     lines = []
     front = an.combined_front(results)
     if not front:

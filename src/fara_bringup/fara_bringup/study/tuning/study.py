@@ -21,7 +21,7 @@ Order of the runs (each a :class:`~fara_bringup.study.run.RunSpec`, record index
 3. held-out: per search, up to ``--holdout-points`` points of its front (always its lowest
    RMSE, lowest chattering and knee) re-run on each of ``--holdout`` held-out samples.
 
-The report is :mod:`.report`.
+The report is :mod:`fara_bringup.study.tuning.report`.
 """
 
 from __future__ import annotations
