@@ -10,12 +10,18 @@ takes all five topics and ``/clock``; the observer and controller take ``/clock`
 message is published and taken as CDR bytes (raw), with the suite's QoS (reliable; publishers
 depth 5000, the recorder depth 10000). No model, no observer, no control law, no bag.
 
+Spinning: ``--spin sliced`` (the default) runs the executor as the suite's nodes do
+(:class:`fara_common.ros.executor.SlicedSpin`: every event of a 10 ms slice in one call, a
+steady timer ending the slice); ``--spin once`` calls ``spin_once`` per event, as the suite did
+before (each call a round trip through Python).
+
 What it prints: wall and CPU time per step (us) and the real-time factor this floor allows at a
 1 ms control period, for the topology as it is and without the recorder's subscriptions.
 ``bench/ros_bench.py``'s in-process figure divided into this shows how much of a step is the
 suite's own Python.
 
     .venv/bin/python bench/lockstep_floor.py [--steps 10000] [--clock-every 10]
+        [--spin sliced|once]
 
 Takes a ROS domain of its own (fara_bringup.domains), localhost discovery.
 """
@@ -31,7 +37,8 @@ from fara_bringup.domains import lease_domain
 JOINTS = ['joint1', 'joint2', 'joint3']
 
 
-def measure(steps: int, clock_every: int, recorder: bool, domain_id: int) -> tuple[float, float]:
+def measure(steps: int, clock_every: int, recorder: bool, domain_id: int,
+            spin: str = 'sliced') -> tuple[float, float]:
     """(wall us, CPU us) per lockstep step of the floor topology."""
     import rclpy
     from rclpy.context import Context
@@ -96,6 +103,16 @@ def measure(steps: int, clock_every: int, recorder: bool, domain_id: int) -> tup
                                 ('commands', Float64MultiArray), ('reference', JointState),
                                 ('/clock', Clock)):
                 rec.create_subscription(kind, topic, ignore, rec_qos, raw=True)
+        if spin == 'sliced':
+            from fara_common.ros.executor import SlicedSpin
+
+            sliced = SlicedSpin(executor, rec, 0.01)
+
+            def spin_some() -> None:
+                sliced.spin()
+        else:
+            def spin_some() -> None:
+                executor.spin_once(timeout_sec=1.0)
         for node in nodes:
             executor.add_node(node)
         end = time.monotonic() + 2.0  # discovery and matching
@@ -104,7 +121,7 @@ def measure(steps: int, clock_every: int, recorder: bool, domain_id: int) -> tup
         wall0, cpu0 = time.monotonic(), time.process_time()
         publish_step()
         while done[0] < steps:
-            executor.spin_once(timeout_sec=1.0)
+            spin_some()
         wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     finally:
         for node in nodes:
@@ -121,11 +138,14 @@ def main() -> None:
     parser.add_argument('--clock-every', type=int, default=10,
                         help='steps per /clock message (10: the plant\'s default clock_period_s '
                              'of 0.01 s at dt_s = 0.001 s)')
+    parser.add_argument('--spin', choices=('sliced', 'once'), default='sliced',
+                        help='how the executor is run (see above)')
     args = parser.parse_args()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     for recorder in (True, False):
         with lease_domain() as lease:
-            wall, cpu = measure(args.steps, args.clock_every, recorder, lease.domain_id)
+            wall, cpu = measure(args.steps, args.clock_every, recorder, lease.domain_id,
+                                args.spin)
         label = 'with the recorder\'s subscriptions' if recorder else 'without the recorder'
         print(f'floor {label:<36} {wall:6.1f} us/step wall, {cpu:6.1f} us CPU, '
               f'real-time factor ceiling {1000.0 / wall:5.1f}')

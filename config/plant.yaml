@@ -43,5 +43,7 @@
     clock_period_s: 0.01
     # joint damping D of the safe torque G_c(q) - D qd applied after a timeout [N m s/rad] (3 values, each in [0, 1000])
     safe_damping_nms: [5.0, 5.0, 5.0]
-    # realtime: SCHED_FIFO priority of the loop thread (1-99, as ros2_control's controller manager runs its loop); 0 = the normal scheduler; give the observer and controller the same, or they fall behind a punctual plant; without the permission (CAP_SYS_NICE or an rtprio limit) the loop warns and runs on the normal scheduler (in [0, 99])
+    # realtime: what paces the steps: 'thread', a loop thread of its own against absolute deadlines (SCHED_FIFO with realtime_priority; a plant process of its own); 'executor', a steady timer on the node's executor, so that in one process the observer's and controller's answers to a state run before the next step (fara run sets it in one process: bench/realtime_pacing.py) (one of: thread, executor)
+    pacing: thread
+    # realtime: SCHED_FIFO priority of the loop thread (1-99, as ros2_control's controller manager runs its loop); 0 = the normal scheduler; give the observer and controller the same, or they fall behind a punctual plant; without the permission (CAP_SYS_NICE or an rtprio limit) the loop warns and runs on the normal scheduler; pacing executor: not applied (in [0, 99])
     realtime_priority: 0

@@ -27,8 +27,10 @@ def test_realtime_report_puts_table3_beside_lockstep(tmp_path: Path, monkeypatch
     results = json.loads((out / 'results.json').read_text())
     (run,) = results['runs']
     loop = run['loop']
-    # loose sanity bounds (a shared machine): most states answered, latencies positive
-    assert 0.5 < loop['acted_on_fraction'] <= 1.0
+    # loose sanity bounds (a shared machine): in one process the plant is paced on the
+    # executor, so the chain answers a state before the next step (99.99 % in
+    # bench/realtime_pacing.py); 90 % leaves room for a loaded machine
+    assert 0.9 < loop['acted_on_fraction'] <= 1.0
     assert 0.0 < loop['latency_ms_p50'] <= loop['latency_ms_p99'] <= loop['latency_ms_max']
     assert loop['largest_stall_ms'] >= 0.9
     assert loop['plant_stretches'] is not None  # the realtime plant reports its counters

@@ -107,6 +107,33 @@ def test_joints_by_name_from_a_broadcaster_with_a_gripper_and_no_effort(ros) -> 
                           in rig.values('fara_controller: law')['dropped_messages'], 5.0)
 
 
+@pytest.mark.ros
+def test_the_command_subscription_goes_while_states_carry_effort_and_comes_back(
+        ros, monkeypatch) -> None:
+    from fara_observer.nodes import observer_node
+
+    monkeypatch.setattr(observer_node, 'COMMANDS_RELEASE_STATES', 5)
+    rig = Rig(ros)
+    with_effort = [1.0, 2.0, 3.0, 4.0]
+    for k in range(4):
+        rig.send(rig.states, state(k * MS, effort=with_effort),
+                 lambda k=k: k * MS in rig.estimates.by_ns)
+    assert rig.obs.core.effort_streak == 4 and rig.obs._commands is not None
+    readers = rig.commands_pub.get_subscription_count()  # the observer's and the probe's
+    assert readers == 2
+    rig.send(rig.states, state(4 * MS, effort=with_effort), lambda: rig.obs._commands is None)
+    assert ros.spin_until(lambda: rig.commands_pub.get_subscription_count() == 1, 5.0)
+    assert rig.obs.core.effort_from_command == 0
+    # a state without effort: subscribed again, the next command stands in for the effort
+    rig.good(5 * MS)
+    assert rig.obs._commands is not None and rig.obs.core.effort_from_command == 1
+    assert ros.spin_until(lambda: rig.commands_pub.get_subscription_count() == 2, 5.0)
+    rig.send(rig.commands_pub, Float64MultiArray(data=[7.0, 8.0, 9.0]),
+             lambda: rig.obs.core.last_command_nm.tolist() == [7.0, 8.0, 9.0])
+    rig.good(6 * MS)
+    assert rig.obs.core.effort_from_command == 2 and rig.obs.core.effort_streak == 0
+
+
 BAD_STATES = [
     ('two positions', dict(position=[0.1, 0.2])),  # issue 11.1: a ValueError before
     ('two names', dict(names=['joint1', 'joint2'])),

@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from fara_sim.nodes.pacing import FixedRateThread, LoopFault, set_switch_interval
+from fara_sim.nodes.pacing import FixedRateThread, LoopFault, TimerTicks, set_switch_interval
 
 P = 1_000_000  # period, ns
 
@@ -167,3 +167,64 @@ def test_switch_interval_is_lowered_never_raised() -> None:
 def test_period_must_be_positive() -> None:
     with pytest.raises(ValueError):
         FixedRateThread(0, lambda: None)
+
+
+# --- TimerTicks: the same counters for the ticks of a timer on the executor ----------------
+def timer_ticks(calls_ns: list[int], start_ns: int = 0) -> tuple[TimerTicks, list[int]]:
+    """Feed ``calls_ns`` (monotonic times of the timer's calls); returns the counter and the
+    times at which the owner's tick ran."""
+    ran: list[int] = []
+    now = [0]
+    ticks = TimerTicks(P, lambda: ran.append(now[0]), start_ns)
+    for t in calls_ns:
+        now[0] = t
+        ticks.tick(t)
+    return ticks, ran
+
+
+def test_timer_calls_on_their_deadlines_are_counted_without_stretches() -> None:
+    calls = [k * P + 20_000 for k in range(1, 51)]  # each 20 us after its deadline
+    ticks, ran = timer_ticks(calls)
+    assert ran == calls and ticks.ticks == 50
+    assert ticks.stretches == 0 and ticks.stretched_ns == 0 and ticks.max_late_ns == 20_000
+    assert ticks.last_tick_ns == calls[-1]
+
+
+def test_a_late_timer_call_gives_the_missed_deadlines_up_as_the_thread_does() -> None:
+    # deadlines at 1 P, 2 P, ...; the call due at 3 P comes at 10.5 P (the executor was busy):
+    # it serves the deadline 10 P, the seven of 3 P .. 9 P are given up, the grid stays
+    calls = [1 * P, 2 * P, int(10.5 * P), 11 * P, 12 * P]
+    ticks, ran = timer_ticks(calls)
+    assert ran == calls
+    assert ticks.stretches == 1 and ticks.stretched_ns == 7 * P
+    assert ticks.max_late_ns == int(7.5 * P)
+    elapsed = calls[-1] // P  # every period ticked or given up
+    assert ticks.ticks + ticks.stretched_ns // P == elapsed
+    # late by less than a period: no stretch, the next call is on the grid again
+    ticks, _ = timer_ticks([1 * P, int(2.9 * P), 3 * P + 1000])
+    assert ticks.stretches == 0 and ticks.max_late_ns == int(0.9 * P)
+
+
+def test_a_raising_timer_tick_ends_the_ticking_and_reaches_the_owner() -> None:
+    ran: list[int] = []
+
+    def tick() -> None:
+        ran.append(1)
+        if len(ran) == 2:
+            raise ZeroDivisionError('boom')
+
+    ticks = TimerTicks(P, tick, 0)
+    for k in range(1, 6):
+        ticks.tick(k * P)  # never raises
+    assert len(ran) == 2 and isinstance(ticks.error, ZeroDivisionError)
+    assert not ticks.running and ticks.ticks == 1
+
+
+def test_a_stopped_timer_ticks_no_more() -> None:
+    ticks, ran = timer_ticks([P])
+    ticks.stop()
+    ticks.stop()  # idempotent
+    ticks.tick(2 * P)
+    assert ran == [P] and ticks.stopping and not ticks.running
+    with pytest.raises(ValueError, match='period_ns'):
+        TimerTicks(0, lambda: None, 0)

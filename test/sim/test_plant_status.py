@@ -35,7 +35,7 @@ def test_ok_and_the_documented_keys() -> None:
         'non_finite_states': '0', 'command_publishers': '1', 'foreign_command_publishers': '0',
         'foreign_command_nodes': 'none', 'contested_commands': '0', 'safe_torque_active': 'False',
         'stretches': '0', 'stretched_s': '0.000', 'max_late_ms': '0.200', 'loop_priority': '0',
-        'loop': 'running'}
+        'pacing': 'thread', 'loop': 'running'}
     lockstep = PlantHealth().report(counters(mode='lockstep'))
     assert lockstep.level == OK and 'loop' not in lockstep.values
 

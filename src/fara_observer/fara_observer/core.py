@@ -70,6 +70,9 @@ class ObserverCore:
         """Intervals that would need more than ``max_substeps`` sub-steps (re-initialised)."""
         self.resets = 0
         self.effort_from_command = 0
+        self.effort_streak = 0
+        """States in a row whose effort was complete (finite on every joint); 0 after one
+        that needed the command fallback."""
         self.substeps = 0
         """Sub-steps taken beyond one per sample (intervals longer than ``period_s``)."""
         self.dropped: dict[str, int] = {}
@@ -176,14 +179,14 @@ class ObserverCore:
             map(isfinite, y2_hat.tolist()))
 
     def _effort(self, effort: FloatArray | None) -> FloatArray:
-        if effort is None:
-            self.effort_from_command += 1
-            return self.last_command_nm
-        if all(map(isfinite, effort.tolist())):
+        if effort is not None and all(map(isfinite, effort.tolist())):
+            self.effort_streak += 1
             return effort
-        ok = np.isfinite(effort)
         self.effort_from_command += 1
-        return np.where(ok, effort, self.last_command_nm)
+        self.effort_streak = 0
+        if effort is None:
+            return self.last_command_nm
+        return np.where(np.isfinite(effort), effort, self.last_command_nm)
 
     def _integrate(self, dt_ns: int, q: FloatArray, qd: FloatArray, tau: FloatArray) -> None:
         obs = self.observer

@@ -28,17 +28,20 @@ from fara_bringup.bringup.request import (
 from fara_bringup.bringup.supervise import Run, Spinner, supervise, wait_until
 from fara_bringup.registry import LAW_NODES, NODES
 from fara_common import contract
+from fara_common.ros.executor import SlicedSpin
 
-SPIN_BATCH = 32
-"""Events handled between two progress checks of an in-process run (a lockstep step is ~10).
-(With rclpy 7.1.6 a wall timer + spin_until_future_complete on the EventsExecutor stalled.)"""
+SPIN_SLICE_S = 0.01
+"""Wall time the executor runs between two progress checks of an in-process run (s), in one
+call (:class:`fara_common.ros.executor.SlicedSpin`)."""
 
 
 class InProcess(Spinner):
     """The executor and the plant of an in-process run."""
 
-    def __init__(self, executor: Any, plant: Any, procs: dict[str, subprocess.Popen]) -> None:
+    def __init__(self, executor: Any, plant: Any, procs: dict[str, subprocess.Popen],
+                 timer_node: Any) -> None:
         self.executor, self.plant, self.procs = executor, plant, procs
+        self.sliced = SlicedSpin(executor, timer_node, SPIN_SLICE_S)
         self.gate: tuple[Any, Any] | None = None
         """(node, subscription) that holds the lockstep plant's step 0; dropped once the loop
         has stepped, since it would only cost a callback per state from then on."""
@@ -53,8 +56,7 @@ class InProcess(Spinner):
                                    self.plant.core.is_lockstep)
 
     def spin(self) -> None:
-        for _ in range(SPIN_BATCH):
-            self.executor.spin_once(timeout_sec=0.01)
+        self.sliced.spin()
         if self.gate is not None and self.plant.core.plant.time_ns > 0:
             node, sub = self.gate
             node.destroy_subscription(sub)
@@ -134,7 +136,8 @@ def run_in_process(run: Run) -> RunOutcome:
             procs['recorder'] = start_node_process(req, 'recorder', env)
         for info in NODES:
             if info.stem not in procs:
-                nodes.append(_make_node(info, context, node_arguments(req, info.stem)))
+                nodes.append(_make_node(info, context, node_arguments(req, info.stem,
+                                                                       one_process=True)))
         for law in req.standby:
             nodes.append(_make_node(LAW_NODES[law], context, standby_arguments(req, law)))
         for node in nodes[1:]:
@@ -144,7 +147,7 @@ def run_in_process(run: Run) -> RunOutcome:
         plant = by_name[contract.PLANT_NODE]
         if req.lockstep:  # a realtime plant froze it before its loop started: no full
             freeze_heap()  # collection beside the loop (a stall the controller cannot answer)
-        loop = InProcess(executor, plant, procs)
+        loop = InProcess(executor, plant, procs, probe)
         recorded = recorded_topics(req)
 
         def not_ready() -> list[str]:

@@ -194,13 +194,16 @@ def gate_readers(req: RunRequest) -> list[str]:
 
 
 # --- each node's command line -------------------------------------------------------------
-def run_parameters(req: RunRequest, stem: str
+def run_parameters(req: RunRequest, stem: str, one_process: bool = False
                    ) -> dict[str, bool | int | float | str | list[str]]:
     """The parameters a run sets on node ``stem`` on top of its parameter file (typed values;
-    the launch file passes the same dict). Overrides of ``req`` are not included."""
+    the launch file passes the same dict; ``one_process``: the nodes share this process's
+    executor). Overrides of ``req`` are not included."""
     params: dict[str, bool | int | float | str | list[str]] = {}
     if stem == 'plant':
         params['mode'] = req.mode
+        if one_process and not req.lockstep:  # the chain runs between two steps
+            params['pacing'] = 'executor'  # (fara_sim.nodes.pacing; bench/realtime_pacing.py)
         params['min_subscribers'] = len(gate_readers(req))
         params['gate_node'] = contract.GATE_NODE  # step 0 (realtime: the loop) waits for it
         params['command_sources'] = controller_nodes(req)
@@ -242,9 +245,9 @@ def _arguments(config_file: Path, params: dict[str, str]) -> list[str]:
     return args
 
 
-def node_arguments(req: RunRequest, stem: str) -> list[str]:
-    """``--ros-args`` of one node for this run."""
-    params = {k: _ros_value(v) for k, v in run_parameters(req, stem).items()}
+def node_arguments(req: RunRequest, stem: str, one_process: bool = False) -> list[str]:
+    """``--ros-args`` of one node for this run (``one_process``: see :func:`run_parameters`)."""
+    params = {k: _ros_value(v) for k, v in run_parameters(req, stem, one_process).items()}
     params.update(req.overrides.get(stem, {}))
     return _arguments(req.configs / BY_STEM[stem].config_file, params)
 

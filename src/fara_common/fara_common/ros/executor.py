@@ -5,9 +5,12 @@ the CPU time of the default ``SingleThreadedExecutor`` (measured here: ~30 us ag
 per hop), which is what lets three Python nodes keep a 1 kHz loop.
 
 With rclpy 7.1.6 ``EventsExecutor.spin()`` ran no callback at all here and ignored SIGINT, so
-:func:`spin` loops over ``spin_once`` instead: the main thread returns to Python at least every
-``poll_s``, where it looks at the stop request that SIGINT/SIGTERM recorded
-(:mod:`fara_common.ros.signals`).
+:func:`spin` runs the executor in slices of ``poll_s`` (:class:`SlicedSpin`): the main thread
+returns to Python at least every ``poll_s``, where it looks at the stop request that
+SIGINT/SIGTERM recorded (:mod:`fara_common.ros.signals`). A slice handles every event that
+comes within it in one call into the executor; ``spin_once`` handles one event per call, and
+the round trip through Python per event cost a lockstep step of the bare topology (ten
+messages) ~20 us of its ~70 (bench/lockstep_floor.py ``--spin once`` against ``--spin for``).
 """
 
 from __future__ import annotations
@@ -46,11 +49,40 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
+class SlicedSpin:
+    """Runs ``executor`` in slices of ``slice_s`` (wall s): each :meth:`spin` handles every
+    event that comes within one slice in one call into the executor.
+
+    ``spin_until_future_complete(future, timeout_sec)`` on rclpy 7.1.6's EventsExecutor returns
+    at its timeout only once no event is queued: under a steady flow of messages (a lockstep
+    loop) it never returns. So a steady timer on ``node`` ends each slice by completing the
+    slice's future (a timeout of two slices backs it up on an idle executor).
+    """
+
+    def __init__(self, executor: Executor, node: Node, slice_s: float) -> None:
+        from rclpy.clock import Clock, ClockType
+        from rclpy.task import Future
+
+        self._executor, self._slice_s, self._future_type = executor, slice_s, Future
+        self._future = Future()
+        self._timer = node.create_timer(slice_s, self._end_slice,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _end_slice(self) -> None:
+        if not self._future.done():
+            self._future.set_result(None)
+
+    def spin(self) -> None:
+        """One slice (an exception from a callback ends it early and propagates)."""
+        self._future = self._future_type()
+        self._executor.spin_until_future_complete(self._future, timeout_sec=2 * self._slice_s)
+
+
 def spin(nodes: Node | Sequence[Node], executor: Executor | None = None, poll_s: float = 0.1,
          stop: StopRequest | None = None) -> None:
     """Like ``rclpy.spin(node)`` on :func:`make_executor`, for one node or several on one
     executor (a composed process): until the context shuts down or ``stop`` has recorded
-    SIGINT/SIGTERM (checked between two ``spin_once``, at least every ``poll_s``).
+    SIGINT/SIGTERM (checked between two slices of :class:`SlicedSpin`, every ``poll_s``).
 
     An exception from a callback once the context is shut down or a stop was requested is the
     shutdown itself (a publisher of a context that is gone) and ends the spin quietly; any
@@ -59,13 +91,14 @@ def spin(nodes: Node | Sequence[Node], executor: Executor | None = None, poll_s:
     nodes = [nodes] if isinstance(nodes, Node) else list(nodes)
     context = nodes[0].context
     executor = executor if executor is not None else make_executor(context)
+    sliced = SlicedSpin(executor, nodes[0], poll_s)
     for node in nodes:
         executor.add_node(node)
     freeze_heap()
     try:
         while context.ok() and not (stop is not None and stop.requested):
             try:
-                executor.spin_once(timeout_sec=poll_s)
+                sliced.spin()
             except ExternalShutdownException:
                 break
             except Exception:

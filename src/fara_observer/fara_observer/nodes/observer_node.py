@@ -7,7 +7,11 @@ message, counted per reason, throttled warning), then
 ``disturbance_estimate`` k: position = q_k, velocity = y2_hat and effort = psi_hat =
 -M_c(q_k) y3_hat (N m), names = ``joints``. A duplicate stamp re-sends the last estimate.
 An empty or NaN effort is replaced by the last torque seen on ``effort_controller/commands``
-(so a robot without effort sensing works). ``/diagnostics`` at 10 Hz: status
+(so a robot without effort sensing works). The node subscribes the commands from the start and
+lets the subscription go once :data:`COMMANDS_RELEASE_STATES` states in a row carried a complete
+effort (the simulated plant's always do: a delivery and a callback per step saved); a state
+without one subscribes them again (WARN; until the next command the fallback is the last one
+seen). ``/diagnostics`` at 10 Hz: status
 "fara_observer: estimate". The gains ``xi1``, ``xi2``, ``gamma`` are live-reconfigurable.
 """
 
@@ -33,6 +37,10 @@ from fara_common.ros.ros_params import ParameterBinding
 from fara_observer.config import ObserverSetup, observer_setup, observer_specs
 from fara_observer.core import NEW, REPEAT, ObserverCore
 
+COMMANDS_RELEASE_STATES = 1000
+"""States in a row with a complete effort after which the command subscription goes (1 s at
+1 kHz)."""
+
 
 class ObserverNode(Node):
     """The observer node (see module docstring). ``kwargs`` go to :class:`rclpy.node.Node`."""
@@ -54,8 +62,26 @@ class ObserverNode(Node):
         # raw: the fields are read from the CDR bytes (fara_common.cdr; ~20 us a state less)
         self.create_subscription(JointState, JOINT_STATES.node_name, d.guarded(
             self._on_state, self._on_error), LATEST_QOS, raw=True)
-        self.create_subscription(Float64MultiArray, COMMANDS.node_name, d.guarded(
-            self._on_command, self._on_error), LATEST_QOS, raw=True)
+        self._commands: Any = None
+        self._subscribe_commands()
+
+    def _subscribe_commands(self) -> None:
+        self._commands = self.create_subscription(
+            Float64MultiArray, COMMANDS.node_name,
+            self.diagnostics.guarded(self._on_command, self._on_error), LATEST_QOS, raw=True)
+
+    def _follow_effort(self) -> None:
+        """The command subscription: kept while states may lack effort (see module doc)."""
+        streak = self.core.effort_streak
+        if self._commands is not None and streak >= COMMANDS_RELEASE_STATES:
+            self.destroy_subscription(self._commands)
+            self._commands = None
+            self.get_logger().info(f'{streak} states in a row carried their effort: '
+                                   f'{COMMANDS.name} no longer subscribed')
+        elif self._commands is None and streak == 0:
+            self._subscribe_commands()
+            self.diagnostics.warn(f'a state without effort: {COMMANDS.name} subscribed again '
+                                  '(its last torque stands in for the missing effort)')
 
     def _set(self, setup: ObserverSetup) -> None:
         self.core.set_gains(setup.gains)
@@ -92,6 +118,9 @@ class ObserverNode(Node):
         core = self.core
         ns = msg.stamp_ns
         kind = core.update(ns, sel.position, sel.velocity, sel.effort)
+        if (self._commands is None) if core.effort_streak == 0 else (
+                self._commands is not None and core.effort_streak >= COMMANDS_RELEASE_STATES):
+            self._follow_effort()
         if core.notice is not None:
             self.diagnostics.notice(core.notice)
             core.notice = None
@@ -114,6 +143,7 @@ class ObserverNode(Node):
             'estimate_resets': c.resets,
             'substeps': c.substeps,
             'effort_from_command': c.effort_from_command,
+            'commands_subscribed': self._commands is not None,
             'dropped_messages': m.counts(c.dropped),
             'clock_dropped': self._clock_source.dropped,
         }

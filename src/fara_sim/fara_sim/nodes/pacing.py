@@ -1,4 +1,6 @@
-"""A fixed-rate loop on its own thread, scheduled against absolute monotonic deadlines.
+"""What paces the realtime plant: a fixed-rate loop on its own thread, scheduled against
+absolute monotonic deadlines (:class:`FixedRateThread`), or the ticks of a timer on the node's
+executor, counted the same way (:class:`TimerTicks`).
 
 ``deadline_(k+1) = deadline_k + period``: sleeping until each absolute deadline (instead of
 sleeping one period after the work) does not accumulate drift, and a tick that starts late by
@@ -28,7 +30,15 @@ A tick that raises ends the loop: the exception is kept in :attr:`FixedRateThrea
 Python threads share one interpreter lock. A waking loop thread that finds the lock held by
 a thread running Python code gets it only after ``sys.getswitchinterval()`` (5 ms by default),
 so :func:`set_switch_interval` is applied by the owner of a realtime loop (see
-:data:`SWITCH_INTERVAL_S`). No ROS import here.
+:data:`SWITCH_INTERVAL_S`).
+
+A timer on the executor (:class:`TimerTicks`; rcl's timer keeps absolute call times and skips
+the periods that passed, as the thread gives missed deadlines up) runs each step on the thread
+that runs the nodes' callbacks: in one process the observer's and controller's answers to a
+state run before the next step, and no second thread competes for the interpreter lock. That
+is what ``fara run`` uses in one process (bench/realtime_pacing.py measured it against the
+thread); a plant on its own keeps the thread (SCHED_FIFO possible, no callback in its way).
+No ROS import here.
 """
 
 from __future__ import annotations
@@ -171,3 +181,55 @@ class FixedRateThread:
             self.error = exc
             if self._on_error is not None:
                 self._on_error(exc)
+
+
+class TimerTicks:
+    """The counters of :class:`FixedRateThread` for the ticks of a periodic timer driven by
+    someone else (the plant node's timer on its executor): :meth:`tick` is called at each
+    timer call with the monotonic time (ns).
+
+    The deadlines are ``start_ns + k period``, the timer's own grid (rcl keeps absolute call
+    times and skips the periods that passed when it was late). A call more than one period
+    after the deadline it was due for serves the latest deadline passed instead: the ones in
+    between are given up (one stretch, counted as :class:`FixedRateThread` counts them).
+    ``priority`` is always 0 (the executor's thread is not re-scheduled)."""
+
+    def __init__(self, period_ns: int, tick: Callable[[], None], start_ns: int) -> None:
+        if int(period_ns) <= 0:
+            raise DomainError(f'period_ns must be > 0, got {period_ns}')
+        self.period_ns = int(period_ns)
+        self._tick = tick
+        self._start_ns = int(start_ns)
+        self._deadline_ns = self._start_ns + self.period_ns
+        self.ticks = self.stretches = self.stretched_ns = self.max_late_ns = 0
+        self.last_tick_ns: int | None = None
+        self.error: BaseException | None = None
+        self.priority = 0
+        self.running = True
+        self.stopping = False
+
+    def tick(self, now_ns: int) -> None:
+        """One timer call at monotonic ``now_ns``: count it, then run the owner's tick
+        (nothing once stopped or failed). A tick that raises ends the ticking: the exception
+        is kept in :attr:`error` for the owner (as :class:`FixedRateThread` keeps it)."""
+        if self.stopping or self.error is not None:
+            return
+        period, late = self.period_ns, now_ns - self._deadline_ns
+        self.max_late_ns = max(self.max_late_ns, late)
+        if late > period:  # deadlines missed: serve the latest one, give the others up
+            missed = late // period
+            self.stretches += 1
+            self.stretched_ns += missed * period
+            self._deadline_ns += missed * period
+        self._deadline_ns += period
+        self.last_tick_ns = now_ns
+        try:
+            self._tick()
+        except Exception as exc:  # noqa: BLE001 - handed to the owner, the ticking ends
+            self.error, self.running = exc, False
+            return
+        self.ticks += 1
+
+    def stop(self) -> None:
+        """No tick runs after this (idempotent; the owner destroys its timer)."""
+        self.stopping, self.running = True, False

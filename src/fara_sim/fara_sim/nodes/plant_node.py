@@ -12,10 +12,11 @@ Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transi
   than a fara controller is matched on the command topic is dropped and counted, a state left
   unanswered for ``command_timeout_s`` (wall) is re-published (see
   :mod:`fara_sim.nodes.lockstep` and :mod:`fara_sim.nodes.command_sources`).
-* ``mode: realtime`` -- a dedicated thread (:mod:`fara_sim.nodes.pacing`) steps at 1/dt_s
-  against absolute monotonic deadlines (no drift) with zero-order hold on the latest valid
-  command, and applies the safe torque ``clip(G_c(q) - D qd)`` without a valid command for
-  ``command_timeout_s`` (and before the first one). Stamps are ``t_k = t_start + k dt_s``; a
+* ``mode: realtime`` -- a dedicated thread (``pacing: thread``) or a steady timer on the node's
+  executor (``pacing: executor``, :mod:`fara_sim.nodes.pacing`) steps at 1/dt_s against absolute
+  monotonic deadlines (no drift) with zero-order hold on the latest valid command, and applies the
+  safe torque ``clip(G_c(q) - D qd)`` without a valid command for ``command_timeout_s`` (and before
+  the first one). Stamps are ``t_k = t_start + k dt_s``; a
   plant that falls behind gives the missed deadlines up and stretches the simulated time
   (``stretches``, ``stretched_s`` in /diagnostics). A fault in the loop thread ends the node
   with status 1 and the reason.
@@ -33,6 +34,8 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock as RclClock
+from rclpy.clock import ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -58,7 +61,7 @@ from fara_common.ros.executor import freeze_heap, run_node
 from fara_common.ros.graph import endpoint_node, publishers
 from fara_common.ros.qos import LATEST_QOS, matches_our_writer, publisher_qos
 from fara_common.ros.ros_params import ParameterBinding
-from fara_sim.nodes.pacing import FixedRateThread, LoopFault, set_switch_interval
+from fara_sim.nodes.pacing import FixedRateThread, LoopFault, TimerTicks, set_switch_interval
 from fara_sim.nodes.plant_core import PlantCore
 from fara_sim.nodes.plant_status import HARDWARE_ID, Counters, LoopState, PlantHealth
 from fara_sim.plant.config import PlantConfig
@@ -108,7 +111,8 @@ class PlantNode(Node):
         self._health = PlantHealth()
         self._fault_logged = self._done_logged = False
         self.create_timer(m.DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
-        self._loop: FixedRateThread | None = None
+        self._loop: FixedRateThread | TimerTicks | None = None
+        self._loop_timer: Any = None
         if core.is_lockstep:
             self._clock_pub = self.create_publisher(Clock, CLOCK.node_name, publisher_qos(CLOCK))
             self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
@@ -123,14 +127,25 @@ class PlantNode(Node):
             self._start_loop()
 
     def _start_loop(self) -> None:
-        """Realtime: state 0 now (its stamp: the wall clock), then the loop thread."""
+        """Realtime: state 0 now (its stamp: the wall clock), then the loop thread or timer."""
         core = self.core
         self._wall_origin_ns = time.time_ns()
         self._publish_state()
-        # The loop thread must get the interpreter lock within a fraction of a period, and
-        # the full collection of freeze_heap must not run beside it.
+        # The loop must get the interpreter lock within a fraction of a period (from the
+        # recorder's writer thread, in fara run), and the full collection of freeze_heap must
+        # not run beside it.
         set_switch_interval()
         freeze_heap()
+        if core.node_config.pacing == 'executor':
+            self._loop = ticks = TimerTicks(core.plant.dt_ns, self._tick, time.monotonic_ns())
+            self._loop_timer = self.create_timer(
+                core.plant.dt_ns / 1e9, lambda: ticks.tick(time.monotonic_ns()),
+                clock=RclClock(clock_type=ClockType.STEADY_TIME))
+            if core.node_config.realtime_priority:
+                self.get_logger().warn('realtime_priority applies to pacing: thread only')
+            self.get_logger().info('plant running in realtime mode, paced by a timer on its '
+                                   'executor (safe torque until the first valid command)')
+            return
         self._loop = loop = FixedRateThread(core.plant.dt_ns, self._tick, name=PLANT_NODE,
                                             priority=core.node_config.realtime_priority)
         loop.start()
@@ -315,7 +330,7 @@ class PlantNode(Node):
                 None if last is None else time.monotonic_ns() - last,
                 loop.running or loop.stopping,
                 None if loop.error is None else f'{type(loop.error).__name__}: {loop.error}',
-                loop.priority)
+                loop.priority, c.node_config.pacing)
         report = self._health.report(counters, state)
         ns = c.plant.time_ns if c.is_lockstep else time.time_ns()
         msg = m.diagnostics(ns, f'{self.get_name()}: loop', HARDWARE_ID, report.values,
@@ -334,10 +349,14 @@ class PlantNode(Node):
             raise LoopFault(text)
 
     def stop_loop(self) -> None:
-        """Realtime: stop the loop thread (no state is published after this returns);
-        idempotent, nothing to do in lockstep. A bringup stops the plant first with it."""
+        """Realtime: stop the loop thread or timer (no state is published after this
+        returns); idempotent, nothing to do in lockstep. A bringup stops the plant first with
+        it."""
         if self._loop is not None:
             self._loop.stop()
+        if self._loop_timer is not None:
+            self.destroy_timer(self._loop_timer)
+            self._loop_timer = None
 
     def destroy_node(self) -> None:
         """Stop the realtime thread, then destroy the node."""

@@ -18,15 +18,15 @@ cumulative since the node started unless said otherwise:
 
 ``mode``; ``steps``; ``rejected_commands``; ``timeouts``; ``non_finite_states``;
 ``command_publishers`` (fara controllers publishing on the command topic now);
-``foreign_command_publishers`` (publishers ever matched on the command topic that were not
-fara controllers, :mod:`fara_sim.nodes.command_sources`) and ``foreign_command_nodes``
-(their names); ``contested_commands`` (lockstep
-commands dropped while such a publisher was matched); in realtime also
-``safe_torque_active`` (True/False), ``stretches`` (times the loop fell more than one period
-behind its deadlines and gave them up), ``stretched_s`` (simulated time given up, s: how far
-the stamps lag the wall clock), ``max_late_ms`` (largest delay of a step behind its deadline,
-ms), ``loop_priority`` (SCHED_FIFO priority of the loop thread, 0: the normal scheduler) and
-``loop`` (``running``, ``stalled``, ``stopped`` or ``dead: <error>``).
+``foreign_command_publishers`` (publishers ever matched on the command topic that were not fara
+controllers, :mod:`fara_sim.nodes.command_sources`) and ``foreign_command_nodes`` (their names);
+``contested_commands`` (lockstep commands dropped while such a publisher was matched); in realtime
+also ``safe_torque_active`` (True/False), ``stretches`` (times the loop fell more than one period
+behind its deadlines and gave them up), ``stretched_s`` (simulated time given up, s: how far the
+stamps lag the wall clock), ``max_late_ms`` (largest delay of a step behind its deadline, ms),
+``loop_priority`` (SCHED_FIFO priority of the loop thread, 0: the normal scheduler), ``pacing``
+(``thread`` or ``executor``) and ``loop`` (``running``, ``stalled``, ``stopped`` or ``dead:
+<error>``).
 """
 
 from __future__ import annotations
@@ -54,6 +54,8 @@ class LoopState:
     error: str | None = None
     priority: int = 0
     """SCHED_FIFO priority of the loop thread in effect (0: the normal scheduler)."""
+    pacing: str = 'thread'
+    """What paces the steps: the loop thread or a timer on the executor."""
 
 
 @dataclass(frozen=True)
@@ -127,6 +129,7 @@ class PlantHealth:
                 'stretched_s': f'{loop.stretched_ns / 1e9:.3f}',
                 'max_late_ms': f'{loop.max_late_ns / 1e6:.3f}',
                 'loop_priority': loop.priority,
+                'pacing': loop.pacing,
             })
             if loop.error is not None:
                 state = f'dead: {loop.error}'

@@ -23,6 +23,11 @@ from fara_common.parameters import (
 )
 from fara_sim.plant.config import PlantConfig
 
+PACINGS = ('thread', 'executor')
+"""Realtime pacing of the plant: a loop thread of its own
+(:class:`fara_sim.nodes.pacing.FixedRateThread`) or a timer on its executor
+(:class:`fara_sim.nodes.pacing.TimerTicks`)."""
+
 PLANT_READ_ONLY = tuple(s.name for s in specs(PlantConfig) if s.read_only)
 """Plant parameters fixed for the life of the node: the time base and the initial state
 (declared ``read_only`` in :class:`PlantConfig`)."""
@@ -83,11 +88,20 @@ class PlantNodeConfig:
         'joint damping D of the safe torque G_c(q) - D qd applied after a timeout',
         unit='N m s/rad', low=0.0, high=DAMPING_MAX_NMS,
     )
+    pacing: str = param(
+        'thread', "realtime: what paces the steps: 'thread', a loop thread of its own against "
+        "absolute deadlines (SCHED_FIFO with realtime_priority; a plant process of its own); "
+        "'executor', a steady timer on the node's executor, so that in one process the "
+        "observer's and controller's answers to a state run before the next step (fara run "
+        'sets it in one process: bench/realtime_pacing.py)',
+        choices=PACINGS, read_only=True,
+    )
     realtime_priority: int = param(
         0, 'realtime: SCHED_FIFO priority of the loop thread (1-99, as ros2_control\'s '
         'controller manager runs its loop); 0 = the normal scheduler; give the observer and '
         'controller the same, or they fall behind a punctual plant; without the permission '
-        '(CAP_SYS_NICE or an rtprio limit) the loop warns and runs on the normal scheduler',
+        '(CAP_SYS_NICE or an rtprio limit) the loop warns and runs on the normal scheduler; '
+        'pacing executor: not applied',
         low=0, high=99, read_only=True,
     )
 

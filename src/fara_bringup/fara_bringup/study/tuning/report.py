@@ -1,11 +1,11 @@
 """The tuning study's report.md body and the summary in results.json (no ROS import).
 
-Everything said is computed from the records: the searched dimensions, per condition the
-figure (:mod:`fara_bringup.study.tuning.figures`), a table per search, the tuned gains of three points per front
-(lowest RMSE, knee, lowest chattering) with their searched and held-out objectives, and the
-answer (:mod:`fara_bringup.study.tuning.analysis`): who owns the combined held-out front, each variant's most accurate
-held-out point, whether the paper's ordering survives tuning, and how the configured gains
-compare with the tuned fronts.
+Everything said is computed from the records: the searched dimensions, per condition the figure
+(:mod:`fara_bringup.study.tuning.figures`), a table per search, the tuned gains of three points per
+front (lowest RMSE, knee, lowest chattering) with their searched and held-out objectives, and the
+answer (:mod:`fara_bringup.study.tuning.analysis`): who owns the combined held-out front, each
+variant's most accurate held-out point, whether the paper's ordering survives tuning, and how the
+configured gains compare with the tuned fronts.
 """
 
 from __future__ import annotations
