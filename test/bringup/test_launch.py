@@ -118,7 +118,7 @@ def _as_text(value: Any) -> str:
 def test_launch_declares_the_arguments_of_fara_run(launch) -> None:
     declared, _, _ = launch()
     assert declared == {'controller': 'proposed', 'mode': 'lockstep', 'duration': '30.0',
-                        'bag': ''}
+                        'bag': '', 'composed': 'false'}
 
 
 @pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
@@ -151,6 +151,26 @@ def test_launch_starts_the_nodes_of_fara_run_with_its_parameters(launch, tmp_pat
     else:
         assert plant == {'mode': 'realtime', **gate}
     assert nodes[-1].kwargs['arguments'] == ['--mode', mode, '--duration', '12.5']
+
+
+def test_composed_launch_runs_observer_and_controller_as_fara_control(launch,
+                                                                    tmp_path: Path) -> None:
+    bag = tmp_path / 'runs' / 'smc'
+    _, actions, config = launch(controller='smc', bag=str(bag), composed='true')
+    nodes = _nodes(actions)
+    assert [n.kwargs['executable'] for n in nodes] == [
+        'fara_control', *(i.executable for i in NODES if i.stem in ('recorder', 'plant')),
+        RUN_WATCH_NODE]
+    args = nodes[0].kwargs['arguments']
+    assert nodes[0].kwargs['package'] == 'fara_controller'
+    # both nodes' parameter files (each names its node) and the run's values of both
+    files = [args[i + 1] for i, a in enumerate(args) if a == '--params-file']
+    assert files == [str(config / 'observer.yaml'), str(config / 'controller.yaml')]
+    req = RunRequest('smc', 'lockstep', 30.0, bag, config_dir=config)
+    _, values = _parse_ros_args(args)
+    expected = {**run_parameters(req, 'observer'), **run_parameters(req, 'controller')}
+    assert values == {k: _as_text(v) for k, v in expected.items()}
+    assert values['controller'] == 'smc' and values['use_sim_time'] == 'true'
 
 
 def test_the_launch_ends_by_itself_when_the_watch_or_any_node_exits(launch, tmp_path) -> None:

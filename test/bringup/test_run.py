@@ -85,6 +85,30 @@ def test_processes_lockstep_run_stops_cleanly_and_records_everything(tmp_path: P
     check_bag_matches_offline(bag, 'smc', 0.5)
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+def test_processes_with_the_observer_and_controller_composed_record_the_same(
+        tmp_path: Path) -> None:
+    bag = tmp_path / 'smc'
+    out = run(RunRequest('smc', 'lockstep', 0.5, bag, domain_id=DOMAIN2, composed=True),
+              processes=True)
+    assert set(out.cpu_s) == {'plant', 'control', 'recorder'}  # fara_control: one process
+    check_bag_matches_offline(bag, 'smc', 0.5)
+
+
+def test_composed_and_recorder_process_are_refused_where_they_mean_nothing(
+        tmp_path: Path, capsys) -> None:
+    with pytest.raises(RunError, match='give processes too'):
+        run(RunRequest('smc', 'lockstep', 0.5, tmp_path / 'a', composed=True))
+    with pytest.raises(RunError, match='recorder is a process already'):
+        run(RunRequest('smc', 'lockstep', 0.5, tmp_path / 'b', recorder_process=True),
+            processes=True)
+    assert main(['run', '--bag', str(tmp_path / 'c'), '--composed']) == 2
+    err = capsys.readouterr().err
+    assert '--processes' in err and 'Traceback' not in err and len(err.splitlines()) == 1
+    assert not any(tmp_path.iterdir())  # nothing created
+
+
 def test_run_refuses_an_existing_bag(tmp_path: Path, capsys) -> None:
     with pytest.raises(RunError, match='already exists'):
         run(RunRequest('smc', 'lockstep', 0.5, tmp_path))
@@ -97,7 +121,8 @@ def test_run_help_names_the_options() -> None:
     exe = Path(sys.executable).with_name('fara')
     out = subprocess.run([str(exe), 'run', '--help'], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0
-    for option in ('--controller', '--mode', '--duration', '--bag', '--processes'):
+    for option in ('--controller', '--mode', '--duration', '--bag', '--processes',
+                   '--composed'):
         assert option in out.stdout
 
 

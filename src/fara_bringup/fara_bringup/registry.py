@@ -93,15 +93,15 @@ LAW_NODES: dict[str, NodeInfo] = {
 """One controller node per law (``ros2 run fara_controller <law>``: node ``fara_<law>``, its law
 fixed): the laws ``fara run --standby`` accepts."""
 
-STOP_ORDER: tuple[str, ...] = ('plant', 'controller', 'observer', 'recorder')
+STOP_ORDER: tuple[str, ...] = ('plant', 'controller', 'control', 'observer', 'recorder')
 """Stems in the order a run stops them: the source of the loop first, the recorder last (the
-standby controllers stop with the controller)."""
+standby controllers stop with the controller; ``control``: the composed process)."""
 
 BY_STEM: dict[str, NodeInfo] = {n.stem: n for n in NODES}
 
 COMPOSED = ('fara_controller', 'fara_control', 'fara_controller.nodes.composed:main')
 """``(package, console script, module:function)`` of the composed executable: the observer and
-a controller node in one process (on a robot, or ``fara run --composed``)."""
+a controller node in one process (on a robot, or ``fara run --processes --composed``)."""
 COMPOSED_STEMS = ('observer', 'controller')
 """The nodes of a run that :data:`COMPOSED` runs in one process."""
 

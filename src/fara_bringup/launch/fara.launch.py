@@ -5,7 +5,8 @@
 
 Arguments: ``controller`` (proposed | smc | nftsmc | ...), ``mode`` (lockstep | realtime),
 ``duration`` (s: simulated in lockstep, wall in realtime), ``bag`` (output directory; empty:
-no recorder). The nodes, their order and their parameters come from the same place as
+no recorder), ``composed`` (true: the observer and the controller in one process,
+``fara_control``, as ``fara run --processes --composed``). The nodes, their order and their parameters come from the same place as
 ``fara run``'s: :data:`fara_bringup.registry.NODES` and
 :func:`fara_bringup.bringup.run_parameters` (``mode``, ``stop_after_s = duration``, the step-0
 gate ``min_subscribers`` and ``gate_node``, ``use_sim_time``, ``controller``, ``bag_path``) on
@@ -42,8 +43,13 @@ RECORDER_SIGTERM_TIMEOUT_S = '30'
 
 
 def _nodes(context, *args, **kwargs):
-    from fara_bringup.bringup import RunRequest, check_launch_request, run_parameters
-    from fara_bringup.registry import NODES
+    from fara_bringup.bringup import (
+        RunRequest,
+        check_launch_request,
+        composed_arguments,
+        run_parameters,
+    )
+    from fara_bringup.registry import COMPOSED, COMPOSED_STEMS, NODES
     from fara_common.contract import RUN_WATCH_NODE
 
     config = os.path.join(get_package_share_directory('fara_bringup'), 'config')
@@ -51,12 +57,20 @@ def _nodes(context, *args, **kwargs):
     controller = LaunchConfiguration('controller').perform(context)
     duration = LaunchConfiguration('duration').perform(context)
     bag = LaunchConfiguration('bag').perform(context)
+    composed = LaunchConfiguration('composed').perform(context).lower() in ('true', '1')
     req = RunRequest(controller, mode, float(duration), Path(bag) if bag else None,
-                     config_dir=Path(config))
+                     config_dir=Path(config), composed=composed)
     check_launch_request(req)
     actions = []
+    if composed:  # observer and controller: one process, the same arguments as fara run's
+        package, executable, _ = COMPOSED
+        node = Node(package=package, executable=executable,
+                    arguments=composed_arguments(req), output='screen')
+        actions += [node, RegisterEventHandler(OnProcessExit(
+            target_action=node, on_exit=[Shutdown(reason=f'{executable} exited')]))]
     for info in NODES:
-        if info.stem == 'recorder' and req.bag is None:
+        if (info.stem == 'recorder' and req.bag is None) or (
+                composed and info.stem in COMPOSED_STEMS):
             continue
         extra = {'sigterm_timeout': RECORDER_SIGTERM_TIMEOUT_S} if info.stem == 'recorder' else {}
         node = Node(package=info.package, executable=info.executable, name=info.node_name,
@@ -84,5 +98,8 @@ def generate_launch_description() -> LaunchDescription:
                               description='length of the run in s (simulated in lockstep)'),
         DeclareLaunchArgument('bag', default_value='',
                               description='record a rosbag2 MCAP bag into this directory'),
+        DeclareLaunchArgument('composed', default_value='false',
+                              description='true: the observer and the controller in one '
+                              'process (fara_control)'),
         OpaqueFunction(function=_nodes),
     ])

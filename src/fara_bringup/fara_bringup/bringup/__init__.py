@@ -30,6 +30,7 @@ from fara_bringup.bringup.request import (
     RunRequest,
     check_launch_request,
     check_request,
+    composed_arguments,
     control_period_s,
     node_arguments,
     run_parameters,
@@ -38,8 +39,8 @@ from fara_bringup.bringup.supervise import Run
 from fara_common.ros.signals import StopRequest
 
 __all__ = ['MAX_DURATION_S', 'Run', 'RunError', 'RunOutcome', 'RunRequest',
-           'check_launch_request', 'check_request', 'control_period_s', 'node_arguments',
-           'run', 'run_parameters']
+           'check_launch_request', 'check_request', 'composed_arguments', 'control_period_s',
+           'node_arguments', 'run', 'run_parameters']
 
 
 def _make_parents(bag: Path) -> list[Path]:
@@ -80,6 +81,12 @@ def run(req: RunRequest, processes: bool = False,
 
     os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     check_request(req)
+    if req.composed and not processes:
+        raise RunError('composed (the observer and controller in one process, fara_control) '
+                       'is a way to run the nodes as processes: give processes too')
+    if req.recorder_process and processes:
+        raise RunError('recorder_process is for a run in one process: with processes the '
+                       'recorder is a process already')
     assert req.bag is not None
     created = _make_parents(Path(os.path.normpath(req.bag)))  # nonexist/../a creates no nonexist
     with StopRequest() as stop:

@@ -29,6 +29,7 @@ from fara_bringup.bringup.graph_watch import ForeignWatch, foreign_commands
 from fara_bringup.bringup.request import (
     RunError,
     RunOutcome,
+    composed_arguments,
     control_period_s,
     loop_publishers,
     node_arguments,
@@ -36,7 +37,7 @@ from fara_bringup.bringup.request import (
     standby_arguments,
 )
 from fara_bringup.bringup.supervise import Run, Spinner, supervise, wait_until
-from fara_bringup.registry import BY_STEM, LAW_NODES, NODES, STOP_ORDER
+from fara_bringup.registry import BY_STEM, COMPOSED, COMPOSED_STEMS, LAW_NODES, NODES, STOP_ORDER
 from fara_common import contract
 from fara_common.ros.signals import PARENT_PID_ENV, blocked_signals
 
@@ -79,6 +80,12 @@ def start_node_process(req: Any, stem: str, env: Mapping[str, str],
                   env, **popen)
 
 
+def start_composed_process(req: Any, env: Mapping[str, str]) -> subprocess.Popen:
+    """The observer and the controller in one process (``fara_control``)."""
+    package, name, _ = COMPOSED
+    return _start([str(executable(package, name)), *composed_arguments(req)], env)
+
+
 def start_standby_process(req: Any, law: str, env: Mapping[str, str]) -> subprocess.Popen:
     """The standby controller node of ``law`` as a process."""
     info = LAW_NODES[law]
@@ -94,7 +101,8 @@ def stop_processes(procs: dict[str, subprocess.Popen],
     failures = []
     order = [s for s in STOP_ORDER if s in procs]
     others = [s for s in procs if s not in order]
-    at = order.index('controller') + 1 if 'controller' in order else len(order)
+    loop = [s for s in ('controller', 'control') if s in order]
+    at = order.index(loop[0]) + 1 if loop else len(order)
     for stem in order[:at] + others + order[at:]:
         proc = procs[stem]
         if proc.poll() is None:
@@ -227,6 +235,10 @@ def run_processes(run: Run) -> RunOutcome:
         foreign = ForeignWatch(monitor, lambda: own if procs else {})
         foreign.probe(watch.spin, run.stop)
         for info in NODES:
+            if req.composed and info.stem in COMPOSED_STEMS:
+                if 'control' not in procs:
+                    procs['control'] = start_composed_process(req, env)
+                continue
             procs[info.stem] = start_node_process(req, info.stem, env)
         for law in req.standby:
             procs[f'standby {law}'] = start_standby_process(req, law, env)

@@ -17,7 +17,7 @@ from typing import Any
 
 from fara_bringup.config_files import config_dir as default_config_dir
 from fara_bringup.errors import BringupError
-from fara_bringup.registry import BY_STEM, LAW_NODES
+from fara_bringup.registry import BY_STEM, COMPOSED_STEMS, LAW_NODES
 from fara_common import contract
 from fara_common.parameters import load_ros_params
 
@@ -54,6 +54,11 @@ class RunRequest:
     ``fara run --recorder-process``). Not the default: on this 2-core machine each message to
     another process costs the loop's thread more than the in-process recorder's raw take
     (docs/benchmarks.md)."""
+
+    composed: bool = False
+    """Runs as processes: the observer and the controller in one process, ``fara_control``
+    (:data:`fara_bringup.registry.COMPOSED`; ``fara run --processes --composed``), as on a
+    robot."""
 
     @property
     def lockstep(self) -> bool:
@@ -250,6 +255,27 @@ def node_arguments(req: RunRequest, stem: str, one_process: bool = False) -> lis
     params = {k: _ros_value(v) for k, v in run_parameters(req, stem, one_process).items()}
     params.update(req.overrides.get(stem, {}))
     return _arguments(req.configs / BY_STEM[stem].config_file, params)
+
+
+def composed_arguments(req: RunRequest) -> list[str]:
+    """``--ros-args`` of the composed process (:data:`fara_bringup.registry.COMPOSED_STEMS`):
+    the parameter files of both nodes (each file names its node) and the run's ``-p`` of both,
+    which reach both nodes (each takes what it declares); a name both are given different
+    values for cannot be set this way (a :class:`RunError`)."""
+    params: dict[str, str] = {}
+    for stem in COMPOSED_STEMS:
+        mine = {k: _ros_value(v) for k, v in run_parameters(req, stem).items()}
+        mine.update(req.overrides.get(stem, {}))
+        for name, value in mine.items():
+            if params.setdefault(name, value) != value:
+                raise RunError(f'the composed process cannot give {name} two values '
+                               f'({params[name]} and {value}): set it in a parameter file')
+    args = ['--ros-args']
+    for stem in COMPOSED_STEMS:
+        args += ['--params-file', str(req.configs / BY_STEM[stem].config_file)]
+    for name, value in params.items():
+        args += ['-p', f'{name}:={value}']
+    return args
 
 
 def standby_arguments(req: RunRequest, law: str) -> list[str]:

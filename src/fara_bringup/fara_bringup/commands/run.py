@@ -42,6 +42,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--processes', action='store_true',
                    help='start the four executables as separate OS processes instead of one '
                    'process with one executor')
+    p.add_argument('--composed', action='store_true',
+                   help='with --processes: the observer and the controller in one process '
+                   '(fara_control, one executor, as on a robot) instead of two')
     p.add_argument('--standby', default='', metavar='LAWS',
                    help='comma-separated laws whose controller nodes (fara_<law>) run beside '
                    'the active one in standby, ready to be switched to with ros2 param set '
@@ -81,9 +84,15 @@ def run(args: argparse.Namespace) -> int:
     env_domain = None if args.isolated else environment_domain()  # before anything starts
     req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
                      Path(args.config_dir) if args.config_dir else None,
-                     recorder_process=args.recorder_process,
+                     recorder_process=args.recorder_process, composed=args.composed,
                      standby=tuple(x.strip() for x in args.standby.split(',') if x.strip()))
     check_request(req)  # an error is the first and only line (an existing bag, ...)
+    if args.composed and not args.processes:
+        raise RunError('--composed runs the observer and controller as one of the processes: '
+                       'give --processes too')
+    if args.recorder_process and args.processes:
+        raise RunError('--recorder-process is for a run in one process: with --processes the '
+                       'recorder is a process already')
     lease = lease_domain() if args.isolated else None
     try:
         domain = lease.domain_id if lease else env_domain
@@ -104,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if lease is not None:
             lease.release()
-    how = 'as processes' if args.processes else 'in one process'
+    how = ('as processes (observer and controller composed)' if args.composed else
+           'as processes') if args.processes else 'in one process'
     print(f'fara run: {args.controller}, {args.mode} {how}: {out.sim_time_s:.3f} s simulated, '
           f'{out.wall_time_s:.2f} s wall (real-time factor {out.real_time_factor:.2f})')
     print(f'  bag: {out.bag}')
