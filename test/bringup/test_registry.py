@@ -14,6 +14,7 @@ from fara_bringup.bringup import RunError, RunRequest, check_request
 from fara_bringup.config_files import CONFIG_FILES, config_dir
 from fara_bringup.registry import (
     BY_STEM,
+    COMPOSED_PROC,
     LAW_NODES,
     NODES,
     PARAMETER_NODES,
@@ -81,7 +82,7 @@ def test_config_files_and_param_docs_follow_the_registry() -> None:
 
 
 def test_stop_order_names_every_node_once() -> None:
-    assert sorted(STOP_ORDER) == sorted(BY_STEM)
+    assert sorted(STOP_ORDER) == sorted([*BY_STEM, COMPOSED_PROC])
     assert STOP_ORDER[0] == 'plant' and STOP_ORDER[-1] == 'recorder'
 
 

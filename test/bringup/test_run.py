@@ -236,7 +236,8 @@ def test_in_process_runs_drop_the_gate_once_the_plant_has_stepped() -> None:
     destroyed = []
     gate = SimpleNamespace(destroy_subscription=destroyed.append)
     plant = SimpleNamespace(core=SimpleNamespace(plant=SimpleNamespace(time_ns=0)))
-    loop = InProcess(SimpleNamespace(spin_once=lambda timeout_sec: None), plant, {})
+    slices = []
+    loop = InProcess(SimpleNamespace(spin=lambda: slices.append(1)), plant, {})
     loop.gate = gate, 'subscription'
     loop.spin()
     assert destroyed == [] and loop.gate is not None  # step 0 not answered yet
@@ -244,3 +245,4 @@ def test_in_process_runs_drop_the_gate_once_the_plant_has_stepped() -> None:
     loop.spin()
     loop.spin()
     assert destroyed == ['subscription'] and loop.gate is None
+    assert len(slices) == 3  # every spin ran one slice of the executor

@@ -167,7 +167,7 @@ def test_realtime_simulated_time_is_the_plant_s_not_the_wall_s() -> None:
     watch.plant = {'mode': 'lockstep', 'steps': '5'}
     assert watch.sim_ns() == 5_000_000  # lockstep: the state's stamp is simulated time
     plant = SimpleNamespace(core=SimpleNamespace(plant=SimpleNamespace(time_ns=12_800_000_000)))
-    assert InProcess(None, plant, {}).sim_ns() == 12_800_000_000
+    assert InProcess(SimpleNamespace(spin=lambda: None), plant, {}).sim_ns() == 12_800_000_000
 
 
 def test_a_run_stopped_before_its_first_step_removes_only_what_it_made(

@@ -93,9 +93,12 @@ LAW_NODES: dict[str, NodeInfo] = {
 """One controller node per law (``ros2 run fara_controller <law>``: node ``fara_<law>``, its law
 fixed): the laws ``fara run --standby`` accepts."""
 
-STOP_ORDER: tuple[str, ...] = ('plant', 'controller', 'control', 'observer', 'recorder')
-"""Stems in the order a run stops them: the source of the loop first, the recorder last (the
-standby controllers stop with the controller; ``control``: the composed process)."""
+COMPOSED_PROC = 'control'
+"""The key of the composed process (:data:`COMPOSED`) among a process run's processes."""
+
+STOP_ORDER: tuple[str, ...] = ('plant', 'controller', COMPOSED_PROC, 'observer', 'recorder')
+"""Stems in the order a run stops them, and :data:`COMPOSED_PROC`: the source of the loop
+first, the recorder last (the standby controllers stop with the controller)."""
 
 BY_STEM: dict[str, NodeInfo] = {n.stem: n for n in NODES}
 

@@ -6,8 +6,8 @@
 Arguments: ``controller`` (proposed | smc | nftsmc | ...), ``mode`` (lockstep | realtime),
 ``duration`` (s: simulated in lockstep, wall in realtime), ``bag`` (output directory; empty:
 no recorder), ``composed`` (true: the observer and the controller in one process,
-``fara_control``, as ``fara run --processes --composed``). The nodes, their order and their parameters come from the same place as
-``fara run``'s: :data:`fara_bringup.registry.NODES` and
+``fara_control``, as ``fara run --processes --composed``). The nodes, their order and their
+parameters come from the same place as ``fara run``'s: :data:`fara_bringup.registry.NODES` and
 :func:`fara_bringup.bringup.run_parameters` (``mode``, ``stop_after_s = duration``, the step-0
 gate ``min_subscribers`` and ``gate_node``, ``use_sim_time``, ``controller``, ``bag_path``) on
 top of ``share/fara_bringup/config/<node>.yaml``. ``fara_run_watch`` plays the part of

@@ -38,10 +38,9 @@ call (:class:`fara_common.ros.executor.SlicedSpin`)."""
 class InProcess(Spinner):
     """The executor and the plant of an in-process run."""
 
-    def __init__(self, executor: Any, plant: Any, procs: dict[str, subprocess.Popen],
-                 timer_node: Any) -> None:
-        self.executor, self.plant, self.procs = executor, plant, procs
-        self.sliced = SlicedSpin(executor, timer_node, SPIN_SLICE_S)
+    def __init__(self, sliced: SlicedSpin, plant: Any,
+                 procs: dict[str, subprocess.Popen]) -> None:
+        self.sliced, self.plant, self.procs = sliced, plant, procs
         self.gate: tuple[Any, Any] | None = None
         """(node, subscription) that holds the lockstep plant's step 0; dropped once the loop
         has stepped, since it would only cost a callback per state from then on."""
@@ -147,7 +146,7 @@ def run_in_process(run: Run) -> RunOutcome:
         plant = by_name[contract.PLANT_NODE]
         if req.lockstep:  # a realtime plant froze it before its loop started: no full
             freeze_heap()  # collection beside the loop (a stall the controller cannot answer)
-        loop = InProcess(executor, plant, procs, probe)
+        loop = InProcess(SlicedSpin(executor, probe, SPIN_SLICE_S), plant, procs)
         recorded = recorded_topics(req)
 
         def not_ready() -> list[str]:

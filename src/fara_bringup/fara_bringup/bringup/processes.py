@@ -37,7 +37,15 @@ from fara_bringup.bringup.request import (
     standby_arguments,
 )
 from fara_bringup.bringup.supervise import Run, Spinner, supervise, wait_until
-from fara_bringup.registry import BY_STEM, COMPOSED, COMPOSED_STEMS, LAW_NODES, NODES, STOP_ORDER
+from fara_bringup.registry import (
+    BY_STEM,
+    COMPOSED,
+    COMPOSED_PROC,
+    COMPOSED_STEMS,
+    LAW_NODES,
+    NODES,
+    STOP_ORDER,
+)
 from fara_common import contract
 from fara_common.ros.signals import PARENT_PID_ENV, blocked_signals
 
@@ -101,7 +109,7 @@ def stop_processes(procs: dict[str, subprocess.Popen],
     failures = []
     order = [s for s in STOP_ORDER if s in procs]
     others = [s for s in procs if s not in order]
-    loop = [s for s in ('controller', 'control') if s in order]
+    loop = [s for s in ('controller', COMPOSED_PROC) if s in order]
     at = order.index(loop[0]) + 1 if loop else len(order)
     for stem in order[:at] + others + order[at:]:
         proc = procs[stem]
@@ -236,8 +244,8 @@ def run_processes(run: Run) -> RunOutcome:
         foreign.probe(watch.spin, run.stop)
         for info in NODES:
             if req.composed and info.stem in COMPOSED_STEMS:
-                if 'control' not in procs:
-                    procs['control'] = start_composed_process(req, env)
+                if COMPOSED_PROC not in procs:
+                    procs[COMPOSED_PROC] = start_composed_process(req, env)
                 continue
             procs[info.stem] = start_node_process(req, info.stem, env)
         for law in req.standby:
