@@ -84,6 +84,7 @@ class RealtimeResult:
     """The plant loop's realtime_priority in this run (0: the normal scheduler)."""
     node_priority: int
     """SCHED_FIFO priority of the observer and controller processes (0: normal scheduler)."""
+    composed: bool
     js_p50: float
     js_p99: float
     js_max: float
@@ -181,11 +182,12 @@ class NodePriority:
 
 
 def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path,
-            plant_priority: int | None = None, node_priority: int = 0) -> RealtimeResult:
+            plant_priority: int | None = None, node_priority: int = 0,
+            composed: bool = False) -> RealtimeResult:
     """One realtime run of ``controller`` with the floors and the probe beside it; the plant's
     ``realtime_priority`` is ``plant_priority`` (None: its parameter file's); with
     ``node_priority > 0`` the observer and controller run in SCHED_FIFO at that priority
-    (:class:`NodePriority`)."""
+    (:class:`NodePriority`); ``composed``: the two in one process (``fara_control``)."""
     lease = lease_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
     priority = PlantNodeConfig().realtime_priority if plant_priority is None else plant_priority
@@ -198,14 +200,15 @@ def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path,
     fl = floor_mod.Floor(floor_exe, tmp / f'floor_{tag}.bin')
     fifo = floor_mod.Floor(floor_exe, tmp / f'fifo_floor_{tag}.bin',
                            priority=INSTRUMENT_PRIORITY)
-    tag += f'_n{node_priority}'
+    tag += f'_n{node_priority}' + ('_composed' if composed else '')
     bag = tmp / f'realtime_{tag}'
     nodes = NodePriority(node_priority)
     try:
         time.sleep(2.0)  # the probe is up and subscribed before the plant starts
         try:
             out = run(RunRequest(controller, 'realtime', duration_s, bag, overrides=overrides,
-                                 domain_id=lease.domain_id), processes=True)
+                                 domain_id=lease.domain_id, composed=composed),
+                      processes=True)
             cpu = {k: 100 * v / out.wall_time_s for k, v in out.cpu_s.items()}
             run_error = None
         except RunError as exc:  # e.g. the bag's integrity check; the bag is still measured
@@ -253,6 +256,7 @@ def measure(controller: str, duration_s: float, tmp: Path, floor_exe: Path,
         floor_p50=pct(fp, 50), floor_p99=pct(fp, 99), floor_max=float(fp.max()),
         fifo_floor_p99=pct(ffp, 99), fifo_floor_max=float(ffp.max()),
         priority=INSTRUMENT_PRIORITY, plant_priority=priority, node_priority=node_priority,
+        composed=composed,
         js_p50=pct(jp, 50), js_p99=pct(jp, 99), js_max=float(jp.max()),
         states=int(win_stamps.size), commanded_probe=commanded,
         commanded_bag=_bag_commanded(data),
@@ -277,7 +281,9 @@ def report(results: list[RealtimeResult]) -> None:
                else 'plant loop on the normal scheduler')
         how += (f', observer and controller SCHED_FIFO {r.node_priority}' if r.node_priority
                 else '')
-        print(f'realtime, {r.controller}, 4 processes, {how}, window {r.window_s:.1f} s, '
+        shape = ('3 processes (observer and controller composed: fara_control)' if r.composed
+                 else '4 processes')
+        print(f'realtime, {r.controller}, {shape}, {how}, window {r.window_s:.1f} s, '
               f'{r.states} states at the probe (SCHED_FIFO {r.priority}):')
         print(f'  floor (C, 1 ms absolute deadlines): period p50 {r.floor_p50:.3f} p99 '
               f'{r.floor_p99:.3f} max {r.floor_max:.1f} ms; in SCHED_FIFO {r.priority}: p99 '
@@ -317,13 +323,13 @@ def report(results: list[RealtimeResult]) -> None:
                 f'{k} {v:.0f}' for k, v in r.cpu_percent.items()))
         if r.run_error:
             print(f'  fara run failed: {r.run_error}')
-    for prio in sorted({(r.plant_priority, r.node_priority) for r in results}):
+    for key in sorted({(r.plant_priority, r.node_priority, r.composed) for r in results}):
         by = {r.controller: r.rmse_rad for r in results
-              if (r.plant_priority, r.node_priority) == prio}
+              if (r.plant_priority, r.node_priority, r.composed) == key}
         if all(c in by for c in ('smc', 'nftsmc', 'proposed')):
             ok = all(s > n > p for s, n, p in zip(by['smc'], by['nftsmc'], by['proposed']))
             print(f'ordering SMC > NFTSMC > proposed on every joint in realtime (plant, node '
-                  f'priority {prio}): {_verdict(ok)}')
+                  f'priority {key[:2]}{", composed" if key[2] else ""}): {_verdict(ok)}')
 
 
 # --- soak ------------------------------------------------------------------------------------

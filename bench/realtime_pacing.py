@@ -1,10 +1,11 @@
 """How to pace the realtime plant in one process (not a test): the variants side by side.
 
 ``fara run --mode realtime`` without ``--processes`` runs the plant, observer, controller and
-recorder on one executor in this process, the plant's loop on a thread of its own
-(:mod:`fara_sim.nodes.pacing`). Each variant is a 20 s run of the proposed law (``--duration``),
-alternated ``--rounds`` times, with the machine's floor beside it (bench/floor.c: a process that
-only sleeps to absolute 1 ms deadlines, its period p99 over the same time):
+recorder on one executor in this process; what paces the plant's steps is the plant's
+``pacing`` (:mod:`fara_sim.nodes.pacing`; ``fara run`` sets ``executor`` here). Each variant
+is a 20 s run of the proposed law (``--duration``), alternated ``--rounds`` times, with the
+machine's floor beside it (bench/floor.c: a process that only sleeps to absolute 1 ms
+deadlines, its period p99 over the same time):
 
 * ``thread``: the plant's ``pacing: thread``, zero-order hold on the latest command (what the
   plant node does in a process of its own);

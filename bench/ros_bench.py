@@ -44,8 +44,16 @@ def realtime(args: argparse.Namespace, tmp: Path) -> None:
     priorities = [None if p == 'config' else int(p) for p in args.plant_priority.split(',')]
     if args.realtime > 0:
         exe = floor.build(tmp)
-        results = [realtime_bench.measure(law, args.realtime, tmp, exe, prio, args.node_priority)
-                   for prio in priorities for law in args.laws.split(',') if law]
+        names = [s for s in args.shapes.split(',') if s]
+        bad = sorted(set(names) - {'separate', 'composed'})
+        if bad:
+            raise SystemExit(f'ros_bench.py: unknown --shapes {", ".join(bad)} '
+                             '(separate, composed)')
+        shapes = [s == 'composed' for s in names]
+        results = [realtime_bench.measure(law, args.realtime, tmp, exe, prio, args.node_priority,
+                                          composed)
+                   for prio in priorities for law in args.laws.split(',') if law
+                   for composed in shapes]
         realtime_bench.report(results)
     if args.soak > 0:
         realtime_bench.report_soak(
@@ -66,6 +74,10 @@ def main() -> None:
     parser.add_argument('--node-priority', type=int, default=0,
                         help='experiment: run the observer and controller processes in '
                              'SCHED_FIFO at this priority (0: the normal scheduler)')
+    parser.add_argument('--shapes', default='separate',
+                        help='comma-separated process shapes of the realtime runs, alternated '
+                             'per law: separate (4 processes), composed (observer and '
+                             'controller in one, fara_control)')
     parser.add_argument('--soak', type=float, default=0.0,
                         help='wall s of the realtime soak (600 = 10 min; 0: none)')
     parser.add_argument('--controller', default='proposed')
