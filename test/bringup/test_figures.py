@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fara_bringup.analysis import figures
+from fara_bringup.analysis import figure_style, figures
 from fara_bringup.analysis.bag import read_bag
 
 
@@ -37,7 +37,7 @@ def test_a_log_axis_starts_at_the_data_not_at_an_exact_zero() -> None:
 
     ax = Figure().subplots()
     data = np.concatenate([[0.0, 1e-12], np.full(998, 3e-7), [2e-4]])  # t = 0 and one dip
-    figures._log_ylim(ax, [figures._positive(data)])
+    figure_style._log_ylim(ax, [figure_style._positive(data)])
     lo, hi = ax.get_ylim()
     assert lo == pytest.approx(1e-7) and hi == pytest.approx(1e-3)  # was down to 1e-12
 
