@@ -3,7 +3,7 @@
 <package format="3">
   <name>fara_controller</name>
   <version>0.1.0</version>
-  <description>Proposed fixed-time law (eq 13, 17), SMC (eq 29) and NFTSMC (eq 30), the controller node, and fara_control: the observer and a controller in one process</description>
+  <description>Proposed fixed-time law (eq 13, 17), SMC (eq 29), NFTSMC (eq 30) and a computed-torque PD baseline, the controller nodes, and fara_control: the observer and a controller in one process</description>
   <maintainer email="maintainers@fara-fxsmc.invalid">fara-fxsmc maintainers</maintainer>
   <license>Apache-2.0</license>
 

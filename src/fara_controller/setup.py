@@ -1,5 +1,5 @@
-"""ament_python package fara_controller: Proposed fixed-time law, SMC and NFTSMC, and the
-controller node."""
+"""ament_python package fara_controller: the proposed fixed-time law, SMC, NFTSMC and a
+computed-torque PD baseline, the controller nodes and fara_control."""
 
 
 from setuptools import find_packages, setup
@@ -19,7 +19,7 @@ setup(
     zip_safe=False,
     maintainer='fara-fxsmc maintainers',
     maintainer_email='maintainers@fara-fxsmc.invalid',
-    description='Proposed fixed-time law, SMC and NFTSMC, and the controller node',
+    description='Proposed fixed-time law, SMC, NFTSMC, a computed-torque PD, controller nodes',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

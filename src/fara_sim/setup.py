@@ -18,8 +18,8 @@ setup(
     zip_safe=False,
     maintainer='fara-fxsmc maintainers',
     maintainer_email='maintainers@fara-fxsmc.invalid',
-    description='Simulated Samsung FARA-AT2 arm (Pinocchio): model, friction, disturbance, '
-                'reference, plant node',
+    description='Simulated Samsung FARA-AT2 arm (Pinocchio): friction, disturbance, encoders, '
+                'integrator, plant node',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

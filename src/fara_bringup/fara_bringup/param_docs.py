@@ -55,8 +55,9 @@ that every accepted value is physically meaningful and keeps the loop finite
 marked read-only are fixed at start-up; the others can be changed while the node runs.
 Units: rad, rad/s, N m, s; an empty unit is a dimensionless number, a name or a flag.
 
-The per-law executables `proposed`, `smc` and `nftsmc` (nodes `fara_proposed`, `fara_smc`,
-`fara_nftsmc`) take the parameters of `fara_controller` with `controller` fixed to their law.
+The per-law executables `proposed`, `smc`, `nftsmc` and `ctc` (nodes `fara_proposed`,
+`fara_smc`, `fara_nftsmc`, `fara_ctc`) take the parameters of `fara_controller` with
+`controller` fixed to their law.
 """
 
 

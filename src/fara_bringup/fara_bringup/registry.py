@@ -1,10 +1,10 @@
 """Every executable of the suite, written once: package, console script, node, parameters.
 
-``fara run`` (both ways), the config file lookup, the parameter docs, the launch file, the
-``--standby`` choices and the tests read this table. The ``console_scripts`` of each package's
-``setup.py`` cannot import it, so ``test/bringup/test_registry.py`` checks that they are exactly
-:func:`console_scripts` (both ways). Node names come from :mod:`fara_common.contract`. No ROS
-import.
+``fara run`` (in one process, as processes, composed), the config file lookup, the parameter docs,
+the launch file, the ``--standby`` choices and the tests read this table. The ``console_scripts``
+of each package's ``setup.py`` cannot import it, so ``test/bringup/test_registry.py`` checks that
+they are exactly :func:`console_scripts` (both ways). Node names come from
+:mod:`fara_common.contract`. No ROS import.
 """
 
 from __future__ import annotations

@@ -89,11 +89,14 @@ def _nodes(context, *args, **kwargs):
 
 
 def generate_launch_description() -> LaunchDescription:
+    from fara_common.contract import LAWS, LOCKSTEP, MODES
+
     return LaunchDescription([
         DeclareLaunchArgument('controller', default_value='proposed',
-                              description='control law: proposed, smc, nftsmc or ctc'),
-        DeclareLaunchArgument('mode', default_value='lockstep',
-                              description='plant mode: lockstep (publishes /clock) or realtime'),
+                              description=f'control law: {", ".join(LAWS)}'),
+        DeclareLaunchArgument('mode', default_value=LOCKSTEP,
+                              description=f'plant mode: {" or ".join(MODES)} (lockstep '
+                              'publishes /clock)'),
         DeclareLaunchArgument('duration', default_value='30.0',
                               description='length of the run in s (simulated in lockstep)'),
         DeclareLaunchArgument('bag', default_value='',

@@ -123,7 +123,7 @@ the controller's topics (a law switch: the per-law controller nodes take turns).
 SINGLE_PUBLISHER_TOPICS: frozenset[str] = frozenset(TOPIC_TYPES) - PER_NODE_TOPICS
 """Topics the contract gives exactly one publisher (the plant's and the observer's)."""
 HEADER_STAMPED_TYPES: frozenset[str] = frozenset({
-    JOINT_STATE_TYPE, 'diagnostic_msgs/msg/DiagnosticArray', 'rosgraph_msgs/msg/Clock'})
+    JOINT_STATE_TYPE, DIAGNOSTICS.type, CLOCK.type})
 """Types whose CDR starts with a ``builtin_interfaces/Time`` (header.stamp, or Clock's clock)
 right after the 4-byte encapsulation header."""
 

@@ -1,4 +1,5 @@
-"""Tracking controllers: the proposed fixed-time law, SMC and NFTSMC."""
+"""Tracking controllers: the proposed fixed-time law, SMC, NFTSMC and a computed-torque PD
+baseline (not in the paper)."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rclpy.serialization import serialize_message
 
-from fara_common.cdr.wire import align, read_time, stamp_ns, value_run
+from fara_common.cdr.wire import BIG, LITTLE, align, byte_order, read_time, stamp_ns, value_run
 
 
 def test_alignment_counts_from_the_byte_after_the_encapsulation_header() -> None:
@@ -39,6 +39,14 @@ def test_bytes_of_no_plain_cdr_have_no_stamp() -> None:
     for bad in (good[:11], b'\x00\x03' + good[2:], b'\x00\x07' + good[2:],
                 b'\x01\x00' + good[2:], b''):
         assert stamp_ns(bad) is None and read_time(bad) is None
+
+
+def test_the_byte_order_comes_from_the_encapsulation_header() -> None:
+    msg = joint_states(1)[0]
+    assert byte_order(serialize_message(msg)) == LITTLE
+    assert byte_order(serialize_rosbags(rosbags_joint_state(msg), little_endian=False)) == BIG
+    for bad in (b'\x00\x01\x00', b'\x00\x02\x00\x00', b'\x01\x01\x00\x00', b''):
+        assert byte_order(bad) is None
 
 
 def test_the_value_run_holds_every_sequence() -> None:

@@ -6,6 +6,11 @@ A bag directory (``metadata.yaml`` + ``*.mcap``) or a bare ``.mcap`` file is rea
 its summary and footer) still yields every complete message it holds, read with the ``mcap``
 stream reader when ``rosbags`` refuses the file; the warnings say so. Input that is not a bag
 raises :class:`~fara_bringup.errors.BagError` with one clear message.
+
+The bag's custom data is read from ``Reader.storage.metadata.custom``: rosbags 0.11.9 (pinned in
+requirements.lock) has no public accessor for it; ``getattr`` with a default keeps a release
+without it from failing the read (the custom data then comes back empty, which the recorder
+tests would show).
 """
 
 from __future__ import annotations

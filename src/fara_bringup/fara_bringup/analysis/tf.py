@@ -25,9 +25,10 @@ import numpy as np
 from fara_bringup.analysis.typestore import typestore
 from fara_common import JOINT_NAMES
 from fara_common.cdr import TFMessageSerializer
+from fara_common.contract import TF
 from fara_common.mathutil import FloatArray
 
-TFMESSAGE = 'tf2_msgs/msg/TFMessage'
+TFMESSAGE = TF.type
 TFMESSAGE_MSG = 'geometry_msgs/TransformStamped[] transforms\n'
 """tf2_msgs/msg/TFMessage.msg of ROS 2 Jazzy (ros2/geometry2)."""
 TF_PERIOD_NS = 10_000_000

@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import Any
 
 from fara_bringup.errors import BringupError
+from fara_common.cdr.wire import LITTLE, ORIGIN, byte_order
 
 _TYPESTORE: Any = None
 
@@ -28,17 +29,20 @@ def typestore() -> Any:
 def rosbags_message(data: bytes, msgtype: str) -> Any:
     """``rosbags``' decoding of the CDR bytes ``data`` (little or big endian) as ``msgtype``;
     bytes after the last field are ignored (Fast DDS leaves some after a message that ends in
-    an empty sequence, which ``deserialize_cdr`` refuses as a size mismatch).
+    an empty sequence, which ``deserialize_cdr`` refuses as a size mismatch). So it calls the
+    message definition's ``deserialize_cdr_le``/``_be``, rosbags' per-message functions under
+    ``deserialize_cdr`` (rosbags 0.11.9, pinned in requirements.lock; test_typestore.py).
     :class:`DecodeError` with the reason if rosbags cannot decode it."""
     ts = typestore()
-    if len(data) < 4 or data[0] != 0 or data[1] > 1:
+    order = byte_order(data)
+    if order is None:
         raise DecodeError('not CDR (little or big endian)')
     msgdef = ts.get_msgdef(msgtype)
-    read = msgdef.deserialize_cdr_le if data[1] == 1 else msgdef.deserialize_cdr_be
+    read = msgdef.deserialize_cdr_le if order == LITTLE else msgdef.deserialize_cdr_be
     try:
-        msg, pos = read(memoryview(data)[4:], 0, msgdef.cls, ts)
+        msg, pos = read(memoryview(data)[ORIGIN:], 0, msgdef.cls, ts)
     except Exception as exc:  # noqa: BLE001 - struct.error, UnicodeDecodeError, IndexError...
         raise DecodeError(f'rosbags cannot deserialize it: {type(exc).__name__}: {exc}') from exc
-    if pos + 4 > len(data):
+    if pos + ORIGIN > len(data):
         raise DecodeError(f'message of {len(data)} bytes ends inside a field')
     return msg

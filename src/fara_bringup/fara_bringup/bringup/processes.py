@@ -261,5 +261,5 @@ def run_processes(run: Run) -> RunOutcome:
         rclpy.try_shutdown(context=context)
     if failures:
         raise RunError('; '.join(failures))
-    return RunOutcome(req.bag, req.mode, sim_s, wall,
-                      {'/joint_states (seen by the monitor)': watch.count}, cpu, watch.plant)
+    seen = {f'{contract.JOINT_STATES.name} (seen by the monitor)': watch.count}
+    return RunOutcome(req.bag, req.mode, sim_s, wall, seen, cpu, watch.plant)

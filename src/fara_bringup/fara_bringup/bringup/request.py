@@ -176,9 +176,8 @@ def loop_publishers(req: RunRequest) -> dict[str, list[str]]:
     """Names of this run's nodes that may publish on the loop topics (a standby controller
     holds no command publisher until it is switched to; the names, not a count, so that they
     hide no foreign controller)."""
-    commands = [contract.CONTROLLER_NODE, *(LAW_NODES[law].node_name for law in req.standby)]
     return {contract.JOINT_STATES.name: [contract.PLANT_NODE],
-            contract.COMMANDS.name: commands,
+            contract.COMMANDS.name: controller_nodes(req),
             contract.ESTIMATE.name: [contract.OBSERVER_NODE],
             contract.CLOCK.name: [contract.PLANT_NODE] if req.lockstep else []}
 
@@ -191,8 +190,7 @@ def controller_nodes(req: RunRequest) -> list[str]:
 def gate_readers(req: RunRequest) -> list[str]:
     """The nodes of this run that subscribe /joint_states: the plant's step 0 waits for each
     by name (the gate node last)."""
-    names = [contract.OBSERVER_NODE, contract.CONTROLLER_NODE,
-             *(LAW_NODES[law].node_name for law in req.standby)]
+    names = [contract.OBSERVER_NODE, *controller_nodes(req)]
     if req.bag is not None:
         names.append(contract.RECORDER_NODE)
     return [*names, contract.GATE_NODE]

@@ -29,6 +29,7 @@ from fara_bringup.errors import BringupError
 from fara_bringup.interrupts import raise_on_signals
 from fara_bringup.progress import ProgressBar
 from fara_bringup.runs import load_run_config, with_controller
+from fara_common.contract import LOCKSTEP, MODES
 from fara_common.errors import FaraError
 from fara_common.ros.signals import Interrupted, blocked_signals
 from fara_controller.config import GAIN_GROUPS
@@ -60,7 +61,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help='length of each run, more than the RMSE window start (2 s) and at most '
                    f'{MAX_DURATION_S:g} s (default 30 s, as in the paper)')
     p.add_argument('--out', required=True, metavar='DIR', help='output directory')
-    p.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
+    p.add_argument('--mode', choices=MODES, default=LOCKSTEP,
                    help='plant mode (default lockstep: deterministic, as fast as possible)')
     p.add_argument('--controllers', default=','.join(ORDER), metavar='LIST',
                    help='comma-separated subset of smc,nftsmc,proposed (default: all three)')
@@ -371,10 +372,9 @@ def _compare(args: argparse.Namespace, laws: list[str], cfg, out: Path, final: P
     for s, law in zip(summaries, laws):
         s['bag'] = str(final / 'bags' / law)  # where it will be, not the staging directory
     checks = {}
-    if args.mode in ('lockstep', 'realtime'):  # realtime: the lockstep figures beside
-        print('fara compare: offline check', file=sys.stderr)
-        for law, d in zip(laws, data):
-            checks[law] = _offline_check(cfg, law, args.duration, d.q)
+    print('fara compare: offline check', file=sys.stderr)  # realtime: the lockstep figures beside
+    for law, d in zip(laws, data):
+        checks[law] = _offline_check(cfg, law, args.duration, d.q)
     from fara_bringup.analysis.figures import make_figures
 
     start = time.perf_counter()

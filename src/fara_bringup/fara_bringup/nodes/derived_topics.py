@@ -31,6 +31,7 @@ from fara_bringup.analysis.typestore import rosbags_message
 from fara_common import JOINT_NAMES, cdr
 from fara_common.contract import (
     DERIVED,
+    JOINT_STATE_TYPE,
     JOINT_STATES,
     REFERENCE,
     TF,
@@ -39,7 +40,6 @@ from fara_common.contract import (
     TRUTH,
 )
 
-JOINT_STATE = 'sensor_msgs/msg/JointState'
 DERIVED_TYPES = {t.name: t.type for t in DERIVED}
 SOURCES = (JOINT_STATES.name, REFERENCE.name, TRUTH.name)
 """Recorded topics the derived ones are computed from (kept by the recorder until it closes)."""
@@ -54,7 +54,7 @@ def _series(kept: Kept, topic: str) -> tuple[np.ndarray, np.ndarray, list[np.nda
     if topic not in kept or not kept[topic][1]:
         return None
     logs, datas = kept[topic]
-    dec = cdr.decode_topic(topic, JOINT_STATE, datas, [], rosbags_message)
+    dec = cdr.decode_topic(topic, JOINT_STATE_TYPE, datas, [], rosbags_message)
     stamp, log = dec.stamp_ns[dec.ok], np.asarray(logs, dtype=np.int64)[dec.ok]
     fields = [f[dec.ok] for f in dec.fields]
     order = np.lexsort((log, stamp))

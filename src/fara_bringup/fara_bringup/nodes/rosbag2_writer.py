@@ -18,7 +18,9 @@ packed with one :mod:`struct` call each instead of one small write per field (th
 shares the interpreter with an in-process control loop: ~6000 messages/s).
 
 This module is the one place that uses rosbags' writer internals (``McapWriter``'s channels,
-chunk and ``bio``, ``close_chunk``, the ``write_*`` helpers of ``storage_mcap``), pinned in
+chunk and ``bio``, ``close_chunk``, the ``write_*`` helpers of ``storage_mcap``; ``Writer``'s
+``STORAGE_PLUGINS``, ``storage``, ``counts``, ``min_timestamp``, ``max_timestamp`` and
+``metapath``, which its subclass here keeps up to date as ``Writer.write`` does), pinned in
 requirements.lock; ``test/bringup/test_rosbag2_writer_batches.py`` and the recorder tests fail
 if a rosbags release changes them.
 """

@@ -39,6 +39,15 @@ F8: dict[int, np.dtype] = {LITTLE: np.dtype('<f8'), BIG: np.dtype('>f8')}
 NS_PER_S = 1_000_000_000
 
 
+def byte_order(data: bytes) -> int | None:
+    """:data:`LITTLE` or :data:`BIG` from the encapsulation header of ``data``, None if it is
+    not plain CDR (too short, or another encapsulation). The walkers make the same check
+    inline on their hot path."""
+    if len(data) < ORIGIN or data[0] != 0 or data[1] > 1:
+        return None
+    return data[1]
+
+
 def align(offset: int, n: int) -> int:
     """``offset`` moved up to the next start of an ``n``-byte primitive (n = 1, 2, 4, 8)."""
     return offset + (-(offset - ORIGIN) % n)
@@ -55,8 +64,8 @@ def read_time(data: bytes, offset: int = ORIGIN) -> tuple[int, int] | None:
 
 
 def stamp_ns(data: bytes) -> int | None:
-    """The first field's time (see :func:`read_time`) as integer ns, sec * 1e9 + nanosec as
-    :func:`fara_common.ros.messages.stamp_ns` adds them; None if it cannot be read."""
+    """The first field's time (see :func:`read_time`) as integer ns, sec * 1e9 + nanosec (as
+    rclpy's ``Time`` adds them); None if it cannot be read."""
     if len(data) < 12 or data[0] != 0 or data[1] > 1:
         return None
     sec, nanosec = TIME[data[1]](data, ORIGIN)

@@ -17,15 +17,15 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-from fara_common.contract import CLOCK_ROLE, LATCHED, STATE, STATUS, Topic
-
-PUBLISHER_DEPTH = 5000
-"""History of every data publisher: a reliable KEEP_LAST writer drops its oldest sample when its
-history is full, acknowledged or not, so a recorder process descheduled for 0.6 s on a loaded
-machine lost ~640 lockstep states with depth 10. 5000 samples are 5 s at 1 kHz (less in a fast
-lockstep run), a few MB per topic."""
-STATUS_DEPTH = 10
-"""History of /diagnostics (10 Hz) at either end, as diagnostic_updater uses it."""
+from fara_common.contract import (
+    CLOCK_ROLE,
+    LATCHED,
+    PUBLISHER_DEPTH,
+    STATE,
+    STATUS,
+    STATUS_DEPTH,
+    Topic,
+)
 
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PUBLISHER_DEPTH,
                        reliability=ReliabilityPolicy.RELIABLE)

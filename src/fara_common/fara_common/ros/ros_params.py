@@ -107,7 +107,7 @@ def to_python(value: Any) -> Any:
 
 
 def to_overrides(values: Mapping[str, Any]) -> list[Parameter]:
-    """``{name: value}`` as rclpy ``Parameter`` overrides (for tests and in-process runs)."""
+    """``{name: value}`` as rclpy ``Parameter`` overrides (for tests)."""
     return [Parameter(name, value=to_python(v)) for name, v in values.items()]
 
 

@@ -6,6 +6,11 @@ it raises, and the project's :class:`~fara_common.errors.DomainError`, into one 
 :func:`check_ros_args` reads every ``--params-file`` (and checks each ``-p``) before
 ``rclpy.init`` so that a missing or malformed file is named with the YAML parser's own words.
 Anything else returns None: a programming error keeps its traceback.
+
+rclpy gives these errors no structured fields, so the patterns below follow the wording of
+rclpy 7.1.6's messages (pinned in requirements.lock); a text they do not match falls back to
+the exception's own first line, and test/common/test_startup.py fails if the wording
+changes.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""The paper's control laws as plain NumPy modules (no ROS import)."""
+"""The paper's control laws and the computed-torque PD baseline, as plain NumPy modules (no
+ROS import)."""
 
 from fara_controller.laws.base import ControlLaw, LawOutput
 from fara_controller.laws.ctc import CtcGains, CtcLaw

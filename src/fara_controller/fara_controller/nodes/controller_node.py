@@ -21,8 +21,8 @@ lost to a not-yet-matched plant; the lockstep plant re-publishes the state until
 
 ``active`` (see :mod:`fara_controller.activation`): a standby node steps on every state but
 holds no publisher and publishes nothing; ``ros2 run fara_controller proposed`` (``smc``,
-``nftsmc``) starts a node of that law named ``fara_proposed`` (...) for switching laws this
-way (:mod:`fara_controller.nodes.law_nodes`).
+``nftsmc``, ``ctc``) starts a node of that law named ``fara_proposed`` (...) for switching
+laws this way (:mod:`fara_controller.nodes.law_nodes`).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from fara_common.contract import CONTROLLER_NODES, MODES
+from fara_common.contract import CONTROLLER_NODES, LOCKSTEP, MODES
 from fara_common.limits import DAMPING_MAX_NMS
 from fara_common.parameters import (
     ParamSpec,
@@ -38,7 +38,7 @@ class PlantNodeConfig:
     """How ``fara_plant`` runs."""
 
     mode: str = param(
-        'lockstep',
+        LOCKSTEP,
         'lockstep: step k -> k+1 once the command for step k arrived, publishes /clock; '
         'realtime: wall-clock fixed rate with zero-order hold on the latest command',
         choices=MODES,
