@@ -52,6 +52,11 @@ from fara_common.ros.signals import PARENT_PID_ENV, blocked_signals
 STOP_TIMEOUT_S = 30.0
 """How long a node may take to stop on SIGINT before it is killed (a long bag's summary)."""
 PLANT_STATUS = f'{contract.PLANT_NODE}: loop'
+WATCH_SLICE_S = 0.05
+"""Wall time the monitor's executor runs between two progress checks (s). The monitor takes
+every /joint_states (the gate subscription) on rclpy's EventsExecutor: on the default
+SingleThreadedExecutor that cost ~1.1 ms of CPU per lockstep step, more than any node's, on
+the same two cores."""
 REALTIME_STAMP_NS = 10**15
 """Stamps at or above this are wall-clock times: a realtime plant's."""
 
@@ -143,10 +148,12 @@ class ProcessWatch(Spinner):
                  dt_s: float) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
 
+        from fara_common.ros.executor import SlicedSpin
         from fara_common.ros.qos import STATUS_QOS
 
         self.executor, self.monitor, self.procs, self.dt_ns = executor, monitor, procs, \
             round(dt_s * 1e9)
+        self.sliced = SlicedSpin(executor, monitor, WATCH_SLICE_S)
         self.first_ns: int | None = None
         self.last_ns: int | None = None
         self.count = 0
@@ -172,7 +179,7 @@ class ProcessWatch(Spinner):
                 self.plant = {kv.key: kv.value for kv in status.values}
 
     def spin(self) -> None:
-        self.executor.spin_once(timeout_sec=0.05)
+        self.sliced.spin()
 
     def sim_ns(self) -> int | None:
         """Lockstep: the latest state's stamp; realtime: the simulated time between the first
@@ -224,8 +231,9 @@ def run_processes(run: Run) -> RunOutcome:
     """The node executables as separate processes, watched by a monitor node here."""
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
+
+    from fara_common.ros.executor import make_executor
 
     req = run.req
     procs: dict[str, subprocess.Popen] = {}
@@ -235,7 +243,7 @@ def run_processes(run: Run) -> RunOutcome:
     if req.domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(req.domain_id)
     monitor = Node(contract.MONITOR_NODE, context=context)
-    executor = SingleThreadedExecutor(context=context)
+    executor = make_executor(context)
     executor.add_node(monitor)
     watch = ProcessWatch(executor, monitor, procs, control_period_s(req))
     try:

@@ -41,7 +41,6 @@ def parse(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse(argv)
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
@@ -49,6 +48,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from fara_bringup.bringup.graph_watch import ForeignWatch
     from fara_bringup.bringup.processes import ProcessWatch, watch_graph
     from fara_bringup.bringup.request import control_period_s, loop_publishers
+    from fara_common.ros.executor import make_executor
     from fara_common.ros.signals import Interrupted, StopRequest, die_with_parent
 
     ros_args = list(sys.argv if argv is None else argv)
@@ -57,7 +57,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
         node = Node(NODE_NAME)
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         # bag: only whether a recorder runs matters here (the watch writes nothing)
         req = RunRequest('', args.mode, args.duration,
@@ -70,7 +70,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             sim_s, wall = watch_graph(Run(req, stop), node, watch, foreign)
             end = time.monotonic() + 0.5  # the recorder takes what is in flight
             while time.monotonic() < end:
-                executor.spin_once(timeout_sec=0.05)
+                watch.spin()
             node.get_logger().info(f'run done: {sim_s:.3f} s in {wall:.2f} s wall; shutting '
                                    'the launch down')
         except Interrupted:
