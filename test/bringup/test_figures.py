@@ -15,14 +15,14 @@ from fara_bringup.analysis.bag import read_bag
 def _draw(runs, out: Path) -> tuple[list, dict[str, object]]:
     """make_figures, keeping the matplotlib Figure objects beside their PNGs."""
     made: dict[str, object] = {}
-    save = figures._save
+    save = figures.save_figure
 
     def keep(fig, path: Path) -> Path:
         made[path.name] = fig
         return save(fig, path)
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(figures, '_save', keep)
+        mp.setattr(figures, 'save_figure', keep)
         return figures.make_figures(runs, out), made
 
 
@@ -37,7 +37,7 @@ def test_a_log_axis_starts_at_the_data_not_at_an_exact_zero() -> None:
 
     ax = Figure().subplots()
     data = np.concatenate([[0.0, 1e-12], np.full(998, 3e-7), [2e-4]])  # t = 0 and one dip
-    figure_style._log_ylim(ax, [figure_style._positive(data)])
+    figure_style.log_ylim(ax, [figure_style.positive_only(data)])
     lo, hi = ax.get_ylim()
     assert lo == pytest.approx(1e-7) and hi == pytest.approx(1e-3)  # was down to 1e-12
 

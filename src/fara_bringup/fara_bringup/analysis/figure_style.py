@@ -1,11 +1,11 @@
 """Style tables and plotting helpers of the figures (:mod:`fara_bringup.analysis.figures`).
 
 * Style tables: colour and line style of each law, spare ones, the reference band, DPI.
-* Runs as drawn: :class:`_Run` (label, colour, line style, tracking), :func:`_prepare`.
+* Runs as drawn: :class:`DrawnRun` (label, colour, line style, tracking), :func:`prepare_runs`.
 * Figure helpers: a constrained figure, atomic PNG save, one legend below the panels.
 * Ordering and names: line widths, "a, b and c", the runs by decreasing RMSE.
 * Log axes: ``|x|`` without exact zeros, y limits from the :data:`LOG_QUANTILE` quantile.
-* Long series: the min/max :func:`_envelope`.
+* Long series: the min/max :func:`envelope_of`.
 * Windows: the start of the zoom window, the RMSE window clipped to the run.
 """
 
@@ -32,27 +32,27 @@ REFERENCE = {'color': '0.55', 'lw': 5.0, 'alpha': 0.45, 'solid_capstyle': 'butt'
 """The reference / desired path: a wide light band under the actual lines."""
 DPI = 110
 ENVELOPE_BINS = 1500
-"""Bins of the min/max envelope a long series is drawn with (see :func:`_envelope`)."""
+"""Bins of the min/max envelope a long series is drawn with (see :func:`envelope_of`)."""
 LOG_QUANTILE = 0.01
 """A log axis starts at this quantile of the positive values drawn (rounded down to a decade):
 a zero crossing of the error (or its exact zero at t = 0) would otherwise stretch it to
 1e-12."""
 
 
-def _figure(w: float, h: float):  # noqa: ANN202 - matplotlib Figure
+def new_figure(w: float, h: float):  # noqa: ANN202 - matplotlib Figure
     from matplotlib.figure import Figure
 
     return Figure(figsize=(w, h), dpi=DPI, layout='constrained')
 
 
-def _save(fig, path: Path) -> Path:  # noqa: ANN001
+def save_figure(fig, path: Path) -> Path:  # noqa: ANN001
     """Write the PNG whole or not at all (a full disk leaves no truncated file)."""
     from fara_bringup.files import write_atomically
 
     return write_atomically(path, lambda f: fig.savefig(f, format='png'))
 
 
-def _legend(fig, ncol: int | None = None) -> None:  # noqa: ANN001
+def place_legend(fig, ncol: int | None = None) -> None:  # noqa: ANN001
     """One legend for the whole figure, below the panels (off the data)."""
     seen: dict[str, object] = {}
     for ax in fig.axes:
@@ -64,7 +64,7 @@ def _legend(fig, ncol: int | None = None) -> None:  # noqa: ANN001
                    ncol=ncol or len(seen), frameon=False, fontsize=9)
 
 
-class _Run:
+class DrawnRun:
     """One bag as drawn: label, colour, line style, aligned tracking samples."""
 
     def __init__(self, run: RunData, name: str, colour: str, style: str) -> None:
@@ -78,7 +78,7 @@ class _Run:
         return {'color': self.colour, 'ls': self.style, 'label': self.name, **kw}
 
 
-def _prepare(runs: Sequence[RunData]) -> list[_Run]:
+def prepare_runs(runs: Sequence[RunData]) -> list[DrawnRun]:
     labels = [label(r) for r in runs]
     out = []
     spare = iter(OTHER_COLOURS * 4)
@@ -88,26 +88,26 @@ def _prepare(runs: Sequence[RunData]) -> list[_Run]:
         name = lab if unique else f'{lab} ({r.name})'
         colour = COLOURS.get(lab) if unique else None
         style = STYLES.get(lab) if unique else None
-        out.append(_Run(r, name, colour or next(spare), style or next(spare_style)))
+        out.append(DrawnRun(r, name, colour or next(spare), style or next(spare_style)))
     return out
 
 
-def _widths(n: int) -> list[float]:
+def line_widths(n: int) -> list[float]:
     """Line widths from wide (drawn first) to thin (drawn last)."""
     return [2.8] if n == 1 else list(np.linspace(2.8, 0.9, n))
 
 
-def _names(runs: Sequence[_Run]) -> str:
+def run_names(runs: Sequence[DrawnRun]) -> str:
     """``smc``, ``smc and proposed``, ``smc, nftsmc and proposed``."""
     names = [r.name for r in runs]
     return names[0] if len(names) == 1 else ', '.join(names[:-1]) + ' and ' + names[-1]
 
 
-def _largest_first(runs: Sequence[_Run], joint: int | None,
-                   window_s: tuple[float, float | None]) -> list[_Run]:
+def largest_first(runs: Sequence[DrawnRun], joint: int | None,
+                   window_s: tuple[float, float | None]) -> list[DrawnRun]:
     """The runs by decreasing RMSE over the window (of ``joint``, or of the worst joint), so
     the smaller errors are drawn on top of the larger ones."""
-    def size(r: _Run) -> float:
+    def size(r: DrawnRun) -> float:
         try:
             e = metrics.rmse(r.trk.t_s, r.trk.error, window_s[0], window_s[1])
         except Exception:  # noqa: BLE001 - no sample in the window: draw it first
@@ -118,13 +118,13 @@ def _largest_first(runs: Sequence[_Run], joint: int | None,
     return sorted(runs, key=size, reverse=True)
 
 
-def _positive(x: FloatArray) -> FloatArray:
+def positive_only(x: FloatArray) -> FloatArray:
     """``|x|`` with exact zeros as NaN (a log axis has no place for them)."""
     a = np.abs(np.asarray(x, dtype=float))
     return np.where(a > 0, a, np.nan)
 
 
-def _log_ylim(ax, values: Sequence[FloatArray]) -> None:  # noqa: ANN001
+def log_ylim(ax, values: Sequence[FloatArray]) -> None:  # noqa: ANN001
     """The y range of a log axis from the data drawn: from the :data:`LOG_QUANTILE` quantile
     of the positive values (down to its decade) to their maximum (up to its decade)."""
     pos = np.concatenate([np.ravel(v) for v in values]) if values else np.array([])
@@ -136,7 +136,7 @@ def _log_ylim(ax, values: Sequence[FloatArray]) -> None:  # noqa: ANN001
     ax.set_ylim(lo, hi if hi > lo else lo * 10)
 
 
-def _envelope(t: FloatArray, y: FloatArray,
+def envelope_of(t: FloatArray, y: FloatArray,
               bins: int = ENVELOPE_BINS) -> tuple[FloatArray, FloatArray]:
     """``(t, y)`` reduced to the min and max of ``y`` in each of ``bins`` equal index bins:
     drawn as a line it covers the same pixels as the full series (a 30 s run has 30 000
@@ -157,13 +157,13 @@ def _envelope(t: FloatArray, y: FloatArray,
     return t[idx], y[idx]
 
 
-def _zoom_start(t: FloatArray, t0: float, width: float) -> float:
+def zoom_start(t: FloatArray, t0: float, width: float) -> float:
     """Start of the zoom window: the middle of the steady-state window, on a 10 ms grid."""
     mid = 0.5 * (max(t0, float(t[0])) + float(t[-1]))
     start = min(mid, float(t[-1]) - width)
     return max(float(t[0]), round(start, 2))
 
 
-def _window(trk: Tracking, window_s: tuple[float, float | None]) -> tuple[float, float]:
+def window_of(trk: Tracking, window_s: tuple[float, float | None]) -> tuple[float, float]:
     t1 = float(trk.t_s[-1]) if window_s[1] is None else min(window_s[1], float(trk.t_s[-1]))
     return window_s[0], t1

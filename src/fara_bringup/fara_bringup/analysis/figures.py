@@ -35,19 +35,19 @@ from fara_bringup.analysis import metrics
 from fara_bringup.analysis.bag import RunData
 from fara_bringup.analysis.figure_style import (
     REFERENCE,
-    _envelope,
-    _figure,
-    _largest_first,
-    _legend,
-    _log_ylim,
-    _names,
-    _positive,
-    _prepare,
-    _Run,
-    _save,
-    _widths,
-    _window,
-    _zoom_start,
+    DrawnRun,
+    envelope_of,
+    largest_first,
+    line_widths,
+    log_ylim,
+    new_figure,
+    place_legend,
+    positive_only,
+    prepare_runs,
+    run_names,
+    save_figure,
+    window_of,
+    zoom_start,
 )
 from fara_bringup.analysis.report import DEFAULT_WINDOW_S, OBSERVER_SMOOTH_S, observer_track
 from fara_bringup.errors import AnalysisError
@@ -68,32 +68,32 @@ class Drawn(NamedTuple):
 
 
 # --- the figures --------------------------------------------------------------------------
-def fig4_observer(r: _Run, path: Path) -> Drawn | None:
+def fig4_observer(r: DrawnRun, path: Path) -> Drawn | None:
     """Fig 4 for one bag, or None if it lacks the estimate or the truth."""
     obs = observer_track(r.run)
     if obs is None or obs.t_s.size < 2:
         return None
     t = obs.t_s
     n = max(1, int(round(OBSERVER_SMOOTH_S / float(np.median(np.diff(t))))))
-    err = _positive(obs.psi_hat - obs.psi)
-    err_s = _positive(metrics.moving_average(obs.psi_hat, n) - obs.psi)
-    fig = _figure(12, 8.5)
+    err = positive_only(obs.psi_hat - obs.psi)
+    err_s = positive_only(metrics.moving_average(obs.psi_hat, n) - obs.psi)
+    fig = new_figure(12, 8.5)
     axes = fig.subplots(3, 2, sharex=True)
     for j, name in enumerate(JOINT_NAMES):
         a, b = axes[j]
-        a.plot(*_envelope(t, obs.psi_hat[:, j]), color=r.colour, lw=0.6,
+        a.plot(*envelope_of(t, obs.psi_hat[:, j]), color=r.colour, lw=0.6,
                label=r'estimate $\hat\psi$')
         # the truth on top, thin: the estimate's chatter band would hide a line under it
-        a.plot(*_envelope(t, obs.psi[:, j]), color='k', lw=0.9, ls='--',
+        a.plot(*envelope_of(t, obs.psi[:, j]), color='k', lw=0.9, ls='--',
                label=r'ground truth $\psi$')
         a.set_ylabel(rf'{name}: $\psi$ (N m)')
         a.grid(alpha=0.3)
-        b.semilogy(*_envelope(t, err[:, j]), color=r.colour, lw=0.5, alpha=0.35,
+        b.semilogy(*envelope_of(t, err[:, j]), color=r.colour, lw=0.5, alpha=0.35,
                    label=r'$|\hat\psi - \psi|$, raw')
-        b.semilogy(*_envelope(t, err_s[:, j]), color='k', lw=0.8,
+        b.semilogy(*envelope_of(t, err_s[:, j]), color='k', lw=0.8,
                    label=rf'$|\hat\psi - \psi|$, {OBSERVER_SMOOTH_S * 1e3:g} ms mean of '
                    r'$\hat\psi$')
-        _log_ylim(b, [err[:, j], err_s[:, j]])
+        log_ylim(b, [err[:, j], err_s[:, j]])
         b.set_ylabel(r'$|\hat\psi - \psi|$ (N m)')
         b.grid(alpha=0.3, which='both')
     axes[0][0].set_title('lumped uncertainty: estimate and ground truth')
@@ -101,7 +101,7 @@ def fig4_observer(r: _Run, path: Path) -> Drawn | None:
     axes[-1][0].set_xlabel('time (s)')
     axes[-1][1].set_xlabel('time (s)')
     fig.suptitle(f'Fig 4: USOSMDO estimate of the lumped uncertainty, {r.name} run')
-    _legend(fig)
+    place_legend(fig)
     caption = (f'Fig 4 ({r.name} run): the observer\'s estimate psi_hat = -M_c y3_hat '
                '(/disturbance_estimate) against the lumped uncertainty psi the plant applied '
                '(/disturbance_truth, black dashed, drawn over the estimate\'s chatter band), both '
@@ -109,7 +109,7 @@ def fig4_observer(r: _Run, path: Path) -> Drawn | None:
                f'with the estimate averaged over {OBSERVER_SMOOTH_S * 1e3:g} ms (black), on a '
                'log axis from the 1 % quantile of the error. The sign term of eq 9 makes the '
                'raw estimate chatter by about xi2 h / 2 per step.')
-    return Drawn(_save(fig, path), caption)
+    return Drawn(save_figure(fig, path), caption)
 
 
 def _length(mm: float) -> str:
@@ -125,7 +125,7 @@ def _tool_path(q: FloatArray, model) -> tuple[np.ndarray, FloatArray]:  # noqa: 
     return idx, np.array([model.tool_position(np.ascontiguousarray(q[i])) for i in idx])
 
 
-def fig5_end_effector(runs: Sequence[_Run], path: Path,
+def fig5_end_effector(runs: Sequence[DrawnRun], path: Path,
                       window_s: tuple[float, float | None]) -> Drawn:
     """Fig 5: tool path in 3D, the desired one and one run per panel (the actual paths lie
     within a fraction of a millimetre of each other, so drawn together only the last would
@@ -134,7 +134,7 @@ def fig5_end_effector(runs: Sequence[_Run], path: Path,
 
     model = RobotModel()
     n = len(runs)
-    fig = _figure(max(13.0, 4.4 * n), 10.5)
+    fig = new_figure(max(13.0, 4.4 * n), 10.5)
     grid = fig.add_gridspec(2, n, height_ratios=[1.25, 1])
     ax_e = fig.add_subplot(grid[1, :])
     errors, worst = [], []
@@ -151,46 +151,46 @@ def fig5_end_effector(runs: Sequence[_Run], path: Path,
         ax3.set_ylabel('y (m)', fontsize=8)
         ax3.set_zlabel('z (m)', fontsize=8, labelpad=-2)
         ax3.tick_params(labelsize=7)
-        e = _positive(np.linalg.norm(p - p_d, axis=1) * 1e3)
+        e = positive_only(np.linalg.norm(p - p_d, axis=1) * 1e3)
         errors.append((r, r.trk.t_s[i], e))
         m = r.trk.t_s[i] >= window_s[0]
         worst.append(float(np.nanmax(e[m])) if m.any() else math.nan)
         ax3.set_title(f'{r.name}: within {_length(worst[-1])} of the desired path\n'
                       f'from {window_s[0]:g} s', fontsize=10)
-    for r in _largest_first(runs, None, window_s):
+    for r in largest_first(runs, None, window_s):
         _, t_i, e = next(x for x in errors if x[0] is r)
         ax_e.semilogy(t_i, e, **r.line(lw=1.0))
-    _log_ylim(ax_e, [x[2] for x in errors])
+    log_ylim(ax_e, [x[2] for x in errors])
     ax_e.set_xlabel('time (s)')
     ax_e.set_ylabel(r'$\|p - p_d\|$ (mm)')
     ax_e.set_title(f'Cartesian tracking error of the tool point (log scale, {FK_POINTS} '
                    'samples per run)', fontsize=10)
     ax_e.grid(alpha=0.3, which='both')
-    fig.suptitle(f'Fig 5: end-effector trajectory, desired and actual ({_names(runs)})')
-    _legend(fig)
+    fig.suptitle(f'Fig 5: end-effector trajectory, desired and actual ({run_names(runs)})')
+    place_legend(fig)
     caption = ('Fig 5: top, the tool point (forward kinematics of the URDF) of the desired path '
                '(wide grey band; x: its start) and of one run per panel (dot: its start, 0.1 rad '
                'per joint away); the runs join the desired path within the first second and '
                'then lie on the band at this scale. Bottom: the distance between the actual and '
                'the desired tool point in mm, on a log axis from the 1 % quantile of the '
                'values drawn.')
-    return Drawn(_save(fig, path), caption)
+    return Drawn(save_figure(fig, path), caption)
 
 
-def fig6_positions(runs: Sequence[_Run], path: Path) -> Drawn:
+def fig6_positions(runs: Sequence[DrawnRun], path: Path) -> Drawn:
     """Fig 6: joint positions of every controller and the reference; right: the first
     :data:`REACHING_S` s, where they differ."""
-    fig = _figure(13, 8.5)
+    fig = new_figure(13, 8.5)
     axes = fig.subplots(3, 2, gridspec_kw={'width_ratios': [2.2, 1]})
     ref = runs[0].trk
     for j, name in enumerate(JOINT_NAMES):
         full, early = axes[j]
-        full.plot(*_envelope(ref.t_s, ref.q_d[:, j]), **REFERENCE, label=r'reference $q_d$')
+        full.plot(*envelope_of(ref.t_s, ref.q_d[:, j]), **REFERENCE, label=r'reference $q_d$')
         m = ref.t_s <= ref.t_s[0] + REACHING_S
         early.plot(ref.t_s[m], ref.q_d[m, j], **REFERENCE)
-        for r, width in zip(runs, _widths(len(runs)), strict=True):
+        for r, width in zip(runs, line_widths(len(runs)), strict=True):
             # nested widths: lines that coincide at this scale all stay visible
-            full.plot(*_envelope(r.trk.t_s, r.trk.q[:, j]), **r.line(lw=width))
+            full.plot(*envelope_of(r.trk.t_s, r.trk.q[:, j]), **r.line(lw=width))
             m = r.trk.t_s <= r.trk.t_s[0] + REACHING_S
             early.plot(r.trk.t_s[m], r.trk.q[m, j], **r.line(lw=1.2))
         full.set_ylabel(f'{name} (rad)')
@@ -200,40 +200,40 @@ def fig6_positions(runs: Sequence[_Run], path: Path) -> Drawn:
     axes[0][1].set_title(f'first {REACHING_S:g} s (reaching phase)')
     axes[-1][0].set_xlabel('time (s)')
     axes[-1][1].set_xlabel('time (s)')
-    fig.suptitle(f'Fig 6: joint positions of {_names(runs)} and the reference')
-    _legend(fig)
+    fig.suptitle(f'Fig 6: joint positions of {run_names(runs)} and the reference')
+    place_legend(fig)
     caption = ('Fig 6: joint positions q (rad) of each run over the reference q_d of eq 28 '
                '(wide grey band), each run drawn thinner than the one before so that lines that '
                'coincide stay visible. After the reaching phase every run lies on the reference '
                'at this scale (the tracking errors are in Figs 7-9); the right column shows the '
                f'first {REACHING_S:g} s, where the laws differ.')
-    return Drawn(_save(fig, path), caption)
+    return Drawn(save_figure(fig, path), caption)
 
 
-def fig_tracking_error(runs: Sequence[_Run], joint: int, path: Path, number: int,
+def fig_tracking_error(runs: Sequence[DrawnRun], joint: int, path: Path, number: int,
                        window_s: tuple[float, float | None]) -> Drawn:
     """Figs 7-9: tracking error of one joint; lower panel |e| on a log scale over the RMSE
     window, with each law's RMSE (eq 31)."""
-    w0, w1 = _window(runs[0].trk, window_s)
+    w0, w1 = window_of(runs[0].trk, window_s)
     win = metrics.window_text((w0, w1))
-    fig = _figure(11, 7.8)
+    fig = new_figure(11, 7.8)
     top, low = fig.subplots(2, 1)
     name = JOINT_NAMES[joint]
     top.axvspan(w0, w1, color='0.92', zorder=0, label=f'RMSE window {win} (eq 31)')
     drawn = []
-    for r in _largest_first(runs, joint, window_s):
+    for r in largest_first(runs, joint, window_s):
         t, e = r.trk.t_s, r.trk.error[:, joint]
-        top.plot(*_envelope(t, e), **r.line(lw=0.9))
+        top.plot(*envelope_of(t, e), **r.line(lw=0.9))
         m = (t >= w0) & (t <= w1)
         if m.any():
-            a = _positive(e[m])
-            low.semilogy(*_envelope(t[m], a), **r.line(lw=0.6, ls='-'))
+            a = positive_only(e[m])
+            low.semilogy(*envelope_of(t[m], a), **r.line(lw=0.6, ls='-'))
             drawn.append(a)
             rmse = float(np.sqrt(np.mean(e[m] ** 2)))
             low.axhline(rmse, color=r.colour, ls=':', lw=1.4)
     if drawn:
         low.plot([], [], color='k', ls=':', lw=1.4, label='RMSE of each law (eq 31)')
-    _log_ylim(low, drawn)
+    log_ylim(low, drawn)
     top.set_ylabel(f'$e$ {name} (rad)')
     top.set_xlabel('time (s)')
     top.set_title(f'tracking error $e = q - q_d$, {name}, whole run')
@@ -242,26 +242,26 @@ def fig_tracking_error(runs: Sequence[_Run], joint: int, path: Path, number: int
     low.set_xlabel('time (s)')
     low.set_title(f'$|e|$ over the RMSE window {win} (log scale); dotted: RMSE')
     low.grid(alpha=0.3, which='both')
-    fig.suptitle(f'Fig {number}: tracking error of {name}, {_names(runs)}')
-    _legend(fig)
+    fig.suptitle(f'Fig {number}: tracking error of {name}, {run_names(runs)}')
+    place_legend(fig)
     caption = (f'Fig {number}: tracking error e = q - q_d of {name} (rad). Top: the whole run; '
                f'the grey band is the window of the RMSE, {win}. Bottom: |e| in that window on '
                'a log axis from the 1 % quantile of the values drawn (the dips are zero '
                'crossings); dotted lines: each law\'s RMSE (eq 31), the numbers of Table 3. The '
                'law with the largest error is drawn first.')
-    return Drawn(_save(fig, path), caption)
+    return Drawn(save_figure(fig, path), caption)
 
 
-def fig10_torques(runs: Sequence[_Run], path: Path, window_s: tuple[float, float | None],
+def fig10_torques(runs: Sequence[DrawnRun], path: Path, window_s: tuple[float, float | None],
                   zoom_s: float = 0.05) -> Drawn:
     """Fig 10: control torques; one whole-run column per controller and a ``zoom_s`` window
     in steady state with every controller."""
     n = len(runs)
-    fig = _figure(4.2 * n + 4.6, 8.5)
+    fig = new_figure(4.2 * n + 4.6, 8.5)
     axes = fig.subplots(3, n + 1, squeeze=False, gridspec_kw={'width_ratios': [1] * n + [1.3]})
     t_ref = runs[0].trk.t_s
-    z0 = _zoom_start(t_ref, window_s[0], zoom_s)
-    zoom_order = _largest_first(runs, None, window_s)
+    z0 = zoom_start(t_ref, window_s[0], zoom_s)
+    zoom_order = largest_first(runs, None, window_s)
     for j, name in enumerate(JOINT_NAMES):
         lo, hi = np.inf, -np.inf
         zoom = axes[j][n]
@@ -271,7 +271,7 @@ def fig10_torques(runs: Sequence[_Run], path: Path, window_s: tuple[float, float
             if not np.isfinite(tau).any():
                 full.text(0.5, 0.5, 'no torque recorded', ha='center', transform=full.transAxes)
                 continue
-            full.plot(*_envelope(t, tau), color=r.colour, lw=0.6, label=r.name)
+            full.plot(*envelope_of(t, tau), color=r.colour, lw=0.6, label=r.name)
             full.axvspan(z0, z0 + zoom_s, color='0.35', alpha=0.8, zorder=0, lw=0)
             steady = tau[t >= window_s[0]]
             if steady.size:
@@ -295,15 +295,15 @@ def fig10_torques(runs: Sequence[_Run], path: Path, window_s: tuple[float, float
     axes[0][n].set_title(f'zoom: {zoom_s * 1e3:g} ms from {z0:g} s (held per step)')
     for c in range(n + 1):
         axes[-1][c].set_xlabel('time (s)')
-    subject = f'of {_names(runs)}' if n > 1 else f'of the {runs[0].name} run'
+    subject = f'of {run_names(runs)}' if n > 1 else f'of the {runs[0].name} run'
     fig.suptitle(f'Fig 10: control torque {subject}')
-    _legend(fig)
+    place_legend(fig)
     caption = (f'Fig 10: the torque command tau_k (N m) of each run, one column per law so '
                'that one chattering band does not hide another; each row shares its y range, '
                f'that of t >= {window_s[0]:g} s (the start-up transient is cut off). The dark '
                f'grey strip marks the {zoom_s * 1e3:g} ms shown in the right column with every '
                'law, held over each 1 ms step as the plant applies it.')
-    return Drawn(_save(fig, path), caption)
+    return Drawn(save_figure(fig, path), caption)
 
 
 def make_figures(
@@ -320,7 +320,7 @@ def make_figures(
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise AnalysisError(f'cannot create the plot directory {out}: {exc.strerror}') from exc
-    drawn = _prepare(runs)
+    drawn = prepare_runs(runs)
     figures: list[Drawn] = []
     for r in drawn:
         safe = ''.join(c if c.isalnum() or c in '-_' else '_' for c in r.name)
