@@ -2,7 +2,7 @@
 
 Prints, measured in this one run, the cost of one control step of each law (plant RK4 +
 observer + controller), the cost of one bare Pinocchio ABA call on the same model, and their
-ratio. Goal (issues 2 and 10): a whole 30 s proposed-law run in under 1.5 s (<= 50 us per
+ratio. Goal: a whole 30 s proposed-law run in under 1.5 s (<= 50 us per
 step). Both wall time and this process's CPU time are shown: on a shared machine the CPU time
 is the steadier figure (another process on the same core inflates the wall time only).
 

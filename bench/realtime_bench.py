@@ -1,11 +1,12 @@
 """The realtime part of bench/ros_bench.py: the suite against the machine's floor, and a soak.
 
 :func:`measure` runs ``fara run --mode realtime --processes`` (plant, observer, controller,
-recorder as four processes) for one law while, in the same run, two more processes watch:
+recorder as four processes; ``composed``: observer and controller in one, ``fara_control``)
+for one law while, in the same run, two more processes watch:
 
 * the floor (bench/floor.c, compiled with gcc at bench time): it only sleeps to absolute 1 ms
   deadlines, so its periods are what this machine, under its present load, does to a thread
-  that wants to wake every millisecond; once on the normal scheduler (the floor of issue 7)
+  that wants to wake every millisecond; once on the normal scheduler (the floor)
   and once in SCHED_FIFO at priority 50 (the floor of a thread scheduled like the plant's loop
   with ``realtime_priority: 50``);
 * an outside subscriber (bench/rt_probe.py, in SCHED_FIFO at the same priority as the second
@@ -14,7 +15,7 @@ recorder as four processes) for one law while, in the same run, two more process
 
 Both are judged over one window (from 1 s after the first ``/reference`` the probe saw to
 0.2 s before the last state) with the same statistics (NumPy percentiles of the intervals
-between successive wake-ups or arrivals). Figures, against the goals of issue 7:
+between successive wake-ups or arrivals). Figures, against the realtime goals:
 
 * ``/joint_states`` period p99 at the probe / the floor's p99 (goal <= 1.25), against both
   floors;
@@ -54,7 +55,7 @@ from fara_sim.plant.node_config import PlantNodeConfig
 import floor as floor_mod
 import rt_probe
 
-NODE_NAMES = ('fara_plant', 'fara_observer', 'fara_controller', 'fara_recorder')
+NODE_NAMES = ('fara_plant', 'fara_observer', 'fara_controller', 'fara_control', 'fara_recorder')
 INSTRUMENT_PRIORITY = 50
 """SCHED_FIFO priority of the probe and of the second floor (ros2_control's default)."""
 GOAL_PERIOD_RATIO = 1.25
@@ -146,7 +147,7 @@ class NodePriority:
     SCHED_FIFO at ``priority`` while it runs (an experiment of the benchmark: what the loop
     does when those nodes are scheduled like the plant's loop; the nodes have no such option)."""
 
-    NAMES = ('fara_observer', 'fara_controller')
+    NAMES = ('fara_observer', 'fara_controller', 'fara_control')
 
     def __init__(self, priority: int) -> None:
         self.priority = priority

@@ -5,22 +5,24 @@ Measured in one run, on this machine:
 1. lockstep ``fara run`` in one process (plant, observer, controller on one executor) with the
    recorder in a process of its own (``--recorder-process``), and with the recorder on the same
    executor too (the default): real-time factor (simulated s per wall s);
-2. lockstep, the four executables as separate processes: real-time factor;
+2. lockstep, the four executables as separate processes, and with the observer and controller
+   composed (``--processes --composed``: three processes): real-time factor and CPU per node;
    with ``--compare S``: the wall time of ``fara compare --duration S`` (a subprocess, from
    this warm venv); with ``--recorder-realtime S``: the share of states commanded in a realtime
    run of S s in one process, recorder as a process and on the executor;
-3. realtime, the four executables as separate processes, one run per law (``--laws``), each
+3. realtime, the executables as separate processes (``--shapes separate,composed``: four, or
+   three with ``fara_control``), one run per law (``--laws``) and shape, each
    beside the machine's floor measured in the same run (bench/floor.c, compiled with gcc now)
    and an outside subscriber: the figures of bench/realtime_bench.py as ratios to the floor;
 4. with ``--soak S``: one realtime run of S s (600 for the 10-minute soak) reporting each
    node's resident memory at start and end, anything non-finite and any crash.
 
-Goals (issue 3, 7, 8): in-process lockstep with recording >= 3x real time, --processes >= 1.5x,
+Goals: in-process lockstep with recording >= 3x real time, --processes >= 1.5x,
 ``fara compare --duration 30`` under 60 s; realtime: see realtime_bench.py. Every run takes a
 ROS domain of its own (fara_bringup.domains).
 
     .venv/bin/python bench/ros_bench.py [--lockstep 10] [--compare 30] [--realtime 20] \
-        [--laws ...] [--soak 600]
+        [--laws ...] [--shapes separate,composed] [--soak 600]
 """
 
 from __future__ import annotations
@@ -91,14 +93,17 @@ def main() -> None:
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
     print(f'lockstep, {args.lockstep:g} s simulated, {args.controller}:')
-    kinds = [('one process + recorder process', False, True, '(goal >= 3)'),
-             ('one process, recorder included', False, False, '(goal >= 3)'),
-             ('4 processes', True, True, '(goal >= 1.5)')]
-    for label, processes, recorder_process, goal in kinds if args.lockstep > 0 else ():
+    kinds = [('one process + recorder process', False, True, False, '(goal >= 3)'),
+             ('one process, recorder included', False, False, False, '(goal >= 3)'),
+             ('4 processes', True, False, False, '(goal >= 1.5)'),
+             ('3 processes (composed)', True, False, True, '(goal >= 1.5)')]
+    for label, processes, recorder_process, composed, goal in (kinds if args.lockstep > 0
+                                                               else ()):
         with lease_domain() as lease:
             out = run(RunRequest(args.controller, 'lockstep', args.lockstep,
-                                 tmp / f'lockstep_{processes}_{recorder_process}',
-                                 domain_id=lease.domain_id, recorder_process=recorder_process),
+                                 tmp / f'lockstep_{processes}_{recorder_process}_{composed}',
+                                 domain_id=lease.domain_id, recorder_process=recorder_process,
+                                 composed=composed),
                       processes=processes)
         print(f'  {label:<32} {out.wall_time_s:7.2f} s wall   real-time factor '
               f'{out.real_time_factor:5.2f}   {goal}')
