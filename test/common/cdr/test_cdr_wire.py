@@ -44,6 +44,7 @@ def test_bytes_of_no_plain_cdr_have_no_stamp() -> None:
 def test_the_byte_order_comes_from_the_encapsulation_header() -> None:
     msg = joint_states(1)[0]
     assert byte_order(serialize_message(msg)) == LITTLE
+    assert byte_order(b'\x00\x01\x00\x00') == LITTLE  # the header alone is enough
     assert byte_order(serialize_rosbags(rosbags_joint_state(msg), little_endian=False)) == BIG
     for bad in (b'\x00\x01\x00', b'\x00\x02\x00\x00', b'\x01\x01\x00\x00', b''):
         assert byte_order(bad) is None

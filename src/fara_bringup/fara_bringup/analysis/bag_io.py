@@ -8,9 +8,9 @@ stream reader when ``rosbags`` refuses the file; the warnings say so. Input that
 raises :class:`~fara_bringup.errors.BagError` with one clear message.
 
 The bag's custom data is read from ``Reader.storage.metadata.custom``: rosbags 0.11.9 (pinned in
-requirements.lock) has no public accessor for it; ``getattr`` with a default keeps a release
-without it from failing the read (the custom data then comes back empty, which the recorder
-tests would show).
+requirements.lock) has no public accessor for it; ``getattr`` with a default on ``metadata`` and
+``custom`` keeps a release without them from failing the read (the custom data then comes back
+empty, which the recorder tests would show).
 """
 
 from __future__ import annotations

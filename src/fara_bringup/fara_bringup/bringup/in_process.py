@@ -36,7 +36,8 @@ call (:class:`fara_common.ros.executor.SlicedSpin`)."""
 
 
 class InProcess(Spinner):
-    """The executor and the plant of an in-process run."""
+    """The executor's slices, the plant and the processes (``--recorder-process``) of an
+    in-process run."""
 
     def __init__(self, sliced: SlicedSpin, plant: Any,
                  procs: dict[str, subprocess.Popen]) -> None:

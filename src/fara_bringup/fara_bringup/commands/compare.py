@@ -372,7 +372,8 @@ def _compare(args: argparse.Namespace, laws: list[str], cfg, out: Path, final: P
     for s, law in zip(summaries, laws):
         s['bag'] = str(final / 'bags' / law)  # where it will be, not the staging directory
     checks = {}
-    print('fara compare: offline check', file=sys.stderr)  # realtime: the lockstep figures beside
+    # every mode: a realtime run is compared with the lockstep offline loop too
+    print('fara compare: offline check', file=sys.stderr)
     for law, d in zip(laws, data):
         checks[law] = _offline_check(cfg, law, args.duration, d.q)
     from fara_bringup.analysis.figures import make_figures
