@@ -1,15 +1,18 @@
 """Each node's CPU per lockstep step in ``fara run --processes`` beside a bare node with the
 same subscriptions and publishers (not a test).
 
-The floor is ``bench/lockstep_floor.py``'s topology split into four processes, one per node, as
-``--processes`` starts them: a "plant" that publishes a 3-joint ``sensor_msgs/JointState`` state
-and ground truth (and ``/clock`` every 10 steps) when a command arrives, an "observer" that
-answers each state with an estimate and takes the commands, a "controller" that answers each
-estimate with a command and a reference and takes the states, a "recorder" that takes every
-topic; the observer and controller take ``/clock`` too. Raw CDR bytes, the suite's QoS
+The floor is ``bench/lockstep_floor.py``'s topology split into processes as ``--processes``
+starts them: a "plant" that publishes a 3-joint ``sensor_msgs/JointState`` state and ground
+truth (and ``/clock`` every 10 steps) when a command arrives, an "observer" that answers each
+state with an estimate and takes the commands (for the first 1000 steps, as the observer lets
+them go once the states carry their effort), a "controller" that answers each estimate with a
+command and a reference and takes the states, a "recorder" that takes every topic, and a
+"monitor" that takes the states (``fara run``'s gate subscription, which stays all run); the
+observer and controller take ``/clock`` too. Raw CDR bytes, the suite's QoS
 (reliable; publishers depth 5000, the recorder depth 10000), rclpy's EventsExecutor in
 :class:`fara_common.ros.executor.SlicedSpin` slices; no model, no law, no bag. Each process
-reports its CPU time (``time.process_time``, every thread) from its first message to its last.
+reports its CPU time (``time.process_time``, every thread) from its first message to its last
+(the monitor's is not compared: ``fara run`` is not a node of the suite).
 
 The suite: ``fara run --processes`` lockstep, recording, the proposed law, ``--short`` and
 ``--long`` steps; each node's CPU per step is the difference of the two runs' CPU (the start-up
@@ -37,6 +40,10 @@ import time
 from fara_bringup.domains import lease_domain
 
 ROLES = ('plant', 'observer', 'controller', 'recorder')
+"""The roles compared with the suite's nodes."""
+COMMANDS_RELEASE = 1000
+"""Steps after which the floor observer drops its command subscription (the observer's
+``COMMANDS_RELEASE_STATES``)."""
 QUIET_S = 5.0
 """A role that has taken nothing for this long (wall s) after its first message ends."""
 
@@ -68,12 +75,14 @@ def role_main(role: str, steps: int) -> None:
     executor = EventsExecutor(context=context)
     count, first = [0], [0.0, 0.0]  # steps seen; (CPU, wall) at the first message
     last = [time.monotonic()]
+    at_last = [0.0, 0.0]  # (CPU, wall) at the last step message
 
     def seen() -> None:
         if not count[0]:
             first[:] = time.process_time(), time.monotonic()
         count[0] += 1
         last[0] = time.monotonic()
+        at_last[:] = time.process_time(), last[0]
 
     def ignore(_data: bytes) -> None:
         last[0] = time.monotonic()
@@ -98,12 +107,19 @@ def role_main(role: str, steps: int) -> None:
     elif role == 'observer':
         o_est = node.create_publisher(JointState, 'disturbance_estimate', pub_qos)
 
+        commands = [node.create_subscription(Float64MultiArray, 'commands', ignore, sub_qos,
+                                             raw=True)]
+
         def on_state(_data: bytes) -> None:
             seen()
             o_est.publish(state)
+            if count[0] == COMMANDS_RELEASE and commands:
+                node.destroy_subscription(commands.pop())
 
         node.create_subscription(JointState, 'joint_states', on_state, sub_qos, raw=True)
-        node.create_subscription(Float64MultiArray, 'commands', ignore, sub_qos, raw=True)
+    elif role == 'monitor':
+        node.create_subscription(JointState, 'joint_states', lambda _d: seen(), sub_qos,
+                                 raw=True)
     elif role == 'controller':
         c_cmd = node.create_publisher(Float64MultiArray, 'commands', pub_qos)
         c_ref = node.create_publisher(JointState, 'reference', pub_qos)
@@ -132,17 +148,19 @@ def role_main(role: str, steps: int) -> None:
     executor.add_node(node)
     try:
         if role == 'plant':  # every other node matched, then the first step
-            while (node.count_subscribers('joint_states') < 3
+            give_up = time.monotonic() + 60.0
+            while (node.count_subscribers('joint_states') < 4
                    or node.count_publishers('commands') < 1):
+                if time.monotonic() > give_up:
+                    raise SystemExit('process_floor.py: the floor nodes did not match in 60 s')
                 sliced.spin()
             end = time.monotonic() + 1.0
             while time.monotonic() < end:
                 sliced.spin()
-            first[:] = time.process_time(), time.monotonic()
             publish_step()
-        while count[0] < steps and time.monotonic() - last[0] < QUIET_S + 30.0 * (not count[0]):
+        while count[0] < steps and time.monotonic() - last[0] < QUIET_S + 60.0 * (not count[0]):
             sliced.spin()
-        cpu, wall = time.process_time() - first[0], time.monotonic() - first[1]
+        cpu, wall = at_last[0] - first[0], at_last[1] - first[1]
     finally:
         executor.remove_node(node)
         node.destroy_node()
@@ -157,15 +175,28 @@ def floor_round(steps: int) -> dict[str, float]:
         env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
         procs = {r: subprocess.Popen([sys.executable, __file__, '--role', r, '--steps',
                                       str(steps)], env=env, stdout=subprocess.PIPE, text=True)
-                 for r in reversed(ROLES)}
+                 for r in ('monitor', *reversed(ROLES))}
         out = {}
-        for role, proc in procs.items():
-            stdout, _ = proc.communicate(timeout=600)
-            rec = json.loads(stdout.strip().splitlines()[-1])
-            if rec['steps'] < steps - 1:
-                raise SystemExit(f'process_floor.py: the floor {role} took {rec["steps"]} of '
-                                 f'{steps} steps')
-            out[role] = rec['cpu_s'] / rec['steps'] * 1e6
+        try:
+            for role, proc in procs.items():
+                try:
+                    stdout, _ = proc.communicate(timeout=600)
+                except subprocess.TimeoutExpired:
+                    raise SystemExit(f'process_floor.py: the floor {role} did not end') from None
+                if proc.returncode:
+                    raise SystemExit(f'process_floor.py: the floor {role} failed '
+                                     f'(status {proc.returncode})')
+                rec = json.loads(stdout.strip().splitlines()[-1])
+                if role in ROLES and rec['steps'] < steps - 1:  # the monitor takes the newest
+                    raise SystemExit(f'process_floor.py: the floor {role} took '
+                                     f'{rec["steps"]} of {steps} steps')
+                if role in ROLES:
+                    out[role] = rec['cpu_s'] / rec['steps'] * 1e6
+        finally:
+            for proc in procs.values():
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait()
     return out
 
 
@@ -187,7 +218,7 @@ def main() -> None:
     parser.add_argument('--short', type=int, default=2000, help='steps of the short suite run')
     parser.add_argument('--long', type=int, default=7000, help='steps of the long suite run')
     parser.add_argument('--law', default='proposed')
-    parser.add_argument('--role', choices=ROLES, help=argparse.SUPPRESS)
+    parser.add_argument('--role', choices=(*ROLES, 'monitor'), help=argparse.SUPPRESS)
     args = parser.parse_args()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     if args.role:
