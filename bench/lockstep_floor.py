@@ -31,19 +31,16 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from typing import Any
 
 from fara_bringup.domains import lease_domain
 
 JOINTS = ['joint1', 'joint2', 'joint3']
 
 
-def measure(steps: int, clock_every: int, recorder: bool, domain_id: int,
-            spin: str = 'sliced') -> tuple[float, float]:
-    """(wall us, CPU us) per lockstep step of the floor topology."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.experimental import EventsExecutor
-    from rclpy.node import Node
+def floor_messages() -> tuple[bytes, bytes, bytes, Any, Any, Any]:
+    """The floor's messages as CDR bytes (a 3-joint state, a command, a ``/clock``) and its QoS
+    (publishers, the loop's subscriptions, the recorder's), as the suite has them."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
@@ -56,6 +53,21 @@ def measure(steps: int, clock_every: int, recorder: bool, domain_id: int,
     pub_qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
     sub_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
     rec_qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+    return state, command, clock, pub_qos, sub_qos, rec_qos
+
+
+def measure(steps: int, clock_every: int, recorder: bool, domain_id: int,
+            spin: str = 'sliced') -> tuple[float, float]:
+    """(wall us, CPU us) per lockstep step of the floor topology."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    state, command, clock, pub_qos, sub_qos, rec_qos = floor_messages()
     context = Context()
     rclpy.init(context=context, args=[], domain_id=domain_id)
     executor = EventsExecutor(context=context)

@@ -38,6 +38,7 @@ import tempfile
 import time
 
 from fara_bringup.domains import lease_domain
+from lockstep_floor import floor_messages
 
 ROLES = ('plant', 'observer', 'controller', 'recorder')
 """The roles compared with the suite's nodes."""
@@ -54,21 +55,13 @@ def role_main(role: str, steps: int) -> None:
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
     from fara_common.ros.executor import SlicedSpin
 
-    js = JointState(name=['joint1', 'joint2', 'joint3'], position=[0.1] * 3,
-                    velocity=[0.2] * 3, effort=[0.3] * 3)
-    state, command = serialize_message(js), serialize_message(Float64MultiArray(data=[1.0] * 3))
-    clock = serialize_message(Clock())
-    pub_qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
-    sub_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
-    rec_qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+    state, command, clock, pub_qos, sub_qos, rec_qos = floor_messages()
     context = Context()
     rclpy.init(context=context, args=[])
     node = Node(role, context=context)
