@@ -67,5 +67,9 @@ def test_fara_run_prints_its_domain_and_refuses_in_one_line(ros, tmp_path: Path)
     lines = proc.stderr.strip().splitlines()
     assert lines[0] == f'fara run: ROS domain {ros.domain_id} (ROS_DOMAIN_ID)'
     assert lines[-1].startswith('fara run: error: another ROS system')
-    assert '/effort_controller/commands (1 publisher)' in lines[-1]
+    # named by whichever sees it first: the graph watch (a count per topic), or, when the
+    # other participant is discovered after the probe, the plant's command subscription (the
+    # publisher by name); both refuse the run in one line
+    assert ('/effort_controller/commands (1 publisher)' in lines[-1]
+            or '/other_controller on /effort_controller/commands' in lines[-1]), lines[-1]
     assert 'Traceback' not in proc.stderr

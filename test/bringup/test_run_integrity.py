@@ -142,6 +142,36 @@ def test_standby_controllers_hide_no_foreign_controller() -> None:
     assert ForeignWatch(_Graph(early), lambda: own).found() == {}
 
 
+def test_the_refusal_before_a_run_names_every_topic_the_other_system_publishes() -> None:
+    """Another system's endpoints are discovered one by one (its /clock before its
+    /joint_states, say): the probe before the run refuses only once what it sees has settled,
+    so the message names both topics, and it does not wait out more than its limit."""
+    import time
+    from types import SimpleNamespace
+
+    from fara_bringup.bringup import graph_watch
+    from fara_bringup.bringup.graph_watch import ForeignWatch
+
+    graph = _Graph({'/clock': ['fara_plant']})
+    graph.context = SimpleNamespace(get_domain_id=lambda: 7)
+    spins = []
+
+    def spin() -> None:  # the second endpoint is discovered a few spins later
+        spins.append(1)
+        if len(spins) == 5:
+            graph.publishers['/joint_states'] = ['fara_plant']
+        time.sleep(0.01)
+
+    stop = SimpleNamespace(check=lambda: None)
+    start = time.monotonic()
+    with pytest.raises(RunError) as exc:
+        ForeignWatch(graph, lambda: {}).probe(spin, stop, duration_s=0.0)
+    waited = time.monotonic() - start
+    assert '/clock (1 publisher)' in str(exc.value) and '/joint_states (1 publisher)' in str(
+        exc.value)
+    assert graph_watch.LISTING_SETTLE_S <= waited <= graph_watch.LISTING_LIMIT_S + 0.5
+
+
 @pytest.mark.ros
 def test_stop_loop_stops_the_realtime_plant_and_does_nothing_in_lockstep(ros: Ros) -> None:
     """The bringup stops the plant's loop by name before the other nodes (``stop_loop``): in

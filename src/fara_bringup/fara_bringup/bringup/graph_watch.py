@@ -28,6 +28,11 @@ Discovery of a participant in another process took 0-0.6 s here."""
 SETTLE_WATCH_S = 4.0
 """A run reports success only after the graph was watched this long in all (s, from the
 probe on): discovery of another system can take longer than a short lockstep run."""
+LISTING_SETTLE_S = 0.5
+"""A refusal before the run names another system's topics once they have stayed the same this
+long (s)."""
+LISTING_LIMIT_S = 2.0
+"""At most this long (s) after another system's first endpoint was seen before the refusal."""
 SETTLE_TIMEOUT_S = 5.0
 """At most this long (s) waiting at the end for publishers' node names to be discovered."""
 
@@ -101,11 +106,25 @@ class ForeignWatch:
 
     def probe(self, spin: Callable[[], None], stop: StopRequest,
               duration_s: float = PROBE_S) -> None:
-        """Watch the graph for ``duration_s`` before the run's nodes exist."""
+        """Watch the graph for ``duration_s`` before the run's nodes exist. Another system's
+        endpoints are discovered one after another, so once one is seen the refusal waits
+        until what is seen has not changed for :data:`LISTING_SETTLE_S` (at most
+        :data:`LISTING_LIMIT_S`): the message names every topic it publishes on."""
         self._since = time.monotonic()
         end = self._since + duration_s
-        while time.monotonic() < end:
-            self.check()
+        seen: dict[str, int] = {}
+        changed = 0.0
+        while True:
+            now = time.monotonic()
+            found = self.found()
+            if found and not seen:  # the first sighting: the refusal comes within the limit
+                end = max(end, now + LISTING_LIMIT_S)
+            if found != seen:
+                seen, changed = found, now
+            elif found and now - changed >= LISTING_SETTLE_S:
+                break
+            if now >= end:
+                break
             stop.check()
             spin()
         self.check()
