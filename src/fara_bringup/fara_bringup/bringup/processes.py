@@ -55,8 +55,8 @@ PLANT_STATUS = f'{contract.PLANT_NODE}: loop'
 WATCH_SLICE_S = 0.05
 """Wall time the monitor's executor runs between two progress checks (s). The monitor takes
 every /joint_states (the gate subscription) on rclpy's EventsExecutor: on the default
-SingleThreadedExecutor that cost ~1.1 ms of CPU per lockstep step, more than any node's, on
-the same two cores."""
+SingleThreadedExecutor it cost 765-783 us of CPU per lockstep step against 162-221 us, more
+than any node's, on the same two cores (bench/monitor_executor.py, alternating in one run)."""
 REALTIME_STAMP_NS = 10**15
 """Stamps at or above this are wall-clock times: a realtime plant's."""
 
