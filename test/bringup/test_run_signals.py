@@ -171,8 +171,16 @@ def test_all_nodes_signalled_at_once_under_load_exit_0_without_traceback(
         time.sleep(3.0)  # the loop under way: commands at 1 kHz
         for p in procs.values():
             os.kill(p.pid, sig)
-        for p in procs.values():
-            p.wait(timeout=30)
+        for stem, p in procs.items():
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:  # its threads' stacks (SIGUSR1: faulthandler)
+                os.kill(p.pid, signal.SIGUSR1)
+                time.sleep(1.0)
+                p.kill()
+                p.wait()
+                pytest.fail(f'{stem} did not stop within 30 s of the signal:\n'
+                            f'{outputs[stem].text()[-6000:]}')
     finally:
         for p in procs.values():
             if p.poll() is None:

@@ -187,12 +187,18 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
     """:func:`run_node` after ``--help``, for one node or several (one per maker, built in
     order) in one context on one executor: a composed executable, whose nodes get the same
     command line, each taking the parameters it declares; they are destroyed in reverse
-    order. ``drain`` applies to the first node."""
+    order. ``drain`` applies to the first node. SIGUSR1 prints every thread's stack to stderr
+    (``faulthandler``) and the node goes on: what a test or a user looks at when a node does
+    not stop."""
+    import faulthandler
+    import signal
+
     from rclpy.signals import SignalHandlerOptions
 
     from fara_common.errors import FaraError
     from fara_common.ros.startup import check_ros_args, describe_startup_error
 
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     with StopRequest() as stop:
         if not die_with_parent():
             return
