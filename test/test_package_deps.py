@@ -38,6 +38,7 @@ MODULE_KEYS: dict[str, str] = {
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',
     'pinocchio': 'pinocchio',
+    'numba': 'python3-numba',
     'rosbags': 'python3-rosbags-pip',
     'mcap': 'mcap-ros2-support',  # rosdistro has no key for mcap itself; this pip key pulls it
     'mcap_ros2': 'mcap-ros2-support',

@@ -7,7 +7,6 @@ import pytest
 
 from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.runs import load_run_config
-from fara_bringup.study.variants import WithObserver
 from fara_controller.config import controller_setup
 
 PAPER_TABLE3 = {'proposed': (2.74e-6, 7.78e-6, 1.991e-5)}
@@ -55,7 +54,7 @@ VARIANTS = {
     'smc, realtime delays': ('smc', {}, {'estimate_delay_steps': 1, 'command_delay_steps': 1},
                              False),
     'smc, observer velocity': ('smc', {}, {'controller_velocity': 'observer'}, True),
-    'smc with the observer term': ('smc', {}, {}, True),
+    'smc with the observer term': ('smc', {}, {'observer_term': True}, True),
 }
 
 
@@ -63,10 +62,7 @@ def _loop(name: str, lean: bool) -> ClosedLoop:
     law, control, options, _ = VARIANTS[name]
     cfg = load_run_config(law)
     setup = controller_setup(dict(cfg.raw['controller'], controller=law, **control))
-    loop = ClosedLoop(cfg.plant, cfg.observer, setup, observer_if_used=lean, **options)
-    if name == 'smc with the observer term':
-        loop.controller.law = WithObserver(loop.controller.law)
-    return loop
+    return ClosedLoop(cfg.plant, cfg.observer, setup, observer_if_used=lean, **options)
 
 
 @pytest.mark.parametrize('name', list(VARIANTS))

@@ -132,10 +132,10 @@ def test_the_offline_loop_refuses_a_non_finite_plant_step_as_the_node_does() -> 
 
     cfg = load_run_config('smc')
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
-    # omega t overflows to inf from t = 1.8 s on, and sin(inf) raises (the declared bounds
+    # omega t overflows to inf from t = 1.8 s on, and sin(inf) is NaN (the declared bounds
     # refuse such an omega; the disturbance is swapped in behind them)
     loop.plant_core.plant.disturbance = Disturbance((4.0, 5.0, 6.0), 1e308)
-    loop.plant_core.plant.step_count = 1800
+    loop.plant_core.plant.record[0]['step_count'] = 1800
     record = loop.run(0.01, truth=True)
     # the first step is refused: the state is kept (the node keeps it and waits), the loop
     # cannot go on from it; its rows are the times with no valid state

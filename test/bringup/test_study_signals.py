@@ -124,9 +124,19 @@ def test_a_signal_stops_the_study_and_keeps_the_finished_runs(
     assert sorted(p.name for p in out.iterdir()) == ['results.json']  # no temporary file
 
 
+def _runs_on_disk(out: Path) -> int:
+    try:
+        return int(json.loads((out / 'results.json').read_text())['runs_finished'])
+    except (OSError, ValueError, KeyError):
+        return 0
+
+
 def test_workers_do_not_outlive_a_killed_study(
         study: tuple[subprocess.Popen, Path, Path, list[int]]) -> None:
     proc, out, _err, workers = study
+    deadline = time.monotonic() + 10  # partial writes are at least 2 s apart
+    while time.monotonic() < deadline and _runs_on_disk(out) < 1:
+        time.sleep(0.05)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=5)
     assert wait_gone(workers, 3.0) == []

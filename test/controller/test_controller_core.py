@@ -26,9 +26,7 @@ def core(model: RobotModel, pairing: str, **values) -> ControllerCore:
 
 def torque(model: RobotModel, t_s: float, psi: np.ndarray, **values) -> np.ndarray:
     """What a fresh TrackingController gives for (Q, QD) at reference time t_s with psi."""
-    setup = controller_setup(values)
-    return setup.make_controller(model).step(Q, QD, setup.config.reference().sample(t_s),
-                                             psi).tau_nm
+    return controller_setup(values).make_controller(model).step(Q, QD, t_s, psi)[1].tau_nm
 
 
 def test_exact_pairing_waits_for_the_estimate_of_the_same_stamp(model) -> None:
@@ -141,7 +139,7 @@ def test_one_forward_stamped_state_is_dropped_a_confirmed_new_timeline_restarts(
     assert c.on_state(t0 + 3000 * MS, Q, QD)  # the next real state
     out = c.step()
     assert out is not None and c.stamp_restarts == 0 and c.origin_ns == t0
-    np.testing.assert_array_equal(out.ref.q, c.reference.sample(3.0).q)  # reference goes on
+    np.testing.assert_array_equal(out.ref.q, c.controller.reference.sample(3.0).q)  # goes on
     new = t0 + 2 * hour  # a restarted plant on a new timeline: taken once confirmed
     for j in range(STAMP_CONFIRM - 1):
         assert not c.on_state(new + j * MS, Q, QD)
@@ -149,7 +147,7 @@ def test_one_forward_stamped_state_is_dropped_a_confirmed_new_timeline_restarts(
     out = c.step()
     assert out is not None and c.stamp_restarts == 1 and c.forward_stamps == STAMP_CONFIRM
     assert c.origin_ns == new + (STAMP_CONFIRM - 1) * MS
-    np.testing.assert_array_equal(out.ref.q, c.reference.sample(0.0).q)
+    np.testing.assert_array_equal(out.ref.q, c.controller.reference.sample(0.0).q)
 
 
 def test_one_forward_stamped_estimate_does_not_hide_the_real_ones(model) -> None:

@@ -14,17 +14,14 @@ import numpy as np
 import pytest
 
 from fara_common.model import RobotModel
-from fara_common.trajectory import ReferenceSample
+from fara_common.trajectory import CosineReference
 from fara_controller.laws import (
     CtcGains,
-    CtcLaw,
     NftsmcGains,
-    NftsmcLaw,
     ProposedGains,
-    ProposedLaw,
     SmcGains,
-    SmcLaw,
     TrackingController,
+    make_law,
 )
 
 REL = 1e-12
@@ -78,7 +75,7 @@ def proposed_states(g: ProposedGains) -> list[tuple[list[float], list[float]]]:
 
 @pytest.mark.parametrize('gains', PROPOSED_GAINS, ids=['table2', 'distinct'])
 def test_proposed_command_is_eq17_term_by_term(gains: ProposedGains) -> None:
-    law = ProposedLaw(gains)
+    law = make_law('proposed', gains)
     saw_guard = set()
     for e, ed in proposed_states(gains):
         out = law.command(np.array(e), np.array(ed), np.array(QDD_REF))
@@ -136,7 +133,7 @@ def eq29_joint(e: float, ed: float, qdd: float, g: SmcGains) -> tuple[float, flo
 
 @pytest.mark.parametrize('gains', SMC_GAINS, ids=['default', 'distinct'])
 def test_smc_command_is_eq29_term_by_term(gains: SmcGains) -> None:
-    law = SmcLaw(gains)
+    law = make_law('smc', gains)
     for e, ed in BASE_STATES:
         out = law.command(np.array(e), np.array(ed), np.array(QDD_REF))
         for j in range(3):
@@ -161,7 +158,7 @@ def eq30_joint(e: float, ed: float, qdd: float, g: NftsmcGains) -> tuple[float, 
 
 @pytest.mark.parametrize('gains', NFTSMC_GAINS, ids=['default', 'distinct'])
 def test_nftsmc_command_is_eq30_term_by_term(gains: NftsmcGains) -> None:
-    law = NftsmcLaw(gains)
+    law = make_law('nftsmc', gains)
     # zeros on each joint (s = 0 and e_dot = 0: the sign terms' zero must be 0), -0.0 too
     zeros = [([0.0, 0.02, -0.0], [0.0, -0.0, 0.3]), ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])]
     for e, ed in BASE_STATES + zeros:
@@ -193,11 +190,19 @@ def torque_by_hand(model: RobotModel, q, qd, v, psi_hat, use_obs: bool) -> np.nd
 
 
 LAW_CASES = [
-    (ProposedLaw(), True),
-    (SmcLaw(SMC_GAINS[1]), False),
-    (NftsmcLaw(NFTSMC_GAINS[1]), False),
-    (CtcLaw(), True),
+    (make_law('proposed'), True),
+    (make_law('smc', SMC_GAINS[1]), False),
+    (make_law('nftsmc', NFTSMC_GAINS[1]), False),
+    (make_law('ctc'), True),
 ]
+T_S = 1.3
+REFERENCE = CosineReference((0.5, 0.3, 0.2), (0.5, 1.0, 1.3))
+
+
+def reference_by_hand(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eq 28 written out: A (cos(w t) - 1), -A w sin(w t), -A w^2 cos(w t)."""
+    a, w = np.array([0.5, 0.3, 0.2]), np.array([0.5, 1.0, 1.3])
+    return a * (np.cos(w * t) - 1), -a * w * np.sin(w * t), -a * w**2 * np.cos(w * t)
 
 
 @pytest.mark.parametrize('law,uses_obs', LAW_CASES, ids=['proposed', 'smc', 'nftsmc', 'ctc'])
@@ -206,13 +211,15 @@ def test_torque_is_inverse_dynamics_of_the_command_plus_observer_term(
     model: RobotModel, law, uses_obs: bool, use_observer: bool
 ) -> None:
     limits = np.array([1e6, 1e6, 1e6])
-    ctl = TrackingController(model, law, limits, use_observer=use_observer)
+    ctl = TrackingController(model, law, limits, use_observer=use_observer,
+                             reference=REFERENCE)
     q, qd = np.array([0.2, -0.4, 0.9]), np.array([0.3, -0.2, 0.5])
-    ref = ReferenceSample(np.array([0.18, -0.41, 0.93]), np.array([0.35, -0.1, 0.45]),
-                          np.array(QDD_REF))
     psi_hat = np.array([3.0, -40.0, 12.5])
-    step = ctl.step(q, qd, ref, psi_hat)
-    v = law.command(q - ref.q, qd - ref.qd, ref.qdd).v
+    ref, step = ctl.step(q, qd, T_S, psi_hat)
+    q_d, qd_d, qdd_d = reference_by_hand(T_S)
+    for got, want in zip(ref, (q_d, qd_d, qdd_d)):
+        assert got == pytest.approx(want, rel=1e-14, abs=1e-15)
+    v = law.command(q - q_d, qd - qd_d, qdd_d).v
     expected = torque_by_hand(model, q, qd, v, psi_hat, uses_obs and use_observer)
     assert step.tau_raw_nm == pytest.approx(expected, rel=1e-10, abs=1e-9)
     assert np.array_equal(step.tau_nm, step.tau_raw_nm)
@@ -222,16 +229,31 @@ def test_torque_is_inverse_dynamics_of_the_command_plus_observer_term(
         40.0 if uses_obs and use_observer else 0.0, abs=1e-9)
 
 
+def test_the_observer_term_can_be_given_to_a_law_without_it(model: RobotModel) -> None:
+    """Ablation: SMC with tau_ob = psi_hat added, off again with use_observer false."""
+    law = make_law('smc')
+    q, qd, psi_hat = np.array([0.2, -0.4, 0.9]), np.array([0.3, -0.2, 0.5]), np.array(
+        [3.0, -40.0, 12.5])
+    plain = TrackingController(model, law, np.full(3, 1e6)).step(q, qd, T_S, psi_hat)[1]
+    given = TrackingController(model, law, np.full(3, 1e6), observer_term=True)
+    assert given.step(q, qd, T_S, psi_hat)[1].tau_raw_nm == pytest.approx(
+        plain.tau_raw_nm + psi_hat, rel=1e-14)
+    off = TrackingController(model, law, np.full(3, 1e6), use_observer=False,
+                             observer_term=True)
+    assert off.step(q, qd, T_S, psi_hat)[1].tau_raw_nm.tolist() == plain.tau_raw_nm.tolist()
+
+
 def test_saturation_clips_each_joint_to_its_limit(model: RobotModel) -> None:
     limits = np.array([5.0, 7.0, 3.0])
-    ctl = TrackingController(model, SmcLaw(), limits)
+    ctl = TrackingController(model, make_law('smc'), limits,
+                             reference=CosineReference((-0.4, 0.6, 0.1), (1.0, 1.0, 1.0)))
     q, qd = np.array([0.2, -0.4, 0.9]), np.array([0.3, -0.2, 0.5])
-    ref = ReferenceSample(np.array([0.5, -0.9, 0.9]), np.zeros(3), np.zeros(3))
-    step = ctl.step(q, qd, ref, np.zeros(3))
+    _, step = ctl.step(q, qd, 3.0, np.zeros(3))
     raw = step.tau_raw_nm
     assert np.all(np.abs(raw) > limits)  # every joint beyond its limit here
     assert step.tau_nm.tolist() == (np.sign(raw) * limits).tolist()
     assert step.saturated.all()
+    assert ctl.counters.saturated.tolist() == [1, 1, 1]
 
 
 # --- the computed-torque PD baseline (not in the paper) -----------------------------------
@@ -239,7 +261,7 @@ def test_saturation_clips_each_joint_to_its_limit(model: RobotModel) -> None:
 @pytest.mark.parametrize('gains', [CtcGains(), CtcGains(kp=2.5e5, kd=1e3)],
                          ids=['default', 'stiff'])
 def test_ctc_command_is_the_pd_term_by_term(gains: CtcGains) -> None:
-    law = CtcLaw(gains)
+    law = make_law('ctc', gains)
     assert law.uses_observer
     for e, ed in BASE_STATES:
         out = law.command(np.array(e), np.array(ed), np.array(QDD_REF))
@@ -249,48 +271,27 @@ def test_ctc_command_is_the_pd_term_by_term(gains: CtcGains) -> None:
             assert out.s[j] == pytest.approx(ed[j] + gains.kp / gains.kd * e[j], rel=REL)
 
 
-def _assert_rows_of_a_batch_are_its_commands(law, rng: np.random.Generator) -> None:
-    """A law's command of (4, 3) arrays equals, row by row, its command of each 3-vector."""
-    e, ed, qdd = rng.normal(0, 1e-2, (3, 4, 3))
-    batch = law.command(e, ed, qdd)
-    for i in range(4):
-        row = law.command(e[i], ed[i], qdd[i])
-        assert batch.v[i] == pytest.approx(row.v, rel=1e-13)
-        assert batch.s[i] == pytest.approx(row.s, rel=1e-13)
-
-
-@pytest.mark.parametrize('gains', PROPOSED_GAINS, ids=['table2', 'distinct'])
-def test_proposed_fast_path_equals_the_vectorised_terms(gains: ProposedGains) -> None:
-    # command() evaluates eq 17 on floats, terms() on arrays: the same expressions.
-    law = ProposedLaw(gains)
+@pytest.mark.parametrize('name', ['proposed', 'smc', 'nftsmc', 'ctc'])
+def test_a_law_on_rows_is_its_command_row_by_row(name: str) -> None:
+    """``command`` of (rows, 3) arrays (the studies) is, row by row, its command of each
+    3-vector, to the bit."""
+    law = make_law(name)
     rng = np.random.default_rng(3)
-    for _ in range(300):
-        scale = 10.0 ** rng.uniform(-9, 0)
-        e, ed = rng.normal(0, scale, 3), rng.normal(0, 10 * scale, 3)
-        qdd = rng.normal(0, 1, 3)
-        out = law.command(e, ed, qdd)
-        t = law.terms(e, ed)
-        assert out.v == pytest.approx(qdd - t.a - t.b - t.r, rel=1e-13, abs=1e-18)
-        assert out.s == pytest.approx(t.s, rel=1e-13, abs=1e-300)
-        assert out.guard_active.tolist() == t.guard.tolist()
-    # (N, 3) arrays (the studies) and floats whose powers overflow take the vector path.
-    _assert_rows_of_a_batch_are_its_commands(law, rng)
-    huge = law.command(np.array([1e300, 0.0, 0.0]), np.zeros(3), np.zeros(3))
-    assert not np.isfinite(huge.v[0]) and np.isfinite(huge.v[1:]).all()
+    scale = 10.0 ** rng.uniform(-9, 0, (50, 1))
+    e, ed, qdd = rng.normal(0, 1, (50, 3)) * scale, rng.normal(0, 10, (50, 3)) * scale, \
+        rng.normal(0, 1, (50, 3))
+    batch = law.command(e, ed, qdd)
+    for i in range(50):
+        row = law.command(e[i], ed[i], qdd[i])
+        assert batch.v[i].tolist() == row.v.tolist()
+        assert batch.s[i].tolist() == row.s.tolist()
+        assert batch.guard_active[i].tolist() == row.guard_active.tolist()
 
 
-@pytest.mark.parametrize('gains', NFTSMC_GAINS, ids=['default', 'distinct'])
-def test_nftsmc_fast_path_equals_the_vector_command(gains: NftsmcGains) -> None:
-    # command() evaluates the law on floats for a 3-vector, vector_command() on arrays; NumPy's
-    # vectorised power may round the last bit differently from the float one.
-    law = NftsmcLaw(gains)
-    rng = np.random.default_rng(4)
-    for _ in range(300):
-        scale = 10.0 ** rng.uniform(-9, 1)
-        e, ed, qdd = rng.normal(0, scale, 3), rng.normal(0, 10 * scale, 3), rng.normal(0, 1, 3)
-        fast, vec = law.command(e, ed, qdd), law.vector_command(e, ed, qdd)
-        assert fast.v == pytest.approx(vec.v, rel=1e-13, abs=1e-300)
-        assert fast.s == pytest.approx(vec.s, rel=1e-13, abs=1e-300)
-    _assert_rows_of_a_batch_are_its_commands(law, rng)  # (N, 3) arrays: the vector path
-    huge = law.command(np.zeros(3), np.array([1e300, 0.0, 0.0]), np.zeros(3))
-    assert not np.isfinite(huge.v[0]) and np.isfinite(huge.v[1:]).all()
+@pytest.mark.parametrize('name', ['proposed', 'nftsmc'])
+def test_a_power_that_overflows_stays_on_its_joint(name: str) -> None:
+    """No exception, the joint's command non-finite (the torque step then keeps the last
+    torque), the other joints untouched."""
+    law = make_law(name)
+    huge = law.command(np.array([1e300, 0.0, 0.0]), np.array([1e300, 1e300, 0.0]), np.zeros(3))
+    assert not np.isfinite(huge.v[:2]).any() and np.isfinite(huge.v[2])

@@ -9,7 +9,7 @@ from fara_common.model import RobotModel
 from fara_common.stamps import STAMP_CONFIRM
 from fara_observer.config import ObserverCoreConfig, observer_setup
 from fara_observer.core import IGNORED, NEW, REPEAT, ObserverCore
-from fara_observer.observer import ObserverGains
+from fara_observer.observer import ObserverGains, Usosmdo
 from fara_sim.plant import Disturbance, Friction, Plant
 
 MS = 1_000_000
@@ -81,21 +81,28 @@ def test_a_335_ms_stall_substepped_when_allowed_recovers_too(model) -> None:
 
 
 def test_substeps_are_no_longer_than_the_nominal_period(model) -> None:
+    """7.5 ms after the last sample: 8 Euler sub-steps of 0.9375 ms, sub-step j at the state
+    interpolated j/8 of the way (the last at sample k itself), the same torque: the same bits
+    as taking those 8 samples one by one. 1 ms later: one step of exactly 1e-3 s."""
     core = ObserverCore(model, ObserverGains())
-    seen: list[float] = []
-    update = core.observer.update
-
-    def spy(q, qd, tau, dt):
-        seen.append(dt)
-        return update(q, qd, tau, dt)
-
-    core.observer.update = spy  # type: ignore[method-assign]
-    q, qd = np.full(3, 0.1), np.zeros(3)
-    core.update(0, q, qd, np.zeros(3))
-    core.update(7_500_000, q, qd, np.zeros(3))  # 7.5 ms: 8 sub-steps of 0.9375 ms
-    assert seen[1:] == [7.5e-3 / 8] * 8
-    core.update(8_500_000, q, qd, np.zeros(3))
-    assert seen[-1] == 1e-3  # exactly (t_k - t_last) / 1e9: bit-exact with the offline loop
+    by_hand = Usosmdo(model, ObserverGains())  # one Euler step per sample
+    q0, qd0 = np.array([0.1, 0.2, 0.3]), np.array([0.01, -0.02, 0.03])
+    q1, qd1 = np.array([0.11, 0.19, 0.33]), np.array([0.02, -0.01, 0.0])
+    tau = np.array([1.0, 30.0, 5.0])
+    core.update(0, q0, qd0, np.zeros(3))
+    by_hand.update(q0, qd0, np.zeros(3), 0.0)
+    core.update(7_500_000, q1, qd1, tau)
+    for j in range(1, 8):
+        f = j / 8
+        by_hand.update(q0 + f * (q1 - q0), qd0 + f * (qd1 - qd0), tau, 7.5e-3 / 8)
+    by_hand.update(q1, qd1, tau, 7.5e-3 / 8)
+    assert core.substeps == 7
+    np.testing.assert_array_equal(core.y2_hat, by_hand.y2_hat)
+    np.testing.assert_array_equal(core.psi_hat_nm, by_hand.disturbance_torque_nm())
+    core.update(8_500_000, q1, qd1, tau)
+    by_hand.update(q1, qd1, tau, 1e-3)
+    assert core.substeps == 7
+    np.testing.assert_array_equal(core.psi_hat_nm, by_hand.disturbance_torque_nm())
 
 
 def test_duplicates_repeat_and_older_stamps_are_ignored(model) -> None:

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from fara_bringup.analysis.metrics import moving_average
 from fara_common.errors import DomainError
-from fara_common.mathutil import sig
 from fara_common.model import RobotModel
 from fara_observer.config import observer_gains
 from fara_observer.observer import ObserverGains, Usosmdo, psi1, psi2
@@ -69,6 +69,11 @@ def test_printed_minus_sign_diverges(model: RobotModel) -> None:
     assert t[-1] < 0.5  # ... within half a second
 
 
+def spow(x: np.ndarray, a: float) -> np.ndarray:
+    """|x|^a sign(x), written out."""
+    return np.abs(x) ** a * np.sign(x)
+
+
 def test_error_dynamics_match_lemma3(model: RobotModel) -> None:
     # One Euler step from a known state: e' = -xi1 Psi1(e) + (y3 - y3_hat), y3_hat' = +xi2 Psi2(e).
     g = ObserverGains()
@@ -76,15 +81,18 @@ def test_error_dynamics_match_lemma3(model: RobotModel) -> None:
     q, qd, tau = (np.array([0.1, 0.2, 0.3]), np.array([0.01, -0.02, 0.03]),
                   np.array([1.0, 30.0, 5.0]))
     obs.update(q, qd, tau, DT)
-    obs._e = np.array([1e-3, -2e-3, 0.0])  # impose an error to see both terms act
-    y2_hat, y3_hat = obs.y2_hat.copy(), obs.y3_hat.copy()
-    obs.update(q, qd, tau, DT)
     e = np.array([1e-3, -2e-3, 0.0])
-    expected_y2 = y2_hat + DT * (
-        model.forward_dynamics(q, qd, tau) + y3_hat + g.xi1 * psi1(e, g.gamma))
-    assert obs.y2_hat == pytest.approx(expected_y2, abs=1e-15)
-    assert obs.y3_hat == pytest.approx(y3_hat + DT * g.xi2 * psi2(e, g.gamma), abs=1e-15)
-    assert psi1(e, g.gamma) == pytest.approx(sig(e, 0.5) + g.gamma * sig(e, 1.5))
+    obs.record[0]['e'] = e  # impose an error to see both terms act
+    y2_hat, y3_hat = obs.y2_hat, obs.y3_hat
+    obs.update(q, qd, tau, DT)
+    psi1_e = spow(e, 0.5) + g.gamma * spow(e, 1.5)
+    psi2_e = 0.5 * np.sign(e) + 2 * g.gamma * e + 1.5 * g.gamma**2 * spow(e, 2.0)
+    accel = pin.aba(model.model, model.data, q, qd, tau)  # V(y1) tau + H(y1, y2)
+    assert obs.y2_hat == pytest.approx(y2_hat + DT * (accel + y3_hat + g.xi1 * psi1_e),
+                                       abs=1e-15)
+    assert obs.y3_hat == pytest.approx(y3_hat + DT * g.xi2 * psi2_e, abs=1e-15)
+    assert [psi1(x, g.gamma) for x in e] == pytest.approx(psi1_e, rel=1e-15)
+    assert [psi2(x, g.gamma) for x in e] == pytest.approx(psi2_e, rel=1e-15)
 
 
 def test_gains_are_validated() -> None:

@@ -40,7 +40,6 @@ def law_of_each_step(cfg, states, estimates, references, pairing_age: int) -> li
     model = RobotModel()
     laws = {name: controller_setup({**cfg.raw['controller'], 'controller': name})
             .make_controller(model) for name in ('proposed', 'smc')}
-    reference = cfg.controller.config.reference()
     t0 = references.stamps()[0]
     est = estimates.stamps()
     used = []
@@ -50,10 +49,10 @@ def law_of_each_step(cfg, states, estimates, references, pairing_age: int) -> li
         q, qd, _ = states.by_ns[ns]
         # the estimate the controller held then: any within the pairing age, or none
         psis = [estimates.by_ns[e][2] for e in est if 0 <= ns - e <= pairing_age]
-        ref = reference.sample((ns - t0) / m.NS_PER_S)
+        t_s = (ns - t0) / m.NS_PER_S
         published = references.by_ns[ns][2]
         match = [name for name, c in laws.items() for psi in psis + [np.zeros(3)]
-                 if np.array_equal(c.step(q, qd, ref, psi).tau_nm, published)]
+                 if np.array_equal(c.step(q, qd, t_s, psi)[1].tau_nm, published)]
         used.append(match[0] if match else '?')
     return used
 

@@ -11,7 +11,6 @@ from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros import qos
-from fara_common.trajectory import ReferenceSample
 from fara_controller.config import controller_setup
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
@@ -107,17 +106,16 @@ def test_live_controller_swap_through_parameter_service(ros, lockstep):
     model = RobotModel()
     laws = {name: controller_setup({**cfg.raw['controller'], 'controller': name})
             .make_controller(model) for name in ('proposed', 'smc')}
-    reference = cfg.controller.config.reference()
     used = []
     for ns in references.stamps():
         if ns not in states.by_ns or ns not in estimates.by_ns:
             continue
         q, qd, _ = states.by_ns[ns]
         psi_hat = estimates.by_ns[ns][2]
-        ref: ReferenceSample = reference.sample(ns / m.NS_PER_S)
         published = references.by_ns[ns][2]
         match = [name for name, c in laws.items()
-                 if np.array_equal(c.step(q, qd, ref, psi_hat).tau_nm, published)]
+                 if np.array_equal(c.step(q, qd, ns / m.NS_PER_S, psi_hat)[1].tau_nm,
+                                   published)]
         assert len(match) >= 1, ns
         used.append((ns, match[0]))
     names = [name for _, name in used]

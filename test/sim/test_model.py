@@ -116,12 +116,3 @@ def test_mass_error_scales_links() -> None:
 def test_tool_position_at_zero(model: RobotModel) -> None:
     # Column 0.15 m, upper arm 0.255 m down, forearm 0.41 m forward.
     assert model.tool_position(np.zeros(3)) == pytest.approx([0.41, 0.0, 0.15 - L2])
-
-
-def test_mass_matrix_rows_is_the_mass_matrix_to_the_bit(model: RobotModel) -> None:
-    """The observer's hot path reads M(q) as rows of floats: the same values, lower triangle
-    included, as the symmetrised array."""
-    qs, _ = random_states(50, seed=3)
-    for q in qs:
-        np.testing.assert_array_equal(np.array(model.mass_matrix_rows(q)),
-                                      model.mass_matrix(q))

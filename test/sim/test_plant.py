@@ -16,6 +16,7 @@ from fara_sim.plant import (
     Friction,
     Plant,
     PlantConfig,
+    step,
 )
 
 
@@ -24,10 +25,18 @@ def model() -> RobotModel:
     return RobotModel()
 
 
-def test_friction_and_disturbance_of_section_4_1() -> None:
-    f, d = Friction(), Disturbance()
-    assert f.torque(np.array([0.5, -0.5, 0.0])) == pytest.approx([1.1, -1.1, 0.0])
-    assert d.torque(np.pi / 2) == pytest.approx([4.0, 5.0, 6.0])
+def test_friction_and_disturbance_of_section_4_1(model: RobotModel) -> None:
+    """F_f = 0.1 sign(qd) + 2 qd and delta = (4, 5, 6) sin(t), as the plant's step computes
+    them (distinct coefficients per joint, so a swapped index shows)."""
+    plant = Plant(model, model, Friction((0.1, 0.3, 0.2), (2.0, 1.0, 4.0)),
+                  Disturbance((4.0, 5.0, 6.0), 1.3))
+    rec = plant.record[0]
+    qd = np.array([0.5, -0.5, 0.0])
+    assert [step.friction(rec, qd, j) for j in range(3)] == pytest.approx(
+        [0.1 + 2.0 * 0.5, -0.3 - 1.0 * 0.5, 0.0])
+    t = 0.7
+    assert [step.disturbance(rec, t, j) for j in range(3)] == pytest.approx(
+        [a * np.sin(1.3 * t) for a in (4.0, 5.0, 6.0)])
     with pytest.raises(DomainError):
         Friction((-0.1, 0.1, 0.1))
 
@@ -76,7 +85,8 @@ def test_lumped_disturbance_is_friction_plus_disturbance_without_mass_error(
     plant = Plant(model, model, Friction(), Disturbance(), (0.1, 0.2, 0.3), (0.4, -0.2, 0.1))
     for _ in range(700):
         plant.step(np.array([1.0, 30.0, 10.0]))
-    expected = Friction().torque(plant.qd) + Disturbance().torque(plant.time_s)
+    qd, t = plant.qd, plant.time_s
+    expected = 0.1 * np.sign(qd) + 2.0 * qd + np.array([4.0, 5.0, 6.0]) * np.sin(t)
     assert plant.lumped_disturbance_nm() == pytest.approx(expected, abs=1e-9)
 
 
@@ -109,22 +119,43 @@ def test_plant_config_declares_and_validates() -> None:
 def test_encoder_quantises_position_and_differences_velocity(model: RobotModel) -> None:
     from fara_sim.plant.sensor import Encoder
 
-    enc = Encoder(12, 1e-3)
     quantum = 2 * np.pi / 4096
-    q0, qd0 = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.0, 0.0])
-    q_m, qd_m = enc.reset(q0, qd0)
-    assert (np.abs(q_m - q0).max() <= quantum / 2
-            and np.allclose(q_m / quantum, np.round(q_m / quantum)))
-    assert qd_m == pytest.approx(qd0)
-    q1 = q0 + np.array([3.2 * quantum, 0.0, -0.4 * quantum])
-    q1_m, qd1_m = enc.measure(q1, np.zeros(3))
-    assert qd1_m == pytest.approx((q1_m - q_m) / 1e-3)
-    ideal = Encoder(0, 1e-3)
-    assert ideal.measure(q1, qd0)[1] is qd0
+    q0, qd0 = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.0, -0.3])
+    plant = Plant(model, model, NO_FRICTION, NO_DISTURBANCE, q0, qd0, encoder_bits=12)
+    q_m = plant.q_meas
+    assert np.abs(q_m - q0).max() <= quantum / 2
+    assert np.allclose(q_m / quantum, np.round(q_m / quantum), rtol=0, atol=1e-9)
+    assert not np.array_equal(q_m, q0)
+    assert plant.qd_meas == pytest.approx(qd0)  # the first reading's velocity is exact
+    for _ in range(5):
+        before = plant.q_meas
+        plant.step(np.array([0.0, 50.0, -20.0]))
+        assert plant.q_meas == pytest.approx(quantum * np.round(plant.q / quantum), abs=1e-15)
+        assert plant.qd_meas == pytest.approx((plant.q_meas - before) / 1e-3)
+    ideal = Plant(model, model, NO_FRICTION, NO_DISTURBANCE, q0, qd0)
+    ideal.step(np.array([0.0, 50.0, -20.0]))
+    assert np.array_equal(ideal.q_meas, ideal.q) and np.array_equal(ideal.qd_meas, ideal.qd)
     for bad in (4, 40, 1.5):
         with pytest.raises(DomainError):
             Encoder(bad, 1e-3)
-    plant = Plant(model, model, NO_FRICTION, NO_DISTURBANCE, (0.1, 0.0, 0.0), encoder_bits=16)
-    plant.step(np.zeros(3))
-    assert np.abs(plant.q_meas - plant.q).max() <= np.pi / 2**16
-    assert not np.array_equal(plant.q_meas, plant.q)
+
+
+def test_position_noise_is_seeded_and_drawn_before_the_encoder(model: RobotModel) -> None:
+    """The sensing study's noise: q_m = Q(q + n), n ~ N(0, sigma^2) from the seed, velocity by
+    difference; the same seed gives the same readings."""
+    def readings(seed: int) -> np.ndarray:
+        p = Plant(model, model, NO_FRICTION, NO_DISTURBANCE, (0.1, 0.2, 0.3),
+                  noise_rad=1e-3, noise_seed=seed)
+        out = [p.q_meas]
+        for _ in range(20):
+            p.step(np.zeros(3))
+            out.append(p.q_meas)
+            assert p.qd_meas == pytest.approx((out[-1] - out[-2]) / 1e-3)
+        return np.array(out)
+
+    a, b = readings(4), readings(4)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, readings(5))
+    ideal = Plant(model, model, NO_FRICTION, NO_DISTURBANCE, (0.1, 0.2, 0.3))
+    noise = a[0] - ideal.q_meas
+    assert 1e-5 < np.abs(noise).max() < 5e-3  # of the order of sigma = 1 mrad

@@ -21,25 +21,24 @@ def test_commands_are_validated_and_held() -> None:
     np.testing.assert_array_equal(core.held_nm, [1.0, 2.0, 3.0])
 
 
-def test_a_step_that_raises_is_refused_counted_and_never_propagates() -> None:
-    # omega t overflows to inf from t = 1.8 s on, and math.sin(inf) raises ValueError (the
-    # declared bounds refuse such an omega; the disturbance is swapped in behind them)
+def test_a_step_whose_disturbance_overflows_is_refused_and_never_propagates() -> None:
+    # omega t overflows to inf from t = 1.8 s on and sin(inf) is NaN (the declared bounds
+    # refuse such an omega; the disturbance is swapped in behind them)
     core = PlantCore(PlantConfig(), PlantNodeConfig())
     core.plant.disturbance = Disturbance((4.0, 5.0, 6.0), 1e308)
     assert core.step(np.zeros(3))  # t = 0: omega t = 0, fine
-    core.plant.step_count = 1800
-    q, count = core.plant.q.copy(), core.plant.step_count
+    core.plant.record[0]['step_count'] = 1800
+    q, count = core.plant.q, core.plant.step_count
     assert not core.step(np.zeros(3))
-    assert core.non_finite_states == 1 and core.last_refusal is not None
-    assert 'ValueError' in core.last_refusal
+    assert core.non_finite_states == 1 and core.last_refusal == 'non-finite state'
     np.testing.assert_array_equal(core.plant.q, q)
     assert core.plant.step_count == count
-    assert core.truth_nm() is None  # not computable: nothing is published
+    assert core.truth_nm() is None  # not finite: nothing is published
 
 
 def test_a_step_to_a_non_finite_state_is_refused() -> None:
     core = PlantCore(PlantConfig(), PlantNodeConfig())
-    core.plant.qd = np.array([1e300, 0.0, 0.0])  # viscous friction overflows within the step
+    core.plant.record[0]['qd'] = [1e300, 0.0, 0.0]  # viscous friction overflows in the step
     before = core.plant.q.copy()
     assert not core.step(np.zeros(3))
     assert core.last_refusal == 'non-finite state' and core.non_finite_states == 1

@@ -11,12 +11,15 @@ loop exactly). For k = 0, 1, ..., N-1, with t_k = k h:
                                                                 (ROS: /effort_controller/commands)
 4. the plant holds tau_k over [t_k, t_(k+1)] and integrates.
 
-Steps 1 and 4 are :class:`fara_sim.nodes.plant_core.PlantCore` (a step that would leave a
-non-finite state is refused and counted, the ground-truth lumped uncertainty is its
-``truth_nm``), steps 2 and 3 :class:`fara_observer.core.ObserverCore` and
-:class:`fara_controller.core.ControllerCore`: the same objects the ROS nodes run (stamps
-t_k = k h in integer ns, deduplication, resets, time origin), so the step order is written
-once.
+The steps are the compiled kernels the ROS nodes call (the plant's
+:func:`~fara_sim.plant.step.plant_step`, the observer's
+:func:`~fara_observer.observer.usosmdo.take_sample`, the controller's
+:func:`~fara_controller.laws.torque.control_step`), on the records of the same objects the nodes
+run (:class:`fara_sim.nodes.plant_core.PlantCore`, :class:`fara_observer.core.ObserverCore`,
+:class:`fara_controller.core.ControllerCore`), stepped in this order by one compiled loop,
+:func:`fara_bringup.loop_kernel.run_steps`: a lockstep ROS run and this loop compute the same
+bits (a test runs both). A plant step that would leave a non-finite state is refused and
+counted.
 
 Loop delays (``estimate_delay_steps`` d_e, ``command_delay_steps`` d_c, integers >= 0)
 reproduce what realtime does to this order: the controller at sample k gets the estimate of
@@ -26,36 +29,35 @@ d_e = 1 (the controller answers state k before the observer's estimate k arrives
 d_c = 1 (the plant applies the newest command at its next deadline); d_e = d_c = 0 is
 lockstep. ``controller_velocity = 'observer'`` (studies only; the nodes have no such option)
 gives the controller the observer's y2_hat_k instead of the measured velocity.
-``observer_if_used = True`` (studies only) does not run the observer on a step where nothing
-reads its estimate (decided per step: the law has no observer term or it is off, the velocity
-is the measured one, no parameter set is staged): the commands and states are the same bits,
-the recorded ``psi_hat_nm`` is NaN on those steps, and such a step costs ~9 us less. An
-observer needed again later (a staged law that uses it) re-initialises on its first sample
-(the gap handling of :class:`~fara_observer.core.ObserverCore`).
+``observer_if_used = True`` (studies only) does not run the observer when nothing reads its
+estimate (the law has no observer term or it is off, and the velocity is the measured one): the
+commands and states are the same bits, and the recorded ``psi_hat_nm`` is NaN.
 
 No ROS import here.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 import time
 
 import numpy as np
 
+from fara_bringup import loop_kernel
 from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_controller.config import ControllerSetup
 from fara_controller.core import EXACT, NEWEST, ControllerCore
+from fara_controller.laws import TrackingController
 from fara_observer.config import ObserverCoreConfig, ObserverSetup
 from fara_observer.core import ObserverCore
 from fara_observer.observer import ObserverGains
 from fara_sim.nodes.plant_core import PlantCore
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
+from fara_sim.plant.plant import Plant
 
 
 @dataclass
@@ -93,19 +95,24 @@ class ClosedLoop:
 
     ``observer`` is the gains (default input handling) or a whole :class:`ObserverSetup`;
     ``estimate_delay_steps`` and ``command_delay_steps`` are the loop delays of the module
-    docstring (0, 0: lockstep).
+    docstring (0, 0: lockstep); ``noise_rad`` and ``noise_seed`` add seeded Gaussian position
+    noise before the encoder (the sensing study); ``observer_term`` gives the observer's
+    estimate to a law that does not use it (ablation).
     """
 
     def __init__(
         self, plant: PlantConfig, observer: ObserverGains | ObserverSetup,
         controller: ControllerSetup, estimate_delay_steps: int = 0,
         command_delay_steps: int = 0, controller_velocity: str = 'measured',
-        observer_if_used: bool = False,
+        observer_if_used: bool = False, noise_rad: float = 0.0, noise_seed: int = 0,
+        observer_term: bool = False,
     ) -> None:
         if isinstance(observer, ObserverGains):
             observer = ObserverSetup(observer, ObserverCoreConfig())
-        if min(estimate_delay_steps, command_delay_steps) < 0:
-            raise DomainError('loop delays must be >= 0 steps')
+        delays = (int(estimate_delay_steps), int(command_delay_steps))
+        if min(delays) < 0 or max(delays) > loop_kernel.MAX_DELAY:
+            raise DomainError(f'loop delays must be 0 to {loop_kernel.MAX_DELAY} steps, got '
+                              f'{estimate_delay_steps} and {command_delay_steps}')
         if controller_velocity not in ('measured', 'observer'):
             raise DomainError(f'controller_velocity must be measured or observer, got '
                              f'{controller_velocity!r}')
@@ -113,15 +120,25 @@ class ClosedLoop:
         self.nominal = RobotModel()
         self.plant_config = plant
         self.plant_core = PlantCore(plant, PlantNodeConfig(), self.nominal)
-        self.plant = self.plant_core.plant
+        if noise_rad:
+            self.plant_core.plant = plant.build_noisy(self.nominal, noise_rad, noise_seed)
         self.observer = ObserverCore(self.nominal, observer.gains, observer.core,
                                      observer.stamps)
-        pairing = NEWEST if estimate_delay_steps else EXACT
-        self.core = ControllerCore(controller, self.nominal, pairing)
-        self.controller = self.core.controller
-        self.estimate_delay_steps = int(estimate_delay_steps)
+        self.estimate_delay_steps, self.command_delay_steps = delays
+        self.core = ControllerCore(controller, self.nominal,
+                                   NEWEST if self.estimate_delay_steps else EXACT,
+                                   observer_term=observer_term)
         self.observer_if_used = bool(observer_if_used)
-        self.command_delay_steps = int(command_delay_steps)
+
+    @property
+    def plant(self) -> Plant:
+        """The simulated arm."""
+        return self.plant_core.plant
+
+    @property
+    def controller(self) -> TrackingController:
+        """The tracking controller (law, gains, limits)."""
+        return self.core.controller
 
     def run(
         self, duration_s: float, progress: Callable[[float], None] | None = None,
@@ -132,84 +149,74 @@ class ClosedLoop:
         command not applied), as a lockstep ROS run records states 0..N (``fara offline`` and
         ``fara analyze`` of such a bag then use the same samples). ``truth``: also record the
         ground-truth lumped uncertainty at each state (one more model evaluation per step)."""
-        plant_core, obs, core = self.plant_core, self.observer, self.core
-        plant = plant_core.plant
-        truths: list[FloatArray] = []
-        nan3 = np.full(N_JOINTS, np.nan)
+        plant, core, obs = self.plant, self.core, self.observer
+        start_ns = plant.time_ns
+        ctl = core.controller
         n = int(round(duration_s / plant.dt_s))
-        rows: list[tuple] = []  # one tuple per step: the cheapest per-step record
+        rows = n + 1 if final_state else n
+        lp = np.zeros(1, loop_kernel.loop_dtype(N_JOINTS))
+        r = lp[0]
+        r['steps'], r['final_state'], r['truth'] = n, final_state, truth
+        r['velocity_from_observer'] = self.velocity_from_observer
+        r['estimate_delay'], r['command_delay'] = (self.estimate_delay_steps,
+                                                   self.command_delay_steps)
+        r['observer_last_ns'] = -1
+        t = np.zeros(rows)
+        q, qd, q_ref, qd_ref, tau, psi, truths = (np.full((rows, N_JOINTS), np.nan)
+                                                  for _ in range(7))
+        guard, sat = (np.zeros((rows, N_JOINTS), dtype=bool) for _ in range(2))
+        noise = plant.noise_rows(n)
         every = max(1, int(round(0.1 / plant.dt_s)))
-        d_e, d_c = self.estimate_delay_steps, self.command_delay_steps
-        estimates: deque[tuple[int, FloatArray]] = deque()
-        commands: deque[FloatArray] = deque([np.zeros(N_JOINTS)] * d_c)
-        ctl = self.controller
-        lean = self.observer_if_used and not self.velocity_from_observer
-        unobserved = np.full(N_JOINTS, np.nan)  # the record's psi_hat when it is not run
         start = time.perf_counter()
-        for k in range(n + 1 if final_state else n):
-            plant = plant_core.plant
-            ns = plant.time_ns
-            if truth:
-                psi = plant_core.truth_nm()
-                truths.append(nan3 if psi is None else psi)
-            q_true, qd_true = plant.q, plant.qd
-            q, qd = plant.q_meas, plant.qd_meas
-            # decided per step: a staged law that reads the estimate starts the observer, which
-            # initialises on its first sample (its gap reset)
-            if not lean or ctl.reads_estimate or core.staged:
-                obs.update(ns, q, qd, plant.applied_torque_nm)
-                psi_hat = obs.psi_hat_nm
-            else:
-                psi_hat = unobserved  # the law ignores it
-            if d_e:
-                estimates.append((ns, psi_hat))
-                if len(estimates) > d_e:
-                    core.on_estimate(*estimates.popleft())
-            else:
-                core.on_estimate(ns, psi_hat)
-            core.on_state(ns, q, obs.y2_hat if self.velocity_from_observer else qd)
-            out = core.step()
-            assert out is not None  # one fresh state per sample: every pairing acts on it
-            r, step = out.ref, out.step
-            stepped = True
-            if k == n:
-                pass  # the final state: recorded, its command not applied
-            elif d_c:
-                commands.append(step.tau_nm)
-                stepped = plant_core.step(commands.popleft())
-            else:
-                stepped = plant_core.step(step.tau_nm)
-            tk = ns / 1e9
-            rows.append((tk, q_true, qd_true, r.q, r.qd, step.tau_nm, psi_hat,
-                         step.guard_active, step.saturated))
-            if progress is not None and k % every == 0:
-                progress(tk)
-            if not stepped:  # refused (non-finite): a lockstep run stalls here; no valid state
-                self._pad(rows, truths if truth else None, k + 1, n + 1 if final_state else n,
-                          ns - k * plant.dt_ns, plant.dt_ns)
-                break
+        k = 0
+        while 0 <= k < rows:
+            self._apply_staged(r)
+            until = min(rows, k + every) if progress is not None else rows
+            k = loop_kernel.run_steps(
+                plant.true_model.dynamics, self.nominal.dynamics, plant.record,
+                obs.observer.record, ctl.record, lp, until, noise, t, q, qd, q_ref, qd_ref,
+                tau, psi, guard, sat, truths)
+            if progress is not None:
+                progress(t[int(r['k']) - 1])  # a parameter set staged here applies next step
         wall = time.perf_counter() - start
-        if rows:
-            t_s, *vectors = zip(*rows)
-            t_s = np.array(t_s)
-            columns = [np.concatenate(c).reshape(-1, N_JOINTS) for c in vectors]  # ~2x np.array
-        else:
-            t_s, columns = np.empty(0), [np.empty((0, N_JOINTS)) for _ in range(8)]
-        q, qd, qr, qdr, tau, psi, guard, sat = columns
+        done = int(r['k'])
+        if k == loop_kernel.REFUSED:  # a lockstep run stalls here; no valid state after it
+            self.plant_core.non_finite_states += 1
+            self.plant_core.last_refusal = 'non-finite state'
+            t[done:] = (start_ns + np.arange(done, rows) * plant.dt_ns) / 1e9
+        self._settle_cores(r, done, start_ns)
+        if truth:
+            truths[~np.isfinite(truths).all(axis=1)] = np.nan
         return RunRecord(
-            ctl.law.name, t_s, q, qd, qr, qdr, tau, psi, guard.astype(bool), sat.astype(bool),
-            ctl.counters.non_finite, wall, core.stale_estimate_steps,
-            plant_core.non_finite_states,
-            np.array(truths).reshape(-1, N_JOINTS) if truth else None,
+            ctl.law.name, t, q, qd, q_ref, qd_ref, tau, psi, guard, sat,
+            ctl.counters.non_finite, wall, int(r['stale_estimate_steps']),
+            int(r['refused_steps']), truths if truth else None,
         )
 
-    @staticmethod
-    def _pad(rows: list[tuple], truths: list[FloatArray] | None, start: int, end: int,
-             t0_ns: int, dt_ns: int) -> None:
-        """Rows ``start..end-1`` after a refused plant step: their times, NaN everywhere else
-        (the plant has no valid state past a refusal; the metrics see a run that failed)."""
-        nan3, no = np.full(N_JOINTS, np.nan), np.zeros(N_JOINTS, dtype=bool)
-        for k in range(start, end):
-            rows.append(((t0_ns + k * dt_ns) / 1e9, nan3, nan3, nan3, nan3, nan3, nan3, no, no))
-            if truths is not None:
-                truths.append(nan3)
+    def _apply_staged(self, r: np.void) -> None:
+        """Apply a staged parameter set (from the next step on) and what it decides here:
+        whether the observer runs, how old an estimate may be."""
+        core = self.core
+        core.apply_staged()
+        r['run_observer'] = (not self.observer_if_used or core.controller.reads_estimate
+                             or self.velocity_from_observer)
+        r['max_estimate_age_ns'] = core.max_estimate_age_ns
+
+    def _settle_cores(self, r: np.void, done: int, start_ns: int) -> None:
+        """Leave the observer's and the controller's cores as the steps left them (counters,
+        last stamps), as if they had taken the messages one by one."""
+        obs, core = self.observer, self.core
+        samples = int(r['observer_samples'])
+        obs.estimates += samples
+        obs.gap_resets += int(r['gap_resets'])
+        obs.substep_resets += int(r['substep_resets'])
+        obs.resets += int(r['bound_resets'])
+        dt_ns = self.plant.dt_ns
+        if samples:
+            obs.last_ns = int(r['observer_last_ns'])
+            obs.observer.initialised = True
+            obs.psi_hat_nm = obs.observer.disturbance_torque_nm()
+        d_e = self.estimate_delay_steps
+        fresh = done - 1 >= d_e and d_e * dt_ns <= core.max_estimate_age_ns
+        core.settle(done, start_ns + (done - 1) * dt_ns, int(r['stale_estimate_steps']),
+                    d_e * dt_ns if fresh else None)

@@ -1,4 +1,4 @@
-"""Joint-space reference trajectory of eq 28, with analytic derivatives.
+"""Joint-space reference trajectory of eq 28, with analytic derivatives, compiled.
 
     q_d,i(t) = A_i (cos(w_i t) - 1)                 [rad]
     A = (0.5, 0.3, 0.2) rad,  w = (0.5, 1, 1) rad/s
@@ -15,11 +15,33 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fara_common.compiled import kernel
 from fara_common.mathutil import FloatArray, as_vector
 
 
+@kernel
+def reference_at(amplitude, omega, t: float, q, qd, qdd) -> None:
+    """Eq 28 at time ``t`` (s): ``q = A (cos(w t) - 1)`` (rad), ``qd = -A w sin(w t)`` (rad/s),
+    ``qdd = -A w^2 cos(w t)`` (rad/s^2), per joint, into ``q``, ``qd``, ``qdd``."""
+    for j in range(amplitude.shape[0]):
+        a, w = amplitude[j], omega[j]
+        wt = w * t
+        c = cos(wt)
+        q[j] = a * (c - 1.0)
+        qd[j] = -a * w * sin(wt)
+        qdd[j] = -a * w * w * c
+
+
+@kernel
+def reference_rows(amplitude, omega, t, q, qd, qdd) -> None:
+    """:func:`reference_at` at each time of ``t`` (s), into ``(len(t), joints)`` arrays."""
+    for k in range(t.shape[0]):
+        reference_at(amplitude, omega, t[k], q[k], qd[k], qdd[k])
+
+
 class ReferenceSample(NamedTuple):
-    """Desired position (rad), velocity (rad/s) and acceleration (rad/s^2) at one instant."""
+    """Desired position (rad), velocity (rad/s) and acceleration (rad/s^2) at one instant, or
+    at each of several instants (arrays of rows)."""
 
     q: FloatArray
     qd: FloatArray
@@ -32,39 +54,24 @@ class CosineReference:
 
     amplitude_rad: Sequence[float] = (0.5, 0.3, 0.2)
     omega_rad_s: Sequence[float] = (0.5, 1.0, 1.0)
-    _a: FloatArray = field(init=False, repr=False, compare=False)
-    _w: FloatArray = field(init=False, repr=False, compare=False)
-    _per_joint: tuple[tuple[float, float, float, float], ...] = field(
-        init=False, repr=False, compare=False)
+    amplitude: FloatArray = field(init=False, repr=False, compare=False)
+    """``amplitude_rad`` as the kernels take it."""
+    omega: FloatArray = field(init=False, repr=False, compare=False)
+    """``omega_rad_s`` as the kernels take it."""
 
     def __post_init__(self) -> None:
-        a = as_vector(self.amplitude_rad, 3, 'amplitude_rad')
-        w = as_vector(self.omega_rad_s, 3, 'omega_rad_s')
-        object.__setattr__(self, '_a', a)
-        object.__setattr__(self, '_w', w)
-        object.__setattr__(self, '_per_joint', tuple(zip(
-            a.tolist(), w.tolist(), (-a * w).tolist(), (-a * w**2).tolist())))
+        object.__setattr__(self, 'amplitude', as_vector(self.amplitude_rad, 3, 'amplitude_rad'))
+        object.__setattr__(self, 'omega', as_vector(self.omega_rad_s, 3, 'omega_rad_s'))
 
     def sample(self, t: float) -> ReferenceSample:
-        """Reference at time ``t`` (s).
-
-        Joint by joint on floats (the controller samples it at 1 kHz; NumPy calls on
-        3-vectors cost more than the arithmetic): the same operations as :meth:`sample_many`,
-        which a test keeps equal to the bit.
-        """
-        q, qd, qdd = [], [], []
-        for a, w, naw, naw2 in self._per_joint:
-            wt = w * t
-            c = cos(wt)
-            q.append(a * (c - 1.0))
-            qd.append(naw * sin(wt))
-            qdd.append(naw2 * c)
-        return ReferenceSample(np.array(q), np.array(qd), np.array(qdd))
+        """Reference at time ``t`` (s)."""
+        out = ReferenceSample(np.empty(3), np.empty(3), np.empty(3))
+        reference_at(self.amplitude, self.omega, float(t), *out)
+        return out
 
     def sample_many(self, t: FloatArray) -> ReferenceSample:
         """Reference at each time of ``t`` (s); arrays of shape ``(len(t), 3)``."""
-        wt = np.outer(np.asarray(t, dtype=float), self._w)
-        c, s = np.cos(wt), np.sin(wt)
-        return ReferenceSample(
-            self._a * (c - 1.0), -self._a * self._w * s, -self._a * self._w**2 * c
-        )
+        t = np.ascontiguousarray(t, dtype=np.float64)
+        out = ReferenceSample(*(np.empty((t.shape[0], 3)) for _ in range(3)))
+        reference_rows(self.amplitude, self.omega, t, *out)
+        return out

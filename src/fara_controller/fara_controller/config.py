@@ -21,29 +21,19 @@ from fara_common.parameters import (
     ParamSpec,
     build,
     check_fields,
-    derived,
     param,
     reject_unknown,
     specs,
 )
 from fara_common.stamps import StampConfig
 from fara_common.trajectory import CosineReference
-from fara_controller.laws import (
-    LAWS,
-    ControlLaw,
-    CtcGains,
-    NftsmcGains,
-    ProposedGains,
-    SmcGains,
-    TrackingController,
-)
+from fara_controller.laws import LAWS, Law, TrackingController
 
 PAIRINGS = ('auto', 'exact', 'newest')
 """Values of the ``pairing`` parameter (see :mod:`fara_controller.core`)."""
 
-GAIN_GROUPS: dict[str, type] = {
-    'proposed': ProposedGains, 'smc': SmcGains, 'nftsmc': NftsmcGains, 'ctc': CtcGains,
-}
+GAIN_GROUPS: dict[str, type] = {name: spec.gains for name, spec in LAWS.items()}
+"""Each law's gains dataclass, by law name (the parameter group)."""
 
 
 @dataclass(frozen=True)
@@ -114,16 +104,18 @@ class ControllerSetup:
     gains: dict[str, Any]
     stamps: StampConfig = field(default_factory=StampConfig)
 
-    def make_law(self, name: str | None = None) -> ControlLaw:
+    def make_law(self, name: str | None = None) -> Law:
         """The law ``name`` (default: the configured one) with its configured gains."""
         name = name or self.config.controller
-        return LAWS[name](self.gains[name])
+        return Law(LAWS[name], self.gains[name])
 
-    def make_controller(self, model: RobotModel) -> TrackingController:
-        """A tracking controller on ``model`` running the configured law."""
+    def make_controller(self, model: RobotModel, observer_term: bool = False
+                        ) -> TrackingController:
+        """A tracking controller on ``model`` running the configured law and reference
+        (``observer_term``: the observer's estimate added whatever the law, for ablation)."""
         return TrackingController(
-            model, self.make_law(), self.config.torque_limits_nm, self.config.use_observer
-        )
+            model, self.make_law(), self.config.torque_limits_nm, self.config.use_observer,
+            self.config.reference(), observer_term)
 
 
 def controller_setup(values: Mapping[str, Any]) -> ControllerSetup:
@@ -131,6 +123,6 @@ def controller_setup(values: Mapping[str, Any]) -> ControllerSetup:
     reject_unknown(values, controller_specs(), 'controller')
     config = build(ControllerConfig, values)
     gains = {group: build(cls, values, group + '.') for group, cls in GAIN_GROUPS.items()}
-    for name, law in LAWS.items():  # every law is built on a swap: its constants must be finite
-        derived(name, lambda law=law, name=name: law(gains[name]))
+    for name, spec in LAWS.items():  # every law is built on a swap: its command must be finite
+        Law(spec, gains[name])
     return ControllerSetup(config, gains, build(StampConfig, values))

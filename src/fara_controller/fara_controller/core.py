@@ -62,14 +62,16 @@ class ControlOutput(NamedTuple):
 class ControllerCore:
     """Tracking controller with stamps, pairing, staleness and counters (module docstring)."""
 
-    def __init__(self, setup: ControllerSetup, model: RobotModel, pairing: str) -> None:
+    def __init__(self, setup: ControllerSetup, model: RobotModel, pairing: str,
+                 observer_term: bool = False) -> None:
         if pairing not in (EXACT, NEWEST):
             raise DomainError(f'pairing must be exact or newest, got {pairing!r}')
         self.pairing = pairing
         self.model = model
         self.setup = setup
-        self.controller = setup.make_controller(model)
-        self.reference = setup.config.reference()
+        self.observer_term = observer_term
+        """The observer's estimate added whatever the law (ablation studies only)."""
+        self.controller = setup.make_controller(model, observer_term)
         self.stamps = StampGate(setup.stamps, 'controller')
         self._configure(setup)
         self._pending: ControllerSetup | None = None
@@ -88,7 +90,8 @@ class ControllerCore:
         self._reinit()
 
     def _configure(self, setup: ControllerSetup) -> None:
-        self._max_age_ns = int(round(setup.config.max_estimate_age_s * NS_PER_S))
+        self.max_estimate_age_ns = int(round(setup.config.max_estimate_age_s * NS_PER_S))
+        """Newest pairing: an estimate older than this (ns) is not used."""
         self.stamps.configure(setup.stamps)
 
     def _reinit(self) -> None:
@@ -183,7 +186,7 @@ class ControllerCore:
         est_ns, psi = self._est_ns, self._psi
         if est_ns is not None and est_ns > ns:
             est_ns, psi = self._prev_ns, self._prev_psi
-        if est_ns is None or ns - est_ns > self._max_age_ns:
+        if est_ns is None or ns - est_ns > self.max_estimate_age_ns:
             self.stale_estimate_steps += 1
             age = 'none' if est_ns is None else f'{(ns - est_ns) / 1e6:.1f} ms old'
             self.notice = ('warn', f'estimate {age} (> max_estimate_age_s): observer term '
@@ -215,8 +218,8 @@ class ControllerCore:
             self._apply(pending)  # cleared first: a set that fails to apply is not retried
         if self.origin_ns is None:
             self.origin_ns = ns
-        ref = self.reference.sample((ns - self.origin_ns) / NS_PER_S)
-        step = self.controller.step(self._q, self._qd, ref, psi)
+        ref, step = self.controller.step(self._q, self._qd, (ns - self.origin_ns) / NS_PER_S,
+                                         psi)
         self.done_ns = ns
         self.steps += 1
         self.last_age_ns = age
@@ -224,13 +227,33 @@ class ControllerCore:
             self.max_age_ns = age
         return ControlOutput(ns, ref, step, age)
 
+    def apply_staged(self) -> None:
+        """Apply a staged parameter set now (the offline loop, before its first step)."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            self._apply(pending)
+
+    def settle(self, steps: int, last_ns: int, stale: int, last_age_ns: int | None) -> None:
+        """The offline loop took ``steps`` states, the last stamped ``last_ns`` with an estimate
+        ``last_age_ns`` old (None: the observer term dropped), ``stale`` of them without the
+        observer term: count them and hold that stamp as acted on, as if the states had come
+        one by one."""
+        if steps <= 0:
+            return
+        self.steps += steps
+        self.stale_estimate_steps += stale
+        self.last_age_ns = last_age_ns
+        if self.origin_ns is None:
+            self.origin_ns = 0
+        self.done_ns = self._state_ns = last_ns
+
     def _apply(self, setup: ControllerSetup) -> None:
         old = self.controller.law.name
         ctl, cfg = self.controller, setup.config
         ctl.law = setup.make_law()
         ctl.use_observer = cfg.use_observer
         ctl.set_torque_limits(cfg.torque_limits_nm)
-        self.reference = cfg.reference()
+        ctl.set_reference(cfg.reference())
         self.setup = setup
         self._configure(setup)
         self.notice = ('info', f'controller: {old} -> {ctl.law.name} (applied)')

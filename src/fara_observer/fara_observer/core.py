@@ -39,6 +39,7 @@ from fara_common.stamps import DUPLICATE, RESTART, StampConfig, StampGate
 from fara_common.stamps import NEW as NEW_STAMP
 from fara_observer.config import ObserverCoreConfig
 from fara_observer.observer import ObserverGains, Usosmdo
+from fara_observer.observer.usosmdo import BOUND_RESET, GAP_RESET, SUBSTEP_RESET
 
 NS_PER_S = 1_000_000_000
 NEW, REPEAT, IGNORED = 'new', 'repeat', 'ignored'
@@ -73,8 +74,6 @@ class ObserverCore:
         self.effort_streak = 0
         """States in a row whose effort was complete (finite on every joint); 0 after one
         that needed the command fallback."""
-        self.substeps = 0
-        """Sub-steps taken beyond one per sample (intervals longer than ``period_s``)."""
         self.dropped: dict[str, int] = {}
         """Messages dropped before reaching the core, per reason (see :meth:`drop`)."""
         self.notice: tuple[str, str] | None = None
@@ -86,9 +85,9 @@ class ObserverCore:
         self.config = config
         if stamps is not None:
             self.stamps.configure(stamps)
-        self._period_ns = int(round(config.period_s * NS_PER_S))
-        self._gap_ns = int(round(config.max_gap_s * NS_PER_S))
-        self._bound = float(config.max_estimate_nm)  # float.__ge__ in _sane
+        self.observer.configure(int(round(config.period_s * NS_PER_S)),
+                                int(round(config.max_gap_s * NS_PER_S)), config.max_substeps,
+                                config.max_estimate_nm)
 
     @property
     def older(self) -> int:
@@ -135,34 +134,23 @@ class ObserverCore:
         if kind not in (NEW_STAMP, RESTART):
             return IGNORED  # older, or a forward jump not confirmed yet
         last = self.last_ns if kind == NEW_STAMP else None
-        if last is not None:
-            if ns - last > self._gap_ns:
-                self.gap_resets += 1
-                self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state '
-                               f'(> max_gap_s): observer re-initialised')
-                last = None
-            elif -(-(ns - last) // self._period_ns) > self.config.max_substeps:
-                self.substep_resets += 1
-                self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state needs '
-                               'more than max_substeps sub-steps: observer re-initialised')
-                last = None
         tau = self._effort(effort)
-        obs = self.observer
-        if last is None:
-            obs.reset()
-            obs.update(q, qd, tau, 0.0)
-        else:
-            self._integrate(ns - last, q, qd, tau)
-        psi_hat = obs.disturbance_torque_nm()
-        if not self._sane(psi_hat, obs.y2_hat):
+        what = self.observer.take(None if last is None else ns - last, q, qd, tau)
+        kind_of = what & ~BOUND_RESET
+        if kind_of == GAP_RESET:
+            self.gap_resets += 1
+            self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state '
+                           f'(> max_gap_s): observer re-initialised')
+        elif kind_of == SUBSTEP_RESET:
+            self.substep_resets += 1
+            self.notice = ('warn', f'{(ns - last) / 1e9:.3f} s since the last state needs '
+                           'more than max_substeps sub-steps: observer re-initialised')
+        if what & BOUND_RESET:
             self.resets += 1
-            self.notice = ('error', f'estimate {psi_hat.tolist()} N m non-finite or beyond '
-                           f'max_estimate_nm: observer re-initialised')
-            obs.reset()
-            obs.update(q, qd, tau, 0.0)
-            psi_hat = obs.disturbance_torque_nm()
+            self.notice = ('error', f'estimate {self.observer.rejected_nm.tolist()} N m '
+                           'non-finite or beyond max_estimate_nm: observer re-initialised')
         self.last_ns = ns
-        self.psi_hat_nm = psi_hat
+        self.psi_hat_nm = self.observer.disturbance_torque_nm()
         self.q_rad = q
         self.estimates += 1
         return NEW
@@ -172,11 +160,10 @@ class ObserverCore:
         """The observer's velocity estimate y2_hat (rad/s) of the last sample."""
         return self.observer.y2_hat
 
-    def _sane(self, psi_hat: FloatArray, y2_hat: FloatArray) -> bool:
-        """|psi_hat| <= bound on every joint (False for NaN) and y2_hat finite. On floats:
-        NumPy reductions on 3-vectors cost more than the comparisons at 1 kHz."""
-        return all(map(self._bound.__ge__, map(abs, psi_hat.tolist()))) and all(
-            map(isfinite, y2_hat.tolist()))
+    @property
+    def substeps(self) -> int:
+        """Sub-steps taken beyond one per sample (intervals longer than ``period_s``)."""
+        return int(self.observer.record[0]['substeps'])
 
     def _effort(self, effort: FloatArray | None) -> FloatArray:
         if effort is not None and all(map(isfinite, effort.tolist())):
@@ -187,18 +174,3 @@ class ObserverCore:
         if effort is None:
             return self.last_command_nm
         return np.where(np.isfinite(effort), effort, self.last_command_nm)
-
-    def _integrate(self, dt_ns: int, q: FloatArray, qd: FloatArray, tau: FloatArray) -> None:
-        obs = self.observer
-        n = -(-dt_ns // self._period_ns)
-        if n <= 1:
-            obs.update(q, qd, tau, dt_ns / NS_PER_S)
-            return
-        self.substeps += n - 1
-        h = dt_ns / n / NS_PER_S
-        q0, qd0 = obs.sample  # sample k-1
-        dq, dqd = q - q0, qd - qd0
-        for j in range(1, n):
-            f = j / n
-            obs.update(q0 + f * dq, qd0 + f * dqd, tau, h)
-        obs.update(q, qd, tau, h)

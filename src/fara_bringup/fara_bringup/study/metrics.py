@@ -28,7 +28,7 @@ import numpy as np
 from fara_bringup.analysis import metrics
 from fara_bringup.closed_loop import RunRecord
 from fara_common.mathutil import FloatArray
-from fara_controller.laws import ControlLaw, ProposedGains, ProposedLaw
+from fara_controller.laws import Law, ProposedGains, proposed
 
 WINDOW_START_S = 2.0
 TOLERANCES_RAD = (1e-3, 1e-4, 1e-5)
@@ -77,7 +77,7 @@ def _nan_to_none(values: FloatArray) -> list[float | None]:
     return [None if not math.isfinite(v) else float(v) for v in values]
 
 
-def run_metrics(record: RunRecord, law: ControlLaw, dt_s: float) -> dict[str, Any]:
+def run_metrics(record: RunRecord, law: Law, dt_s: float) -> dict[str, Any]:
     """The metrics of the module docstring for one run of ``law``."""
     t = record.t_s
     err = record.q_rad - record.q_ref_rad
@@ -106,11 +106,12 @@ def run_metrics(record: RunRecord, law: ControlLaw, dt_s: float) -> dict[str, An
     out['s_growth_fraction_window'] = grows[win[1:]].mean(axis=0).tolist()
     out['guard_active_fraction'] = record.guard_active.mean(axis=0).tolist()
     out['guard_active_fraction_window'] = record.guard_active[win].mean(axis=0).tolist()
-    inner = getattr(law, 'law', law)
-    if isinstance(inner, ProposedLaw):
-        g = inner.gains
-        terms = inner.terms(err[win], err_dot[win])
-        mags = np.stack([np.abs(terms.a), np.abs(terms.b), np.abs(terms.r)])  # (3, K, joints)
+    if law.spec is proposed.LAW:
+        g = law.gains
+        terms = np.empty(err[win].shape + (6,))
+        proposed.terms_rows(law.gain_values, np.ascontiguousarray(err[win]),
+                            np.ascontiguousarray(err_dot[win]), terms)
+        mags = np.abs(np.moveaxis(terms[..., 3:], -1, 0))  # a, b, r: (3, K, joints)
         out['term_mean_abs_rad_s2'] = {
             name: mags[i].mean(axis=0).tolist() for i, name in enumerate(('a', 'b', 'r'))}
         out['guarded_term_largest_fraction'] = (mags.argmax(axis=0) == 1).mean(axis=0).tolist()

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
-import inspect
 import math
 from pathlib import Path
 from typing import Any
@@ -24,7 +23,6 @@ from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.config_files import config_path
 from fara_bringup.runs import RunConfig, load_run_config
 from fara_bringup.study.metrics import WINDOW_START_S, run_metrics
-from fara_bringup.study.variants import NoisyEncoder, WithObserver
 from fara_common.errors import DomainError, FaraError
 from fara_controller.config import controller_setup
 
@@ -86,20 +84,12 @@ def build_loop(spec: RunSpec, cfg: RunConfig | None = None) -> ClosedLoop:
         options['estimate_delay_steps'] = spec.estimate_delay_steps
     if spec.velocity != 'measured':
         options['controller_velocity'] = spec.velocity
-    accepted = inspect.signature(ClosedLoop).parameters
-    missing = sorted(set(options) - set(accepted))
-    if missing:
-        raise DomainError(f'this ClosedLoop has no option {", ".join(missing)}')
-    if 'observer_if_used' in accepted:  # an optimisation only: no study metric reads psi_hat
-        options['observer_if_used'] = True
-    loop = ClosedLoop(plant, cfg.observer, setup, **options)
     if spec.noise_rad:
-        loop.plant.encoder = NoisyEncoder(plant.encoder_bits, plant.dt_s, spec.noise_rad,
-                                          spec.seed)
-        loop.plant.reset(plant.q0_rad, plant.qd0_rad_s)
-    if spec.observer_term and not loop.controller.law.uses_observer:
-        loop.controller.law = WithObserver(loop.controller.law)
-    return loop
+        options['noise_rad'], options['noise_seed'] = spec.noise_rad, spec.seed
+    if spec.observer_term:
+        options['observer_term'] = True
+    # observer_if_used: an optimisation only, no study metric reads psi_hat
+    return ClosedLoop(plant, cfg.observer, setup, observer_if_used=True, **options)
 
 
 def check(spec: RunSpec, cfg: RunConfig | None = None) -> None:

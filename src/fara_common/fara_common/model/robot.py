@@ -1,10 +1,16 @@
-"""Rigid-body dynamics of the FARA-AT2 (eq 1 without friction and disturbance), via Pinocchio.
+"""The FARA-AT2 (Table 1): its Pinocchio model, from the URDF, and its compiled dynamics.
 
     M(q) qdd + C(q, qd) qd + G(q) = tau                                   (eq 1, F_f = delta = 0)
 
 q in rad, qd in rad/s, qdd in rad/s^2, tau in N m. The same class gives the controller's and
 the observer's nominal model (M_c, C_c, G_c of eq 3) and, with a per-link mass/inertia error,
 the "true" plant of eq 2 (M_c + M_Delta, ...).
+
+Pinocchio is the model of record: the ``pinocchio.Model`` built from the URDF (with the mass
+error applied to its inertias) is what :attr:`RobotModel.dynamics` is made from, and what a test
+checks the compiled dynamics against. The dynamics methods below call the compiled functions of
+:mod:`fara_common.model.dynamics` (the ones every kernel uses); kinematics and energies, which
+no control step needs, are Pinocchio's.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import pinocchio as pin
 from fara_common import JOINT_NAMES
 from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray, as_vector
+from fara_common.model import dynamics
 
 N_JOINTS = len(JOINT_NAMES)
 
@@ -64,54 +71,47 @@ class RobotModel:
                 inertia.mass * (1.0 + e), inertia.lever, inertia.inertia * (1.0 + e)
             )
         self.data = self.model.createData()
+        self.dynamics = dynamics.from_pinocchio(self.model)
+        """The compiled dynamics' record of this model (:mod:`fara_common.model.dynamics`); one
+        thread at a time."""
         self.effort_limits: FloatArray = np.array(self.model.effortLimit, dtype=float)
         self._tool = self.model.getFrameId('tool')
-        self._lower = np.tril_indices(N_JOINTS, -1)
+        self._zero = np.zeros(N_JOINTS)
 
-    # --- dynamics terms ---------------------------------------------------------------
+    # --- dynamics terms (compiled) -----------------------------------------------------------
     def mass_matrix(self, q: FloatArray) -> FloatArray:
-        """Symmetric inertia matrix M(q) (kg m^2), from CRBA."""
-        m = np.array(pin.crba(self.model, self.data, q))
-        m[self._lower] = m.T[self._lower]  # CRBA defines the upper triangle
+        """Symmetric inertia matrix M(q) (kg m^2)."""
+        m = np.empty((N_JOINTS, N_JOINTS))
+        dynamics.crba(self.dynamics, _vec(q), m)
         return m
-
-    def mass_matrix_rows(self, q: FloatArray) -> list[list[float]]:
-        """:meth:`mass_matrix` as rows of Python floats (the same values), for the 1 kHz hot
-        paths: no second NumPy array and no symmetrising index (1.9 us a call here against
-        3.1)."""
-        m = pin.crba(self.model, self.data, q).tolist()
-        for i in range(1, N_JOINTS):
-            row = m[i]
-            for j in range(i):
-                row[j] = m[j][i]  # CRBA defines the upper triangle
-        return m
-
-    def coriolis_matrix(self, q: FloatArray, qd: FloatArray) -> FloatArray:
-        """Centripetal-Coriolis matrix C(q, qd) (N m s/rad) with Mdot - 2C skew-symmetric."""
-        return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, qd))
 
     def gravity(self, q: FloatArray) -> FloatArray:
         """Gravity torque G(q) (N m)."""
-        return np.array(pin.computeGeneralizedGravity(self.model, self.data, q))
+        return self.inverse_dynamics(q, self._zero, self._zero)
 
     def nonlinear_effects(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         """C(q, qd) qd + G(q) (N m)."""
-        return np.array(pin.nonLinearEffects(self.model, self.data, q, qd))
+        return self.inverse_dynamics(q, qd, self._zero)
 
     def forward_dynamics(self, q: FloatArray, qd: FloatArray, tau: FloatArray) -> FloatArray:
-        """qdd = M^-1 (tau - C qd - G) (rad/s^2), by the articulated-body algorithm (ABA).
-
-        For the nominal model this is ``V(q) tau + H(q, qd)`` of eq 7.
-        """
-        return pin.aba(self.model, self.data, q, qd, tau)
+        """qdd = M^-1 (tau - C qd - G) (rad/s^2). For the nominal model this is
+        ``V(q) tau + H(q, qd)`` of eq 7."""
+        out = np.empty(N_JOINTS)
+        dynamics.forward_dynamics(self.dynamics, _vec(q), _vec(qd), _vec(tau), out)
+        return out
 
     def inverse_dynamics(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
-        """tau = M qdd + C qd + G (N m), by recursive Newton-Euler (RNEA).
+        """tau = M qdd + C qd + G (N m). For the nominal model and ``qdd = v`` this is
+        ``V^+ (v - H)`` with ``V^+ = M_c``: the torque of every control law of this project,
+        written as an acceleration command v."""
+        out = np.empty(N_JOINTS)
+        dynamics.rnea(self.dynamics, _vec(q), _vec(qd), _vec(qdd), True, out)
+        return out
 
-        For the nominal model and ``qdd = v`` this is ``V^+ (v - H)`` with ``V^+ = M_c``: the
-        torque of every control law of this project, written as an acceleration command v.
-        """
-        return pin.rnea(self.model, self.data, q, qd, qdd)
+    def coriolis_matrix(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """Centripetal-Coriolis matrix C(q, qd) (N m s/rad) with Mdot - 2C skew-symmetric
+        (Pinocchio's; no control step uses it)."""
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, _vec(q), _vec(qd)))
 
     # --- energy and kinematics ---------------------------------------------------------
     def kinetic_energy(self, q: FloatArray, qd: FloatArray) -> float:
@@ -126,6 +126,10 @@ class RobotModel:
         """Position of the tool point in the base frame (m), by forward kinematics."""
         pin.framesForwardKinematics(self.model, self.data, q)
         return np.array(self.data.oMf[self._tool].translation)
+
+
+def _vec(x: FloatArray) -> FloatArray:
+    return np.ascontiguousarray(x, dtype=np.float64)
 
 
 DEFAULT_TORQUE_LIMITS_NM: list[float] = urdf_effort_limits()

@@ -1,29 +1,35 @@
-"""The paper's control laws and the computed-torque PD baseline, as plain NumPy modules (no
-ROS import)."""
+"""The paper's control laws and the computed-torque PD baseline, each a compiled command (no ROS
+import)."""
 
-from fara_controller.laws.base import ControlLaw, LawOutput
-from fara_controller.laws.ctc import CtcGains, CtcLaw
-from fara_controller.laws.nftsmc import NftsmcGains, NftsmcLaw
-from fara_controller.laws.proposed import ProposedGains, ProposedLaw
-from fara_controller.laws.smc import SmcGains, SmcLaw
+from fara_controller.laws import ctc, nftsmc, proposed, smc
+from fara_controller.laws.ctc import CtcGains
+from fara_controller.laws.law_kernel import Law, LawOutput, LawSpec
+from fara_controller.laws.nftsmc import NftsmcGains
+from fara_controller.laws.proposed import ProposedGains
+from fara_controller.laws.smc import SmcGains
 from fara_controller.laws.tracking import ControlStep, StepCounters, TrackingController
 
-LAWS = {law.name: law for law in (ProposedLaw, SmcLaw, NftsmcLaw, CtcLaw)}
-"""Law classes by the name used on the command line and in the ``controller`` parameter."""
+LAWS: dict[str, LawSpec] = {m.LAW.name: m.LAW for m in (proposed, smc, nftsmc, ctc)}
+"""The laws by the name used on the command line and in the ``controller`` parameter."""
+
+
+def make_law(name: str, gains: object = None) -> Law:
+    """The law ``name`` with ``gains`` (an instance of its gains dataclass; default gains if
+    None)."""
+    return Law(LAWS[name], gains)
+
 
 __all__ = [
     'LAWS',
-    'ControlLaw',
     'ControlStep',
     'CtcGains',
-    'CtcLaw',
+    'Law',
     'LawOutput',
+    'LawSpec',
     'NftsmcGains',
-    'NftsmcLaw',
     'ProposedGains',
-    'ProposedLaw',
     'SmcGains',
-    'SmcLaw',
     'StepCounters',
     'TrackingController',
+    'make_law',
 ]

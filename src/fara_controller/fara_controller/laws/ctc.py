@@ -16,14 +16,11 @@ not tuned to the comparison. The ``ablation`` study of ``fara study`` also runs 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
-import numpy as np
-
+from fara_common.compiled import kernel
 from fara_common.limits import GAIN_MAX, POSITION_GAIN_MAX
-from fara_common.mathutil import FloatArray
 from fara_common.parameters import check_fields, param
-from fara_controller.laws.base import LawOutput
+from fara_controller.laws.law_kernel import LAW_SIGNATURE, LawSpec
 
 
 @dataclass(frozen=True)
@@ -39,19 +36,20 @@ class CtcGains:
         check_fields(self)
 
 
-class CtcLaw:
-    """Computed-torque PD (uses the observer)."""
+KP, KD = range(2)
+"""Positions of the gains in the kernel's ``gains`` array (the fields of CtcGains)."""
 
-    name: ClassVar[str] = 'ctc'
-    uses_observer: ClassVar[bool] = True
 
-    def __init__(self, gains: CtcGains | None = None) -> None:
-        self.gains = gains or CtcGains()
+@kernel(signature=LAW_SIGNATURE)
+def command(g, e, e_dot, qdd_ref, v, s) -> int:
+    """``v = qdd_d - kd e_dot - kp e``; ``s`` reports the PD's ``e_dot + (kp/kd) e`` (rad/s),
+    the sliding variable of the same pole pair, for the studies' reaching figures; no guard."""
+    kp, kd = g[KP], g[KD]
+    for j in range(e.shape[0]):
+        v[j] = qdd_ref[j] - kd * e_dot[j] - kp * e[j]
+        s[j] = e_dot[j] + (kp / kd) * e[j]
+    return 0
 
-    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
-        """Acceleration command (rad/s^2); ``s`` reports the PD's ``e_dot + (kp/kd) e``
-        (rad/s), the sliding variable of the same pole pair, for the studies' reaching figures."""
-        g = self.gains
-        v = qdd_ref - g.kd * e_dot - g.kp * e
-        s = e_dot + (g.kp / g.kd) * e
-        return LawOutput(v, s, np.zeros_like(e, dtype=bool))
+
+LAW = LawSpec('ctc', True, CtcGains, command)
+"""Computed-torque PD (uses the observer)."""

@@ -19,16 +19,13 @@ paper either; kappa6 equals SMC's kappa4 ("the same switching gain").
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import copysign
-from typing import ClassVar
 
-import numpy as np
-
+from fara_common.compiled import kernel
 from fara_common.errors import DomainError
+from fara_common.kernel_math import sig, sign
 from fara_common.limits import GAIN_MAX
-from fara_common.mathutil import FloatArray, sig
 from fara_common.parameters import check_fields, param
-from fara_controller.laws.base import LawOutput
+from fara_controller.laws.law_kernel import LAW_SIGNATURE, LawSpec
 
 
 @dataclass(frozen=True)
@@ -58,44 +55,24 @@ class NftsmcGains:
             raise DomainError(f'q/p must satisfy 1 < q/p < 2, got {q}/{p}')
 
 
-class NftsmcLaw:
-    """The NFTSMC baseline (standard reading of eq 30)."""
+PSI4, KAPPA5, KAPPA6, Q, P = range(5)
+"""Positions of the gains in the kernel's ``gains`` array (the fields of NftsmcGains)."""
 
-    name: ClassVar[str] = 'nftsmc'
-    uses_observer: ClassVar[bool] = False
 
-    def __init__(self, gains: NftsmcGains | None = None) -> None:
-        self.gains = g = gains or NftsmcGains()
-        self._r = g.q / g.p
+@kernel(signature=LAW_SIGNATURE)
+def command(g, e, e_dot, qdd_ref, v, s) -> int:
+    """The module docstring's reading of eq 30: ``s = e + psi4 sig(e_dot)^(q/p)``,
+    ``v = qdd_d - (p / (q psi4)) sig(e_dot)^(2 - q/p) - (kappa5 s + kappa6 sign(s))``; no guard
+    (returns 0)."""
+    psi4, kappa5, kappa6 = g[PSI4], g[KAPPA5], g[KAPPA6]
+    r = g[Q] / g[P]
+    for j in range(e.shape[0]):
+        s_j = e[j] + psi4 * sig(e_dot[j], r)
+        v[j] = (qdd_ref[j] - sig(e_dot[j], 2.0 - r) / (psi4 * r)
+                - (kappa5 * s_j + kappa6 * sign(s_j)))
+        s[j] = s_j
+    return 0
 
-    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
-        """Acceleration command (rad/s^2), joint by joint on floats for a 3-vector (the 1 kHz
-        path; NumPy calls on 3-vectors cost more than the arithmetic). Other shapes, and
-        powers that overflow a float, take :meth:`vector_command`: the same expressions, which
-        a test keeps equal to rounding (NumPy's vectorised power may round the last bit
-        differently; the 30 s Table 3 RMSEs agree to 15 digits)."""
-        if np.shape(e) != (3,):
-            return self.vector_command(e, e_dot, qdd_ref)
-        g, r = self.gains, self._r
-        psi4, kappa5, kappa6, r_eq, den = g.psi4, g.kappa5, g.kappa6, 2.0 - r, g.psi4 * r
-        v, s_out = [], []
-        try:
-            for ej, edj, qdd in zip(e.tolist(), e_dot.tolist(), qdd_ref.tolist()):
-                aed = abs(edj)
-                sj = ej + psi4 * copysign(aed**r, edj)
-                v.append(qdd - copysign(aed**r_eq, edj) / den
-                         - (kappa5 * sj + kappa6 * ((sj > 0.0) - (sj < 0.0))))
-                s_out.append(sj)
-        except OverflowError:
-            return self.vector_command(e, e_dot, qdd_ref)
-        return LawOutput(np.array(v), np.array(s_out), np.zeros(3, dtype=bool))
 
-    def vector_command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray
-                       ) -> LawOutput:
-        """The command of the module docstring on arrays of any shape."""
-        g, r = self.gains, self._r
-        with np.errstate(over='ignore', invalid='ignore'):
-            s = e + g.psi4 * sig(e_dot, r)
-            v = (qdd_ref - sig(e_dot, 2.0 - r) / (g.psi4 * r)
-                 - (g.kappa5 * s + g.kappa6 * np.sign(s)))
-        return LawOutput(v, s, np.zeros_like(s, dtype=bool))
+LAW = LawSpec('nftsmc', False, NftsmcGains, command)
+"""The NFTSMC baseline (standard reading of eq 30; no observer)."""

@@ -55,27 +55,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from math import copysign
-from typing import ClassVar, NamedTuple
 
-import numpy as np
-
+from fara_common.compiled import kernel
 from fara_common.limits import GAIN_MAX
-from fara_common.mathutil import FloatArray, sig
 from fara_common.parameters import check_fields, param
-from fara_controller.laws.base import LawOutput
-
-
-class ProposedTerms(NamedTuple):
-    """Per joint: Y (rad/s), s (rad), the guard flag and the three terms of the command
-    (rad/s^2): ``a`` = psi1 mu1 |e|^(mu1-1) e_dot, ``b`` = the guarded
-    rho1 kappa1^(1/rho1) max(|Y|, eps)^(1-1/rho1) e_dot, ``r`` = the FxPRRL."""
-
-    y: FloatArray
-    s: FloatArray
-    guard: FloatArray
-    a: FloatArray
-    b: FloatArray
-    r: FloatArray
+from fara_controller.laws.law_kernel import LAW_SIGNATURE, LawSpec
 
 
 @dataclass(frozen=True)
@@ -109,78 +93,54 @@ class ProposedGains:
         check_fields(self)
 
 
-class ProposedLaw:
-    """The proposed fixed-time law of eq 17 (uses the observer)."""
+PSI1, KAPPA1, MU1, RHO1, PSI2, KAPPA2, RHO2, EPSILON = range(8)
+"""Positions of the gains in the kernel's ``gains`` array (the fields of ProposedGains)."""
 
-    name: ClassVar[str] = 'proposed'
-    uses_observer: ClassVar[bool] = True
 
-    def __init__(self, gains: ProposedGains | None = None) -> None:
-        self.gains = g = gains or ProposedGains()
-        # Constants of the step, computed once (the step runs at 1 kHz).
-        self._k1_pow = g.kappa1 ** (1.0 / g.rho1)
-        self._k1_inv_pow = g.kappa1 ** (-1.0 / g.rho1)
-        self._inv_rho1 = 1.0 / g.rho1
-        self._c_a = g.psi1 * g.mu1
-        self._c_b = g.rho1 * self._k1_pow
-        self._exp_b = 1.0 - 1.0 / g.rho1
-        self._psi2_sq = g.psi2**2
-        self._exp_r = 2.0 * (1.0 - g.rho2)
+@kernel
+def joint_terms(g, e: float, e_dot: float) -> tuple[float, float, bool, float, float, float]:
+    """One joint's ``(Y, s, guard, a, b, r)`` (module docstring): Y (rad/s), s (rad), whether
+    the guard changed the value, and the three terms of the command (rad/s^2): ``a`` =
+    psi1 mu1 |e|^(mu1-1) e_dot, ``b`` = the guarded rho1 kappa1^(1/rho1) max(|Y|, eps)^(1-1/rho1)
+    e_dot, ``r`` = the FxPRRL; the command is ``qdd_d - a - b - r``."""
+    psi1, kappa1, mu1, rho1 = g[PSI1], g[KAPPA1], g[MU1], g[RHO1]
+    psi2, kappa2, rho2, eps = g[PSI2], g[KAPPA2], g[RHO2], g[EPSILON]
+    ae = abs(e)
+    y = psi1 * copysign(ae**mu1, e) + e_dot
+    ay = abs(y)
+    s = e + kappa1 ** (-1.0 / rho1) * copysign(ay ** (1.0 / rho1), y)
+    guard = ay < eps
+    a = psi1 * mu1 * ae ** (mu1 - 1.0) * e_dot
+    b = rho1 * kappa1 ** (1.0 / rho1) * (ay if ay >= eps else eps) ** (1.0 - 1.0 / rho1) * e_dot
+    a_s = abs(s)
+    r = kappa2 * (1.0 + psi2 * psi2 * a_s ** (2.0 * (1.0 - rho2))) * copysign(a_s**rho2, s)
+    return y, s, guard, a, b, r
 
-    def surface(self, e: FloatArray, e_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``(Y, s)`` of eq 13 (rad/s, rad)."""
-        g = self.gains
-        y = g.psi1 * sig(e, g.mu1) + e_dot
-        return y, e + self._k1_inv_pow * sig(y, self._inv_rho1)
 
-    def terms(self, e: FloatArray, e_dot: FloatArray) -> ProposedTerms:
-        """The surface and the three terms of eq 17's acceleration command, separately; the
-        command is ``qdd_d - a - b - r``. The studies use it to say which term acts."""
-        g = self.gains
-        y, s = self.surface(e, e_dot)
-        abs_y = np.abs(y)
-        guard = abs_y < g.epsilon
-        a = self._c_a * np.abs(e) ** (g.mu1 - 1.0) * e_dot
-        b = self._c_b * np.maximum(abs_y, g.epsilon) ** self._exp_b * e_dot
-        abs_s = np.abs(s)
-        r = g.kappa2 * (1.0 + self._psi2_sq * abs_s**self._exp_r) * np.copysign(abs_s**g.rho2, s)
-        return ProposedTerms(y, s, guard, a, b, r)
+@kernel(signature=LAW_SIGNATURE)
+def command(g, e, e_dot, qdd_ref, v, s) -> int:
+    """Eq 17's acceleration command ``v = qdd_d - a - b - r`` (rad/s^2) and the surface s of
+    eq 13 per joint; returns the joints whose guard was active (bit mask)."""
+    guard = 0
+    for j in range(e.shape[0]):
+        _, s_j, guarded, a, b, r = joint_terms(g, e[j], e_dot[j])
+        v[j] = qdd_ref[j] - a - b - r
+        s[j] = s_j
+        if guarded:
+            guard |= 1 << j
+    return guard
 
-    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
-        """Acceleration command (rad/s^2) of eq 17; see the module docstring.
 
-        The same expressions as :meth:`terms`, evaluated joint by joint on Python floats: at
-        1 kHz a NumPy call on a 3-vector costs 0.3-1.2 us (a fractional power the most), a
-        float operation ~0.05 us, so this is ~4x cheaper. Arrays of another shape, and values
-        whose powers overflow a float, go through :meth:`terms`; a test keeps both equal.
-        """
-        if np.shape(e) != (3,):
-            return self._vector_command(e, e_dot, qdd_ref)
-        g = self.gains
-        psi1, mu1, eps, k1_inv = g.psi1, g.mu1, g.epsilon, self._k1_inv_pow
-        inv_rho1, mu1m1, c_a, c_b, exp_b = (self._inv_rho1, g.mu1 - 1.0, self._c_a, self._c_b,
-                                            self._exp_b)
-        kappa2, psi2_sq, exp_r, rho2 = g.kappa2, self._psi2_sq, self._exp_r, g.rho2
-        v, s_out, guard = [], [], []
-        try:
-            for ej, edj, qdd in zip(e.tolist(), e_dot.tolist(), qdd_ref.tolist()):
-                ae = abs(ej)
-                y = psi1 * copysign(ae**mu1, ej) + edj
-                ay = abs(y)
-                sj = ej + k1_inv * copysign(ay**inv_rho1, y)
-                a = c_a * ae**mu1m1 * edj
-                b = c_b * (ay if ay >= eps else eps) ** exp_b * edj
-                asj = abs(sj)
-                r = kappa2 * (1.0 + psi2_sq * asj**exp_r) * copysign(asj**rho2, sj)
-                v.append(qdd - a - b - r)
-                s_out.append(sj)
-                guard.append(ay < eps)
-        except (OverflowError, ValueError):
-            return self._vector_command(e, e_dot, qdd_ref)
-        return LawOutput(np.array(v), np.array(s_out), np.array(guard))
+@kernel
+def terms_rows(g, e, e_dot, out) -> None:
+    """:func:`joint_terms` of every row of ``(rows, joints)`` errors into ``out[rows, joints,
+    6]`` (Y, s, guard as 0/1, a, b, r): which term acts, for the studies."""
+    for k in range(e.shape[0]):
+        for j in range(e.shape[1]):
+            y, s, guard, a, b, r = joint_terms(g, e[k, j], e_dot[k, j])
+            out[k, j, 0], out[k, j, 1], out[k, j, 2] = y, s, 1.0 if guard else 0.0
+            out[k, j, 3], out[k, j, 4], out[k, j, 5] = a, b, r
 
-    def _vector_command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray
-                        ) -> LawOutput:
-        with np.errstate(over='ignore', invalid='ignore'):
-            t = self.terms(e, e_dot)
-            return LawOutput(qdd_ref - t.a - t.b - t.r, t.s, t.guard)
+
+LAW = LawSpec('proposed', True, ProposedGains, command)
+"""The proposed fixed-time law of eq 17 (uses the observer)."""

@@ -11,14 +11,12 @@ The paper gives no SMC gains; see config/controller.yaml for the chosen ones and
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
-import numpy as np
-
+from fara_common.compiled import kernel
+from fara_common.kernel_math import sign
 from fara_common.limits import GAIN_MAX
-from fara_common.mathutil import FloatArray
 from fara_common.parameters import check_fields, param
-from fara_controller.laws.base import LawOutput
+from fara_controller.laws.law_kernel import LAW_SIGNATURE, LawSpec
 
 
 @dataclass(frozen=True)
@@ -40,18 +38,21 @@ class SmcGains:
         check_fields(self)
 
 
-class SmcLaw:
-    """Eq 29."""
+PSI3, KAPPA3, KAPPA4 = range(3)
+"""Positions of the gains in the kernel's ``gains`` array (the fields of SmcGains)."""
 
-    name: ClassVar[str] = 'smc'
-    uses_observer: ClassVar[bool] = False
 
-    def __init__(self, gains: SmcGains | None = None) -> None:
-        self.gains = gains or SmcGains()
+@kernel(signature=LAW_SIGNATURE)
+def command(g, e, e_dot, qdd_ref, v, s) -> int:
+    """Eq 29: ``s = e_dot + psi3 e``, ``v = qdd_d - psi3 e_dot - (kappa3 s + kappa4 sign(s))``;
+    no guard (returns 0)."""
+    psi3, kappa3, kappa4 = g[PSI3], g[KAPPA3], g[KAPPA4]
+    for j in range(e.shape[0]):
+        s_j = e_dot[j] + psi3 * e[j]
+        v[j] = qdd_ref[j] - psi3 * e_dot[j] - (kappa3 * s_j + kappa4 * sign(s_j))
+        s[j] = s_j
+    return 0
 
-    def command(self, e: FloatArray, e_dot: FloatArray, qdd_ref: FloatArray) -> LawOutput:
-        """Acceleration command (rad/s^2) of eq 29."""
-        g = self.gains
-        s = e_dot + g.psi3 * e
-        v = qdd_ref - g.psi3 * e_dot - (g.kappa3 * s + g.kappa4 * np.sign(s))
-        return LawOutput(v, s, np.zeros_like(s, dtype=bool))
+
+LAW = LawSpec('smc', False, SmcGains, command)
+"""Eq 29 (no observer)."""

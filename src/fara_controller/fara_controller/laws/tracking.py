@@ -1,33 +1,22 @@
-"""One control step, common to every law: error, acceleration command, torque, saturation.
-
-    e = q - q_d,  e_dot = qd - qd_d                          (Section 3.3)
-    v = law(e, e_dot, qdd_d)                                 (rad/s^2)
-    tau_raw = M_c(q) v + C_c(q, qd) qd + G_c(q)              (RNEA on the nominal model)
-              + psi_hat   if the law uses the observer       (tau_ob = -V^+ y3_hat, N m;
-                                                           off only for ablation)
-    tau = clip(tau_raw, -tau_max, tau_max)                   (actuator saturation, counted)
-
-If the law produces a non-finite value (it should not; this is the last line of defence so that
-no NaN ever reaches an actuator) the step returns the previous torque and counts it.
-"""
+"""A law on the nominal model with saturation: the Python side of
+:func:`fara_controller.laws.torque.control_step`, which computes the step (no ROS import)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from math import isfinite
 from typing import NamedTuple
 
 import numpy as np
 
-from fara_common.mathutil import FloatArray, as_vector, clip_floats
+from fara_common.mathutil import FloatArray, as_vector
 from fara_common.model.robot import N_JOINTS, RobotModel
-from fara_common.trajectory import ReferenceSample
-from fara_controller.laws.base import ControlLaw
+from fara_common.trajectory import CosineReference, ReferenceSample
+from fara_controller.laws.law_kernel import Law
+from fara_controller.laws.torque import MAX_GAINS, control_step, controller_dtype, law_address
 
 
 class ControlStep(NamedTuple):
-    """Result of one control step (per joint). When no joint saturates, ``tau_nm`` and
-    ``tau_raw_nm`` are the same array (no copy on the 1 kHz path): read them, do not write."""
+    """Result of one control step (per joint; arrays of their own)."""
 
     tau_nm: FloatArray
     """Torque command after saturation (N m)."""
@@ -51,65 +40,115 @@ class StepCounters:
     non_finite: int = 0
 
 
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+_ADDRESSES: dict[object, np.ndarray] = {}
+
+
+def _address(law: Law) -> np.ndarray:
+    command = law.spec.command
+    if command not in _ADDRESSES:  # ~60 us each: once per law and process
+        _ADDRESSES[command] = law_address(command)
+    return _ADDRESSES[command]
+
+
 class TrackingController:
-    """Applies a :class:`ControlLaw` on the nominal model with torque saturation.
+    """Applies a :class:`~fara_controller.laws.law_kernel.Law` on the nominal model with torque
+    saturation and the reference ``reference`` (eq 28 by default).
 
     The law can be replaced between two steps (``controller.law = other``); the torque stays
     within the limits whatever the law, so a swap never commands beyond them.
     """
 
-    def __init__(
-        self,
-        model: RobotModel,
-        law: ControlLaw,
-        torque_limits_nm: FloatArray,
-        use_observer: bool = True,
-    ) -> None:
+    def __init__(self, model: RobotModel, law: Law, torque_limits_nm: FloatArray,
+                 use_observer: bool = True, reference: CosineReference | None = None,
+                 observer_term: bool = False) -> None:
         self.model = model
+        self.record = np.zeros(1, controller_dtype(N_JOINTS))
+        self._rec = self.record[0]
+        self._use_observer = bool(use_observer)
+        self._observer_term = bool(observer_term)
         self.law = law
-        self.use_observer = use_observer
-        self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
-        self._limits_list = self.torque_limits_nm.tolist()
-        self.counters = StepCounters()
-        self._last_tau = np.zeros(N_JOINTS)
+        self.set_torque_limits(torque_limits_nm)
+        self.set_reference(reference or CosineReference())
+        self._bools = tuple(_read_only(np.array([(m >> j) & 1 for j in range(N_JOINTS)],
+                                                dtype=bool)) for m in range(2**N_JOINTS))
+
+    @property
+    def law(self) -> Law:
+        """The law in use (set it to swap laws from the next step on)."""
+        return self._law
+
+    @law.setter
+    def law(self, law: Law) -> None:
+        values = law.gain_values
+        if values.shape[0] > MAX_GAINS:
+            raise ValueError(f'law {law.name} declares {values.shape[0]} gains, at most '
+                             f'{MAX_GAINS} are supported')
+        self._law = law
+        r = self._rec
+        r['law'] = _address(law)
+        r['gains'][:values.shape[0]] = values
+        r['n_gains'] = values.shape[0]
+        self._update_flag()
+
+    @property
+    def use_observer(self) -> bool:
+        """False removes the observer term (ablation)."""
+        return self._use_observer
+
+    @use_observer.setter
+    def use_observer(self, on: bool) -> None:
+        self._use_observer = bool(on)
+        self._update_flag()
+
+    @property
+    def observer_term(self) -> bool:
+        """True gives the observer term to a law that does not use it (ablation)."""
+        return self._observer_term
+
+    def _update_flag(self) -> None:
+        self._rec['add_estimate'] = self.reads_estimate
 
     @property
     def reads_estimate(self) -> bool:
-        """True if the step adds the observer's estimate (the law uses it and it is on)."""
-        return self.law.uses_observer and self.use_observer
+        """True if the step adds the observer's estimate (the law uses it, or is given it, and
+        it is on)."""
+        return (self._law.uses_observer or self._observer_term) and self._use_observer
+
+    @property
+    def torque_limits_nm(self) -> FloatArray:
+        """Saturation per joint (N m)."""
+        return self._rec['limits'].copy()
 
     def set_torque_limits(self, torque_limits_nm: FloatArray) -> None:
         """Saturate at ``torque_limits_nm`` (N m) from the next step on (live reconfiguration)."""
-        self.torque_limits_nm = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
-        self._limits_list = self.torque_limits_nm.tolist()
+        self._rec['limits'] = as_vector(torque_limits_nm, N_JOINTS, 'torque_limits_nm')
 
-    def step(
-        self, q: FloatArray, qd: FloatArray, ref: ReferenceSample, psi_hat_nm: FloatArray
-    ) -> ControlStep:
-        """Torque command (N m) for measured ``q`` (rad), ``qd`` (rad/s), reference ``ref`` and
-        the observer's lumped-uncertainty estimate ``psi_hat_nm`` (N m; laws without observer
-        ignore it)."""
-        law = self.law
-        out = law.command(q - ref.q, qd - ref.qd, ref.qdd)
-        tau_raw = self.model.inverse_dynamics(q, qd, out.v)
-        if self.reads_estimate:
-            tau_raw = tau_raw + psi_hat_nm
-        c = self.counters
-        c.steps += 1
-        raw = tau_raw.tolist()
-        if not all(map(isfinite, raw)):
-            c.non_finite += 1
-            tau_raw = self._last_tau.copy()
-            raw = tau_raw.tolist()
-        # Saturation on floats (NumPy calls on 3-vectors cost more than the comparisons).
-        lim = self._limits_list
-        sat = [abs(x) > m for x, m in zip(raw, lim, strict=True)]
-        if any(sat):
-            tau = np.array(clip_floats(raw, lim))
-            c.saturated += sat
-        else:
-            tau = tau_raw
-        c.guard_active += out.guard_active
-        saturated = np.array(sat)
-        self._last_tau = tau
-        return ControlStep(tau, tau_raw, out.s, out.guard_active, saturated)
+    def set_reference(self, reference: CosineReference) -> None:
+        """Track ``reference`` from the next step on."""
+        self.reference = reference
+        self._rec['amplitude'] = reference.amplitude
+        self._rec['omega'] = reference.omega
+
+    @property
+    def counters(self) -> StepCounters:
+        """The counters since this controller was made (a copy)."""
+        r = self._rec
+        return StepCounters(int(r['steps']), r['guard_count'].copy(),
+                            r['saturated_count'].copy(), int(r['non_finite_steps']))
+
+    def step(self, q: FloatArray, qd: FloatArray, t_s: float, psi_hat_nm: FloatArray
+             ) -> tuple[ReferenceSample, ControlStep]:
+        """The reference at ``t_s`` (s) and the torque command (N m) for measured ``q`` (rad),
+        ``qd`` (rad/s) and the observer's lumped-uncertainty estimate ``psi_hat_nm`` (N m;
+        ignored by a law without observer)."""
+        control_step(self.model.dynamics, self.record, q, qd, float(t_s), psi_hat_nm)
+        r = self._rec
+        bools = self._bools
+        return (ReferenceSample(r['q_ref'].copy(), r['qd_ref'].copy(), r['qdd_ref'].copy()),
+                ControlStep(r['tau'].copy(), r['tau_raw'].copy(), r['s'].copy(),
+                            bools[int(r['guard'])], bools[int(r['saturated'])]))

@@ -1,4 +1,4 @@
-"""The observer of eq 9 as a plain NumPy module (no ROS import)."""
+"""The observer of eq 9, compiled (no ROS import)."""
 
 from fara_observer.observer.usosmdo import ObserverGains, Usosmdo, psi1, psi2
 

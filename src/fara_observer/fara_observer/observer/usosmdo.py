@@ -23,18 +23,30 @@ Discretisation: explicit Euler over the sample interval ``dt`` (forward from sam
 using the torque actually applied over that interval, which the plant reports as
 ``JointState.effort`` at sample k. The ``sign(e)`` term makes ``y3_hat`` chatter by about
 ``xi2 dt / 2`` (rad/s^2) per step; average over a few ms to read its slow error.
+
+A sample is taken by :func:`take_sample`, compiled (:mod:`fara_common.compiled`), which also
+decides what an interval does to the observer: longer than ``max_gap`` re-initialises it
+(``y2_hat = qd_k``, ``y3_hat = y3_hat0``); longer than the nominal period is integrated in
+``n = ceil(dt / period)`` equal sub-steps, sub-step j with q, qd interpolated linearly between
+samples k-1 and k (the last one is sample k itself) and the same torque (the plant held one
+torque over the interval), unless more than ``max_substeps`` would be needed (re-initialised);
+an estimate ``psi_hat = -M_c(q_k) y3_hat`` that is non-finite or beyond the bound on a joint, or a
+non-finite ``y2_hat``, re-initialises it on sample k (so no such value is ever published).
+The whole observer state is one record (:func:`observer_dtype`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from math import sqrt
 
 import numpy as np
 
+from fara_common.compiled import kernel
+from fara_common.kernel_math import sig, sign
 from fara_common.limits import OBSERVER_GAIN_MAX
-from fara_common.mathutil import FloatArray, as_vector, require_positive, sig
+from fara_common.mathutil import FloatArray, as_vector
+from fara_common.model.dynamics import crba, forward_dynamics
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.parameters import check_fields, param
 
@@ -58,18 +70,142 @@ class ObserverGains:
         check_fields(self)
 
 
-def psi1(e: FloatArray, gamma: float) -> FloatArray:
+NEW, GAP_RESET, SUBSTEP_RESET, FIRST = 0, 1, 2, 3
+"""What :func:`take_sample` did with the interval (its result, plus :data:`BOUND_RESET`): an
+Euler update, a re-initialisation for a gap or for too many sub-steps, the first sample."""
+BOUND_RESET = 4
+"""Added to the result: the estimate broke the bound and the observer re-initialised."""
+_NS_PER_S = 1e9
+
+
+def observer_dtype(n: int) -> np.dtype:
+    """The observer's state, gains and input handling, one record."""
+    f8, i8 = np.float64, np.int64
+    return np.dtype([
+        ('xi1', f8), ('xi2', f8), ('gamma', f8),  # gains of eq 9
+        ('sign', f8),                             # +1; -1 only to show the printed eq 9
+        ('y2_hat', f8, (n,)), ('y3_hat', f8, (n,)), ('y3_hat0', f8, (n,)),  # rad/s, rad/s^2
+        ('q', f8, (n,)), ('qd', f8, (n,)), ('e', f8, (n,)),  # last sample, e = qd - y2_hat
+        ('psi_hat', f8, (n,)),                    # -M_c(q) y3_hat (N m)
+        ('rejected_nm', f8, (n,)),                # the last estimate that broke the bound
+        ('period_ns', i8), ('max_gap_ns', i8), ('max_substeps', i8), ('bound_nm', f8),
+        ('substeps', i8),                         # sub-steps taken beyond one per sample
+        # scratch
+        ('acc', f8, (n,)), ('q0', f8, (n,)), ('qd0', f8, (n,)), ('qi', f8, (n,)),
+        ('qdi', f8, (n,)), ('M', f8, (n, n)),
+    ], align=True)
+
+
+@kernel
+def psi1(e: float, gamma: float) -> float:
     """Psi1(e) = sig(e)^(1/2) + gamma sig(e)^(3/2) (eq 9)."""
     return sig(e, 0.5) + gamma * sig(e, 1.5)
 
 
-def psi2(e: FloatArray, gamma: float) -> FloatArray:
+@kernel
+def psi2(e: float, gamma: float) -> float:
     """Psi2(e) = 1/2 sign(e) + 2 gamma e + 3/2 gamma^2 sig(e)^2 (eq 9)."""
-    return 0.5 * np.sign(e) + 2.0 * gamma * e + 1.5 * gamma**2 * sig(e, 2.0)
+    return 0.5 * sign(e) + 2.0 * gamma * e + 1.5 * gamma * gamma * sig(e, 2.0)
+
+
+@kernel
+def _start(ob, q, qd) -> None:
+    """Re-initialise on sample (q, qd): ``y2_hat = qd``, ``y3_hat = y3_hat0``, ``e = 0``."""
+    for j in range(q.shape[0]):
+        ob.y2_hat[j] = qd[j]
+        ob.y3_hat[j] = ob.y3_hat0[j]
+        ob.q[j], ob.qd[j] = q[j], qd[j]
+        ob.e[j] = 0.0
+
+
+@kernel
+def euler_step(dyn, ob, q, qd, tau, h: float) -> None:
+    """One explicit Euler step of eq 9 from the last sample to (q, qd) over ``h`` s, under the
+    torque ``tau`` (N m) held over it:
+
+        y2_hat += h (V(y1) tau + H(y1, y2) + y3_hat + xi1 Psi1(e))    (at the last sample)
+        y3_hat += h xi2 Psi2(e)
+
+    then the sample (q, qd) is kept and ``e = qd - y2_hat``."""
+    forward_dynamics(dyn, ob.q, ob.qd, tau, ob.acc)  # V(y1) tau + H(y1, y2), rad/s^2
+    k2 = h * ob.sign * ob.xi2
+    for j in range(q.shape[0]):
+        e = ob.e[j]
+        y3 = ob.y3_hat[j]
+        ob.y2_hat[j] += h * (ob.acc[j] + y3 + ob.xi1 * psi1(e, ob.gamma))
+        ob.y3_hat[j] = y3 + k2 * psi2(e, ob.gamma)
+    for j in range(q.shape[0]):
+        ob.q[j], ob.qd[j] = q[j], qd[j]
+        ob.e[j] = qd[j] - ob.y2_hat[j]
+
+
+@kernel
+def estimate(dyn, ob) -> None:
+    """``psi_hat = -M_c(q) y3_hat`` (N m) at the last sample, into ``ob.psi_hat``."""
+    crba(dyn, ob.q, ob.M)
+    n = ob.q.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += ob.M[i, j] * ob.y3_hat[j]
+        ob.psi_hat[i] = -acc
+
+
+@kernel
+def _sane(ob) -> bool:
+    """|psi_hat| <= bound on every joint (False for NaN) and y2_hat finite."""
+    for j in range(ob.q.shape[0]):
+        if not abs(ob.psi_hat[j]) <= ob.bound_nm or not math.isfinite(ob.y2_hat[j]):
+            return False
+    return True
+
+
+@kernel
+def take_sample(dyn, observer, dt_ns: int, q, qd, tau) -> int:
+    """Take sample k, ``dt_ns`` after the last one (< 0: none to integrate from), with the
+    torque ``tau`` (N m) applied over the interval; returns what it did (:data:`NEW`,
+    :data:`GAP_RESET`, :data:`SUBSTEP_RESET`, :data:`FIRST`, plus :data:`BOUND_RESET`) and
+    leaves ``psi_hat`` (N m) in the record. See the module docstring."""
+    ob = observer[0]
+    if dt_ns < 0:
+        what = FIRST
+    elif dt_ns > ob.max_gap_ns:
+        what = GAP_RESET
+    elif (dt_ns + ob.period_ns - 1) // ob.period_ns > ob.max_substeps:
+        what = SUBSTEP_RESET
+    else:
+        what = NEW
+    if what != NEW:
+        _start(ob, q, qd)
+    else:
+        n = (dt_ns + ob.period_ns - 1) // ob.period_ns
+        if n <= 1:
+            euler_step(dyn, ob, q, qd, tau, dt_ns / _NS_PER_S)
+        else:
+            ob.substeps += n - 1
+            h = dt_ns / n / _NS_PER_S
+            m = q.shape[0]
+            for j in range(m):  # sample k-1, which each sub-step replaces
+                ob.q0[j], ob.qd0[j] = ob.q[j], ob.qd[j]
+            for i in range(1, n):
+                f = i / n
+                for j in range(m):
+                    ob.qi[j] = ob.q0[j] + f * (q[j] - ob.q0[j])
+                    ob.qdi[j] = ob.qd0[j] + f * (qd[j] - ob.qd0[j])
+                euler_step(dyn, ob, ob.qi, ob.qdi, tau, h)
+            euler_step(dyn, ob, q, qd, tau, h)
+    estimate(dyn, ob)
+    if not _sane(ob):
+        for j in range(q.shape[0]):
+            ob.rejected_nm[j] = ob.psi_hat[j]
+        _start(ob, q, qd)
+        estimate(dyn, ob)
+        what += BOUND_RESET
+    return what
 
 
 class Usosmdo:
-    """Discrete-time USOSMDO on the nominal model.
+    """The USOSMDO of eq 9 on a nominal model, its state in one record (:attr:`record`).
 
     Args:
         model: the nominal model (V = M_c^-1, H of eq 7).
@@ -77,82 +213,84 @@ class Usosmdo:
         y3_hat0: initial disturbance estimate (rad/s^2); zero by default.
         sign: +1 (the correct, Lemma 3 form) or -1 (the paper's printed form, kept only so a
             test can show that it diverges).
+
+    How an interval is taken (period, gap, sub-steps, bound) is set by :meth:`configure`; the
+    defaults take every interval in one Euler step and re-initialise on nothing.
     """
 
-    def __init__(
-        self,
-        model: RobotModel,
-        gains: ObserverGains | None = None,
-        y3_hat0: FloatArray | float = 0.0,
-        sign: float = 1.0,
-    ) -> None:
+    def __init__(self, model: RobotModel, gains: ObserverGains | None = None,
+                 y3_hat0: FloatArray | float = 0.0, sign: float = 1.0) -> None:
         self.model = model
-        self.gains = gains or ObserverGains()
-        self._y3_hat0 = as_vector(y3_hat0, N_JOINTS, 'y3_hat0')
-        self._sign = float(sign)
-        self._two_gamma = 2.0 * self.gains.gamma
-        self._c_sq = 1.5 * self.gains.gamma**2
+        self.record = np.zeros(1, observer_dtype(N_JOINTS))
+        self._rec = self.record[0]
+        self._rec['sign'] = float(sign)
+        self._rec['y3_hat0'] = as_vector(y3_hat0, N_JOINTS, 'y3_hat0')
+        self.configure(period_ns=2**62, max_gap_ns=2**62, max_substeps=1, bound_nm=math.inf)
+        self.set_gains(gains or ObserverGains())
+        self.initialised = False
         self.reset()
 
+    def configure(self, period_ns: int, max_gap_ns: int, max_substeps: int,
+                  bound_nm: float) -> None:
+        """Sub-steps no longer than ``period_ns``, at most ``max_substeps`` of them, an interval
+        beyond ``max_gap_ns`` and an estimate beyond ``bound_nm`` (N m) re-initialise."""
+        r = self._rec
+        r['period_ns'], r['max_gap_ns'] = int(period_ns), int(max_gap_ns)
+        r['max_substeps'], r['bound_nm'] = int(max_substeps), float(bound_nm)
+
     def set_gains(self, gains: ObserverGains) -> None:
-        """Use ``gains`` from the next :meth:`update` on, keeping the estimate (live
-        reconfiguration); refreshes the constants cached from gamma."""
+        """Use ``gains`` from the next sample on, keeping the estimate (live reconfiguration)."""
         self.gains = gains
-        self._two_gamma = 2.0 * gains.gamma
-        self._c_sq = 1.5 * gains.gamma**2
+        r = self._rec
+        r['xi1'], r['xi2'], r['gamma'] = gains.xi1, gains.xi2, gains.gamma
 
     def reset(self) -> None:
-        """Forget every sample; the next :meth:`update` initialises the estimate."""
+        """Forget every sample; the next one initialises the estimate."""
         self.initialised = False
-        self.y2_hat = np.zeros(N_JOINTS)
-        self.y3_hat = self._y3_hat0.copy()
-        self._q = np.zeros(N_JOINTS)
-        self._qd = np.zeros(N_JOINTS)
-        self._e = np.zeros(N_JOINTS)
+        r = self._rec
+        r['y2_hat'] = 0.0
+        r['y3_hat'] = r['y3_hat0']
+        r['psi_hat'] = 0.0
 
-    def update(self, q: FloatArray, qd: FloatArray, tau_prev: FloatArray, dt: float) -> FloatArray:
-        """Take sample k and return ``y3_hat`` at sample k (rad/s^2).
-
-        Args:
-            q, qd: measured position (rad) and velocity (rad/s) at sample k.
-            tau_prev: torque (N m) applied between sample k-1 and k (ignored on the first call).
-            dt: time (s) from sample k-1 to k (ignored on the first call).
-        """
+    def take(self, dt_ns: int | None, q: FloatArray, qd: FloatArray, tau: FloatArray) -> int:
+        """:func:`take_sample` (``dt_ns`` None: the first sample after :meth:`reset`)."""
         if not self.initialised:
-            self.y2_hat = np.array(qd, dtype=float)
-            self.initialised = True
-        else:
-            h = require_positive('dt', dt)
-            g = self.gains
-            # Psi1 and Psi2 of eq 9 joint by joint on floats (same values as psi1()/psi2()
-            # above; a test checks they agree): NumPy calls on 3-vectors cost more than the
-            # arithmetic at 1 kHz.
-            gamma, two_gamma, c_sq = g.gamma, self._two_gamma, self._c_sq
-            xi1, k2 = g.xi1, h * self._sign * g.xi2
-            y2_dot = self.model.forward_dynamics(self._q, self._qd, tau_prev).tolist()
-            y2_new, y3_new = [], []
-            for ej, y2, y3, acc in zip(self._e.tolist(), self.y2_hat.tolist(),
-                                       self.y3_hat.tolist(), y2_dot):
-                abs_e = abs(ej)
-                sign_e = (ej > 0.0) - (ej < 0.0)
-                p1 = sign_e * sqrt(abs_e) * (1.0 + gamma * abs_e)
-                p2 = 0.5 * sign_e + two_gamma * ej + c_sq * ej * abs_e
-                y2_new.append(y2 + h * (acc + y3 + xi1 * p1))
-                y3_new.append(y3 + k2 * p2)
-            self.y2_hat = np.array(y2_new)
-            self.y3_hat = np.array(y3_new)
-        self._q = np.array(q, dtype=float)
-        self._qd = np.array(qd, dtype=float)
-        self._e = self._qd - self.y2_hat
+            dt_ns = None
+        self.initialised = True
+        return int(take_sample(self.model.dynamics, self.record,
+                               -1 if dt_ns is None else int(dt_ns),
+                               np.ascontiguousarray(q, dtype=np.float64),
+                               np.ascontiguousarray(qd, dtype=np.float64),
+                               np.ascontiguousarray(tau, dtype=np.float64)))
+
+    def update(self, q: FloatArray, qd: FloatArray, tau_prev: FloatArray, dt: float
+               ) -> FloatArray:
+        """Take sample k ``dt`` s after the last one (ignored on the first call) with the torque
+        ``tau_prev`` (N m) applied in between; returns ``y3_hat`` at sample k (rad/s^2)."""
+        self.take(int(round(dt * _NS_PER_S)), q, qd, tau_prev)
         return self.y3_hat
 
     @property
+    def y2_hat(self) -> FloatArray:
+        """Velocity estimate (rad/s) at the last sample (a copy)."""
+        return self._rec['y2_hat'].copy()
+
+    @property
+    def y3_hat(self) -> FloatArray:
+        """Disturbance estimate y3_hat (rad/s^2) at the last sample (a copy)."""
+        return self._rec['y3_hat'].copy()
+
+    @property
     def sample(self) -> tuple[FloatArray, FloatArray]:
-        """``(q, qd)`` of the last sample taken (rad, rad/s)."""
-        return self._q, self._qd
+        """``(q, qd)`` of the last sample taken (rad, rad/s; copies)."""
+        return self._rec['q'].copy(), self._rec['qd'].copy()
+
+    @property
+    def rejected_nm(self) -> FloatArray:
+        """The last estimate (N m) that broke the bound and re-initialised the observer."""
+        return self._rec['rejected_nm'].copy()
 
     def disturbance_torque_nm(self) -> FloatArray:
-        """Estimated lumped uncertainty torque ``psi_hat = -M_c(q) y3_hat`` (N m) at sample k."""
-        m = self.model.mass_matrix_rows(self._q)
-        y = self.y3_hat.tolist()
-        return np.array([-(row[0] * y[0] + row[1] * y[1] + row[2] * y[2]) for row in m])
+        """Estimated lumped uncertainty torque ``psi_hat = -M_c(q) y3_hat`` (N m) at the last
+        sample (a copy)."""
+        return self._rec['psi_hat'].copy()

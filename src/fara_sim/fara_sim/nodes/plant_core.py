@@ -12,11 +12,10 @@ decides which torque is applied over the next period:
 * realtime: zero-order hold on the latest valid command; once no valid command arrived for
   longer than ``command_timeout_s`` (and before the first one) the safe torque
   ``clip(G_c(q) - D qd)`` of :mod:`fara_sim.plant.safety` is applied instead;
-* a step that would leave a non-finite state, or that raises (a math domain or overflow
-  error inside the model, e.g. from a parameter value at the edge of its range), is refused:
-  the state is kept, the step counted in ``non_finite_states`` and the reason kept in
-  ``last_refusal``. :meth:`PlantCore.step` never raises, so no callback of the node does, and
-  the node never publishes NaN.
+* a step that would leave a non-finite state (an overflow inside the model, e.g. from a
+  parameter value at the edge of its range) is refused: the state is kept, the step counted in
+  ``non_finite_states`` and the reason kept in ``last_refusal``. :meth:`PlantCore.step` never
+  raises, so no callback of the node does, and the node never publishes NaN.
 
 ``/joint_states`` carries what the sensors report (``Plant.q_meas``, ``qd_meas``; the true
 state under ideal sensing), ``/disturbance_truth`` the true state.
@@ -146,38 +145,21 @@ class PlantCore:
     # --- stepping ---------------------------------------------------------------------
     def step(self, tau_nm: FloatArray) -> bool:
         """Integrate one period under ``tau_nm``; False (state kept, counted) if the step would
-        leave a non-finite state or raised."""
-        p = self.plant
-        saved = (p.q, p.qd, p.q_meas, p.qd_meas, p.step_count, p.applied_torque_nm)
-        try:
-            with np.errstate(all='ignore'):  # overflow shows as a non-finite state below
-                p.step(tau_nm)
-            if all_finite(p.q) and all_finite(p.qd):
-                return True
-            self.last_refusal = 'non-finite state'
-        except (ArithmeticError, ValueError) as exc:  # DomainError is a ValueError
-            self.last_refusal = f'{type(exc).__name__}: {exc}'
-        p.q, p.qd, p.q_meas, p.qd_meas, p.step_count, p.applied_torque_nm = saved
-        p.encoder.reset(p.q, p.qd)  # its only state: the last quantised position
+        leave a non-finite state."""
+        if self.plant.step(tau_nm):
+            return True
+        self.last_refusal = 'non-finite state'
         self.non_finite_states += 1
         return False
 
     def truth_nm(self) -> FloatArray | None:
         """Ground-truth lumped uncertainty psi (N m) at the current state; None where it is not
-        finite or cannot be computed (then nothing is published)."""
-        try:
-            with np.errstate(all='ignore'):
-                psi = self.plant.lumped_disturbance_nm()
-        except (ArithmeticError, ValueError):
-            return None
+        finite (then nothing is published)."""
+        psi = self.plant.lumped_disturbance_nm()
         return psi if all_finite(psi) else None
 
     def reconfigure(self, config: PlantConfig) -> None:
         """Swap in a new arm configuration, keeping the state, the time and the applied torque."""
-        old = self.plant
         new = config.build(self.nominal)
-        new.q, new.qd, new.step_count = old.q, old.qd, old.step_count
-        new.encoder.reset(old.q, old.qd)  # differencing continues from the current position
-        new.q_meas, new.qd_meas = old.q_meas, old.qd_meas
-        new.applied_torque_nm = old.applied_torque_nm
+        new.continue_from(self.plant)
         self.plant, self.config = new, config

@@ -91,3 +91,10 @@ class PlantConfig:
             self.torque_limits_nm,
             self.encoder_bits,
         )
+
+    def build_noisy(self, nominal: RobotModel | None, noise_rad: float, seed: int) -> Plant:
+        """:meth:`build` with Gaussian position noise (rad) before the encoder, seeded."""
+        plant = self.build(nominal)
+        return Plant(plant.true_model, plant.nominal_model, plant.friction, plant.disturbance,
+                     self.q0_rad, self.qd0_rad_s, self.dt_s, self.substeps,
+                     self.torque_limits_nm, self.encoder_bits, noise_rad, seed)

@@ -4,7 +4,7 @@
 
 Nominal gravity compensation holds the arm against gravity and the joint damping ``D``
 (N m s/rad, per joint) brakes any motion, so a timed-out arm comes to rest near where it was
-instead of falling. No ROS import here.
+instead of falling. Computed by :func:`fara_sim.plant.step.safe_torque`. No ROS import here.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import numpy as np
 
 from fara_common.mathutil import FloatArray
 from fara_common.model.robot import RobotModel
+from fara_sim.plant.step import safe_torque as _safe_torque
 
 
 def safe_torque(
@@ -23,6 +24,9 @@ def safe_torque(
     torque_limits_nm: FloatArray,
 ) -> FloatArray:
     """``clip(G_c(q) - D qd)`` (N m) for position ``q`` (rad) and velocity ``qd`` (rad/s)."""
-    tau = nominal.gravity(q) - np.asarray(damping_nms, dtype=float) * qd
-    lim = np.asarray(torque_limits_nm, dtype=float)
-    return np.clip(tau, -lim, lim)
+    out = np.empty(len(q))
+    f8 = np.float64
+    _safe_torque(nominal.dynamics, np.ascontiguousarray(q, f8), np.ascontiguousarray(qd, f8),
+                 np.ascontiguousarray(damping_nms, f8),
+                 np.ascontiguousarray(torque_limits_nm, f8), out)
+    return out

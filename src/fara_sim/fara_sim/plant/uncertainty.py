@@ -1,4 +1,6 @@
-"""Friction and external disturbance of Section 4.1 (the unknown part of eq 1).
+"""Friction and external disturbance of Section 4.1 (the unknown part of eq 1): their
+coefficients, validated. The torques themselves are computed by the plant's step
+(:func:`fara_sim.plant.step.friction`, :func:`~fara_sim.plant.step.disturbance`):
 
     F_f,i(qd) = f_c sign(qd_i) + f_v qd_i          [N m]   (paper: f_c = 0.1, f_v = 2)
     delta_i(t) = a_i sin(w t)                       [N m]   (paper: a = (4, 5, 6), w = 1 rad/s)
@@ -7,13 +9,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from fara_common.errors import DomainError
-from fara_common.mathutil import FloatArray, as_vector
+from fara_common.mathutil import as_vector
 
 
 @dataclass(frozen=True)
@@ -27,20 +28,12 @@ class Friction:
 
     coulomb_nm: Sequence[float] = (0.1, 0.1, 0.1)
     viscous_nms: Sequence[float] = (2.0, 2.0, 2.0)
-    _fc: FloatArray = field(init=False, repr=False, compare=False)
-    _fv: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         fc = as_vector(self.coulomb_nm, 3, 'coulomb_nm')
         fv = as_vector(self.viscous_nms, 3, 'viscous_nms')
         if np.any(fc < 0) or np.any(fv < 0):
             raise DomainError('friction coefficients must be >= 0')
-        object.__setattr__(self, '_fc', fc)
-        object.__setattr__(self, '_fv', fv)
-
-    def torque(self, qd: FloatArray) -> FloatArray:
-        """Friction torque (N m) at joint velocity ``qd`` (rad/s)."""
-        return self._fc * np.sign(qd) + self._fv * qd
 
 
 @dataclass(frozen=True)
@@ -49,16 +42,11 @@ class Disturbance:
 
     amplitude_nm: Sequence[float] = (4.0, 5.0, 6.0)
     omega_rad_s: float = 1.0
-    _a: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, '_a', as_vector(self.amplitude_nm, 3, 'amplitude_nm'))
+        as_vector(self.amplitude_nm, 3, 'amplitude_nm')
         if not np.isfinite(self.omega_rad_s):
             raise DomainError('omega_rad_s must be finite')
-
-    def torque(self, t: float) -> FloatArray:
-        """Disturbance torque (N m) at time ``t`` (s)."""
-        return self._a * math.sin(self.omega_rad_s * t)
 
 
 NO_FRICTION = Friction((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
