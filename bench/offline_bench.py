@@ -1,15 +1,17 @@
 """Benchmark of the offline closed loop (not a test): microseconds per control step per law.
 
 Prints, measured in this one run, the cost of one control step of each law (plant RK4 +
-observer + controller), the cost of one bare Pinocchio ABA call on the same model, and their
-ratio. Goal: a whole 30 s proposed-law run in under 1.5 s (<= 50 us per
-step). Both wall time and this process's CPU time are shown: on a shared machine the CPU time
-is the steadier figure (another process on the same core inflates the wall time only).
+observer + controller, every step in the compiled loop), the cost of one bare Pinocchio ABA
+call from Python on the same model (``pinocchio.aba``: the floor), and their ratio. Goal: a
+step (proposed, with observer) costs at most 5 ABA calls. Both wall time and this process's CPU
+time are shown: on a shared machine the CPU time is the steadier figure (another process on the
+same core inflates the wall time only).
 
     .venv/bin/python bench/offline_bench.py [--duration 30] [--repeat 3] [--breakdown]
 
-``--breakdown`` also times each part of one proposed-law step on its own (best of 5 x 5000
-calls at a state from the middle of a run, in CPU time of this process): where the time goes.
+``--breakdown`` also times each compiled part of one proposed-law step called alone from Python
+as the nodes call it (best of 5 x 5000 calls at a state from the middle of a run, in CPU time of
+this process; each call includes the wrapper's Python that the compiled loop does not pay).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import time
 import timeit
 
 import numpy as np
+import pinocchio as pin
 
 from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.runs import load_run_config, with_controller
@@ -26,52 +29,44 @@ from fara_common.model import RobotModel
 
 
 def bare_aba_us(repeat: int) -> float:
-    """Best-of-``repeat`` CPU cost of one ``pinocchio.aba`` call (us) at a generic state."""
+    """Best-of-``repeat`` CPU cost of one ``pinocchio.aba`` call from Python (us) at a generic
+    state."""
     model = RobotModel()
     q, qd, tau = np.array([0.1, -0.2, 0.3]), np.array([0.1, 0.2, -0.1]), np.array([1.0, 20.0, 5.0])
+    pm, pd = model.model, model.data
     n = 20000
-    best = min(timeit.repeat(lambda: model.forward_dynamics(q, qd, tau), number=n, repeat=repeat,
+    best = min(timeit.repeat(lambda: pin.aba(pm, pd, q, qd, tau), number=n, repeat=repeat,
                              timer=time.process_time))
     return best / n * 1e6
 
 
 def breakdown(base) -> None:
-    """Best-of-5 cost (us) of each part of one proposed-law step, called on its own."""
+    """Best-of-5 cost (us) of each compiled part of one proposed-law step, called alone."""
     cfg = with_controller(base, 'proposed')
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
     loop.run(1.0)
     plant, usosmdo, ctl = loop.plant, loop.observer.observer, loop.controller
-    ref = loop.core.reference
-    q, qd, tau = plant.q.copy(), plant.qd.copy(), plant.applied_torque_nm.copy()
-    r = ref.sample(1.0)
+    q, qd, tau = plant.q, plant.qd, plant.applied_torque_nm
     psi = usosmdo.disturbance_torque_nm()
-
-    def plant_step() -> None:
-        plant.q, plant.qd = q, qd
-        plant.step(tau)
-
-    parts = {
-        'plant RK4 step (4 ABA)': plant_step,
-        'observer update (1 ABA)': lambda: usosmdo.update(q, qd, tau, 1e-3),
-        'observer psi_hat (CRBA)': usosmdo.disturbance_torque_nm,
-        'reference sample': lambda: ref.sample(1.0),
-        'controller step (law + RNEA + saturation)': lambda: ctl.step(q, qd, r, psi),
-        '  of which the law': lambda: ctl.law.command(q - r.q, qd - r.qd, r.qdd),
+    parts = {  # what the nodes call: the compiled entry points through their wrappers
+        'plant step (RK4: 4 forward dynamics)': lambda: plant.step(tau),
+        'observer sample (1 forward dynamics, CRBA)': lambda: usosmdo.take(1_000_000, q, qd,
+                                                                           tau),
+        'control step (reference, law, RNEA, clip)': lambda: ctl.step(q, qd, 1.0, psi),
     }
     n = 5000
     total = 0.0
-    print('where the time goes (proposed law, each part called alone; CPU us):')
+    print('where the time goes (proposed law, each part called alone from Python; CPU us):')
     for name, f in parts.items():
         us = min(timeit.repeat(f, number=n, repeat=5, timer=time.process_time)) / n * 1e6
-        total += 0.0 if name.startswith('  ') else us
-        print(f'  {name:<44}{us:>8.2f} us')
+        total += us
+        print(f'  {name:<46}{us:>8.2f} us')
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
     c0 = time.process_time()
     rec = loop.run(3.0)
     step_us = (time.process_time() - c0) / rec.t_s.size * 1e6
-    print(f'  {"sum of the parts":<44}{total:>8.2f} us')
-    print(f'  {"whole loop step (3 s run)":<44}{step_us:>8.2f} us')
-    print(f'  {"rest: cores (stamps, pairing), recording":<44}{step_us - total:>8.2f} us')
+    print(f'  {"sum of the parts":<46}{total:>8.2f} us')
+    print(f'  {"whole loop step (3 s run, compiled loop)":<46}{step_us:>8.2f} us')
 
 
 def main() -> None:
@@ -86,7 +81,7 @@ def main() -> None:
     aba = bare_aba_us(args.repeat)
     print(f'bare pinocchio ABA call: {aba:.2f} us')
     print(f"{'law':<10}{'us/step':>10}{'cpu us':>10}{'cpu/ABA':>8}{'30 s run (s)':>14}"
-          f"{'goal':>8}")
+          f"{'<= 5 ABA':>10}")
     for law in ('proposed', 'smc', 'nftsmc', 'ctc'):
         cfg = with_controller(base, law)
         best, best_cpu = np.inf, np.inf
@@ -98,8 +93,8 @@ def main() -> None:
             best_cpu = min(best_cpu, (time.process_time() - c0) / rec.t_s.size)
         us, cpu = best * 1e6, best_cpu * 1e6
         run30 = best * 30000
-        goal = 'ok' if min(us, cpu) <= 50 else 'miss'
-        print(f'{law:<10}{us:>10.1f}{cpu:>10.1f}{cpu / aba:>8.1f}{run30:>14.2f}{goal:>8}')
+        goal = 'ok' if cpu <= 5 * aba else 'miss'
+        print(f'{law:<10}{us:>10.2f}{cpu:>10.2f}{cpu / aba:>8.2f}{run30:>14.3f}{goal:>10}')
 
 
 if __name__ == '__main__':

@@ -17,5 +17,8 @@ echo "fara: setting up .venv (pinned dependencies, editable packages)..." >&2
 for pkg in fara_common fara_sim fara_observer fara_controller fara_bringup; do
   .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e "src/$pkg"
 done
+# Compile every kernel into the cache now (fara_common.compiled says where), so no node, run or
+# test compiles (~20 s of CPU once).
+.venv/bin/python -m fara_bringup.kernels
 echo "$want" > "$stamp"
 echo "fara: .venv ready ($(.venv/bin/fara --version 2>/dev/null || echo 'fara CLI installed'))" >&2

@@ -37,6 +37,7 @@ from typing import Any, TypeVar
 
 import numba
 from numba.core import config as numba_config
+import numpy as np
 
 F = TypeVar('F', bound=Callable[..., Any])
 
@@ -127,3 +128,25 @@ def kernel(fn: F | None = None, *, signature: Any = None) -> Any:
             numba_config.CACHE_DIR = saved
 
     return wrap if fn is None else wrap(fn)
+
+
+def entry_point(dispatcher: Any, *example_args: Any) -> Callable[..., Any]:
+    """The compiled version of ``dispatcher`` for the types of ``example_args`` (compiled now,
+    or loaded from the cache; nothing runs), to be called without numba's type dispatch.
+
+    The dispatch costs 2-3 us a call for a record argument (numba types a structured array in
+    Python), more than the kernel itself on a 3-joint arm; the 1 kHz paths of the nodes call
+    the entry point instead. It checks no type: the caller passes arguments of exactly these
+    types (its own records, and float64 vectors of the right length: :func:`vector`). Uses
+    ``Dispatcher.compile``, which returns the compile result's entry point (a test pins it).
+    """
+    return dispatcher.compile(tuple(numba.typeof(a) for a in example_args))
+
+
+def vector(values: Any, n: int) -> Any:
+    """``values`` as a new C-contiguous, writable float64 vector of ``n`` values (what every
+    kernel's vector argument is compiled for); ValueError otherwise."""
+    out = np.array(values, dtype=np.float64)
+    if out.shape != (n,):
+        raise ValueError(f'expected {n} values, got shape {out.shape}')
+    return out

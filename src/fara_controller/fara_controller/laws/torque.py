@@ -84,10 +84,11 @@ def _law_function(typingctx, c_address, jit_address):
 
 
 @kernel
-def control_step(dyn, controller, q, qd, t_s: float, psi_hat) -> None:
+def control_step(dyn, controller, q, qd, t_s: float, psi_hat) -> int:
     """The step of the module docstring for measured ``q`` (rad), ``qd`` (rad/s) at reference
     time ``t_s`` (s), with the observer's estimate ``psi_hat`` (N m; ignored unless
-    ``add_estimate``); its results are left in the record."""
+    ``add_estimate``); its results are left in the record. Returns the guard mask in bits
+    0..n-1 and the saturation mask in bits n..2n-1 (as the record holds them)."""
     c = controller[0]
     n = q.shape[0]
     reference_at(c.amplitude, c.omega, t_s, c.q_ref, c.qd_ref, c.qdd_ref)
@@ -122,3 +123,4 @@ def control_step(dyn, controller, q, qd, t_s: float, psi_hat) -> None:
             c.guard_count[j] += 1
         c.tau[j] = x
         c.last_tau[j] = x
+    return c.guard | (c.saturated << n)

@@ -4,11 +4,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
 from typing import NamedTuple
 
 import numpy as np
 
+from fara_common.compiled import entry_point, vector
 from fara_common.mathutil import FloatArray, as_vector
+from fara_common.model.dynamics import dynamics_dtype
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.trajectory import CosineReference, ReferenceSample
 from fara_controller.laws.law_kernel import Law
@@ -40,6 +43,17 @@ class StepCounters:
     non_finite: int = 0
 
 
+@cache
+def _control_step():  # noqa: ANN202 (numba's entry point)
+    """:func:`~fara_controller.laws.torque.control_step` for this arm's records and vectors."""
+    z = np.zeros(N_JOINTS)
+    return entry_point(control_step, np.zeros(1, dynamics_dtype(N_JOINTS)),
+                       np.zeros(1, controller_dtype(N_JOINTS)), z, z, 0.0, z)
+
+
+_MASK = (1 << N_JOINTS) - 1
+
+
 def _read_only(a: np.ndarray) -> np.ndarray:
     a.flags.writeable = False
     return a
@@ -67,11 +81,14 @@ class TrackingController:
                  use_observer: bool = True, reference: CosineReference | None = None,
                  observer_term: bool = False) -> None:
         self.model = model
+        _control_step()  # compiled (or loaded) now, not at the first step
         self.record = np.zeros(1, controller_dtype(N_JOINTS))
         self._rec = self.record[0]
         self._use_observer = bool(use_observer)
         self._observer_term = bool(observer_term)
         self.law = law
+        self._out = tuple(self._rec[name] for name in (  # views into the record, made once
+            'q_ref', 'qd_ref', 'qdd_ref', 'tau', 'tau_raw', 's'))
         self.set_torque_limits(torque_limits_nm)
         self.set_reference(reference or CosineReference())
         self._bools = tuple(_read_only(np.array([(m >> j) & 1 for j in range(N_JOINTS)],
@@ -146,9 +163,10 @@ class TrackingController:
         """The reference at ``t_s`` (s) and the torque command (N m) for measured ``q`` (rad),
         ``qd`` (rad/s) and the observer's lumped-uncertainty estimate ``psi_hat_nm`` (N m;
         ignored by a law without observer)."""
-        control_step(self.model.dynamics, self.record, q, qd, float(t_s), psi_hat_nm)
-        r = self._rec
+        n = N_JOINTS
+        flags = _control_step()(self.model.dynamics, self.record, vector(q, n),
+                                vector(qd, n), float(t_s), vector(psi_hat_nm, n))
+        q_ref, qd_ref, qdd_ref, tau, tau_raw, s = (a.copy() for a in self._out)
         bools = self._bools
-        return (ReferenceSample(r['q_ref'].copy(), r['qd_ref'].copy(), r['qdd_ref'].copy()),
-                ControlStep(r['tau'].copy(), r['tau_raw'].copy(), r['s'].copy(),
-                            bools[int(r['guard'])], bools[int(r['saturated'])]))
+        return (ReferenceSample(q_ref, qd_ref, qdd_ref),
+                ControlStep(tau, tau_raw, s, bools[flags & _MASK], bools[flags >> N_JOINTS]))

@@ -38,15 +38,16 @@ The whole observer state is one record (:func:`observer_dtype`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 import math
 
 import numpy as np
 
-from fara_common.compiled import kernel
+from fara_common.compiled import entry_point, kernel, vector
 from fara_common.kernel_math import sig, sign
 from fara_common.limits import OBSERVER_GAIN_MAX
 from fara_common.mathutil import FloatArray, as_vector
-from fara_common.model.dynamics import crba, forward_dynamics
+from fara_common.model.dynamics import crba, dynamics_dtype, forward_dynamics
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.parameters import check_fields, param
 
@@ -204,6 +205,14 @@ def take_sample(dyn, observer, dt_ns: int, q, qd, tau) -> int:
     return what
 
 
+@cache
+def _take_sample():  # noqa: ANN202 (numba's entry point)
+    """:func:`take_sample` for this arm's records and vectors."""
+    z = np.zeros(N_JOINTS)
+    return entry_point(take_sample, np.zeros(1, dynamics_dtype(N_JOINTS)),
+                       np.zeros(1, observer_dtype(N_JOINTS)), 0, z, z, z)
+
+
 class Usosmdo:
     """The USOSMDO of eq 9 on a nominal model, its state in one record (:attr:`record`).
 
@@ -221,8 +230,11 @@ class Usosmdo:
     def __init__(self, model: RobotModel, gains: ObserverGains | None = None,
                  y3_hat0: FloatArray | float = 0.0, sign: float = 1.0) -> None:
         self.model = model
+        _take_sample()  # compiled (or loaded) now, not at the first sample
         self.record = np.zeros(1, observer_dtype(N_JOINTS))
         self._rec = self.record[0]
+        self._views = {name: self._rec[name] for name in (  # views into the record, made once
+            'y2_hat', 'y3_hat', 'q', 'qd', 'psi_hat', 'rejected_nm')}
         self._rec['sign'] = float(sign)
         self._rec['y3_hat0'] = as_vector(y3_hat0, N_JOINTS, 'y3_hat0')
         self.configure(period_ns=2**62, max_gap_ns=2**62, max_substeps=1, bound_nm=math.inf)
@@ -257,11 +269,10 @@ class Usosmdo:
         if not self.initialised:
             dt_ns = None
         self.initialised = True
-        return int(take_sample(self.model.dynamics, self.record,
-                               -1 if dt_ns is None else int(dt_ns),
-                               np.ascontiguousarray(q, dtype=np.float64),
-                               np.ascontiguousarray(qd, dtype=np.float64),
-                               np.ascontiguousarray(tau, dtype=np.float64)))
+        n = N_JOINTS
+        return int(_take_sample()(self.model.dynamics, self.record,
+                                  -1 if dt_ns is None else int(dt_ns), vector(q, n),
+                                  vector(qd, n), vector(tau, n)))
 
     def update(self, q: FloatArray, qd: FloatArray, tau_prev: FloatArray, dt: float
                ) -> FloatArray:
@@ -273,24 +284,24 @@ class Usosmdo:
     @property
     def y2_hat(self) -> FloatArray:
         """Velocity estimate (rad/s) at the last sample (a copy)."""
-        return self._rec['y2_hat'].copy()
+        return self._views['y2_hat'].copy()
 
     @property
     def y3_hat(self) -> FloatArray:
         """Disturbance estimate y3_hat (rad/s^2) at the last sample (a copy)."""
-        return self._rec['y3_hat'].copy()
+        return self._views['y3_hat'].copy()
 
     @property
     def sample(self) -> tuple[FloatArray, FloatArray]:
         """``(q, qd)`` of the last sample taken (rad, rad/s; copies)."""
-        return self._rec['q'].copy(), self._rec['qd'].copy()
+        return self._views['q'].copy(), self._views['qd'].copy()
 
     @property
     def rejected_nm(self) -> FloatArray:
         """The last estimate (N m) that broke the bound and re-initialised the observer."""
-        return self._rec['rejected_nm'].copy()
+        return self._views['rejected_nm'].copy()
 
     def disturbance_torque_nm(self) -> FloatArray:
         """Estimated lumped uncertainty torque ``psi_hat = -M_c(q) y3_hat`` (N m) at the last
         sample (a copy)."""
-        return self._rec['psi_hat'].copy()
+        return self._views['psi_hat'].copy()

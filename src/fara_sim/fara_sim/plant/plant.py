@@ -14,11 +14,14 @@ nanosecond stamps of the ROS nodes.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cache
 
 import numpy as np
 
+from fara_common.compiled import entry_point, vector
 from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray, as_vector, require_positive
+from fara_common.model.dynamics import dynamics_dtype
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_sim.plant import step as kernels
 from fara_sim.plant.sensor import Encoder
@@ -66,6 +69,7 @@ class Plant:
     ) -> None:
         self.true_model = true_model
         self.nominal_model = nominal_model
+        _plant_step(), _lumped_truth()  # compiled (or loaded) now, not at the first step
         self.record = np.zeros(1, kernels.plant_dtype(N_JOINTS))
         self._rec = self.record[0]
         dt_ns = int(round(require_positive('dt_s', dt_s) * NS_PER_S))
@@ -77,6 +81,10 @@ class Plant:
             raise DomainError(f'noise_rad must be >= 0, got {noise_rad}')
         self._rec['dt_ns'] = dt_ns
         self._rec['substeps'] = int(substeps)
+        self._dt_ns = dt_ns  # fixed for the plant's life
+        self._count = self.record['step_count']  # a view: [0] is the count
+        self._views = {name: self._rec[name] for name in (
+            'q', 'qd', 'q_meas', 'qd_meas', 'applied')}  # views into the record, made once
         self.friction = friction
         self.disturbance = disturbance
         self.torque_limits_nm = (true_model.effort_limits if torque_limits_nm is None
@@ -155,37 +163,37 @@ class Plant:
     @property
     def q(self) -> FloatArray:
         """True joint position (rad)."""
-        return self._rec['q'].copy()
+        return self._views['q'].copy()
 
     @property
     def qd(self) -> FloatArray:
         """True joint velocity (rad/s)."""
-        return self._rec['qd'].copy()
+        return self._views['qd'].copy()
 
     @property
     def q_meas(self) -> FloatArray:
         """Measured joint position (rad)."""
-        return self._rec['q_meas'].copy()
+        return self._views['q_meas'].copy()
 
     @property
     def qd_meas(self) -> FloatArray:
         """Measured joint velocity (rad/s)."""
-        return self._rec['qd_meas'].copy()
+        return self._views['qd_meas'].copy()
 
     @property
     def applied_torque_nm(self) -> FloatArray:
         """Torque held over the last period (N m), after the clip."""
-        return self._rec['applied'].copy()
+        return self._views['applied'].copy()
 
     @property
     def step_count(self) -> int:
         """Periods integrated since step 0."""
-        return int(self._rec['step_count'])
+        return int(self._count[0])
 
     @property
     def dt_ns(self) -> int:
         """Control period h (ns)."""
-        return int(self._rec['dt_ns'])
+        return self._dt_ns
 
     @property
     def substeps(self) -> int:
@@ -212,16 +220,31 @@ class Plant:
         """Hold ``tau_nm`` (N m, 3 values, clipped to the limits) for one period and integrate
         (:func:`fara_sim.plant.step.plant_step`); False, nothing changed, if that would leave a
         non-finite state."""
-        tau = np.ascontiguousarray(tau_nm, dtype=np.float64)
-        if tau.shape != (N_JOINTS,):
-            raise ValueError(f'a torque has {N_JOINTS} values, got shape {tau.shape}')
-        return bool(kernels.plant_step(self.true_model.dynamics, self.record, tau,
-                                       self._noise()))
+        try:
+            tau = vector(tau_nm, N_JOINTS)
+        except ValueError:
+            raise ValueError(f'a torque has {N_JOINTS} values, got {tau_nm!r}') from None
+        return bool(_plant_step()(self.true_model.dynamics, self.record, tau, self._noise()))
 
     def lumped_disturbance_nm(self) -> FloatArray:
         """Ground-truth lumped uncertainty psi of eq 3 (N m) at the current state
         (:func:`fara_sim.plant.step.lumped_truth`)."""
         out = np.empty(N_JOINTS)
-        kernels.lumped_truth(self.true_model.dynamics, self.nominal_model.dynamics,
-                             self.record, out)
+        _lumped_truth()(self.true_model.dynamics, self.nominal_model.dynamics, self.record, out)
         return out
+
+
+@cache
+def _plant_step():  # noqa: ANN202 (numba's entry point)
+    """:func:`~fara_sim.plant.step.plant_step` for this arm's records and vectors."""
+    z = np.zeros(N_JOINTS)
+    return entry_point(kernels.plant_step, np.zeros(1, dynamics_dtype(N_JOINTS)),
+                       np.zeros(1, kernels.plant_dtype(N_JOINTS)), z, z)
+
+
+@cache
+def _lumped_truth():  # noqa: ANN202 (numba's entry point)
+    """:func:`~fara_sim.plant.step.lumped_truth` for this arm's records."""
+    dyn = np.zeros(1, dynamics_dtype(N_JOINTS))
+    return entry_point(kernels.lumped_truth, dyn, dyn,
+                       np.zeros(1, kernels.plant_dtype(N_JOINTS)), np.zeros(N_JOINTS))
