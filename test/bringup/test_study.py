@@ -271,3 +271,13 @@ def test_help_is_plain_text(argv: list[str], capsys: pytest.CaptureFixture[str])
     for study in STUDIES.values():
         if argv == ['study', '--help']:
             assert study.name in out
+
+
+def test_a_batch_goes_to_the_workers_in_chunks_covering_every_run_once() -> None:
+    from fara_bringup.study.runner import CHUNKS_PER_WORKER, MAX_CHUNK, chunks
+
+    for n, workers in ((1, 2), (7, 2), (64, 2), (1000, 2), (5, 8), (300, 3)):
+        parts = chunks(n, workers)
+        assert [i for p in parts for i in p] == list(range(n))
+        assert all(1 <= len(p) <= MAX_CHUNK for p in parts)
+        assert len(parts) >= min(n, workers * CHUNKS_PER_WORKER)  # every worker kept busy

@@ -99,19 +99,23 @@ def run_metrics(record: RunRecord, law: Law, dt_s: float) -> dict[str, Any]:
             for tol, st in ((tol, metrics.settling_time(t, err, tol)) for tol in TOLERANCES_RAD)
         },
     }
-    s = np.asarray(law.command(err, err_dot, np.zeros_like(err)).s, dtype=float)
+    terms = None
+    if law.spec is proposed.LAW:  # its terms hold s too: one pass over the run
+        terms = np.empty(err.shape + (6,))
+        proposed.terms_rows(law.gain_values, np.ascontiguousarray(err),
+                            np.ascontiguousarray(err_dot), terms)
+        s = terms[:, :, 1]
+    else:
+        s = np.asarray(law.command(err, err_dot, np.zeros_like(err)).s, dtype=float)
     s0 = np.abs(s[0])
     out['reaching_time_s'] = _first_below(t, np.abs(s), REACHED_FRACTION * s0)
     grows = np.abs(s[1:]) > np.abs(s[:-1])
     out['s_growth_fraction_window'] = grows[win[1:]].mean(axis=0).tolist()
     out['guard_active_fraction'] = record.guard_active.mean(axis=0).tolist()
     out['guard_active_fraction_window'] = record.guard_active[win].mean(axis=0).tolist()
-    if law.spec is proposed.LAW:
+    if terms is not None:
         g = law.gains
-        terms = np.empty(err[win].shape + (6,))
-        proposed.terms_rows(law.gain_values, np.ascontiguousarray(err[win]),
-                            np.ascontiguousarray(err_dot[win]), terms)
-        mags = np.abs(np.moveaxis(terms[..., 3:], -1, 0))  # a, b, r: (3, K, joints)
+        mags = np.abs(np.moveaxis(terms[win][..., 3:], -1, 0))  # a, b, r: (3, K, joints)
         out['term_mean_abs_rad_s2'] = {
             name: mags[i].mean(axis=0).tolist() for i, name in enumerate(('a', 'b', 'r'))}
         out['guarded_term_largest_fraction'] = (mags.argmax(axis=0) == 1).mean(axis=0).tolist()

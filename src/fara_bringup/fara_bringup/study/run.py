@@ -151,3 +151,9 @@ def attempt(spec: RunSpec) -> dict[str, Any]:
         return execute(spec)
     except Exception as exc:  # noqa: BLE001 - one failed run is a result, not the end
         return _clean({**_head(spec), 'error': f'{type(exc).__name__}: {exc}'})
+
+
+def attempt_many(specs: list[RunSpec]) -> list[dict[str, Any]]:
+    """:func:`attempt` of each spec, in order: one worker call for several runs (the runner's
+    chunks), so that a run costs no more scheduling than its loop's compiled call."""
+    return [attempt(spec) for spec in specs]

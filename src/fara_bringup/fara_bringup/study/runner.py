@@ -1,7 +1,8 @@
 """Execute many :class:`RunSpec` runs: local worker processes, or a Dask distributed cluster.
 
 Local (default): ``jobs`` fork workers (:mod:`fara_bringup.study.workers`; ``jobs = 1``: in
-this process). With ``scheduler`` (a Dask scheduler address such as ``tcp://host:8786``, or a
+this process). A batch goes to the workers in chunks of several runs per call (:func:`chunks`,
+:func:`~fara_bringup.study.run.attempt_many`), each run's loop one compiled call. With ``scheduler`` (a Dask scheduler address such as ``tcp://host:8786``, or a
 :class:`distributed.Client`), the same :func:`~fara_bringup.study.run.attempt` calls are
 submitted to that cluster, whose workers must have this suite installed. Either way the records
 come back in spec order and, since every run is seeded by its spec, are identical apart from
@@ -34,7 +35,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from fara_bringup.runs import RunConfig, load_run_config
-from fara_bringup.study.run import RunSpec, attempt, check
+from fara_bringup.study.run import RunSpec, attempt, attempt_many, check
 from fara_bringup.study.workers import start_pool, stop_pool
 from fara_common.errors import DomainError, FaraError
 from fara_common.ros.signals import SIGNALS, Interrupted
@@ -46,6 +47,19 @@ OnRecord = Callable[[int, Record], None]
 
 POLL_S = 0.2
 """How often a waiting runner looks for a stop request (s)."""
+CHUNKS_PER_WORKER = 4
+"""A batch goes to the workers in about this many chunks per worker (several runs per worker
+call: a 10 s run's compiled loop takes ~50 ms, its scheduling and pickling a few ms) ..."""
+MAX_CHUNK = 8
+"""... of at most this many runs (a chunk's records arrive when it ends: an interrupt loses the
+unfinished chunks' runs, which stay in the study to be run again)."""
+
+
+def chunks(n: int, workers: int) -> list[range]:
+    """Positions ``0..n-1`` in consecutive chunks for ``workers`` workers (see
+    :data:`CHUNKS_PER_WORKER`, :data:`MAX_CHUNK`)."""
+    size = max(1, min(MAX_CHUNK, -(-n // (workers * CHUNKS_PER_WORKER))))
+    return [range(i, min(n, i + size)) for i in range(0, n, size)]
 CONNECT_TIMEOUT_S = 10.0
 """How long to try to reach a Dask scheduler (s)."""
 SCHEMES = ('tcp', 'tls')
@@ -214,9 +228,11 @@ class Runner:
                   ) -> list[Record]:
         if self._pool is None:
             self._pool = start_pool(self.jobs)
+        parts = chunks(len(specs), self.jobs)
         try:
-            futures: dict[Future, int] = {self._pool.submit(attempt, s): i
-                                          for i, s in enumerate(specs)}
+            futures: dict[Future, range] = {
+                self._pool.submit(attempt_many, [specs[i] for i in part]): part
+                for part in parts}
         except BrokenProcessPool:
             self._lost(0)
         out: list[Record | None] = [None] * len(specs)
@@ -225,14 +241,15 @@ class Runner:
             while pending:
                 self.check_stop()
                 done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
-                for fut in sorted(done, key=futures.__getitem__):
+                for fut in sorted(done, key=lambda f: futures[f].start):
                     try:
-                        record = fut.result()
+                        records = fut.result()
                     except BrokenProcessPool:
                         self._lost(sum(r is not None for r in out))
-                    out[futures[fut]] = record
-                    if on_record:
-                        on_record(futures[fut], record)
+                    for i, record in zip(futures[fut], records):
+                        out[i] = record
+                        if on_record:
+                            on_record(i, record)
             self.check_stop()
         except BaseException:
             stop_pool(self._pool)
@@ -251,8 +268,11 @@ class Runner:
                   ) -> list[Record]:
         from distributed import as_completed as dask_completed
 
-        futures = self._client.map(attempt, list(specs), pure=False)
-        index = {f.key: i for i, f in enumerate(futures)}
+        workers = max(1, len(self._client.scheduler_info().get('workers', {})))
+        parts = chunks(len(specs), workers)
+        futures = self._client.map(attempt_many, [[specs[i] for i in part] for part in parts],
+                                   pure=False)
+        index = {f.key: part for f, part in zip(futures, parts)}
         out: list[Record | None] = [None] * len(specs)
         ac = dask_completed(futures)
         try:
@@ -262,11 +282,11 @@ class Runner:
                 if not batch:
                     time.sleep(min(POLL_S, 0.05))
                     continue
-                for fut in sorted(batch, key=lambda f: index[f.key]):
-                    record = fut.result()
-                    out[index[fut.key]] = record
-                    if on_record:
-                        on_record(index[fut.key], record)
+                for fut in sorted(batch, key=lambda f: index[f.key].start):
+                    for i, record in zip(index[fut.key], fut.result()):
+                        out[i] = record
+                        if on_record:
+                            on_record(i, record)
             self.check_stop()
         except BaseException:
             with contextlib.suppress(Exception):
