@@ -10,7 +10,8 @@ same core inflates the wall time only).
     .venv/bin/python bench/offline_bench.py [--duration 30] [--repeat 3] [--breakdown]
 
 ``--breakdown`` also times each compiled part of one proposed-law step called alone from Python
-as the nodes call it (best of 5 x 5000 calls at a state from the middle of a run, in CPU time of
+as the nodes call it, and sums them per node (goal: each node's algorithm share per message
+<= 10 us) (best of 5 x 5000 calls at a state from the middle of a run, in CPU time of
 this process; each call includes the wrapper's Python that the compiled loop does not pay).
 """
 
@@ -48,19 +49,27 @@ def breakdown(base) -> None:
     plant, usosmdo, ctl = loop.plant, loop.observer.observer, loop.controller
     q, qd, tau = plant.q, plant.qd, plant.applied_torque_nm
     psi = usosmdo.disturbance_torque_nm()
-    parts = {  # what the nodes call: the compiled entry points through their wrappers
-        'plant step (RK4: 4 forward dynamics)': lambda: plant.step(tau),
-        'observer sample (1 forward dynamics, CRBA)': lambda: usosmdo.take(1_000_000, q, qd,
-                                                                           tau),
-        'control step (reference, law, RNEA, clip)': lambda: ctl.step(q, qd, 1.0, psi),
+    core = loop.plant_core
+    parts = {  # what each node calls per message: the compiled entry points, their wrappers
+        'plant: step (RK4: 4 forward dynamics)': lambda: plant.step(tau),
+        'plant: ground truth psi (1 forward dynamics)': core.truth_nm,
+        'observer: sample (1 forward dynamics, CRBA)': lambda: usosmdo.take(1_000_000, q,
+                                                                            qd, tau),
+        'controller: step (reference, law, RNEA, clip)': lambda: ctl.step(q, qd, 1.0, psi),
     }
     n = 5000
     total = 0.0
+    per_node: dict[str, float] = {}
     print('where the time goes (proposed law, each part called alone from Python; CPU us):')
     for name, f in parts.items():
         us = min(timeit.repeat(f, number=n, repeat=5, timer=time.process_time)) / n * 1e6
         total += us
+        node = name.split(':')[0]
+        per_node[node] = per_node.get(node, 0.0) + us
         print(f'  {name:<46}{us:>8.2f} us')
+    for node, us in per_node.items():
+        print(f'  {"algorithm share per message, " + node:<46}{us:>8.2f} us'
+              f'  (goal <= 10 us: {"ok" if us <= 10 else "miss"})')
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
     c0 = time.process_time()
     rec = loop.run(3.0)
