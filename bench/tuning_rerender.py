@@ -5,7 +5,8 @@ elsewhere.
     .venv/bin/python bench/tuning_rerender.py DIR/results.json NEW_DIR
 
 writes NEW_DIR/report.md (the study's body, without the header of the original run) and
-NEW_DIR/figures/*.png. NEW_DIR must not exist.
+NEW_DIR/figures/*.png. NEW_DIR must not exist. A results.json written before the study had
+seeds is read as one seed (replicate 0) with its own number of held-out samples.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import json
 from pathlib import Path
 import sys
 
+from fara_bringup.study.tuning.levels import DEFAULT_CAP_NM
 from fara_bringup.study.tuning.report import report
 from fara_bringup.study.tuning.study import Plan
 
@@ -38,7 +40,9 @@ def main() -> int:
     ns = argparse.Namespace(laws=laws, conditions=conditions, budget=data['budget'],
                             batch=data['batch'], holdout=data['holdout'],
                             holdout_points=data['holdout_points'], seed=data['seed'],
-                            duration=runs[0]['duration_s'], config_dir=None)
+                            duration=runs[0]['duration_s'], config_dir=None,
+                            seeds=data.get('seeds', 1),
+                            chattering_cap=data.get('chattering_cap_nm', DEFAULT_CAP_NM))
     out.mkdir(parents=True)
     body = report(runs, Plan.of(ns), out / 'figures')
     (out / 'report.md').write_text(body + '\n', encoding='utf-8')

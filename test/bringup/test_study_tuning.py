@@ -24,13 +24,17 @@ from fara_bringup.study.robustness import RANGES
 from fara_bringup.study.run import RunSpec, execute
 from fara_bringup.study.tuning import conditions as cond
 from fara_bringup.study.tuning import pareto
-from fara_bringup.study.tuning.search import Search, Variant, variants
+from fara_bringup.study.tuning.levels import chattering_levels
+from fara_bringup.study.tuning.search import Search, Variant, search_seed, variants
 from fara_bringup.study.tuning.space import LOG_DECADES, OPEN_MARGIN, Dimension, space
+from fara_bringup.study.tuning.study import annotate, search_front
+from fara_bringup.study.tuning.verdict import UNDECIDED
 from fara_common.parameters import ParamSpec, check_spec, param, specs
 from fara_controller.config import GAIN_GROUPS
 from fara_controller.laws import LAWS, NftsmcGains
 
-TINY = ['--duration', '2.3', '--holdout', '1', '--holdout-points', '2', '--batch', '2']
+TINY = ['--duration', '2.3', '--holdout', '1', '--holdout-points', '2', '--batch', '2',
+        '--seeds', '2']
 
 
 def strip(records: list[dict]) -> list[dict]:
@@ -172,7 +176,7 @@ class FakeRunner:
 def tuning_args(**kw: Any) -> argparse.Namespace:
     base = {'laws': ('proposed', 'nftsmc'), 'conditions': ('ideal',), 'budget': 12,
             'batch': 4, 'holdout': 2, 'holdout_points': 3, 'seed': 0, 'duration': 2.3,
-            'config_dir': None}
+            'config_dir': None, 'seeds': 1, 'chattering_cap': 1.0}
     return argparse.Namespace(**{**base, **kw})
 
 
@@ -203,6 +207,93 @@ def test_search_is_deterministic_and_told_in_spec_order() -> None:
         mine = [r for r in searched if r['variant'] == v]
         assert min(r['rmse_worst_rad'] for r in mine[4:]) <= min(
             r['rmse_worst_rad'] for r in mine[:4])
+
+
+def _searches(records: list[dict[str, Any]], replicate: int = 0) -> dict[str, list[Any]]:
+    """Per search, what it asked and what it was told: (trial, gains, sample seed, RMSE,
+    chattering, converged), in asking order."""
+    out: dict[str, list[Any]] = {}
+    for r in records:
+        if r['role'] == 'search' and r['replicate'] == replicate:
+            out.setdefault(r['search'], []).append(
+                (r['trial'], r['gains'], r['sample_seed'], r['rmse_worst_rad'],
+                 r['chattering_worst_nm'], r['converged']))
+    return out
+
+
+def test_one_seed_is_the_search_as_derived_before_seeds() -> None:
+    """--seeds 1: one search per variant and condition, its sampler seeded by search_seed(S,
+    variant, condition) and its evaluations on search samples [S, 0, k], the derivation of the
+    study before it had seeds: a search run here by hand from those seeds asks the same points
+    and is told the same values."""
+    args = tuning_args(seed=3, conditions=('ideal', 'realistic'), laws=('nftsmc',))
+    records, _ = run_fake('forward', seed=3, conditions=('ideal', 'realistic'),
+                          laws=('nftsmc',))
+    got = _searches(records)
+    plan = STUDIES['tuning'].plan(args)
+    assert {r['replicate'] for r in records if r['role'] != 'reference'} == {0}
+    for c in plan.conditions:
+        for v in plan.variants:
+            s = Search(v, c, plan.dims[v.law], 3, n_startup=2 * plan.batch)
+            assert s.seed == search_seed(3, v, c)
+            mine = got[f'{v.label} / {c}']
+            by_hand = []
+            while s.asked < plan.budget:
+                asked = s.ask(min(plan.batch, plan.budget - s.asked))
+                for trial, point in asked:
+                    sample = cond.search_sample(c, 3, trial.number)
+                    spec = plan.spec(0, v, c, sample, 'search', point, 0, trial=trial.number)
+                    rec = annotate(synthetic(spec))
+                    by_hand.append((trial.number, point, list(sample.seed),
+                                    rec['rmse_worst_rad'], rec['chattering_worst_nm'],
+                                    rec['converged']))
+                    s.tell(trial, rec)
+            assert mine == by_hand
+            if c == 'realistic':
+                assert [m[2] for m in mine] == [[3, cond.SEARCH_STREAM, k]
+                                                for k in range(plan.budget)]
+
+
+def test_seed_k_is_the_study_of_seed_plus_k_and_seeds_run_one_after_the_other() -> None:
+    one, _ = run_fake('forward')
+    three, runner = run_fake('forward', seeds=3)
+    # Replicate 0 first, whole (searches and held-out), then 1, then 2: a one-seed study is
+    # the first part of a three-seed one, record for record.
+    assert three[:len(one)] == one
+    assert [r['replicate'] for r in three if r['role'] != 'reference'] == sorted(
+        r['replicate'] for r in three if r['role'] != 'reference')
+    for k in (1, 2):
+        alone, _ = run_fake('forward', seed=k)
+        assert _searches(three, k) == _searches(alone, 0)
+        mine = [r for r in three if r.get('replicate') == k]
+        assert all(r['seed'] == k for r in mine)
+    # The references run once; the held-out samples are the same for every seed and none of
+    # them is a search sample of any seed.
+    assert sum(r['role'] == 'reference' for r in three) == sum(
+        r['role'] == 'reference' for r in one)
+    held = {k: {tuple(r['sample_seed']) for r in three
+                if r['role'] == 'holdout' and r['replicate'] == k} for k in range(3)}
+    assert held[0] == held[1] == held[2] and len(held[0]) == 2
+    searched = {tuple(r['sample_seed']) for r in three if r['role'] == 'search'}
+    assert not held[0] & searched
+
+
+def test_the_held_out_picks_include_the_best_point_within_each_level() -> None:
+    """The most accurate front point whose searched chattering is within each bounded level
+    is re-run, even when --holdout-points leaves room for few others."""
+    records, _ = run_fake('forward', holdout_points=4, budget=24, chattering_cap=5.0)
+    plan = STUDIES['tuning'].plan(tuning_args(holdout_points=4, budget=24,
+                                              chattering_cap=5.0))
+    levels = chattering_levels(records, 'ideal', 5.0)
+    assert levels[1].nm is not None and levels[2].nm == 5.0
+    held = {r['front_point'] for r in records if r['role'] == 'holdout'}
+    for v in plan.variants:
+        evals = [r for r in records if r['role'] == 'search' and r['variant'] == v.label]
+        front, _ = search_front(evals)
+        for level in levels[1:]:
+            within = [r for r in front if r['chattering_worst_nm'] <= level.nm]
+            if within:
+                assert within[0]['index'] in held, (v.label, level.key)
 
 
 def test_a_search_sees_only_its_own_law_seed() -> None:
@@ -281,24 +372,77 @@ def test_a_tiny_budget_runs_end_to_end(tiny: tuple[Path, dict[str, Any]]) -> Non
             assert r['rmse_worst_rad'] == max(r['rmse_rad'])
             assert r['chattering_worst_nm'] == max(r['chattering_nm'])
     searched = [r for r in runs if r['role'] == 'search']
-    per_search: dict[str, int] = {}
+    per_search: dict[tuple[str, int], int] = {}
     for r in searched:
-        per_search[r['search']] = per_search.get(r['search'], 0) + 1
-    assert per_search == {f'{v} / {c}': 4 for v in ('proposed + observer', 'proposed',
-                                                    'nftsmc', 'nftsmc + observer')
-                          for c in ('ideal', 'realistic')}
+        key = (r['search'], r['replicate'])
+        per_search[key] = per_search.get(key, 0) + 1
+    assert per_search == {(f'{v} / {c}', k): 4 for v in ('proposed + observer', 'proposed',
+                                                         'nftsmc', 'nftsmc + observer')
+                          for c in ('ideal', 'realistic') for k in (0, 1)}
+    assert data['seeds'] == 2 and data['holdout'] == 1
     refs = [r for r in runs if r['role'] == 'reference']
     assert len(refs) == 8 * 2  # 4 variants x 2 conditions x (nominal + 1 held-out)
     prop = next(r for r in refs if r['variant'] == 'proposed + observer')
     assert prop['gains']['kappa2'] == 40.0 and prop['reference'] == 'Table 2'
     assert [s['variant'] for s in data['searches']][:4] == [
         'proposed + observer', 'proposed', 'nftsmc', 'nftsmc + observer']
+    assert [(s['replicate'], s['seed']) for s in data['searches']] == [(0, 0)] * 8 + [(1, 1)] * 8
     assert set(data['answer']) == {'ideal', 'realistic'}
     report = (out / 'report.md').read_text()
     for c in ('ideal', 'realistic'):
-        assert f'![tuning_{c}](figures/tuning_{c}.png)' in report
-        assert (out / 'figures' / f'tuning_{c}.png').stat().st_size > 10_000
+        for name in (f'tuning_{c}', f'tuning_{c}_intervals'):
+            assert f'![{name}](figures/{name}.png)' in report
+            assert (out / 'figures' / f'{name}.png').stat().st_size > 10_000
     assert '## The answer' in report and 'Searched gains' in report
+
+
+def test_the_answer_carries_ratios_bounds_and_verdicts_and_the_report_quotes_them(
+        tiny: tuple[Path, dict[str, Any]]) -> None:
+    out, data = tiny
+    report = (out / 'report.md').read_text()
+    assert data['intervals']['method'] in report and data['intervals']['rule'] in report
+    assert data['intervals']['confidence'] == 0.95
+    for c in ('ideal', 'realistic'):
+        a = data['answer'][c]
+        assert a['seeds'] == [0, 1] and a['holdout_samples'] == 1
+        assert [lv['key'] for lv in a['levels']] == ['unconstrained', 'configured', 'cap']
+        usable = [lv['key'] for lv in a['levels'] if lv['chattering_nm'] is not None
+                  or lv['key'] == 'unconstrained']
+        assert a['levels'][2]['chattering_nm'] == 1.0
+        # 4 variants: NFTSMC than SMC needs SMC (not run); proposed + observer than NFTSMC,
+        # than NFTSMC + observer; the observer for both laws.
+        claims = list(dict.fromkeys(x['claim'] for x in a['comparisons']))
+        assert claims == ['proposed + observer more accurate than NFTSMC',
+                          'proposed + observer more accurate than NFTSMC + observer',
+                          'proposed + observer more accurate than proposed',
+                          'NFTSMC + observer more accurate than NFTSMC']
+        assert len(a['comparisons']) == len(claims) * len(usable)
+        for x in a['comparisons']:
+            assert set(x['ratio']) == {'value', 'low', 'high', 'text'}
+            assert x['verdict'] == UNDECIDED and 'a verdict needs at least 5' in x['reason']
+            assert f"{x['ratio']['text']}: {x['verdict']}" in report
+            lo, hi = x['ratio']['low'], x['ratio']['high']
+            if lo is not None and hi is not None and x['ratio']['value'] is not None:
+                assert lo <= x['ratio']['value'] * (1 + 1e-12) and \
+                    x['ratio']['value'] <= hi * (1 + 1e-12)
+        for b in a['best']:
+            assert len(b['per_seed_rmse_rad']) == 2
+            if b['rmse_rad']['value'] is not None:
+                assert b['rmse_rad']['text'] in report
+
+
+def test_the_report_states_no_verdict_the_rule_did_not_compute(
+        tiny: tuple[Path, dict[str, Any]]) -> None:
+    """Without the rule's own paragraph and the verdict cells, no word of a verdict is left:
+    the report says nothing stronger than the computed verdicts."""
+    out, data = tiny
+    report = (out / 'report.md').read_text().replace(data['intervals']['rule'], '')
+    for c in ('ideal', 'realistic'):
+        for x in data['answer'][c]['comparisons']:
+            report = report.replace(f": {x['verdict']}", '')
+    for word in ('holds', 'refuted', 'does not hold', 'fails', 'beats', 'matches',
+                 'outperform', UNDECIDED):
+        assert word not in report.replace('Every verdict here is "' + UNDECIDED, ''), word
 
 
 def test_every_record_is_reproducible_from_its_spec(tiny: tuple[Path, dict[str, Any]]) -> None:
@@ -350,7 +494,7 @@ def test_a_bad_box_gives_non_converged_runs_not_a_crash(
     data = run_cli(out, '--budget', '4', '--laws', 'ctc', '--conditions', 'ideal',
                    '--jobs', '2')
     searched = [r for r in data['runs'] if r['role'] == 'search']
-    assert len(searched) == 8 and not any(r['converged'] for r in searched)
+    assert len(searched) == 2 * 2 * 4 and not any(r['converged'] for r in searched)
     assert all(r['error'] is None for r in searched)
     assert all(s['front'] == [] and s['held_out_points'] == [] for s in data['searches'])
     assert not [r for r in data['runs'] if r['role'] == 'holdout']
@@ -365,6 +509,11 @@ def test_a_bad_box_gives_non_converged_runs_not_a_crash(
     (['--conditions', 'ideal,lab'], 'argument --conditions'),
     (['--conditions', 'ideal,ideal'], 'argument --conditions'),
     (['--holdout', '0'], 'argument --holdout'),
+    (['--seeds', '0'], 'argument --seeds'),
+    (['--seeds', '101'], 'argument --seeds'),
+    (['--chattering-cap', '0'], 'argument --chattering-cap'),
+    (['--chattering-cap', 'nan'], 'argument --chattering-cap'),
+    (['--chattering-cap', 'much'], 'argument --chattering-cap'),
 ])
 def test_bad_tuning_options_are_usage_errors(tmp_path: Path, argv: list[str], message: str,
                                              capsys: pytest.CaptureFixture[str]) -> None:

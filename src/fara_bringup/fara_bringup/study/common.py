@@ -18,6 +18,9 @@ from fara_bringup.study.run import RunSpec  # noqa: E402
 ALL_LAWS = ('proposed', 'smc', 'nftsmc', 'ctc')
 PAPER_LAWS = ('proposed', 'smc', 'nftsmc')
 COLOURS = {'smc': 'tab:red', 'nftsmc': 'tab:blue', 'proposed': 'tab:green', 'ctc': 'tab:purple'}
+LAW_NAMES = {'proposed': 'proposed', 'smc': 'SMC', 'nftsmc': 'NFTSMC', 'ctc': 'PD'}
+"""What a report or figure calls each law (``ctc``, the computed-torque PD, is "PD" in the text
+of the README and docs/; the law's identifier stays ``ctc`` on the command line and in data)."""
 
 Record = dict[str, Any]
 

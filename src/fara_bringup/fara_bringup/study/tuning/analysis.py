@@ -1,6 +1,6 @@
 """From the tuning study's records to fronts, held-out aggregates and the answer (no ROS).
 
-Per search (a variant in a condition):
+Per search (a variant in a condition, one replicate: one of ``--seeds`` independent searches):
 
 - the searched front: the Pareto front of its converged search evaluations (each on its own
   sample), its knee (:func:`~.pareto.knee`);
@@ -13,10 +13,9 @@ The answer compares held-out values, which is what generalises. A variant's cand
 held-out front points and its configured gains (held-out mean, if they converged on every
 sample): the searches start from nothing, so a configured point the search did not find stays
 in the comparison, marked as such. From them: the combined front of a condition and who owns
-which part of it, each variant's most accurate point, the paper's ordering (SMC > NFTSMC >
-proposed in RMSE, the paper's configurations: the observer for the proposed law only) with
-each law at its most accurate point, and the coverage C(A, B) of one tuned front by another
-(:func:`~.pareto.coverage`).
+which part of it, each variant's most accurate point, and the coverage C(A, B) of one tuned
+front by another (:func:`~.pareto.coverage`), each per replicate. The intervals over
+replicates and held-out samples, and the verdicts, are :mod:`.claims`.
 """
 
 from __future__ import annotations
@@ -31,9 +30,6 @@ from fara_bringup.study.common import Record
 from fara_bringup.study.tuning import pareto
 from fara_bringup.study.tuning.search import Variant
 from fara_bringup.study.tuning.study import Plan, search_front
-
-PAPER_ORDER = (Variant('smc', False), Variant('nftsmc', False), Variant('proposed', True))
-"""The paper's three laws as it runs them (the observer for the proposed law only)."""
 
 
 @dataclass
@@ -71,6 +67,9 @@ def held_out(source: Record, runs: Sequence[Record]) -> HeldOut:
 class SearchResult:
     variant: Variant
     condition: str
+    replicate: int
+    seed: int
+    """The replicate's study seed (``--seed`` + replicate)."""
     evaluations: list[Record]
     front: list[Record]
     knee: int | None
@@ -134,31 +133,52 @@ class SearchResult:
             pareto.dominates(p.xy, rh.xy) for p in self.held_front)
 
 
+def replicate_of(record: Record) -> int:
+    """The replicate a search or held-out record belongs to (0 in a results.json written before
+    the study had seeds)."""
+    return int(record.get('replicate', 0))
+
+
+def replicates(records: Sequence[Record]) -> list[int]:
+    """The replicates that have a search evaluation, in order."""
+    return sorted({replicate_of(r) for r in records if r.get('role') == 'search'})
+
+
 def analyse(records: Sequence[Record], plan: Plan) -> list[SearchResult]:
-    by_search: dict[str, list[Record]] = {}
+    """One :class:`SearchResult` per replicate, condition and variant (in that order); every
+    replicate of a variant shares its references."""
+    by_search: dict[tuple[str, int], list[Record]] = {}
+    refs_of: dict[str, list[Record]] = {}
     for r in records:
-        by_search.setdefault(r['search'], []).append(r)
+        if r['role'] == 'reference':
+            refs_of.setdefault(r['search'], []).append(r)
+        else:
+            by_search.setdefault((r['search'], replicate_of(r)), []).append(r)
     out = []
-    for c in plan.conditions:
-        for v in plan.variants:
-            recs = by_search.get(f'{v.label} / {c}', [])
-            evals = [r for r in recs if r['role'] == 'search']
-            front, knee = search_front(evals)
-            index = {r['index']: r for r in evals}
-            groups: dict[int, list[Record]] = {}
-            for r in recs:
-                if r['role'] == 'holdout':
-                    groups.setdefault(r['front_point'], []).append(r)
-            points = [held_out(index[i], rs) for i, rs in sorted(groups.items()) if i in index]
-            ok = [p for p in points if p.ok]
-            held_front = [ok[i] for i in pareto.front([p.xy for p in ok])]
-            refs = [r for r in recs if r['role'] == 'reference']
-            nominal = next((r for r in refs if r['sample'] == 'nominal'), None)
-            ref_held = [r for r in refs if r['sample'] != 'nominal']
-            out.append(SearchResult(
-                v, c, evals, front, knee, points, held_front, nominal,
-                held_out(nominal, ref_held) if nominal is not None and ref_held else None,
-                failed=sum(r.get('error') is not None for r in evals)))
+    for k in replicates(records) or [0]:
+        for c in plan.conditions:
+            for v in plan.variants:
+                name = f'{v.label} / {c}'
+                recs = by_search.get((name, k), [])
+                evals = [r for r in recs if r['role'] == 'search']
+                front, knee = search_front(evals)
+                index = {r['index']: r for r in evals}
+                groups: dict[int, list[Record]] = {}
+                for r in recs:
+                    if r['role'] == 'holdout':
+                        groups.setdefault(r['front_point'], []).append(r)
+                points = [held_out(index[i], rs) for i, rs in sorted(groups.items())
+                          if i in index]
+                ok = [p for p in points if p.ok]
+                held_front = [ok[i] for i in pareto.front([p.xy for p in ok])]
+                refs = refs_of.get(name, [])
+                nominal = next((r for r in refs if r['sample'] == 'nominal'), None)
+                ref_held = [r for r in refs if r['sample'] != 'nominal']
+                out.append(SearchResult(
+                    v, c, k, plan.replicate_seed(k), evals, front, knee, points, held_front,
+                    nominal,
+                    held_out(nominal, ref_held) if nominal is not None and ref_held else None,
+                    failed=sum(r.get('error') is not None for r in evals)))
     return out
 
 
@@ -182,6 +202,8 @@ def segments(front: Sequence[Candidate]) -> list[dict[str, Any]]:
             seg = out[-1]
         else:
             seg = {'variant': label, 'law': s.variant.law, 'observer': s.variant.observer,
+                   'name': s.variant.name + (' at its configured gains'
+                                             if src == 'configured' else ''),
                    'source': src, 'points': 0, 'rmse_rad': [p.rmse, p.rmse],
                    'chattering_nm': [p.chattering, p.chattering]}
             out.append(seg)
@@ -190,22 +212,6 @@ def segments(front: Sequence[Candidate]) -> list[dict[str, Any]]:
         seg['chattering_nm'] = [min(seg['chattering_nm'][0], p.chattering),
                                 max(seg['chattering_nm'][1], p.chattering)]
     return out
-
-
-def paper_ordering(results: Sequence[SearchResult]) -> dict[str, Any] | None:
-    """Each paper law (paper configurations) at its most accurate held-out point, tuned or
-    configured, and whether SMC > NFTSMC > proposed holds; None if a law was not run or has
-    neither."""
-    best: dict[str, float] = {}
-    source: dict[str, str] = {}
-    for v in PAPER_ORDER:
-        s = next((r for r in results if r.variant == v), None)
-        b = s.best() if s is not None else None
-        if b is None:
-            return None
-        best[v.law], source[v.law] = b[0].rmse, b[1]  # type: ignore[assignment]
-    return {'lowest_held_out_rmse_rad': best, 'source': source,
-            'holds': best['smc'] > best['nftsmc'] > best['proposed']}
 
 
 def coverages(results: Sequence[SearchResult]) -> dict[str, dict[str, float | None]]:

@@ -13,7 +13,8 @@
   models); the held-out samples come from another stream that no search evaluation used.
 
 Sample i of stream ``s`` is drawn from ``numpy.random.default_rng([seed, s, i])``; the drawn
-values go into the run's spec, so a record is reproducible from its spec wherever it ran.
+values go into the run's spec, so a record is reproducible from its spec wherever it ran. The
+intervals' bootstrap draws from ``[seed, BOOTSTRAP_STREAM, condition]``.
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ CONDITIONS = ('ideal', 'realistic')
 ENCODER_BITS = 20
 COMMAND_DELAY_STEPS = 1
 HOLDOUT_Q0_RAD = 0.2
-SEARCH_STREAM, HOLDOUT_STREAM, HOLDOUT_Q0_STREAM = 0, 1, 2
+SEARCH_STREAM, HOLDOUT_STREAM, HOLDOUT_Q0_STREAM, BOOTSTRAP_STREAM = 0, 1, 2, 3
+HOLDOUT_PREFIX = 'held-out '
 
 
 @dataclass(frozen=True)
@@ -82,9 +84,20 @@ def holdout_sample(condition: str, seed: int, j: int) -> Sample:
     if condition == 'ideal':
         rng = np.random.default_rng([seed, HOLDOUT_Q0_STREAM, j])
         q0 = [float(v) for v in rng.uniform(-HOLDOUT_Q0_RAD, HOLDOUT_Q0_RAD, 3)]
-        return Sample(f'held-out {j}', [seed, HOLDOUT_Q0_STREAM, j], {'q0_rad': q0}, delay)
-    return Sample(f'held-out {j}', [seed, HOLDOUT_STREAM, j],
+        return Sample(f'{HOLDOUT_PREFIX}{j}', [seed, HOLDOUT_Q0_STREAM, j], {'q0_rad': q0},
+                      delay)
+    return Sample(f'{HOLDOUT_PREFIX}{j}', [seed, HOLDOUT_STREAM, j],
                   {**plant, **_model(seed, HOLDOUT_STREAM, j)}, delay)
+
+
+def holdout_index(label: str) -> int | None:
+    """j of a held-out sample's label (``held-out j``), None for another label."""
+    if not label.startswith(HOLDOUT_PREFIX):
+        return None
+    try:
+        return int(label[len(HOLDOUT_PREFIX):])
+    except ValueError:
+        return None
 
 
 def describe(condition: str) -> str:

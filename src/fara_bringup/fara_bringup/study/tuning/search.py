@@ -34,7 +34,7 @@ import warnings
 
 import numpy as np
 
-from fara_bringup.study.common import ALL_LAWS
+from fara_bringup.study.common import ALL_LAWS, LAW_NAMES
 from fara_bringup.study.metrics import CONVERGED_RAD
 from fara_bringup.study.tuning.conditions import CONDITIONS
 from fara_bringup.study.tuning.space import Dimension
@@ -59,7 +59,14 @@ class Variant:
 
     @property
     def label(self) -> str:
+        """The variant's identifier in records and results.json (``ctc + observer``)."""
         return f'{self.law} + observer' if self.observer else self.law
+
+    @property
+    def name(self) -> str:
+        """What the report and the figures call it (``PD + observer``)."""
+        law = LAW_NAMES.get(self.law, self.law)
+        return f'{law} + observer' if self.observer else law
 
     @property
     def control(self) -> dict[str, Any]:

@@ -1,25 +1,36 @@
 """``fara study tuning``: every law tuned with the same budget; Pareto fronts of accuracy against
-chattering, under ideal and realistic sensing, and what generalises to held-out samples.
+chattering, under ideal and realistic sensing, what generalises to held-out samples, and how
+much of it survives another sampler seed.
 
 For each law of ``--laws`` with and without the observer term (:func:`search.variants`) and
-each condition of ``--conditions`` (:mod:`.conditions`), one search (:class:`search.Search`)
-of ``--budget`` closed-loop evaluations over the law's declared gains (:mod:`.space`). Two
-objectives per run, both minimised: the worst-joint RMSE of eq 31 over ``[2 s, end]`` and the
-worst-joint chattering, mean ``|tau_k - tau_(k-1)|`` over the same window (N m per step), with
-the configured torque limits. A run that does not converge (max ``|e|`` over the last second
-above 1e-3 rad, or a non-finite step) is a result: recorded, told to the optimiser as
-infeasible, left off the fronts.
+each condition of ``--conditions`` (:mod:`.conditions`), ``--seeds`` independent searches
+(:class:`search.Search`) of ``--budget`` closed-loop evaluations over the law's declared gains
+(:mod:`.space`). Two objectives per run, both minimised: the worst-joint RMSE of eq 31 over
+``[2 s, end]`` and the worst-joint chattering, mean ``|tau_k - tau_(k-1)|`` over the same
+window (N m per step), with the configured torque limits. A run that does not converge (max
+``|e|`` over the last second above 1e-3 rad, or a non-finite step) is a result: recorded, told
+to the optimiser as infeasible, left off the fronts.
 
-Order of the runs (each a :class:`~fara_bringup.study.run.RunSpec`, record index = position):
+Seeds: replicate r (0 .. K-1) is the study of seed ``--seed + r`` (:meth:`Plan.replicate_seed`):
+its samplers (:func:`search.search_seed`) and its search samples (:func:`conditions.search_sample`)
+come from that seed, so ``--seeds 1`` is the search of the study before seeds existed, and
+replicate r of ``--seed S`` is the search of ``--seed S+r --seeds 1``. The references and the
+held-out samples come from ``--seed`` alone: every replicate and variant is re-evaluated on the
+same held-out samples (the intervals resample them jointly, :mod:`.intervals`).
+
+Order of the runs (each a :class:`~fara_bringup.study.run.RunSpec`, record index = position),
+one replicate after the other, so that an interrupted study keeps whole replicates:
 
 1. the references: every variant with its configured gains (the proposed law: Table 2, the
    paper's printed gains, with our guard epsilon; the baselines: config/controller.yaml) on the
-   condition's nominal sample and on every held-out sample;
-2. rounds: every search asks ``--batch`` points, all of them run as one batch on the runner
-   (local processes or a Dask cluster), then each search is told its results in asking order.
-   The references run with round 0;
+   condition's nominal sample and on every held-out sample (once, with replicate 0's first
+   round);
+2. rounds: every search of the replicate asks ``--batch`` points, all of them run as one batch
+   on the runner (local processes or a Dask cluster), then each search is told its results in
+   asking order;
 3. held-out: per search, up to ``--holdout-points`` points of its front (always its lowest
-   RMSE, lowest chattering and knee) re-run on each of ``--holdout`` held-out samples.
+   RMSE, lowest chattering and knee, and its most accurate point within each chattering level
+   of :mod:`.levels`) re-run on each of ``--holdout`` held-out samples.
 
 The report is :mod:`fara_bringup.study.tuning.report`.
 """
@@ -37,6 +48,7 @@ from fara_bringup.study.common import ALL_LAWS, Record, int_in
 from fara_bringup.study.run import RunSpec, check, run_config
 from fara_bringup.study.tuning import conditions as cond
 from fara_bringup.study.tuning import pareto
+from fara_bringup.study.tuning.levels import DEFAULT_CAP_NM, chattering_levels
 from fara_bringup.study.tuning.search import Search, Variant, objectives, variants
 from fara_bringup.study.tuning.space import Dimension, overrides, space
 from fara_common.errors import DomainError
@@ -44,6 +56,9 @@ from fara_controller.config import controller_setup
 
 STUDY = 'tuning'
 MAX_BUDGET = 10_000
+MAX_SEEDS = 100
+DEFAULT_SEEDS = 5
+DEFAULT_HOLDOUT = 20
 
 
 def conditions_list(text: str) -> tuple[str, ...]:
@@ -66,6 +81,18 @@ def configured_gains(law: str, config_dir: str | None) -> dict[str, Any]:
     return values
 
 
+def positive_nm(text: str) -> float:
+    """argparse type: a chattering level in N m per step, > 0 and finite."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a number (N m per step), got {text!r}') \
+            from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f'expected a number > 0 (N m per step), got {text!r}')
+    return v
+
+
 def reference_label(law: str) -> str:
     return 'Table 2' if law == 'proposed' else 'default'
 
@@ -84,6 +111,10 @@ class Plan:
     seed: int
     duration_s: float
     config_dir: str | None
+    seeds: int = 1
+    """Independent searches per variant and condition (replicates)."""
+    chattering_cap_nm: float = DEFAULT_CAP_NM
+    """The second chattering level (N m per step, :mod:`.levels`)."""
 
     @classmethod
     def of(cls, args: argparse.Namespace, dims: dict[str, list[Dimension]] | None = None
@@ -92,25 +123,37 @@ class Plan:
         return cls(variants(laws), tuple(args.conditions),
                    dims or {law: space(law) for law in laws}, args.budget, args.batch,
                    args.holdout, args.holdout_points, args.seed, args.duration,
-                   args.config_dir)
+                   args.config_dir, getattr(args, 'seeds', 1),
+                   getattr(args, 'chattering_cap', DEFAULT_CAP_NM))
+
+    def replicate_seed(self, replicate: int) -> int:
+        """The study seed of replicate ``replicate`` (module docstring)."""
+        return self.seed + replicate
 
     @property
     def n_searches(self) -> int:
+        """Searches per replicate."""
         return len(self.variants) * len(self.conditions)
 
     @property
     def n_references(self) -> int:
         return self.n_searches * (1 + self.holdout)
 
+    def per_replicate(self) -> int:
+        """Runs of one replicate at most (the held-out phase re-runs at most holdout_points
+        per front)."""
+        return self.n_searches * (self.budget + self.holdout_points * self.holdout)
+
     def planned(self) -> int:
-        """Runs at most (the held-out phase re-runs at most holdout_points per front)."""
-        return self.n_references + self.n_searches * (
-            self.budget + self.holdout_points * self.holdout)
+        """Runs at most."""
+        return self.n_references + self.seeds * self.per_replicate()
 
     def spec(self, index: int, variant: Variant, condition: str, sample: cond.Sample,
-             role: str, point: dict[str, Any], **extra: Any) -> RunSpec:
+             role: str, point: dict[str, Any], replicate: int | None = None,
+             **extra: Any) -> RunSpec:
         """One run of ``variant`` at ``point`` (a searched point, or the configured gains
-        when ``role`` is ``reference``)."""
+        when ``role`` is ``reference``; ``replicate``: whose search it belongs to, None for a
+        reference)."""
         control = dict(variant.control)
         if role != 'reference':
             control.update(overrides(variant.law, point))
@@ -118,9 +161,12 @@ class Plan:
                     'condition': condition, 'search': f'{variant.label} / {condition}',
                     'sample': sample.label, 'sample_seed': list(sample.seed),
                     'gains': dict(point), **extra}
+        if replicate is not None:
+            settings['replicate'] = replicate
+        seed = self.seed if replicate is None else self.replicate_seed(replicate)
         return RunSpec(STUDY, index, variant.law, self.duration_s, settings=settings,
                        plant=dict(sample.plant), control=control,
-                       observer_term=variant.observer_term, seed=self.seed,
+                       observer_term=variant.observer_term, seed=seed,
                        command_delay_steps=sample.command_delay_steps,
                        config_dir=self.config_dir)
 
@@ -158,8 +204,9 @@ def search_front(records: Sequence[Record]) -> tuple[list[Record], int | None]:
 
 class TuningStudy:
     name = STUDY
-    help = ('every law tuned with the same budget (Optuna MOTPE): Pareto fronts of RMSE against '
-            'chattering, ideal and realistic sensing, held-out re-evaluation')
+    help = ('every law tuned with the same budget (Optuna MOTPE), several seeds: Pareto fronts '
+            'of RMSE against chattering, ideal and realistic sensing, held-out re-evaluation, '
+            'intervals over seeds and held-out samples, computed verdicts')
     default_duration_s = 10.0
     default_laws = ALL_LAWS
     reports_failed = True
@@ -171,8 +218,8 @@ class TuningStudy:
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument('--budget', type=int_in(1, MAX_BUDGET), default=200, metavar='N',
-                       help='closed-loop evaluations per search, i.e. per law, observer choice '
-                       f'and condition, 1 to {MAX_BUDGET} (default 200)')
+                       help='closed-loop evaluations per search (one law, observer choice, '
+                       f'condition and seed), 1 to {MAX_BUDGET} (default 200)')
         p.add_argument('--conditions', type=conditions_list, default=cond.CONDITIONS,
                        metavar='LIST', help='ideal (exact sensing and model) and/or realistic '
                        f'({cond.ENCODER_BITS}-bit encoders, {cond.COMMAND_DELAY_STEPS} sample '
@@ -180,14 +227,26 @@ class TuningStudy:
         p.add_argument('--batch', type=int_in(1, 1000), default=8, metavar='N',
                        help='points each search asks per round; every search\'s batch runs at '
                        'once (default 8)')
-        p.add_argument('--holdout', type=int_in(1, 100), default=5, metavar='K',
-                       help='held-out samples each re-evaluated front point runs on, 1 to 100 '
-                       '(default 5)')
+        p.add_argument('--seeds', type=int_in(1, MAX_SEEDS), default=DEFAULT_SEEDS,
+                       metavar='K', help='independent searches per law, observer choice and '
+                       'condition; search k (k = 0 .. K-1) takes the seed --seed + k for its '
+                       'sampler and its drawn samples, so --seeds 1 is one search each; 1 to '
+                       f'{MAX_SEEDS} (default {DEFAULT_SEEDS}: the intervals need at least 5 '
+                       'for a verdict)')
+        p.add_argument('--holdout', type=int_in(1, 100), default=DEFAULT_HOLDOUT, metavar='J',
+                       help='held-out samples each re-evaluated front point runs on, the same '
+                       f'for every search, 1 to 100 (default {DEFAULT_HOLDOUT}: the intervals '
+                       'need at least 20 for a verdict)')
         p.add_argument('--holdout-points', type=int_in(1, 100), default=10, metavar='P',
                        help='front points re-evaluated per search, 1 to 100 (default 10)')
+        p.add_argument('--chattering-cap', type=positive_nm, default=DEFAULT_CAP_NM,
+                       metavar='NM', help='the second chattering level, in N m per step, at '
+                       'which the best held-out RMSE of every variant is compared (the first '
+                       "is the proposed law's chattering at its configured gains; default "
+                       f'{DEFAULT_CAP_NM:g})')
         p.add_argument('--seed', type=int_in(0), default=0,
-                       help='seed of the samplers and of the drawn samples, an integer >= 0 '
-                       '(default 0)')
+                       help='seed of the samplers, of the drawn samples and of the bootstrap, '
+                       'an integer >= 0 (default 0)')
 
     def plan(self, args: argparse.Namespace) -> Plan:
         return Plan.of(args, self.dims_override)
@@ -228,43 +287,59 @@ class TuningStudy:
                 finished(batch[i].index, record)
             return runner.run(batch, done)
 
-        searches = [Search(v, c, plan.dims[v.law], plan.seed, n_startup=2 * plan.batch)
-                    for c in plan.conditions for v in plan.variants]
         position = len(specs)
-        for r in range(math.ceil(plan.budget / plan.batch)):
-            batch: list[RunSpec] = list(specs) if r == 0 else []
-            asked: list[tuple[Search, Any]] = []
+        for replicate in range(plan.seeds):
+            seed = plan.replicate_seed(replicate)
+            searches = [Search(v, c, plan.dims[v.law], seed, n_startup=2 * plan.batch)
+                        for c in plan.conditions for v in plan.variants]
+            for r in range(math.ceil(plan.budget / plan.batch)):
+                batch: list[RunSpec] = list(specs) if replicate == 0 and r == 0 else []
+                asked: list[tuple[Search, Any]] = []
+                for s in searches:
+                    for trial, point in s.ask(min(plan.batch, plan.budget - s.asked)):
+                        k = trial.number
+                        batch.append(plan.spec(position, s.variant, s.condition,
+                                               cond.search_sample(s.condition, seed, k),
+                                               'search', point, replicate, trial=k))
+                        asked.append((s, trial))
+                        position += 1
+                done = run(batch)
+                for (s, trial), record in zip(asked, done[len(batch) - len(asked):]):
+                    s.tell(trial, record)
+            held: list[RunSpec] = []
             for s in searches:
-                for trial, point in s.ask(min(plan.batch, plan.budget - s.asked)):
-                    k = trial.number
-                    batch.append(plan.spec(position, s.variant, s.condition,
-                                           cond.search_sample(s.condition, plan.seed, k),
-                                           'search', point, trial=k))
-                    asked.append((s, trial))
-                    position += 1
-            done = run(batch)
-            for (s, trial), record in zip(asked, done[len(batch) - len(asked):]):
-                s.tell(trial, record)
-        held: list[RunSpec] = []
-        for s in searches:
-            mine = [records[i] for i in sorted(records)
-                    if records[i]['role'] == 'search' and records[i]['search'] == s.name]
-            front, knee = search_front(mine)
-            if not front:
-                continue
-            picks = pareto.spread(len(front), plan.holdout_points,
-                                  first=[0, len(front) - 1, knee or 0])
-            for f in picks:
-                rec = front[f]
-                for j in range(plan.holdout):
-                    held.append(plan.spec(position, s.variant, s.condition,
-                                          cond.holdout_sample(s.condition, plan.seed, j),
-                                          'holdout', rec['gains'], trial=rec['trial'],
-                                          front_point=rec['index']))
-                    position += 1
-        replan(position)
-        run(held)
+                mine = [records[i] for i in sorted(records)
+                        if records[i]['role'] == 'search' and records[i]['search'] == s.name
+                        and records[i]['replicate'] == replicate]
+                for rec in self.holdout_picks(plan, mine, records.values(), s.condition):
+                    for j in range(plan.holdout):
+                        held.append(plan.spec(position, s.variant, s.condition,
+                                              cond.holdout_sample(s.condition, plan.seed, j),
+                                              'holdout', rec['gains'], replicate,
+                                              trial=rec['trial'], front_point=rec['index']))
+                        position += 1
+            replan(position + (plan.seeds - 1 - replicate) * plan.per_replicate())
+            run(held)
         return [records[i] for i in sorted(records)]
+
+    @staticmethod
+    def holdout_picks(plan: Plan, evaluations: Sequence[Record], records: Any,
+                      condition: str) -> list[Record]:
+        """The front points of one search that are re-run on the held-out samples: its lowest
+        RMSE, lowest chattering and knee, its most accurate point within each bounded
+        chattering level (:mod:`.levels`, from the references in ``records``), then spread
+        along the front; at most ``holdout_points``."""
+        front, knee = search_front(evaluations)
+        if not front:
+            return []
+        first = [0, len(front) - 1, knee or 0]
+        for level in chattering_levels(list(records), condition, plan.chattering_cap_nm):
+            if level.nm is not None:
+                within = [i for i, r in enumerate(front)
+                          if level.admits(r['chattering_worst_nm'])]
+                if within:
+                    first.append(within[0])
+        return [front[f] for f in pareto.spread(len(front), plan.holdout_points, first=first)]
 
     def report(self, records: Sequence[Record], args: argparse.Namespace,
                figures: Path) -> str:
