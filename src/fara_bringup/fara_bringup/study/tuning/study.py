@@ -38,7 +38,7 @@ The report is :mod:`fara_bringup.study.tuning.report`.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 import dataclasses
 import math
 from pathlib import Path
@@ -275,8 +275,9 @@ class TuningStudy:
     def execute(self, runner: Any, specs: Sequence[RunSpec], args: argparse.Namespace,
                 finished: Callable[[int, Record], None],
                 replan: Callable[[int], None]) -> list[Record]:
-        """The search rounds and the held-out phase (module docstring); every record in
-        position order. ``specs``: the references (positions 0..)."""
+        """Per seed, one after the other, the search rounds and the held-out phase (module
+        docstring); every record in position order. ``specs``: the references (positions
+        0..), run with seed 0's first round."""
         plan = self.plan(args)
         records: dict[int, Record] = {}
 
@@ -323,7 +324,7 @@ class TuningStudy:
         return [records[i] for i in sorted(records)]
 
     @staticmethod
-    def holdout_picks(plan: Plan, evaluations: Sequence[Record], records: Any,
+    def holdout_picks(plan: Plan, evaluations: Sequence[Record], records: Iterable[Record],
                       condition: str) -> list[Record]:
         """The front points of one search that are re-run on the held-out samples: its lowest
         RMSE, lowest chattering and knee, its most accurate point within each bounded
