@@ -1,10 +1,11 @@
 """Execute many :class:`RunSpec` runs: local worker processes, or a Dask distributed cluster.
 
 Local (default): ``jobs`` fork workers (:mod:`fara_bringup.study.workers`; ``jobs = 1``: in
-this process). A batch goes to the workers in chunks of several runs per call (:func:`chunks`,
-:func:`~fara_bringup.study.run.attempt_many`), each run's loop one compiled call. With ``scheduler`` (a Dask scheduler address such as ``tcp://host:8786``, or a
-:class:`distributed.Client`), the same :func:`~fara_bringup.study.run.attempt` calls are
-submitted to that cluster, whose workers must have this suite installed. Either way the records
+this process). With ``scheduler`` (a Dask scheduler address such as ``tcp://host:8786``, or a
+:class:`distributed.Client`), the same runs are submitted to that cluster, whose workers must
+have this suite installed. Either way a batch goes to the workers in chunks of several runs per
+call (:func:`chunks`, :func:`~fara_bringup.study.run.attempt_many`), each run's loop one
+compiled call. Either way the records
 come back in spec order and, since every run is seeded by its spec, are identical apart from
 ``wall_time_s``. A run that raises while running becomes a failed record (``attempt``), the
 other runs go on; :func:`check_all` checks every spec in this process first (a bad setting or

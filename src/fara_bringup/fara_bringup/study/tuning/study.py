@@ -42,6 +42,7 @@ from collections.abc import Callable, Iterable, Sequence
 import dataclasses
 import math
 from pathlib import Path
+import time
 from typing import Any
 
 from fara_bringup.study.common import ALL_LAWS, Record, int_in
@@ -280,22 +281,30 @@ class TuningStudy:
         0..), run with seed 0's first round."""
         plan = self.plan(args)
         records: dict[int, Record] = {}
+        cost = self.cost = {'optimiser_s': 0.0, 'runs_s': 0.0}
 
         def run(batch: list[RunSpec]) -> list[Record]:
             def done(i: int, record: Record) -> None:
                 annotate(record)
                 records[batch[i].index] = record
                 finished(batch[i].index, record)
-            return runner.run(batch, done)
+            start = time.perf_counter()
+            try:
+                return runner.run(batch, done)
+            finally:
+                cost['runs_s'] += time.perf_counter() - start
 
         position = len(specs)
         for replicate in range(plan.seeds):
             seed = plan.replicate_seed(replicate)
+            start = time.perf_counter()
             searches = [Search(v, c, plan.dims[v.law], seed, n_startup=2 * plan.batch)
                         for c in plan.conditions for v in plan.variants]
+            cost['optimiser_s'] += time.perf_counter() - start
             for r in range(math.ceil(plan.budget / plan.batch)):
                 batch: list[RunSpec] = list(specs) if replicate == 0 and r == 0 else []
                 asked: list[tuple[Search, Any]] = []
+                start = time.perf_counter()
                 for s in searches:
                     for trial, point in s.ask(min(plan.batch, plan.budget - s.asked)):
                         k = trial.number
@@ -304,9 +313,12 @@ class TuningStudy:
                                                'search', point, replicate, trial=k))
                         asked.append((s, trial))
                         position += 1
+                cost['optimiser_s'] += time.perf_counter() - start
                 done = run(batch)
+                start = time.perf_counter()
                 for (s, trial), record in zip(asked, done[len(batch) - len(asked):]):
                     s.tell(trial, record)
+                cost['optimiser_s'] += time.perf_counter() - start
             held: list[RunSpec] = []
             for s in searches:
                 mine = [records[i] for i in sorted(records)
@@ -352,4 +364,11 @@ class TuningStudy:
                       ) -> dict[str, Any]:
         from fara_bringup.study.tuning.report import summary
 
-        return summary(records, self.plan(args))
+        out = summary(records, self.plan(args))
+        steps = sum(round(r['duration_s'] / 1e-3) for r in records if r.get('error') is None)
+        out['cost'] = {
+            **{k: round(v, 3) for k, v in getattr(self, 'cost', {}).items()},
+            'runs': len(records), 'simulated_steps': steps,
+            'note': 'wall s in this process: optimiser_s in Optuna (sampler construction, asks '
+                    'and tells), runs_s waiting for the runs; simulated_steps at 1 ms'}
+        return out
