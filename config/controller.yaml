@@ -1,6 +1,8 @@
-# Parameters of fara_controller. proposed.*: Table 2 (epsilon is our singularity guard);
-# smc.* and nftsmc.*: the paper gives none, see docs/paper.md "Baseline gains".
-# ctc.*: not in the paper, the computed-torque PD baseline (laws/ctc.py).
+# Parameters of fara_controller. The gains of each law:
+#   proposed.*: Table 2 (epsilon is our singularity guard)
+#   smc.*: the paper gives none, see docs/paper.md "Baseline gains"
+#   nftsmc.*: the paper gives none, see docs/paper.md "Baseline gains"
+#   ctc.*: not in the paper: the computed-torque PD baseline (laws/ctc.py)
 # Generated: python -m fara_bringup.param_docs --write-config
 # Use: ros2 run fara_controller fara_controller --ros-args --params-file config/controller.yaml
 /**:

@@ -33,8 +33,8 @@
     publish_truth: true
     # publish step 0 (realtime: start the loop) only once the joint_states publisher has matched at least this many subscribers, and every subscriber the graph shows (fara run sets it to the number of its nodes that subscribe) (in [0, 1000])
     min_subscribers: 0
-    # the node names (in the plant's namespace) whose commands the lockstep plant follows; a command while any other publisher is matched on the command topic is dropped (counted, ERROR). fara run gives its own controller nodes (1 to 64 values)
-    command_sources: [fara_controller, fara_ctc, fara_nftsmc, fara_proposed, fara_smc]
+    # the node names (in the plant's namespace) whose commands the lockstep plant follows (fara_* stands for every fara_<law> node); a command while any other publisher is matched on the command topic is dropped (counted, ERROR). fara run gives its own controller nodes (1 to 64 values)
+    command_sources: [fara_controller, 'fara_*']
     # publish step 0 (realtime: start the loop) only once a node of this name subscribes joint_states (fara run's gate node, which subscribes once the run's recorder, observer and controller are connected, each checked by name: outside viewers cannot stand in for them); '' = no such condition
     gate_node: ''
     # lockstep: stop stepping once the simulated time reaches this (0: run until shut down); the last state stays published [s] (in [0, 1000000000])

@@ -6,7 +6,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 python="${PYTHON:-python3}"
 stamp=".venv/.fara-setup-stamp"
-want="$(cat requirements.txt requirements.lock src/*/setup.py | sha256sum | cut -d' ' -f1)"
+# (the law modules' names too: each is an executable of fara_controller, see its setup.py)
+want="$( (cat requirements.txt requirements.lock src/*/setup.py; ls src/fara_controller/fara_controller/laws/) | sha256sum | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   exit 0
 fi

@@ -35,11 +35,14 @@ PARAMETER = {'fara_plant': 'command_timeout_s', 'fara_observer': 'xi2',
 
 
 def _console_scripts() -> set[str]:
+    """The console scripts the packages' setup.py made (as installed: the per-law ones are
+    generated from the law modules)."""
+    from importlib import metadata
+
     root = Path(__file__).resolve().parents[1] / 'src'
-    found = set()
-    for setup in root.glob('*/setup.py'):
-        found |= set(re.findall(r"'(\w+) = [\w.]+:\w+'", setup.read_text()))
-    return found
+    return {ep.name for setup in root.glob('*/setup.py')
+            for ep in metadata.distribution(setup.parent.name).entry_points
+            if ep.group == 'console_scripts'}
 
 
 def _help(argv: list[str], capsys) -> str:
@@ -100,4 +103,7 @@ def test_a_law_executable_does_not_offer_to_change_its_law(law: str) -> None:
                           timeout=60).stdout
     params = text[text.index('parameters of node'):]
     assert not re.search(r'^\s+controller\s+default', params, re.MULTILINE)
-    assert 'controller is not a parameter of these nodes' in ' '.join(text.split())
+    assert "the controller's parameters, but not controller" in ' '.join(text.split())
+    # its own gains, none of another law's (the node declares them all for one config file)
+    gains = set(re.findall(r'^\s+(\w+)\.\w+\s+default', params, re.MULTILINE))
+    assert gains == {law}

@@ -2,9 +2,18 @@
 computed-torque PD baseline, the controller nodes and fara_control."""
 
 
+from pathlib import Path
+import re
+
 from setuptools import find_packages, setup
 
 package_name = 'fara_controller'
+
+# One executable per law module of this package (fara_controller/laws/<law>.py declares
+# ``LAW = LawSpec(name='<law>', ...)``): the node fara_<law>, its law fixed.
+LAW_NAME = re.compile(r"^LAW = LawSpec\(\s*name='(\w+)'", re.M)
+laws = sorted(m.group(1) for p in (Path(__file__).parent / package_name / 'laws').glob('*.py')
+              if (m := LAW_NAME.search(p.read_text(encoding='utf-8'))))
 
 setup(
     name=package_name,
@@ -24,11 +33,8 @@ setup(
     entry_points={
         'console_scripts': [
             'fara_controller = fara_controller.nodes.controller_node:main',
-            'proposed = fara_controller.nodes.law_nodes:proposed',
-            'smc = fara_controller.nodes.law_nodes:smc',
-            'nftsmc = fara_controller.nodes.law_nodes:nftsmc',
-            'ctc = fara_controller.nodes.law_nodes:ctc',
             'fara_control = fara_controller.nodes.composed:main',
+            *(f'{law} = fara_controller.nodes.law_nodes:main' for law in laws),
         ],
     },
 )

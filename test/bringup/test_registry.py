@@ -4,7 +4,7 @@ files, the parameter docs, the standby choices and ``fara run`` agree with
 
 from __future__ import annotations
 
-import ast
+from importlib import metadata
 from pathlib import Path
 
 import pytest
@@ -30,14 +30,10 @@ PACKAGES = ('fara_common', 'fara_sim', 'fara_observer', 'fara_controller', 'fara
 
 
 def setup_console_scripts(package: str) -> set[str]:
-    """The ``console_scripts`` lines of ``src/<package>/setup.py`` (read, not run)."""
-    tree = ast.parse((ROOT / 'src' / package / 'setup.py').read_text())
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Dict):
-            for key, value in zip(node.keys, node.values):
-                if isinstance(key, ast.Constant) and key.value == 'console_scripts':
-                    return {' '.join(e.value.split()) for e in value.elts}
-    return set()
+    """The ``console_scripts`` lines ``src/<package>/setup.py`` made, as installed (the
+    per-law ones are generated from the law modules)."""
+    return {f'{ep.name} = {ep.value}' for ep in metadata.distribution(package).entry_points
+            if ep.group == 'console_scripts'}
 
 
 @pytest.mark.parametrize('package', PACKAGES)
@@ -45,11 +41,16 @@ def test_each_setup_py_has_exactly_the_registry_s_console_scripts(package: str) 
     assert setup_console_scripts(package) == console_scripts(package)
 
 
-def test_every_law_has_a_node_and_the_laws_are_the_contract_s() -> None:
-    assert tuple(LAWS) == contract.LAWS == tuple(LAW_NODES)
+def test_every_law_has_a_node_named_after_it_that_the_contract_calls_a_controller() -> None:
+    assert tuple(LAWS) == tuple(LAW_NODES)
+    assert {'proposed', 'smc', 'ctc'} <= set(LAWS)  # the built-in laws, found as modules
     for law, info in LAW_NODES.items():
         assert info.executable == law and info.node_name == f'fara_{law}'
-        assert info.node_name in contract.CONTROLLER_NODES
+        assert contract.is_controller_node(f'/{info.node_name}')
+    for other in contract.SUITE_NODES:  # fara_plant is no controller, whatever the pattern
+        assert not contract.is_controller_node(f'/{other}')
+    assert not contract.is_controller_node('/ns/fara_smc')  # another namespace: another system
+    assert not contract.is_controller_node('/fara_smc', names=['fara_controller'])
 
 
 def test_every_entry_point_builder_and_spec_function_exists() -> None:
@@ -69,7 +70,10 @@ def test_a_per_law_node_takes_its_name_and_fixes_its_law() -> None:
     """Not the ``controller`` parameter: the node's law is fixed."""
     names = {s.name for s in LAW_NODES['smc'].param_specs()}
     assert 'controller' not in names and 'active' in names
-    assert {s.name for s in BY_STEM['controller'].param_specs()} - names == {'controller'}
+    assert {n for n in names if '.' in n} == {f'smc.{f}' for f in ('psi3', 'kappa3', 'kappa4')}
+    others = {n for n in (s.name for s in BY_STEM['controller'].param_specs())
+              if not n.startswith(tuple(f'{law}.' for law in LAWS))}
+    assert others - names == {'controller'}
 
 
 def test_config_files_and_param_docs_follow_the_registry() -> None:

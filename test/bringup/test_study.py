@@ -18,7 +18,7 @@ from fara_bringup.study.robustness import draw
 from fara_bringup.study.run import RunSpec, check, execute
 from fara_bringup.study.runner import run_all
 from fara_common.errors import DomainError
-from fara_controller.laws import ProposedGains
+from fara_controller.laws.proposed import ProposedGains
 
 DURATION = 2.3  # s: just past the 2 s start of the RMSE window
 

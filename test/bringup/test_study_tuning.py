@@ -31,7 +31,8 @@ from fara_bringup.study.tuning.study import annotate, search_front
 from fara_bringup.study.tuning.verdict import UNDECIDED
 from fara_common.parameters import ParamSpec, check_spec, param, specs
 from fara_controller.config import GAIN_GROUPS
-from fara_controller.laws import LAWS, NftsmcGains
+from fara_controller.laws import LAWS
+from fara_controller.laws.nftsmc import NftsmcGains
 
 TINY = ['--duration', '2.3', '--holdout', '1', '--holdout-points', '2', '--batch', '2',
         '--seeds', '2']

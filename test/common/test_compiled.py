@@ -33,35 +33,45 @@ def _modules_with_kernels() -> set[str]:
 
 
 def test_every_module_that_defines_a_kernel_is_in_the_digest() -> None:
-    assert _modules_with_kernels() <= set(KERNEL_MODULES)
+    listed = set(KERNEL_MODULES)
+    assert all(m in listed or m.rpartition('.')[0] in listed for m in _modules_with_kernels())
     assert {m.split('.')[0] for m in KERNEL_MODULES} <= OWN_PACKAGES
 
 
-def test_a_kernel_outside_the_list_is_refused() -> None:
+def test_a_kernel_outside_the_list_is_refused(tmp_path, monkeypatch) -> None:
     def stray(x: float) -> float:
         return x
 
     stray.__module__ = 'fara_sim.somewhere_new'
     with pytest.raises(RuntimeError, match='not in fara_common.compiled.KERNEL_MODULES'):
         kernel(stray)
-    stray.__module__ = 'my_lab_laws.supertwisting'  # a user's package: numba's own check
-    assert kernel(stray)(2.0) == 2.0
+    (tmp_path / 'my_lab_laws.py').write_text(  # a user's module: numba's own check of its file
+        'from fara_common.compiled import kernel\n\n\n@kernel\ndef twice(x):\n'
+        '    return 2.0 * x\n')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import my_lab_laws
+
+    assert my_lab_laws.twice(2.0) == 4.0
 
 
 def test_the_digest_changes_with_any_kernel_source(monkeypatch, tmp_path) -> None:
     before = compiled._source_digest()
     assert compiled._source_digest() == before  # stable
-    real = compiled._module_file
+    real = compiled._module_files
 
-    for name in ('fara_common.model.dynamics', 'fara_controller.laws.smc',
-                 'fara_bringup.loop_kernel'):
-        edited = tmp_path / (name + '.py')
-        edited.write_bytes(real(name).read_bytes() + b'\n# one more line\n')
-        monkeypatch.setattr(compiled, '_module_file',
-                            lambda m, name=name, edited=edited: edited if m == name else real(m))
+    for name in ('fara_common.model.dynamics', 'fara_controller.laws', 'fara_bringup.loop_kernel'):
+        files = real(name)
+        edited = tmp_path / name / files[-1].name
+        edited.parent.mkdir()
+        edited.write_bytes(files[-1].read_bytes() + b'\n# one more line\n')
+        def swapped(m, name=name, edited=edited, files=files):  # noqa: ANN001, ANN202
+            return [*files[:-1], edited] if m == name else real(m)
+
+        monkeypatch.setattr(compiled, '_module_files', swapped)
         assert compiled._source_digest() != before, name
-    monkeypatch.setattr(compiled, '_module_file', real)
+    monkeypatch.setattr(compiled, '_module_files', real)
     assert compiled._source_digest() == before
+    assert len(real('fara_controller.laws')) >= 7  # a package: every module of it
 
 
 def test_the_cache_lives_under_numba_cache_dir_or_the_user_cache(monkeypatch, tmp_path) -> None:

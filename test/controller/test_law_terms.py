@@ -15,14 +15,11 @@ import pytest
 
 from fara_common.model import RobotModel
 from fara_common.trajectory import CosineReference
-from fara_controller.laws import (
-    CtcGains,
-    NftsmcGains,
-    ProposedGains,
-    SmcGains,
-    TrackingController,
-    make_law,
-)
+from fara_controller.laws import TrackingController, make_law
+from fara_controller.laws.ctc import CtcGains
+from fara_controller.laws.nftsmc import NftsmcGains
+from fara_controller.laws.proposed import ProposedGains
+from fara_controller.laws.smc import SmcGains
 
 REL = 1e-12
 QDD_REF = [0.3, -0.7, 1.1]

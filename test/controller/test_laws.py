@@ -9,14 +9,10 @@ from fara_common.errors import DomainError
 from fara_common.mathutil import sig
 from fara_common.model import RobotModel
 from fara_controller.config import controller_setup, controller_specs
-from fara_controller.laws import (
-    NftsmcGains,
-    ProposedGains,
-    SmcGains,
-    TrackingController,
-    make_law,
-    proposed,
-)
+from fara_controller.laws import TrackingController, make_law, proposed
+from fara_controller.laws.nftsmc import NftsmcGains
+from fara_controller.laws.proposed import ProposedGains
+from fara_controller.laws.smc import SmcGains
 from fara_observer.observer import Usosmdo
 from fara_sim.plant import NO_DISTURBANCE, NO_FRICTION, Plant
 

@@ -1,12 +1,16 @@
 """Where this implementation departs from the printed paper: one list, for the report.
 
-Each entry names the module whose docstring carries the derivation. The table of docs/paper.md
-says the same in prose; a test checks every entry's ``implemented`` text appears there.
+Each entry names the module whose docstring carries the derivation: the deviations of the
+laws are declared with each law (``LawSpec.deviations``), the others here. The table of
+docs/paper.md says the same in prose; a test checks every entry's ``implemented`` text appears
+there.
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
+
+from fara_controller.laws import deviations as law_deviations
 
 
 class Deviation(NamedTuple):
@@ -17,30 +21,13 @@ class Deviation(NamedTuple):
     module: str
 
 
-DEVIATIONS: tuple[Deviation, ...] = (
+_OTHERS: tuple[Deviation, ...] = (
     Deviation('eq 9, observer', "y3_hat' = -xi2 Psi2(e)", "+xi2 Psi2(e)",
               "only then is the error system Lemma 3's; the printed sign diverges",
               'fara_observer.observer.usosmdo'),
-    Deviation('eq 13, surface', '1/kappa1^rho1', 'kappa1^(-1/rho1)',
-              'only this makes s = 0 equivalent to eq 14', 'fara_controller.laws.proposed'),
-    Deviation('eq 13-14', '|e|^mu1, |e|^rho1', 'sig(e)^mu1, sig(e)^rho1',
-              'unsigned powers drive negative errors away from zero',
-              'fara_controller.laws.proposed'),
-    Deviation('eq 16-17', '[e]^(mu1-1)', '|e|^(mu1-1)', 'the derivative of sig(e)^mu1',
-              'fara_controller.laws.proposed'),
-    Deviation('eq 17, tau_eq', '|Y|^(1-1/rho1) e_dot', 'max(|Y|, epsilon)^(1-1/rho1) e_dot',
-              'singular as Y -> 0 with e_dot != 0; the guard is counted',
-              'fara_controller.laws.proposed'),
-    Deviation('eq 17, tau_r', 'FxPRRL as printed', 'kept as printed',
-              'eq 18 misses a factor >= 0; compensating it diverges at 1 kHz',
-              'fara_controller.laws.proposed'),
     Deviation('eq 17, V^+', 'pseudo-inverse of V', 'M_c',
               'V = M_c^-1 is square and invertible; tau_ob = psi_hat in N m',
-              'fara_controller.laws.tracking'),
-    Deviation('eq 30, NFTSMC', 'garbled surface, ref [40] not found',
-              's = e + psi4 sig(e_dot)^(q/p)',
-              'standard nonsingular terminal surface with the printed parameters',
-              'fara_controller.laws.nftsmc'),
+              'fara_controller.laws.torque'),
     Deviation('Table 1', 'centres of mass "x 10^-3" in mm', 'metres',
               'the only reading that fits 0.15-0.41 m links', 'fara_common urdf/fara_at2.urdf'),
     Deviation('Section 4', '"Euler ... ODE5 0.001 s"',
@@ -56,6 +43,9 @@ DEVIATIONS: tuple[Deviation, ...] = (
               'docs/paper.md "Baseline gains", bench/sweep_baselines.py',
               'config/controller.yaml'),
 )
+DEVIATIONS: tuple[Deviation, ...] = (
+    _OTHERS[:1] + tuple(Deviation(*d, module) for d, module in law_deviations()) + _OTHERS[1:])
+"""The observer's, then each law's (in the laws' order), then the rest."""
 
 
 def markdown() -> str:

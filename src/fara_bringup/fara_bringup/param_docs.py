@@ -12,8 +12,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fara_bringup.registry import PARAMETER_NODES
+from fara_bringup.registry import LAW_NODES, PARAMETER_NODES
 from fara_common.parameters import ParamSpec
+from fara_controller.laws import LAWS
 
 
 def node_specs() -> list[tuple[str, list[ParamSpec]]]:
@@ -55,15 +56,20 @@ that every accepted value is physically meaningful and keeps the loop finite
 marked read-only are fixed at start-up; the others can be changed while the node runs.
 Units: rad, rad/s, N m, s; an empty unit is a dimensionless number, a name or a flag.
 
-The per-law executables `proposed`, `smc`, `nftsmc` and `ctc` (nodes `fara_proposed`,
-`fara_smc`, `fara_nftsmc`, `fara_ctc`) take the parameters of `fara_controller` with
-`controller` fixed to their law.
+The per-law executables {executables} (nodes {nodes}) take the parameters of
+`fara_controller` with `controller` fixed to their law.
 """
+
+
+def _and(items: list[str]) -> str:
+    return items[0] if len(items) == 1 else ', '.join(items[:-1]) + ' and ' + items[-1]
 
 
 def markdown() -> str:
     """The text of docs/parameters.md."""
-    lines = [PARAMETERS_INTRO.rstrip()]
+    lines = [PARAMETERS_INTRO.rstrip().format(
+        executables=_and([f'`{n.executable}`' for n in LAW_NODES.values() if not n.arguments]),
+        nodes=_and([f'`{n.node_name}`' for n in LAW_NODES.values() if not n.arguments]))]
     merged: dict[str, list[ParamSpec]] = {}
     for node, found in node_specs():
         merged.setdefault(node, []).extend(found)
@@ -102,11 +108,9 @@ CONFIG_HEADERS = {
                 ' --write-config\n'
                 '# Use: ros2 run fara_bringup fara_recorder --ros-args --params-file'
                 ' config/recorder.yaml \\\n#        -p bag_path:=runs/proposed\n',
-    'controller': '# Parameters of fara_controller. proposed.*: Table 2 (epsilon is our'
-                  ' singularity guard);\n# smc.* and nftsmc.*: the paper gives none, see'
-                  ' docs/paper.md "Baseline gains".\n# ctc.*: not in the paper, the'
-                  ' computed-torque PD baseline (laws/ctc.py).\n# Generated: python -m'
-                  ' fara_bringup.param_docs --write-config\n'
+    'controller': '# Parameters of fara_controller. The gains of each law:\n'
+                  + ''.join(f'#   {name}.*: {spec.gains_source}\n' for name, spec in LAWS.items())
+                  + '# Generated: python -m fara_bringup.param_docs --write-config\n'
                   '# Use: ros2 run fara_controller fara_controller --ros-args --params-file'
                   ' config/controller.yaml\n',
 }

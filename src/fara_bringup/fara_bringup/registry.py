@@ -10,10 +10,12 @@ they are exactly :func:`console_scripts` (both ways). Node names come from
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 import importlib
 from typing import Any
 
 from fara_common import contract
+from fara_controller.laws import LAWS
 
 
 def _resolve(ref: str) -> Any:
@@ -45,6 +47,11 @@ class NodeInfo:
     sim_time: bool
     """Runs on ``/clock`` in lockstep (``use_sim_time``). The recorder does only with
     ``log_time: clock`` (decided per run)."""
+    law: str | None = None
+    """A per-law controller node's law: ``node`` and ``specs`` take it as their argument."""
+    arguments: tuple[str, ...] = ()
+    """Arguments the executable needs before ``--ros-args`` (a plug-in law's node is
+    ``fara_controller --law LAW``)."""
 
     @property
     def config_file(self) -> str:
@@ -57,11 +64,13 @@ class NodeInfo:
 
     def load_node(self) -> Any:
         """The node's class or factory (imports rclpy and the node's package)."""
-        return _resolve(self.node)
+        make = _resolve(self.node)
+        return make if self.law is None else functools.partial(make, self.law)
 
     def param_specs(self) -> list:
         """The node's declared parameters (:class:`~fara_common.parameters.ParamSpec`)."""
-        return list(_resolve(self.specs)())
+        specs = _resolve(self.specs)
+        return list(specs() if self.law is None else specs(self.law))
 
 
 RECORDER = NodeInfo('recorder', 'fara_bringup', contract.RECORDER_NODE, contract.RECORDER_NODE,
@@ -84,14 +93,20 @@ NODES: tuple[NodeInfo, ...] = (RECORDER, OBSERVER, CONTROLLER, PLANT)
 """The nodes of a run, in start order: the recorder first (it must see step 0), the plant last
 (it starts the loop)."""
 
-LAW_NODES: dict[str, NodeInfo] = {
-    law: NodeInfo(law, 'fara_controller', law, contract.law_node_name(law),
-                  f'fara_controller.nodes.law_nodes:{law}',
-                  f'fara_controller.nodes.law_nodes:{law}_node',
-                  'fara_controller.nodes.law_nodes:law_node_specs', 'controller', True)
-    for law in contract.LAWS}
-"""One controller node per law (``ros2 run fara_controller <law>``: node ``fara_<law>``, its law
-fixed): the laws ``fara run --standby`` accepts."""
+def _law_node(law: str) -> NodeInfo:
+    own = LAWS[law].command.__module__.startswith('fara_controller.laws.')
+    return NodeInfo(law, 'fara_controller', law if own else CONTROLLER.executable,
+                    contract.law_node_name(law),
+                    'fara_controller.nodes.law_nodes:main' if own else CONTROLLER.main,
+                    'fara_controller.nodes.law_nodes:law_node',
+                    'fara_controller.nodes.law_nodes:law_node_specs', 'controller', True,
+                    law=law, arguments=() if own else ('--law', law))
+
+
+LAW_NODES: dict[str, NodeInfo] = {law: _law_node(law) for law in LAWS}
+"""One controller node per law (``ros2 run fara_controller <law>``, or ``fara_controller --law
+<law>`` for a law of another package: node ``fara_<law>``, its law fixed): the laws ``fara run
+--standby`` accepts."""
 
 COMPOSED_PROC = 'control'
 """The key of the composed process (:data:`COMPOSED`) among a process run's processes."""
@@ -122,6 +137,6 @@ PARAMETER_NODES: tuple[NodeInfo, ...] = (PLANT, OBSERVER, CONTROLLER, RECORDER)
 
 def console_scripts(package: str) -> set[str]:
     """The ``console_scripts`` lines the registry gives ``package``'s ``setup.py``."""
-    nodes = (*NODES, *LAW_NODES.values())
+    nodes = (*NODES, *(n for n in LAW_NODES.values() if not n.arguments))
     return ({n.entry_point for n in nodes if n.package == package}
             | {f'{exe} = {main}' for pkg, exe, main in TOOLS if pkg == package})

@@ -3,7 +3,7 @@
     ros2 launch fara_bringup fara.launch.py controller:=smc mode:=lockstep duration:=30 \\
         bag:=/tmp/run1
 
-Arguments: ``controller`` (proposed | smc | nftsmc | ...), ``mode`` (lockstep | realtime),
+Arguments: ``controller`` (a law of ``fara_controller.laws.LAWS``), ``mode`` (lockstep | realtime),
 ``duration`` (s: simulated in lockstep, wall in realtime), ``bag`` (output directory; empty:
 no recorder), ``composed`` (true: the observer and the controller in one process,
 ``fara_control``, as ``fara run --processes --composed``). The nodes, their order and their
@@ -89,7 +89,8 @@ def _nodes(context, *args, **kwargs):
 
 
 def generate_launch_description() -> LaunchDescription:
-    from fara_common.contract import LAWS, LOCKSTEP, MODES
+    from fara_common.contract import LOCKSTEP, MODES
+    from fara_controller.laws import LAWS
 
     return LaunchDescription([
         DeclareLaunchArgument('controller', default_value='proposed',

@@ -48,36 +48,34 @@ KERNEL_MODULES: tuple[str, ...] = (
     'fara_common.trajectory',
     'fara_sim.plant.step',
     'fara_observer.observer.usosmdo',
-    'fara_controller.laws.law_kernel',
-    'fara_controller.laws.proposed',
-    'fara_controller.laws.smc',
-    'fara_controller.laws.nftsmc',
-    'fara_controller.laws.ctc',
-    'fara_controller.laws.torque',
+    'fara_controller.laws',
     'fara_bringup.loop_kernel',
 )
-"""Every module of this project that defines a kernel; :func:`kernel` refuses any other module
-of :data:`OWN_PACKAGES`, so a new kernel file cannot be left out of the cache's digest. Modules
-of other packages (a user's law) are cached by numba's own check of their file."""
+"""Every module of this project that defines a kernel, or a package whose every module may (the
+laws: one file each); :func:`kernel` refuses any other module of :data:`OWN_PACKAGES`, so a new
+kernel file cannot be left out of the cache's digest. Modules of other packages (a user's law)
+are cached by numba's own check of their file."""
 
 OWN_PACKAGES = frozenset({'fara_common', 'fara_sim', 'fara_observer', 'fara_controller',
                           'fara_bringup'})
 """This project's packages (a user's package may be called ``fara_...`` too)."""
 
 
-def _module_file(name: str) -> Path | None:
-    """The source file of module ``name`` without importing it (nor its packages: a kernel
-    module is looked for while its package is being imported); None if not installed."""
+def _module_files(name: str) -> list[Path]:
+    """The source file of module ``name``, or every module file of package ``name``, without
+    importing anything (a kernel module is looked for while its package is being imported);
+    [] if not installed."""
     top, *rest = name.split('.')
     spec = util.find_spec(top)  # a top-level name: found, not imported
     if spec is None or not spec.submodule_search_locations:
-        return None
+        return []
     for root in spec.submodule_search_locations:
         path = Path(root, *rest)
-        for candidate in (path.with_suffix('.py'), path / '__init__.py'):
-            if candidate.is_file():
-                return candidate
-    return None
+        if path.with_suffix('.py').is_file():
+            return [path.with_suffix('.py')]
+        if (path / '__init__.py').is_file():
+            return sorted(path.glob('*.py'))
+    return []
 
 
 def _source_digest() -> str:
@@ -85,11 +83,14 @@ def _source_digest() -> str:
     package installs on a robot without the simulator's), and of numba's version."""
     h = hashlib.sha256(numba.__version__.encode())
     for name in KERNEL_MODULES:
-        h.update(name.encode())
-        path = _module_file(name)
-        if path is not None:
+        for path in _module_files(name):
+            h.update(f'{name}/{path.name}'.encode())
             h.update(path.read_bytes())
     return h.hexdigest()[:16]
+
+
+def _listed(module: str) -> bool:
+    return module in KERNEL_MODULES or module.rpartition('.')[0] in KERNEL_MODULES
 
 
 @lru_cache(maxsize=1)
@@ -114,7 +115,7 @@ def kernel(fn: F | None = None, *, signature: Any = None) -> Any:
 
     def wrap(f: F) -> F:
         module = f.__module__
-        if module.split('.')[0] in OWN_PACKAGES and module not in KERNEL_MODULES:
+        if module.split('.')[0] in OWN_PACKAGES and not _listed(module):
             raise RuntimeError(f'{module} defines a kernel but is not in '
                                'fara_common.compiled.KERNEL_MODULES')
         saved = numba_config.CACHE_DIR

@@ -14,24 +14,22 @@ Topics
 Nodes
     The default node names. The controller runs either as ``fara_controller`` (its law set by
     the ``controller`` parameter) or as one node per law, ``fara_<law>``
-    (:func:`law_node_name`); :func:`is_controller_node` is the test the plant, the controllers'
-    activation and the bag integrity checks apply to a publisher on the command topic.
+    (:func:`law_node_name`; the laws are ``fara_controller.laws.LAWS``, this package does not
+    list them); :func:`is_controller_node` is the test the plant, the controllers' activation
+    and the bag integrity checks apply to a publisher on the command topic.
     :data:`UNKNOWN_NODE` is what the ROS graph names the node of an endpoint whose node it has
     not discovered yet.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 MODES: tuple[str, str] = ('lockstep', 'realtime')
 """Plant modes: ``lockstep`` (the plant steps once per command and publishes /clock: a run is
 deterministic) and ``realtime`` (1/dt_s against the wall clock)."""
 LOCKSTEP, REALTIME = MODES
-
-LAWS: tuple[str, ...] = ('proposed', 'smc', 'nftsmc', 'ctc')
-"""The control laws, as the ``controller`` parameter names them (``fara_controller.laws``
-implements one per name; a test keeps the two in step)."""
 
 # --- QoS roles ---------------------------------------------------------------------------
 STATE = 'state'
@@ -144,14 +142,23 @@ UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
 """The node name the ROS graph gives an endpoint whose node it has not discovered yet."""
 
 
+SUITE_NODES: frozenset[str] = frozenset({
+    PLANT_NODE, OBSERVER_NODE, RECORDER_NODE, GATE_NODE, MONITOR_NODE, RUN_WATCH_NODE})
+"""The suite's nodes that are not controllers (no law may be named after one)."""
+LAW_NODE_PREFIX = 'fara_'
+
+
 def law_node_name(law: str) -> str:
     """The node of one law's controller, ``fara_<law>`` (``ros2 run fara_controller <law>``)."""
-    return f'fara_{law}'
+    return LAW_NODE_PREFIX + law
 
 
-CONTROLLER_NODES: frozenset[str] = frozenset(
-    {CONTROLLER_NODE, *(law_node_name(law) for law in LAWS)})
-"""Every name a fara controller node has by default."""
+ANY_LAW_NODE = law_node_name('*')
+"""A ``command_sources`` entry that follows every ``fara_<law>`` node (any law: a plug-in's
+too), whichever laws are installed, but none of :data:`SUITE_NODES`."""
+CONTROLLER_NODES: tuple[str, ...] = (CONTROLLER_NODE, ANY_LAW_NODE)
+"""Every name a fara controller node has by default: ``fara_controller`` and any
+``fara_<law>``."""
 
 
 def split_name(full: str) -> tuple[str, str]:
@@ -161,12 +168,20 @@ def split_name(full: str) -> tuple[str, str]:
 
 
 def is_controller_node(full: str, namespace: str = '/',
-                       names: frozenset[str] | set[str] = CONTROLLER_NODES) -> bool:
+                       names: Iterable[str] = CONTROLLER_NODES) -> bool:
     """True if ``full`` (``'/ns/name'``, as the graph names a node) is a fara controller of
     ``namespace``: one of ``names`` in that namespace (a ``fara_controller`` of another
-    namespace is another system's)."""
+    namespace is another system's). :data:`ANY_LAW_NODE` among ``names`` stands for every
+    ``fara_<identifier>`` that is not one of :data:`SUITE_NODES`."""
     ns, base = split_name(full)
-    return ns == (namespace.rstrip('/') or '/') and base in names
+    if ns != (namespace.rstrip('/') or '/'):
+        return False
+    names = set(names)
+    if base in names:
+        return True
+    law = base.removeprefix(LAW_NODE_PREFIX)
+    return (ANY_LAW_NODE in names and law != base and law.isidentifier()
+            and base not in SUITE_NODES)
 
 
 def known(name: str) -> bool:

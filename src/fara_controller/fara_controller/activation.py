@@ -58,7 +58,7 @@ def split_publishers(
     ``announced`` there (nodes that published a ``"<node>: law"`` status); a node of another
     namespace is foreign whatever its name; a publisher whose node is not discovered yet is
     neither."""
-    names = CONTROLLER_NODES | set(announced)
+    names = {*CONTROLLER_NODES, *announced}
     controllers, foreign = [], []
     for name in others:
         if is_controller_node(name, namespace, names):

@@ -1,10 +1,9 @@
 """Declared configuration of the controller: which law, its gains, limits and the reference.
 
 Parameter names: ``controller``, ``torque_limits_nm``, ``reference_amplitude_rad``,
-``reference_omega_rad_s`` and one group per law, ``proposed.*``, ``smc.*``, ``nftsmc.*``,
-``ctc.*`` (fields of :class:`ProposedGains`, :class:`SmcGains`, :class:`NftsmcGains`,
-:class:`CtcGains`). Every gain of every law is declared, so a law can be swapped in at run
-time with its own gains.
+``reference_omega_rad_s`` and one group per law of :data:`fara_controller.laws.LAWS`,
+``<law>.*`` (the fields of the law's gains dataclass). Every gain of every law is declared, so
+a law can be swapped in at run time with its own gains.
 """
 
 from __future__ import annotations

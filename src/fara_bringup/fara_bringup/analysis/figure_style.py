@@ -21,11 +21,13 @@ from fara_bringup.analysis import metrics
 from fara_bringup.analysis.bag import RunData
 from fara_bringup.analysis.report import Tracking, label, tracking
 from fara_common.mathutil import FloatArray
+from fara_controller.laws import LAWS
 
-COLOURS = {'smc': 'tab:red', 'nftsmc': 'tab:blue', 'proposed': 'tab:green', 'ctc': 'tab:purple'}
-STYLES = {'smc': '-', 'nftsmc': '--', 'proposed': '-', 'ctc': '-.'}
-"""Line style of each law: the two sliding-mode baselines, which chatter alike, differ in
-style as well as colour."""
+COLOURS: dict[str, str] = {name: spec.colour for name, spec in LAWS.items()}
+"""Colour of each law (declared with it)."""
+STYLES: dict[str, str] = {name: spec.linestyle for name, spec in LAWS.items()}
+"""Line style of each law (declared with it: the two sliding-mode baselines, which chatter
+alike, differ in style as well as colour)."""
 OTHER_COLOURS = ('tab:purple', 'tab:orange', 'tab:brown', 'tab:pink', 'tab:olive', 'tab:cyan')
 OTHER_STYLES = ('-.', ':', '-', '--')
 REFERENCE = {'color': '0.55', 'lw': 5.0, 'alpha': 0.45, 'solid_capstyle': 'butt'}
@@ -98,7 +100,7 @@ def line_widths(n: int) -> list[float]:
 
 
 def run_names(runs: Sequence[DrawnRun]) -> str:
-    """``smc``, ``smc and proposed``, ``smc, nftsmc and proposed``."""
+    """``smc``, ``smc and proposed``, ``smc, ctc and proposed``."""
     names = [r.name for r in runs]
     return names[0] if len(names) == 1 else ', '.join(names[:-1]) + ' and ' + names[-1]
 

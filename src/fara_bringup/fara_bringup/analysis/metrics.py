@@ -9,13 +9,12 @@ import numpy as np
 
 from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray
+from fara_controller.laws import LAWS
 
 PAPER_TABLE3_RMSE_RAD: dict[str, tuple[float, float, float]] = {
-    'smc': (6e-4, 1.8e-3, 4.5e-3),
-    'nftsmc': (2.34e-5, 1.473e-4, 7.561e-4),
-    'proposed': (2.74e-6, 7.78e-6, 1.991e-5),
-}
-"""Table 3 of the paper: RMSE (rad) per joint over t in [2, 30] s."""
+    name: spec.paper_rmse_rad for name, spec in LAWS.items() if spec.paper_rmse_rad}
+"""Table 3 of the paper: RMSE (rad) per joint over t in [2, 30] s, of each law that declares
+its row."""
 
 
 TABLE3_WINDOW_S: tuple[float, float | None] = (2.0, None)

@@ -102,7 +102,7 @@ def start_composed_process(req: Any, env: Mapping[str, str]) -> subprocess.Popen
 def start_standby_process(req: Any, law: str, env: Mapping[str, str]) -> subprocess.Popen:
     """The standby controller node of ``law`` as a process."""
     info = LAW_NODES[law]
-    return _start([str(executable(info.package, info.executable)),
+    return _start([str(executable(info.package, info.executable)), *info.arguments,
                    *standby_arguments(req, law)], env)
 
 

@@ -31,7 +31,7 @@ killed: no metadata.yaml or no MCAP summary) is read up to where it ends, with a
 
 EPILOG = """\
 examples:
-  fara analyze runs/smc runs/nftsmc runs/proposed --plots figs --json metrics.json
+  fara analyze runs/smc runs/proposed --plots figs --json metrics.json
   fara analyze runs/proposed --window 5,30 --tolerance 1e-4
 
 exit status: 0 on success, 2 on bad input (missing or damaged bag, no /joint_states or

@@ -33,18 +33,24 @@ from fara_common.contract import LOCKSTEP, MODES
 from fara_common.errors import FaraError
 from fara_common.ros.signals import Interrupted, blocked_signals
 from fara_controller.config import GAIN_GROUPS
+from fara_controller.laws import LAWS, PAPER_LAWS
 
-ORDER = ('smc', 'nftsmc', 'proposed')
-"""Controllers in the order of Table 3."""
-GUARDED = frozenset({'proposed'})
+ORDER: tuple[str, ...] = (*PAPER_LAWS, *(law for law in LAWS if law not in PAPER_LAWS))
+"""Controllers in the order of Table 3 (its laws, the largest RMSE first), then the others."""
+GUARDED = frozenset(name for name, spec in LAWS.items() if spec.guarded)
 """The laws with a singularity guard (the others' guard column is n/a, not zeros)."""
+
+
+def _names(laws: tuple[str, ...]) -> str:
+    labels = [LAWS[law].label for law in laws]
+    return labels[0] if len(labels) == 1 else ', '.join(labels[:-1]) + ' and ' + labels[-1]
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         'compare',
-        help='run SMC, NFTSMC and the proposed law over ROS 2 and write the comparison report',
-        description='Run the three controllers one after the other over ROS 2 (the node suite '
+        help=f'run {_names(PAPER_LAWS)} over ROS 2 and write the comparison report',
+        description='Run the controllers one after the other over ROS 2 (the node suite '
         'of fara run, lockstep by default), record OUT/bags/<controller>/, analyse the bags and '
         'write OUT/report.md (Table 3 beside the paper: values and ratios; the gains used; the '
         'deviations from the printed paper; Figs 4-10 embedded), OUT/results.json and '
@@ -63,8 +69,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--out', required=True, metavar='DIR', help='output directory')
     p.add_argument('--mode', choices=MODES, default=LOCKSTEP,
                    help='plant mode (default lockstep: deterministic, as fast as possible)')
-    p.add_argument('--controllers', default=','.join(ORDER), metavar='LIST',
-                   help='comma-separated subset of smc,nftsmc,proposed (default: all three)')
+    p.add_argument('--controllers', default=','.join(PAPER_LAWS), metavar='LIST',
+                   help=f'comma-separated laws of {",".join(ORDER)} (default: '
+                   f'{",".join(PAPER_LAWS)}, the laws of Table 3)')
     p.add_argument('--processes', action='store_true',
                    help='start the nodes as separate OS processes (as ros2 run would)')
     p.add_argument('--force', action='store_true',

@@ -13,8 +13,9 @@ from fara_bringup.bringup import run as run_suite
 from fara_bringup.commands.argtypes import duration
 from fara_bringup.domains import lease_domain
 from fara_bringup.progress import ProgressBar
-from fara_common.contract import LAWS, MODES
+from fara_common.contract import MODES
 from fara_common.ros.signals import Interrupted
+from fara_controller.laws import LAWS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -48,7 +49,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--standby', default='', metavar='LAWS',
                    help='comma-separated laws whose controller nodes (fara_<law>) run beside '
                    'the active one in standby, ready to be switched to with ros2 param set '
-                   '/fara_<law> active true (e.g. smc,nftsmc)')
+                   '/fara_<law> active true (e.g. smc,ctc)')
     p.add_argument('--recorder-process', action='store_true',
                    help='without --processes: run the recorder as a process of its own instead '
                    'of on the loop\'s executor (its own interpreter and GIL; measured slower on '

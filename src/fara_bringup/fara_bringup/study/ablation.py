@@ -27,19 +27,21 @@ from fara_bringup.study.common import (
     worst,
 )
 from fara_bringup.study.run import RunSpec
-
-STIFF_CTC = {'ctc.kp': 2.5e5, 'ctc.kd': 1e3}
+from fara_controller.laws import LAWS
 
 
 def variants(law: str) -> list[tuple[str, bool, dict[str, Any]]]:
-    """(label, observer term, controller overrides) of one law."""
-    if law == 'ctc':
-        return [('ctc + observer', True, {}), ('ctc', False, {'use_observer': False}),
-                ('ctc stiff + observer', True, STIFF_CTC)]
-    if law == 'proposed':
-        return [('proposed + observer', True, {}),
-                ('proposed', False, {'use_observer': False})]
-    return [(law, False, {}), (f'{law} + observer', True, {})]
+    """(label, observer term, controller overrides) of one law: with and without the observer
+    (its configured variant first), and each extra gain set it declares for the ablation (with
+    the observer)."""
+    spec = LAWS[law]
+    with_obs = (f'{law} + observer', True, {})
+    without = (law, False, {'use_observer': False} if spec.uses_observer else {})
+    out = [with_obs, without] if spec.uses_observer else [without, with_obs]
+    for label, gains in spec.ablation.items():
+        out.append((f'{law} {label} + observer', True,
+                    {f'{law}.{name}': value for name, value in gains.items()}))
+    return out
 
 
 class AblationStudy:
@@ -63,7 +65,7 @@ class AblationStudy:
                         settings={'variant': label, 'observer_term': obs,
                                   'mass_error': [mass] * 3},
                         plant={'mass_error': [mass] * 3}, control=control,
-                        observer_term=obs and law in ('smc', 'nftsmc')))
+                        observer_term=obs and not LAWS[law].uses_observer))
         return out
 
     def report(self, records: Sequence[Record], args: argparse.Namespace,

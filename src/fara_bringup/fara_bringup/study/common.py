@@ -14,13 +14,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from fara_bringup.study.output import write_atomic  # noqa: E402
 from fara_bringup.study.run import RunSpec  # noqa: E402
+from fara_controller.laws import LAWS  # noqa: E402
+from fara_controller.laws import PAPER_LAWS as PAPER_ORDER  # noqa: E402
 
-ALL_LAWS = ('proposed', 'smc', 'nftsmc', 'ctc')
-PAPER_LAWS = ('proposed', 'smc', 'nftsmc')
-COLOURS = {'smc': 'tab:red', 'nftsmc': 'tab:blue', 'proposed': 'tab:green', 'ctc': 'tab:purple'}
-LAW_NAMES = {'proposed': 'proposed', 'smc': 'SMC', 'nftsmc': 'NFTSMC', 'ctc': 'PD'}
-"""What a report or figure calls each law (``ctc``, the computed-torque PD, is "PD" in the text
-of the README and docs/; the law's identifier stays ``ctc`` on the command line and in data)."""
+ALL_LAWS: tuple[str, ...] = tuple(LAWS)
+"""Every law (:data:`fara_controller.laws.LAWS`), in its declared order."""
+PAPER_LAWS: tuple[str, ...] = tuple(n for n in LAWS if n in PAPER_ORDER)
+"""The laws of the paper's Table 3, in the suite's order."""
+COLOURS: dict[str, str] = {name: spec.colour for name, spec in LAWS.items()}
+LAW_NAMES: dict[str, str] = {name: spec.label for name, spec in LAWS.items()}
+"""What a report or figure calls each law (its declared label: the computed-torque PD is "PD";
+the law's identifier stays ``ctc`` on the command line and in data)."""
 
 Record = dict[str, Any]
 

@@ -28,7 +28,8 @@ import numpy as np
 from fara_bringup.analysis import metrics
 from fara_bringup.closed_loop import RunRecord
 from fara_common.mathutil import FloatArray
-from fara_controller.laws import Law, ProposedGains, proposed
+from fara_controller.laws import Law, proposed
+from fara_controller.laws.proposed import ProposedGains
 
 WINDOW_START_S = 2.0
 TOLERANCES_RAD = (1e-3, 1e-4, 1e-5)

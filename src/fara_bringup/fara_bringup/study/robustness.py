@@ -21,6 +21,7 @@ import numpy as np
 
 from fara_bringup.study.common import (
     COLOURS,
+    LAW_NAMES,
     PAPER_LAWS,
     Record,
     by_law,
@@ -33,6 +34,7 @@ from fara_bringup.study.common import (
 )
 from fara_bringup.study.metrics import CONVERGED_RAD
 from fara_bringup.study.run import RunSpec
+from fara_controller.laws import PAPER_LAWS as PAPER_ORDER
 
 RANGES = {
     'mass_error': (-0.3, 0.3),
@@ -109,15 +111,16 @@ class RobustnessStudy:
         lines.append(table(['law', 'runs', 'converged', 'RMSE median (rad)', 'RMSE p90 (rad)',
                             'RMSE range (rad)', 'chattering median (N m)',
                             'chattering p90 (N m)'], rows))
-        order = [law for law in ('smc', 'nftsmc', 'proposed') if law in laws]
-        if len(order) == 3:
+        order = [law for law in PAPER_ORDER if law in laws]  # Table 3's, largest RMSE first
+        if len(order) == len(PAPER_ORDER) > 1:
             per_sample: dict[int, dict[str, float]] = {}
             for r in records:
                 per_sample.setdefault(r['sample'], {})[r['controller']] = \
                     worst(r['rmse_rad']) or np.inf
             full = [v for v in per_sample.values() if all(k in v for k in order)]
-            held = sum(v['smc'] > v['nftsmc'] > v['proposed'] for v in full)
-            lines += ['', f'Table 3 ordering (SMC > NFTSMC > proposed, worst-joint RMSE) holds '
+            held = sum(all(v[a] > v[b] for a, b in zip(order, order[1:])) for v in full)
+            text = ' > '.join(LAW_NAMES[law] for law in order)
+            lines += ['', f'Table 3 ordering ({text}, worst-joint RMSE) holds '
                       f'on {held} of the {len(full)} samples.']
         from matplotlib.ticker import MaxNLocator
 

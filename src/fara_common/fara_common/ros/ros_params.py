@@ -12,7 +12,7 @@ once the set has been accepted::
 A rejected set returns ``SetParametersResult(successful=False, reason=<the DomainError text>)``,
 so the parameter keeps its old value and ``ros2 param set`` prints the reason.
 
-Several parameters that must change together (e.g. ``nftsmc.q`` and ``nftsmc.p``) have to be
+Several parameters that must change together (e.g. NFTSMC's ``q`` and ``p``) have to be
 set atomically (``set_parameters_atomically``, the ``SetParametersAtomically`` service): rclpy's
 ``set_parameters`` (the ``SetParameters`` service, ``ros2 param set``) hands the callback one
 parameter at a time, so each is validated against the others' current values.

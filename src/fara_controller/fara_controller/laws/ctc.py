@@ -51,5 +51,13 @@ def command(g, e, e_dot, qdd_ref, v, s) -> int:
     return 0
 
 
-LAW = LawSpec('ctc', True, CtcGains, command)
+LAW = LawSpec(
+    name='ctc', label='PD',
+    summary='computed-torque PD with the observer term, not in the paper: what the observer '
+    'alone gives',
+    uses_observer=True, gains=CtcGains, command=command,
+    gains_source='not in the paper: the computed-torque PD baseline (laws/ctc.py)',
+    colour='tab:purple', linestyle='-.', marker='v', order=3,
+    ablation={'stiff': {'kp': 2.5e5, 'kd': 1e3}},
+)
 """Computed-torque PD (uses the observer)."""

@@ -25,7 +25,8 @@ core); the compiled loops take ``spec.command`` itself as a first-class function
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import astuple, dataclass
+import dataclasses
+from dataclasses import astuple, dataclass, field
 from typing import Any, NamedTuple
 
 from numba import types
@@ -53,18 +54,65 @@ class LawOutput(NamedTuple):
     """Boolean per joint: the law replaced a singular factor by its guarded value this step."""
 
 
+class Deviation(NamedTuple):
+    """Where a law departs from the printed paper (the report's deviations table)."""
+
+    where: str
+    """The paper's place: ``'eq 13, surface'``."""
+    printed: str
+    implemented: str
+    why: str
+
+
 @dataclass(frozen=True)
 class LawSpec:
-    """A control law as the rest of the suite sees it."""
+    """A control law, declared once in its own module as ``LAW = LawSpec(...)``: everything
+    the rest of the suite knows of it (the nodes' parameters and help, the command line, the
+    configuration files and their docs, the figures, the reports and the studies) comes from
+    here."""
 
     name: str
-    """The name on the command line and in the ``controller`` parameter."""
+    """The name on the command line and in the ``controller`` parameter (a Python identifier,
+    lower case: the per-law node is ``fara_<name>``)."""
+    label: str
+    """How tables, figures and reports name it (``'SMC'``)."""
+    summary: str
+    """One line for ``--help``: what it is, with its equation (``'conventional sliding-mode
+    control, eq 29'``)."""
     uses_observer: bool
-    """True if its torque takes the observer's estimate (tau_ob of eq 17)."""
+    """True if its torque takes the observer's estimate (tau_ob of eq 17); the studies give a
+    law without it the estimate as a variant (ablation), and take it away from one with it."""
     gains: type
-    """Its gains: a frozen dataclass of :func:`fara_common.parameters.param` fields."""
+    """Its gains: a frozen dataclass of :func:`fara_common.parameters.param` fields, each with
+    its default, unit, range and description (the ROS parameters ``<name>.<field>``). The
+    tuning study searches every field within its declared range (log scale for a quantity with
+    a unit, linear for an exponent; :mod:`fara_bringup.study.tuning.space`)."""
     command: Callable[..., int]
     """Its command kernel (:data:`LAW_SIGNATURE`)."""
+    guarded: bool = False
+    """True if its command has a singularity guard (the bit mask it returns; the reports count
+    how often it acts)."""
+    colour: str = 'tab:gray'
+    """Its colour in every figure (a Matplotlib colour)."""
+    linestyle: str = '-'
+    marker: str = 'D'
+    gains_source: str = 'not given by the paper'
+    """Where its default gains come from (the parameter files' header: ``'Table 2'``)."""
+    order: int | None = None
+    """Where it comes in tables, figures and the studies' law lists (smaller first); the
+    built-in laws take 0 to 3, a law that declares none comes after them, by name."""
+    paper_rmse_rad: tuple[float, float, float] | None = None
+    """The paper's Table 3 row for this law (E1, E2, E3 in rad), if the paper has one."""
+    ablation: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Extra gain sets the ablation study also runs, by label (``{'stiff': {'kp': ...}}``)."""
+    deviations: tuple[Deviation, ...] = ()
+    """Where it departs from the printed paper (its module's docstring derives each)."""
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier() or self.name != self.name.lower():
+            raise DomainError(f'a law name must be a lower-case identifier, got {self.name!r}')
+        if not dataclasses.is_dataclass(self.gains):
+            raise DomainError(f'{self.name}: gains must be a dataclass of declared parameters')
 
 
 def gain_array(gains: Any) -> FloatArray:

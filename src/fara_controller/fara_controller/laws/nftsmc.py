@@ -25,7 +25,7 @@ from fara_common.errors import DomainError
 from fara_common.kernel_math import sig, sign
 from fara_common.limits import GAIN_MAX
 from fara_common.parameters import check_fields, param
-from fara_controller.laws.law_kernel import LAW_SIGNATURE, LawSpec
+from fara_controller.laws.law_kernel import LAW_SIGNATURE, Deviation, LawSpec
 
 
 @dataclass(frozen=True)
@@ -74,5 +74,18 @@ def command(g, e, e_dot, qdd_ref, v, s) -> int:
     return 0
 
 
-LAW = LawSpec('nftsmc', False, NftsmcGains, command)
+LAW = LawSpec(
+    name='nftsmc', label='NFTSMC',
+    summary='nonsingular fast terminal sliding-mode control, a reading of eq 30, without the '
+    'observer',
+    uses_observer=False, gains=NftsmcGains, command=command,
+    gains_source='the paper gives none, see docs/paper.md "Baseline gains"',
+    colour='tab:blue', linestyle='--', marker='^', order=2,
+    paper_rmse_rad=(2.34e-5, 1.473e-4, 7.561e-4),
+    deviations=(
+        Deviation('eq 30, NFTSMC', 'garbled surface, ref [40] not found',
+                  's = e + psi4 sig(e_dot)^(q/p)',
+                  'standard nonsingular terminal surface with the printed parameters'),
+    ),
+)
 """The NFTSMC baseline (standard reading of eq 30; no observer)."""

@@ -59,7 +59,7 @@ from math import copysign
 from fara_common.compiled import kernel
 from fara_common.limits import GAIN_MAX
 from fara_common.parameters import check_fields, param
-from fara_controller.laws.law_kernel import LAW_SIGNATURE, LawSpec
+from fara_controller.laws.law_kernel import LAW_SIGNATURE, Deviation, LawSpec
 
 
 @dataclass(frozen=True)
@@ -142,5 +142,23 @@ def terms_rows(g, e, e_dot, out) -> None:
             out[k, j, 3], out[k, j, 4], out[k, j, 5] = a, b, r
 
 
-LAW = LawSpec('proposed', True, ProposedGains, command)
+LAW = LawSpec(
+    name='proposed', label='proposed',
+    summary="the paper's fixed-time law, eq 13 and 17, with the observer",
+    uses_observer=True, gains=ProposedGains, command=command, guarded=True,
+    gains_source='Table 2 (epsilon is our singularity guard)',
+    colour='tab:green', linestyle='-', marker='o', order=0,
+    paper_rmse_rad=(2.74e-6, 7.78e-6, 1.991e-5),
+    deviations=(
+        Deviation('eq 13, surface', '1/kappa1^rho1', 'kappa1^(-1/rho1)',
+                  'only this makes s = 0 equivalent to eq 14'),
+        Deviation('eq 13-14', '|e|^mu1, |e|^rho1', 'sig(e)^mu1, sig(e)^rho1',
+                  'unsigned powers drive negative errors away from zero'),
+        Deviation('eq 16-17', '[e]^(mu1-1)', '|e|^(mu1-1)', 'the derivative of sig(e)^mu1'),
+        Deviation('eq 17, tau_eq', '|Y|^(1-1/rho1) e_dot', 'max(|Y|, epsilon)^(1-1/rho1) e_dot',
+                  'singular as Y -> 0 with e_dot != 0; the guard is counted'),
+        Deviation('eq 17, tau_r', 'FxPRRL as printed', 'kept as printed',
+                  'eq 18 misses a factor >= 0; compensating it diverges at 1 kHz'),
+    ),
+)
 """The proposed fixed-time law of eq 17 (uses the observer)."""

@@ -54,5 +54,11 @@ def command(g, e, e_dot, qdd_ref, v, s) -> int:
     return 0
 
 
-LAW = LawSpec('smc', False, SmcGains, command)
+LAW = LawSpec(
+    name='smc', label='SMC', summary='conventional sliding-mode control, eq 29, without the observer',
+    uses_observer=False, gains=SmcGains, command=command,
+    gains_source='the paper gives none, see docs/paper.md "Baseline gains"',
+    colour='tab:red', linestyle='-', marker='s', order=1,
+    paper_rmse_rad=(6e-4, 1.8e-3, 4.5e-3),
+)
 """Eq 29 (no observer)."""

@@ -20,22 +20,13 @@ together; a name both declare, such as ``joints``, gets one value for both).
 
 from __future__ import annotations
 
-import argparse
-from collections.abc import Sequence
 import sys
 
-from fara_common.contract import CONTROLLER_NODE, LAWS, OBSERVER_NODE, law_node_name
+from fara_common.contract import CONTROLLER_NODE, OBSERVER_NODE, law_node_name
 from fara_common.ros.executor import run_nodes
-from fara_common.ros.usage import exit_on_help, user_args
+from fara_common.ros.usage import exit_on_help
 
 NAME = 'fara_control'
-
-
-def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog=NAME, add_help=False)
-    p.add_argument('--law', choices=LAWS, default=None)
-    known, _ = p.parse_known_args(user_args(argv))
-    return known
 
 
 def main(args: list[str] | None = None) -> None:
@@ -43,15 +34,13 @@ def main(args: list[str] | None = None) -> None:
     from fara_controller.config import controller_specs
     from fara_controller.nodes.controller_node import ControllerNode
     from fara_controller.nodes.law_nodes import law_node, law_node_specs
+    from fara_controller.nodes.options import law_option
     from fara_observer.config import observer_specs
     from fara_observer.nodes.observer_node import ObserverNode
 
     argv = sys.argv if args is None else args
-    try:
-        law = _parse(argv).law
-    except SystemExit:
-        raise SystemExit(2) from None
-    specs = [*observer_specs(), *(law_node_specs() if law else controller_specs())]
+    law = law_option(argv)
+    specs = [*observer_specs(), *(law_node_specs(law) if law else controller_specs())]
     controller = law_node_name(law) if law else CONTROLLER_NODE
     exit_on_help(argv, NAME, __doc__ or '', specs, f'{OBSERVER_NODE} or /{controller}')
     # rclpy reads only what follows --ros-args: --law stays ours

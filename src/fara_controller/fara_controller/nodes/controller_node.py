@@ -20,8 +20,8 @@ A step is only taken while some node subscribes to the commands, so that a comma
 lost to a not-yet-matched plant; the lockstep plant re-publishes the state until it is taken.
 
 ``active`` (see :mod:`fara_controller.activation`): a standby node steps on every state but
-holds no publisher and publishes nothing; ``ros2 run fara_controller proposed`` (``smc``,
-``nftsmc``, ``ctc``) starts a node of that law named ``fara_proposed`` (...) for switching
+holds no publisher and publishes nothing; ``ros2 run fara_controller <law>`` (or
+``fara_controller --law <law>``) starts a node of that law named ``fara_<law>`` for switching
 laws this way (:mod:`fara_controller.nodes.law_nodes`).
 """
 
@@ -292,7 +292,16 @@ class ControllerNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point ``fara_controller`` (``--ros-args --params-file config/controller.yaml``)."""
+    """Entry point ``fara_controller`` (``--ros-args --params-file config/controller.yaml``);
+    ``fara_controller --law LAW`` runs the node of one law, ``fara_<law>``
+    (:mod:`fara_controller.nodes.law_nodes`)."""
+    from fara_controller.nodes.law_nodes import run_law_node
+    from fara_controller.nodes.options import law_option
+
+    law = law_option(args)
+    if law is not None:
+        run_law_node(law, args, f'{CONTROLLER_NODE} --law {law}')
+        return
     run_node(ControllerNode, CONTROLLER_NODE, args, __doc__, controller_specs())
 
 

@@ -5,28 +5,38 @@ Each is the controller node (:mod:`fara_controller.nodes.controller_node`) with 
 all; its ``controller`` entry is ignored). Several may run on the same topics; the ``active``
 parameter picks the one that publishes: ``-p active:=false`` starts one in standby, and
 ``ros2 param set /fara_smc active true`` switches to it (the active one goes standby by itself).
+
+Every law of :data:`fara_controller.laws.LAWS` has one: a law of this package through its own
+executable (named after the law; ``setup.py`` makes one per law module), any law, a plug-in's
+included, through ``fara_controller --law <law>``.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+import sys
 from typing import Any
 
 from rclpy.parameter import Parameter
 
-from fara_common.contract import LAWS, law_node_name
+from fara_common.contract import law_node_name
 from fara_common.errors import DomainError
 from fara_common.parameters import ParamSpec
 from fara_common.ros.executor import run_node
-from fara_controller.config import controller_specs
+from fara_controller.config import GAIN_GROUPS, controller_specs
+from fara_controller.laws import LAWS
 from fara_controller.nodes.controller_node import ControllerNode
 
 FIXED = 'controller'
 """The parameter a per-law node fixes (to its law)."""
 
 
-def law_node_specs() -> list[ParamSpec]:
-    """The parameters of a per-law node: the controller's, without ``controller``."""
-    return [s for s in controller_specs() if s.name != FIXED]
+def law_node_specs(law: str) -> list[ParamSpec]:
+    """The parameters of the node of ``law`` that its help and docs show: the controller's,
+    without ``controller`` and without the other laws' gains (it declares those too, so that
+    one ``config/controller.yaml`` serves every node)."""
+    others = tuple(f'{name}.' for name in GAIN_GROUPS if name != law)
+    return [s for s in controller_specs() if s.name != FIXED and not s.name.startswith(others)]
 
 
 def law_node(law: str, **kwargs: Any) -> ControllerNode:
@@ -39,46 +49,29 @@ def law_node(law: str, **kwargs: Any) -> ControllerNode:
                           **kwargs)
 
 
-def _main(law: str, args: list[str] | None) -> None:
-    run_node(lambda: law_node(law), law, args, __doc__, law_node_specs(),
+HELP = """ROS 2 node {node}: the controller node with its law fixed to {label}: {summary}.
+
+It takes the controller's parameters, but not controller, and this law's gains
+({law}.*): config/controller.yaml serves every controller node. Several controller nodes may run
+on the same topics; the active parameter picks the one that publishes: -p active:=false starts
+one in standby, and "ros2 param set /{node} active true" switches to it (the active one goes
+standby by itself, without a bump: a standby node steps on every state).
+"""
+
+
+def help_text(law: str) -> str:
+    """The node's ``--help`` text, in a user's words, with the law's own line."""
+    spec = LAWS[law]
+    return HELP.format(node=law_node_name(law), label=spec.label, summary=spec.summary, law=law)
+
+
+def run_law_node(law: str, args: list[str] | None, executable: str) -> None:
+    """The ``main()`` of the node of ``law``, run as ``executable``."""
+    run_node(lambda: law_node(law), executable, args, help_text(law), law_node_specs(law),
              node_name=law_node_name(law))
 
 
-def proposed_node(**kwargs: Any) -> ControllerNode:
-    """Node ``fara_proposed``."""
-    return law_node('proposed', **kwargs)
-
-
-def smc_node(**kwargs: Any) -> ControllerNode:
-    """Node ``fara_smc``."""
-    return law_node('smc', **kwargs)
-
-
-def nftsmc_node(**kwargs: Any) -> ControllerNode:
-    """Node ``fara_nftsmc``."""
-    return law_node('nftsmc', **kwargs)
-
-
-def ctc_node(**kwargs: Any) -> ControllerNode:
-    """Node ``fara_ctc`` (the computed-torque PD baseline, not in the paper)."""
-    return law_node('ctc', **kwargs)
-
-
-def proposed(args: list[str] | None = None) -> None:
-    """Entry point ``proposed``: node ``fara_proposed``."""
-    _main('proposed', args)
-
-
-def smc(args: list[str] | None = None) -> None:
-    """Entry point ``smc``: node ``fara_smc``."""
-    _main('smc', args)
-
-
-def nftsmc(args: list[str] | None = None) -> None:
-    """Entry point ``nftsmc``: node ``fara_nftsmc``."""
-    _main('nftsmc', args)
-
-
-def ctc(args: list[str] | None = None) -> None:
-    """Entry point ``ctc``: node ``fara_ctc``."""
-    _main('ctc', args)
+def main(args: list[str] | None = None) -> None:
+    """Entry point of the per-law executables: the law is the executable's name."""
+    law = Path((sys.argv if args is None else args)[0]).name
+    run_law_node(law, args, law)

@@ -60,9 +60,10 @@ class PlantNodeConfig:
         'run sets it to the number of its nodes that subscribe)', low=0, high=1000,
     )
     command_sources: list[str] = param(
-        sorted(CONTROLLER_NODES), 'the node names (in the plant\'s namespace) whose commands the '
-        'lockstep plant follows; a command while any other publisher is matched on the command '
-        'topic is dropped (counted, ERROR). fara run gives its own controller nodes',
+        list(CONTROLLER_NODES), 'the node names (in the plant\'s namespace) whose commands the '
+        'lockstep plant follows (fara_* stands for every fara_<law> node); a command while any '
+        'other publisher is matched on the command topic is dropped (counted, ERROR). fara run '
+        'gives its own controller nodes',
         length=(1, 64), read_only=True,
     )
     gate_node: str = param(

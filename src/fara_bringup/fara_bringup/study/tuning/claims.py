@@ -32,6 +32,7 @@ from fara_bringup.study.tuning.levels import PROPOSED, Level, chattering_levels
 from fara_bringup.study.tuning.search import Variant
 from fara_bringup.study.tuning.study import Plan
 from fara_bringup.study.tuning.verdict import Verdict, judge, rule_text
+from fara_controller.laws import LAWS, PAPER_LAWS
 
 PAPER, SAME_OBSERVER, OBSERVER = 'paper', 'same observer', 'observer'
 GROUPS = {PAPER: "the paper's ordering, with the paper's configurations (the observer for the "
@@ -61,9 +62,11 @@ class Claim:
 def claims(variants: Sequence[Variant]) -> list[Claim]:
     """The comparisons of the module docstring whose two variants were run, in that order."""
     have = set(variants)
-    smc, nftsmc = Variant('smc', False), Variant('nftsmc', False)
-    out = [Claim(PAPER, nftsmc, smc), Claim(PAPER, PROPOSED, nftsmc),
-           Claim(PAPER, PROPOSED, smc)]
+    # Table 3's ordering, each law as the paper configures it (its own observer or none):
+    # every law more accurate than each law above it (NFTSMC than SMC, proposed than both)
+    paper = [Variant(law, LAWS[law].uses_observer) for law in PAPER_LAWS]
+    out = [Claim(PAPER, better, worse) for i, better in enumerate(paper)
+           for worse in reversed(paper[:i])]
     laws = list(dict.fromkeys(v.law for v in variants))
     out += [Claim(SAME_OBSERVER, PROPOSED, Variant(law, True)) for law in laws
             if law != PROPOSED.law]

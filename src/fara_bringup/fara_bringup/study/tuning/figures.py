@@ -42,8 +42,9 @@ from fara_bringup.study.tuning.claims import Assessment
 from fara_bringup.study.tuning.levels import UNCONSTRAINED
 from fara_bringup.study.tuning.search import Variant
 from fara_bringup.study.tuning.verdict import HOLDS, REFUTED
+from fara_controller.laws import LAWS
 
-MARKERS = {'proposed': 'o', 'smc': 's', 'nftsmc': '^', 'ctc': 'v'}
+MARKERS: dict[str, str] = {name: spec.marker for name, spec in LAWS.items()}
 """Front markers per law, so that fronts that overlap stay apart."""
 LEVEL_MARKERS = {'unconstrained': 'o', 'configured': 's', 'cap': 'D'}
 VERDICT_COLOURS = {HOLDS: 'tab:green', REFUTED: 'tab:red'}

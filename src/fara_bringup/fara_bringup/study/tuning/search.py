@@ -31,13 +31,15 @@ from dataclasses import dataclass
 import math
 from typing import Any
 import warnings
+import zlib
 
 import numpy as np
 
-from fara_bringup.study.common import ALL_LAWS, LAW_NAMES
+from fara_bringup.study.common import LAW_NAMES
 from fara_bringup.study.metrics import CONVERGED_RAD
 from fara_bringup.study.tuning.conditions import CONDITIONS
 from fara_bringup.study.tuning.space import Dimension
+from fara_controller.laws import LAWS
 
 PENALTY = (3.0, 9.0)
 """log10 objectives told for a run without finite ones (1e3 rad, 1e9 N m per step)."""
@@ -45,9 +47,12 @@ MISSED = 10.0
 """Constraint violation of a run without a finite error (log10 of 1e7 rad / 1e-3 rad)."""
 FLOOR = 1e-15
 """Objectives are floored here before the log (a zero chattering is possible)."""
-OBSERVER_LAWS = ('proposed', 'ctc')
-"""Laws whose own command includes the observer term (``use_observer: false`` removes it);
-SMC and NFTSMC get it from :class:`~fara_bringup.study.variants.WithObserver`."""
+
+
+def own_observer(law: str) -> bool:
+    """True if the law's own torque includes the observer term (``use_observer: false``
+    removes it); a law without it gets it as ``RunSpec.observer_term``."""
+    return LAWS[law].uses_observer
 
 
 @dataclass(frozen=True)
@@ -71,34 +76,29 @@ class Variant:
     @property
     def control(self) -> dict[str, Any]:
         """Controller overrides that select the variant."""
-        return {'use_observer': False} if self.law in OBSERVER_LAWS and not self.observer \
+        return {'use_observer': False} if own_observer(self.law) and not self.observer \
             else {}
 
     @property
     def observer_term(self) -> bool:
         """RunSpec.observer_term: the observer given to a law that has none of its own."""
-        return self.observer and self.law not in OBSERVER_LAWS
-
-    @property
-    def as_configured(self) -> bool:
-        """The suite's configuration of the law: the paper's for proposed (with), SMC and
-        NFTSMC (without), and the PD with the observer."""
-        return self.observer == (self.law in OBSERVER_LAWS)
+        return self.observer and not own_observer(self.law)
 
 
 def variants(laws: Sequence[str]) -> list[Variant]:
     """Every law of ``laws`` with and without the observer, its configured variant first."""
     out = []
     for law in laws:
-        first = law in OBSERVER_LAWS
+        first = own_observer(law)
         out += [Variant(law, first), Variant(law, not first)]
     return out
 
 
 def search_seed(seed: int, variant: Variant, condition: str) -> int:
     """The sampler seed of one search (independent of the other searches of the study)."""
-    ss = np.random.SeedSequence([seed, ALL_LAWS.index(variant.law), int(variant.observer),
-                                 CONDITIONS.index(condition)])
+    spec = LAWS[variant.law]  # the built-in laws' orders are 0-3; another law: its name's crc
+    key = spec.order if spec.order is not None else 1000 + zlib.crc32(spec.name.encode())
+    ss = np.random.SeedSequence([seed, key, int(variant.observer), CONDITIONS.index(condition)])
     return int(ss.generate_state(1)[0])
 
 
