@@ -1,0 +1,1 @@
+"""Boundary-layer sliding-mode control, a law of the fara suite (see ``blsmc``)."""
