@@ -55,7 +55,8 @@ def command(g, e, e_dot, qdd_ref, v, s) -> int:
 
 
 LAW = LawSpec(
-    name='smc', label='SMC', summary='conventional sliding-mode control, eq 29, without the observer',
+    name='smc', label='SMC',
+    summary='conventional sliding-mode control, eq 29, without the observer',
     uses_observer=False, gains=SmcGains, command=command,
     gains_source='the paper gives none, see docs/paper.md "Baseline gains"',
     colour='tab:red', linestyle='-', marker='s', order=1,
