@@ -151,8 +151,8 @@ def test_a_realtime_run_that_lost_states_or_its_controller_fails(
 
 def test_realtime_simulated_time_is_the_plant_s_not_the_wall_s() -> None:
     """A realtime run's simulated time is what the plant reached (its steps), which is less
-    than the wall time when it fell behind; the process monitor reads it from the plant's
-    /diagnostics, the in-process run from the plant."""
+    than the wall time when it fell behind; the process monitor takes it from the states it
+    saw (the run's mode says which reading), the in-process run from the plant."""
     from types import SimpleNamespace
 
     from fara_bringup.bringup.in_process import InProcess
@@ -161,10 +161,10 @@ def test_realtime_simulated_time_is_the_plant_s_not_the_wall_s() -> None:
     watch = ProcessWatch.__new__(ProcessWatch)
     watch.dt_ns, watch.first_ns = 1_000_000, 1_797_000_000_000_000_000  # a wall-clock stamp
     watch.last_ns = watch.first_ns + 11_800_000_000
-    watch.plant = {'mode': 'realtime', 'steps': '15000'}  # its count from before the run too
+    watch.mode, watch.plant = 'realtime', {'steps': 15000}  # its count from before the run too
     assert watch.sim_ns() == 11_800_000_000  # 11.8 s between the states seen: the run's
     watch.first_ns, watch.last_ns = 0, 5_000_000
-    watch.plant = {'mode': 'lockstep', 'steps': '5'}
+    watch.mode, watch.plant = 'lockstep', {'steps': 5}
     assert watch.sim_ns() == 5_000_000  # lockstep: the state's stamp is simulated time
     plant = SimpleNamespace(core=SimpleNamespace(plant=SimpleNamespace(time_ns=12_800_000_000)))
     assert InProcess(SimpleNamespace(spin=lambda: None), plant, {}).sim_ns() == 12_800_000_000

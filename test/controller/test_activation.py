@@ -46,7 +46,7 @@ def test_only_fara_controllers_count_a_foreign_publisher_is_neither() -> None:
     controllers, foreign = split_publishers(
         ['/fara_smc', '/teleop', '/my_law', '/_NODE_NAME_UNKNOWN_', '/_ros2cli_1234',
          '/evil/fara_controller'], ['my_law'])
-    assert controllers == ['/fara_smc', '/my_law']  # by name, or by its ": law" announcement
+    assert controllers == ['/fara_smc', '/my_law']  # by name, or as it shares its time origin
     # e.g. ros2 topic pub; a controller's name in another namespace is another system's
     assert foreign == ['/teleop', '/_ros2cli_1234', '/evil/fara_controller']
     assert split_publishers(['/robot1/fara_smc', '/fara_smc'], namespace='/robot1') == (

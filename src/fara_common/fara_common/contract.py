@@ -103,6 +103,25 @@ TOPIC_TYPES: dict[str, str] = {t.name: t.type for t in RECORDED}
 """``{absolute name: type}`` of :data:`RECORDED`."""
 BY_NAME: dict[str, Topic] = {t.name: t for t in RECORDED}
 
+REFERENCE_ORIGIN = Topic(
+    '/fara/reference_origin', 'std_msgs/msg/Header', LATCHED,
+    "the active controller's reference time origin t_0 (stamp) and its full node name "
+    '(frame_id); transient local: a controller that becomes active takes it, so that a law '
+    'switch does not jump the reference')
+PLANT_STATUS = Topic(
+    '/fara/plant_status', 'std_msgs/msg/Int64MultiArray', STATUS,
+    "the plant's counters at 10 Hz, one value per name of PLANT_STATUS_FIELDS, in that order, "
+    'each dimension labelled with its name')
+PLANT_STATUS_FIELDS: tuple[str, ...] = (
+    'steps', 'foreign_command_publishers', 'contested_commands', 'rejected_commands',
+    'non_finite_states', 'timeouts')
+"""The values of :data:`PLANT_STATUS`: steps taken, publishers ever matched on the command topic
+that were not followed controllers, commands dropped while the topic was contested, invalid
+commands, refused steps, command timeouts."""
+INTERNAL: tuple[Topic, ...] = (REFERENCE_ORIGIN, PLANT_STATUS)
+"""Typed topics the suite's nodes exchange besides the loop's (not recorded): what
+``/diagnostics``, which is for people, must not carry as data."""
+
 TF = Topic('/tf', 'tf2_msgs/msg/TFMessage', STATE, 'link transforms every 10 ms of state')
 TF_STATIC = Topic('/tf_static', 'tf2_msgs/msg/TFMessage', LATCHED, 'the fixed joints, once')
 TRACKING_ERROR = Topic('/tracking_error', JOINT_STATE_TYPE, STATE,

@@ -21,8 +21,8 @@ command topic are the nodes that are active or activating.
   operator sets one's ``active`` to false.
 
 Only fara controller nodes count (:func:`split_publishers`: a node with a fara controller's name,
-:func:`fara_common.contract.is_controller_node`, or one that announced a ``": law"`` status on
-/diagnostics). Any
+:func:`fara_common.contract.is_controller_node`, or one that publishes its reference time origin
+on ``/fara/reference_origin``, the hand-over topic only fara controllers speak). Any
 other publisher on the command topic (``ros2 topic pub``, rqt, a teleop node) is foreign: the
 node keeps publishing and reports it as an ERROR (it never yields to it, so no intruder can
 switch the arm's controller off).
@@ -55,9 +55,9 @@ def split_publishers(
     nodes) as ``(controllers, foreign)``.
 
     A controller is a node of ``namespace`` with a fara controller's name, or one of
-    ``announced`` there (nodes that published a ``"<node>: law"`` status); a node of another
-    namespace is foreign whatever its name; a publisher whose node is not discovered yet is
-    neither."""
+    ``announced`` there (the nodes that publish their reference time origin, the hand-over
+    topic of the controllers); a node of another namespace is foreign whatever its name; a
+    publisher whose node is not discovered yet is neither."""
     names = {*CONTROLLER_NODES, *announced}
     controllers, foreign = [], []
     for name in others:

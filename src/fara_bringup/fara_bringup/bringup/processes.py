@@ -51,7 +51,6 @@ from fara_common.ros.signals import PARENT_PID_ENV, blocked_signals
 
 STOP_TIMEOUT_S = 30.0
 """How long a node may take to stop on SIGINT before it is killed (a long bag's summary)."""
-PLANT_STATUS = f'{contract.PLANT_NODE}: loop'
 WATCH_SLICE_S = 0.05
 """Wall time the monitor's executor runs between two progress checks (s). The monitor takes
 every /joint_states (the gate subscription) on rclpy's EventsExecutor: on the default
@@ -145,22 +144,23 @@ class ProcessWatch(Spinner):
     """The monitor's view of a run of processes (see module docstring)."""
 
     def __init__(self, executor: Any, monitor: Any, procs: dict[str, subprocess.Popen],
-                 dt_s: float) -> None:
-        from diagnostic_msgs.msg import DiagnosticArray
+                 dt_s: float, mode: str) -> None:
+        from std_msgs.msg import Int64MultiArray
 
         from fara_common.ros.executor import SlicedSpin
         from fara_common.ros.qos import STATUS_QOS
 
         self.executor, self.monitor, self.procs, self.dt_ns = executor, monitor, procs, \
             round(dt_s * 1e9)
+        self.mode = mode
         self.sliced = SlicedSpin(executor, monitor, WATCH_SLICE_S)
         self.first_ns: int | None = None
         self.last_ns: int | None = None
         self.count = 0
-        self.plant: dict[str, str] = {}
-        """The plant's last /diagnostics values."""
-        monitor.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.node_name,
-                                    self._on_diagnostics, STATUS_QOS)
+        self.plant: dict[str, int] = {}
+        """The plant's last status (contract.PLANT_STATUS)."""
+        monitor.create_subscription(Int64MultiArray, contract.PLANT_STATUS.node_name,
+                                    self._on_plant_status, STATUS_QOS)
 
     def on_state(self, data: bytes) -> None:
         from fara_common.cdr import stamp_ns
@@ -173,10 +173,12 @@ class ProcessWatch(Spinner):
         self.last_ns = ns
         self.count += 1
 
-    def _on_diagnostics(self, msg: Any) -> None:
-        for status in msg.status:
-            if status.name == PLANT_STATUS:
-                self.plant = {kv.key: kv.value for kv in status.values}
+    def _on_plant_status(self, msg: Any) -> None:
+        from fara_common.ros.typed import plant_status_values
+
+        values = plant_status_values(msg)
+        if values is not None:
+            self.plant = values
 
     def spin(self) -> None:
         self.sliced.spin()
@@ -185,7 +187,7 @@ class ProcessWatch(Spinner):
         """Lockstep: the latest state's stamp; realtime: the simulated time between the first
         and the latest state seen (stamps ``t_start + k dt``; the gate opens, and the realtime
         plant starts, when the watch starts seeing states)."""
-        if self.plant.get('mode') == contract.REALTIME or (
+        if self.mode == contract.REALTIME or (
                 self.first_ns is not None and self.first_ns >= REALTIME_STAMP_NS):
             if self.first_ns is None or self.last_ns is None:
                 return None
@@ -196,11 +198,20 @@ class ProcessWatch(Spinner):
         for stem, proc in self.procs.items():
             if proc.poll() is not None:
                 raise RunError(f'{stem} exited early with status {proc.returncode}')
-        foreign = self.plant.get('foreign_command_publishers', '0')
-        if foreign.isdigit() and int(foreign) > 0:
-            raise foreign_commands(self.plant.get('foreign_command_nodes', f'{foreign} node(s)'),
+        foreign = self.plant.get('foreign_command_publishers', 0)
+        if foreign > 0:
+            raise foreign_commands(self._foreign_names(foreign),
                                    self.monitor.context.get_domain_id(),
-                                   self.plant.get('mode') != contract.REALTIME)
+                                   self.mode != contract.REALTIME)
+
+    def _foreign_names(self, count: int) -> str:
+        """The command topic's publishers the graph shows that are not fara controllers (the
+        plant counted ``count``: one that already left is named by the count alone)."""
+        from fara_common.ros.graph import publishers
+
+        names = sorted({name for _, name in publishers(self.monitor, contract.COMMANDS.name)
+                        if contract.known(name) and not contract.is_controller_node(name)})
+        return ', '.join(names) if names else f'{count} publisher(s) that left the graph'
 
 
 def watch_graph(run: Run, monitor: Any, watch: ProcessWatch, foreign: ForeignWatch
@@ -245,7 +256,7 @@ def run_processes(run: Run) -> RunOutcome:
     monitor = Node(contract.MONITOR_NODE, context=context)
     executor = make_executor(context)
     executor.add_node(monitor)
-    watch = ProcessWatch(executor, monitor, procs, control_period_s(req))
+    watch = ProcessWatch(executor, monitor, procs, control_period_s(req), req.mode)
     try:
         own = loop_publishers(req)
         foreign = ForeignWatch(monitor, lambda: own if procs else {})

@@ -66,7 +66,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             own = loop_publishers(req)
             foreign = ForeignWatch(node, lambda: own)
-            watch = ProcessWatch(executor, node, {}, control_period_s(req))
+            watch = ProcessWatch(executor, node, {}, control_period_s(req), req.mode)
             sim_s, wall = watch_graph(Run(req, stop), node, watch, foreign)
             end = time.monotonic() + 0.5  # the recorder takes what is in flight
             while time.monotonic() < end:

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -37,16 +37,17 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, Header
 
 from fara_common.cdr import CommandSerializer, JointStateSerializer
 from fara_common.contract import (
     COMMANDS,
     CONTROLLER_NODE,
-    DIAGNOSTICS,
     ESTIMATE,
     JOINT_STATES,
     REFERENCE,
+    REFERENCE_ORIGIN,
+    split_name,
 )
 from fara_common.joints import MALFORMED, JointSelector
 from fara_common.model.robot import RobotModel
@@ -55,10 +56,11 @@ from fara_common.ros.decode import joint_state_fields
 from fara_common.ros.executor import run_node
 from fara_common.ros.graph import publishers
 from fara_common.ros.node_diagnostics import NodeDiagnostics
-from fara_common.ros.qos import LATEST_QOS, STATUS_QOS, publisher_qos, ready_publisher
+from fara_common.ros.qos import LATCHED_QOS, LATEST_QOS, publisher_qos, ready_publisher
 from fara_common.ros.raw_clock import use_raw_clock
 from fara_common.ros.ros_params import ParameterBinding
-from fara_controller.activation import ACTIVE, Activation, split_publishers
+from fara_common.ros.typed import origin_ns, reference_origin
+from fara_controller.activation import Activation, split_publishers
 from fara_controller.config import ControllerSetup, controller_setup, controller_specs
 from fara_controller.core import EXACT, NEWEST, ControllerCore, ControlOutput
 
@@ -94,9 +96,10 @@ class ControllerNode(Node):
         self.activation = Activation(self.get_name(), setup.config.active, pairing == NEWEST)
         self._cmd_pub: Publisher | None = None
         self._ref_pub: Publisher | None = None
+        self._origin_pub: Publisher | None = None
+        self._origin_sent: int | None = None
+        """The time origin last published on the reference-origin topic (ns)."""
         self._unpublished: ControlOutput | None = None
-        self._announced: set[str] = set()
-        """Nodes that published a ``": law"`` status (fara controllers by announcement)."""
         self.foreign: list[str] = []
         """Foreign (non-controller) publishers on the command topic now: an ERROR."""
         self.foreign_episodes = 0
@@ -113,8 +116,8 @@ class ControllerNode(Node):
             self._on_estimate, self._on_error), LATEST_QOS, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(ACTIVATION_PERIOD_S, self._check_activation, clock=steady)
-        self.create_subscription(DiagnosticArray, DIAGNOSTICS.node_name, d.guarded(
-            self._on_diagnostics, self._on_error), STATUS_QOS)
+        self.create_subscription(Header, REFERENCE_ORIGIN.node_name, d.guarded(
+            self._on_origin, self._on_error), LATCHED_QOS)
         self.get_logger().info(f'pairing: {pairing}; {self.activation.state}')
 
     @property
@@ -134,12 +137,17 @@ class ControllerNode(Node):
                 Float64MultiArray, COMMANDS.node_name, publisher_qos(COMMANDS))
             self._ref_pub = self.create_publisher(JointState, REFERENCE.node_name,
                                                   publisher_qos(REFERENCE))
+            self._origin_pub = self.create_publisher(Header, REFERENCE_ORIGIN.node_name,
+                                                     publisher_qos(REFERENCE_ORIGIN))
+            self._origin_sent = None
         elif not want and self._cmd_pub is not None:
             for pub in (self._cmd_pub, self._ref_pub):  # what it sent reaches every reader
                 if pub is not None:
                     pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
                     self.destroy_publisher(pub)
-            self._cmd_pub = self._ref_pub = None
+            if self._origin_pub is not None:
+                self.destroy_publisher(self._origin_pub)
+            self._cmd_pub = self._ref_pub = self._origin_pub = None
 
     def _log_activation(self, line: str | None) -> None:
         self._sync_publishers()
@@ -148,19 +156,21 @@ class ControllerNode(Node):
         elif line is not None:
             self.get_logger().info(line)
 
-    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
-        """Not active: adopt the active controller's time origin (so a switch does not jump
-        the reference when the nodes saw their first states at different times)."""
-        for status in msg.status:
-            if not status.name.endswith(': law') or status.name == self.diagnostics.name:
-                continue
-            self._announced.add(status.name[:-len(': law')])
-            if self.activation.publishing:
-                continue
-            values = {kv.key: kv.value for kv in status.values}
-            origin = values.get('time_origin_ns', '')
-            if values.get('activation') == ACTIVE and origin.isdigit():
-                self.core.origin_ns = int(origin)
+    def _on_origin(self, msg: Header) -> None:
+        """Not publishing: adopt the active controller's time origin (so a switch does not
+        jump the reference when the nodes saw their first states at different times)."""
+        if self.activation.publishing or msg.frame_id == self.get_fully_qualified_name():
+            return
+        ns = origin_ns(msg)
+        if ns is not None:
+            self.core.origin_ns = ns
+
+    def _share_origin(self) -> None:
+        """Publishing: make this node's time origin the one a node activated next takes."""
+        origin = self.core.origin_ns
+        if origin is not None and origin != self._origin_sent and self._origin_pub is not None:
+            self._origin_pub.publish(reference_origin(origin, self.get_fully_qualified_name()))
+            self._origin_sent = origin
 
     def _check_activation(self) -> None:
         act = self.activation
@@ -170,7 +180,10 @@ class ControllerNode(Node):
         n = self.count_publishers(topic)
         me = self.get_fully_qualified_name()
         others = [name for _, name in publishers(self, topic) if name != me] if n > 1 else []
-        controllers, foreign = split_publishers(others, self._announced, self.get_namespace())
+        # a node that shares its time origin speaks the hand-over protocol: a fara controller
+        speaking = {split_name(name)[1] for _, name in
+                    publishers(self, self._origin_pub.topic_name)} if others else set()
+        controllers, foreign = split_publishers(others, speaking, self.get_namespace())
         if foreign and not self.foreign:
             self.foreign_episodes += 1
             self.get_logger().error(
@@ -239,6 +252,8 @@ class ControllerNode(Node):
 
     def _publish(self, out: ControlOutput) -> None:
         self._unpublished = None
+        if out.ns == self.core.origin_ns or self._origin_sent is None:
+            self._share_origin()
         tau = out.step.tau_nm
         self._cmd_pub.publish(self._cmd.serialize(tau))
         if self._ref_pub.get_subscription_count():

@@ -41,7 +41,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import Float64MultiArray, Int64MultiArray, String
 
 from fara_common import JOINT_NAMES
 from fara_common.cdr import JointStateSerializer, clock_bytes
@@ -51,6 +51,7 @@ from fara_common.contract import (
     DIAGNOSTICS,
     JOINT_STATES,
     PLANT_NODE,
+    PLANT_STATUS,
     ROBOT_DESCRIPTION,
     TRUTH,
 )
@@ -61,6 +62,7 @@ from fara_common.ros.executor import freeze_heap, run_node
 from fara_common.ros.graph import endpoint_node, publishers
 from fara_common.ros.qos import LATEST_QOS, matches_our_writer, publisher_qos
 from fara_common.ros.ros_params import ParameterBinding
+from fara_common.ros.typed import plant_status
 from fara_sim.nodes.pacing import FixedRateThread, LoopFault, TimerTicks, set_switch_interval
 from fara_sim.nodes.plant_core import PlantCore
 from fara_sim.nodes.plant_status import HARDWARE_ID, Counters, LoopState, PlantHealth
@@ -102,6 +104,8 @@ class PlantNode(Node):
         self._truth_pub = self.create_publisher(JointState, TRUTH.node_name, publisher_qos(TRUTH))
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS.node_name,
                                                publisher_qos(DIAGNOSTICS))
+        self._status_pub = self.create_publisher(Int64MultiArray, PLANT_STATUS.node_name,
+                                                 publisher_qos(PLANT_STATUS))
         desc = self.create_publisher(String, ROBOT_DESCRIPTION.node_name,
                                      publisher_qos(ROBOT_DESCRIPTION))
         desc.publish(String(data=urdf_text()))
@@ -332,6 +336,12 @@ class PlantNode(Node):
                 None if loop.error is None else f'{type(loop.error).__name__}: {loop.error}',
                 loop.priority, c.node_config.pacing)
         report = self._health.report(counters, state)
+        self._status_pub.publish(plant_status({
+            'steps': counters.steps,
+            'foreign_command_publishers': counters.foreign_command_publishers,
+            'contested_commands': counters.contested_commands,
+            'rejected_commands': counters.rejected_commands,
+            'non_finite_states': counters.non_finite_states, 'timeouts': counters.timeouts}))
         ns = c.plant.time_ns if c.is_lockstep else time.time_ns()
         msg = m.diagnostics(ns, f'{self.get_name()}: loop', HARDWARE_ID, report.values,
                             bytes([report.level]), report.message)
