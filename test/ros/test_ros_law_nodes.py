@@ -11,9 +11,9 @@ from ros_support import StateCollector, watch_diagnostics, with_sim_time
 
 from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
-from fara_common.ros import messages as m
 from fara_common.ros import qos
 from fara_common.ros.ros_params import to_overrides
+from fara_common.units import NS_PER_S
 from fara_controller.config import controller_setup
 from fara_controller.nodes.law_nodes import law_node
 from fara_observer.nodes.observer_node import ObserverNode
@@ -49,7 +49,7 @@ def law_of_each_step(cfg, states, estimates, references, pairing_age: int) -> li
         q, qd, _ = states.by_ns[ns]
         # the estimate the controller held then: any within the pairing age, or none
         psis = [estimates.by_ns[e][2] for e in est if 0 <= ns - e <= pairing_age]
-        t_s = (ns - t0) / m.NS_PER_S
+        t_s = (ns - t0) / NS_PER_S
         published = references.by_ns[ns][2]
         match = [name for name, c in laws.items() for psi in psis + [np.zeros(3)]
                  if np.array_equal(c.step(q, qd, t_s, psi)[1].tau_nm, published)]

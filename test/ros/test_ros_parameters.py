@@ -9,8 +9,8 @@ from std_msgs.msg import Float64MultiArray
 
 from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
-from fara_common.ros import messages as m
 from fara_common.ros import qos
+from fara_common.units import NS_PER_S
 from fara_controller.config import controller_setup
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
@@ -114,7 +114,7 @@ def test_live_controller_swap_through_parameter_service(ros, lockstep):
         psi_hat = estimates.by_ns[ns][2]
         published = references.by_ns[ns][2]
         match = [name for name, c in laws.items()
-                 if np.array_equal(c.step(q, qd, ns / m.NS_PER_S, psi_hat)[1].tau_nm,
+                 if np.array_equal(c.step(q, qd, ns / NS_PER_S, psi_hat)[1].tau_nm,
                                    published)]
         assert len(match) >= 1, ns
         used.append((ns, match[0]))

@@ -20,12 +20,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from fara_common.parameters import check_fields, param
+from fara_common.units import NS_PER_S
 
 STAMP_CONFIRM = 3
 """Consecutive samples that confirm a forward stamp jump (a new timeline)."""
 
 NEW, DUPLICATE, OLDER, RESTART, DROPPED = 'new', 'duplicate', 'older', 'restart', 'dropped'
-NS_PER_S = 1_000_000_000
 
 
 @dataclass(frozen=True)

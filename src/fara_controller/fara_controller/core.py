@@ -41,10 +41,10 @@ from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.stamps import NEW as NEW_STAMP
 from fara_common.stamps import RESTART, StampGate
 from fara_common.trajectory import ReferenceSample
+from fara_common.units import NS_PER_S
 from fara_controller.config import ControllerSetup
 from fara_controller.laws import ControlStep
 
-NS_PER_S = 1_000_000_000
 EXACT, NEWEST = 'exact', 'newest'
 
 

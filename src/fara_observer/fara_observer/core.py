@@ -37,11 +37,11 @@ from fara_common.mathutil import FloatArray
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.stamps import DUPLICATE, RESTART, StampConfig, StampGate
 from fara_common.stamps import NEW as NEW_STAMP
+from fara_common.units import NS_PER_S
 from fara_observer.config import ObserverCoreConfig
 from fara_observer.observer import ObserverGains, Usosmdo
 from fara_observer.observer.usosmdo import BOUND_RESET, GAP_RESET, SUBSTEP_RESET
 
-NS_PER_S = 1_000_000_000
 NEW, REPEAT, IGNORED = 'new', 'repeat', 'ignored'
 """What :meth:`ObserverCore.update` did: a new estimate, re-send the last one, nothing."""
 

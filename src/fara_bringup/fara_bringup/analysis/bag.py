@@ -57,9 +57,7 @@ from fara_common.contract import (
     TRUTH,
 )
 from fara_common.mathutil import FloatArray
-
-_WALL_CLOCK_NS = 10**15
-"""Stamps at or above this (about 11.6 days after the epoch) are taken as wall-clock time."""
+from fara_common.units import is_wall_stamp
 
 IntArray = np.ndarray
 
@@ -351,7 +349,7 @@ def read_bag(path: str | Path) -> RunData:
                        f'{present}){note}')
 
     def origin(stamp: IntArray) -> int:
-        return int(stamp[0]) if stamp[0] >= _WALL_CLOCK_NS else 0
+        return int(stamp[0]) if is_wall_stamp(stamp[0]) else 0
 
     js, t0 = _joint_series(JOINT_STATES.name, js_raw, origin, warns)
     if js is None:

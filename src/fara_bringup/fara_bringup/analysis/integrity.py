@@ -66,6 +66,7 @@ from fara_common.contract import (
     known,
     split_name,
 )
+from fara_common.units import WALL_STAMP_NS
 
 MAX_STALL_S = 1.0
 """Realtime: the longest gap between two /joint_states log times a complete run may have (s):
@@ -74,8 +75,6 @@ MAX_UNANSWERED_S = 0.1
 """Realtime: the longest stretch of consecutive states the controller may leave without a
 /reference once it has started (s; the plant's default ``command_timeout_s``, after which it
 falls back to its safe torque)."""
-SIMULATED_MAX_NS = 10**15
-"""Stamps at or above this (11.6 days) are wall-clock times, never a lockstep run's."""
 PLANT_STATUS = f'{PLANT_NODE}: loop'
 COMMAND_TOPICS = frozenset({COMMANDS.name, REFERENCE.name})
 """Topics only a fara controller may publish."""
@@ -245,7 +244,7 @@ def problems(run: Any) -> list[str]:
                   if s is not None}
         # N from the stamps on the grid of simulated time (a foreign wall-clock stamp, say
         # 1.8e18 ns, is one that is no step of the run, not a run of 1.8e15 steps)
-        grid = js.stamp_ns[(js.stamp_ns < SIMULATED_MAX_NS) & (js.stamp_ns % dt_ns == 0)]
+        grid = js.stamp_ns[(js.stamp_ns < WALL_STAMP_NS) & (js.stamp_ns % dt_ns == 0)]
         steps = int(grid.max() // dt_ns) if grid.size else 0
         counts = {t: run.message_counts[t] for t in (COMMANDS.name, REFERENCE.name)
                   if t in run.message_counts}

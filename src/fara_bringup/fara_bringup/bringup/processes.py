@@ -48,6 +48,7 @@ from fara_bringup.registry import (
 )
 from fara_common import contract
 from fara_common.ros.signals import PARENT_PID_ENV, blocked_signals
+from fara_common.units import is_wall_stamp
 
 STOP_TIMEOUT_S = 30.0
 """How long a node may take to stop on SIGINT before it is killed (a long bag's summary)."""
@@ -56,8 +57,6 @@ WATCH_SLICE_S = 0.05
 every /joint_states (the gate subscription) on rclpy's EventsExecutor: on the default
 SingleThreadedExecutor it cost 765-783 us of CPU per lockstep step against 162-221 us, more
 than any node's, on the same two cores (bench/monitor_executor.py, alternating in one run)."""
-REALTIME_STAMP_NS = 10**15
-"""Stamps at or above this are wall-clock times: a realtime plant's."""
 
 
 def executable(package: str, name: str) -> Path:
@@ -188,7 +187,7 @@ class ProcessWatch(Spinner):
         and the latest state seen (stamps ``t_start + k dt``; the gate opens, and the realtime
         plant starts, when the watch starts seeing states)."""
         if self.mode == contract.REALTIME or (
-                self.first_ns is not None and self.first_ns >= REALTIME_STAMP_NS):
+                self.first_ns is not None and is_wall_stamp(self.first_ns)):
             if self.first_ns is None or self.last_ns is None:
                 return None
             return self.last_ns - self.first_ns

@@ -40,6 +40,7 @@ from fara_common.contract import (
     TF_STATIC,
 )
 from fara_common.errors import DomainError
+from fara_common.units import to_ns
 
 WRITE_BATCH_S = 0.02
 """The writer thread writes what was queued every this many seconds: one thread switch per
@@ -195,7 +196,7 @@ class BagSink:
         if conn.id in self._stamped and (stamp := read_time(data)) is not None:
             sec, nsec = stamp
             if sec >= 0 and nsec < 10**9:
-                return sec * 10**9 + nsec
+                return to_ns(sec, nsec)
         return log_ns
 
     def _write_derived(self, final: bool) -> None:

@@ -11,7 +11,8 @@ import struct
 import numpy as np
 
 from fara_common.cdr.rows import put_times, template
-from fara_common.cdr.wire import HEADER_LE, NS_PER_S, ORIGIN, Layout, read_time, value_run
+from fara_common.cdr.wire import HEADER_LE, ORIGIN, Layout, read_time, value_run
+from fara_common.units import sec_nanosec
 
 FIELDS: tuple[str, ...] = ()
 """A Clock has no float64 sequence."""
@@ -35,7 +36,7 @@ def clock_bytes(ns: int) -> bytes:
     """A Clock of ``ns`` (sec, nanosec = divmod(ns, 1e9)) as CDR bytes, for
     ``publisher.publish`` (the plant's lockstep /clock: ~10 us less than rclpy's conversion of a
     Clock message); rclpy and rosbags write the same bytes."""
-    sec, nanosec = divmod(ns, NS_PER_S)
+    sec, nanosec = sec_nanosec(ns)
     return _CLOCK(HEADER_LE, sec, nanosec)
 
 

@@ -40,6 +40,7 @@ from fara_common.cdr.wire import (
     value_run,
 )
 from fara_common.mathutil import FloatArray, as_floats
+from fara_common.units import sec_nanosec, to_ns
 
 FIELDS = ('position', 'velocity', 'effort')
 """The float64 sequences of a JointState, in declaration order (:attr:`Layout.fields`)."""
@@ -140,7 +141,7 @@ def parse_joint_state(data: bytes) -> JointStateFields | None:
     values = np.frombuffer(data, _F8[order], count, offset)
     if order == BIG:  # the same doubles, in the machine's byte order
         values = values.astype(np.float64)
-    return JointStateFields(sec * 1_000_000_000 + nsec, lay.names, values[a0:b0],
+    return JointStateFields(to_ns(sec, nsec), lay.names, values[a0:b0],
                             values[a1:b1], values[a2:b2])
 
 
@@ -189,7 +190,7 @@ class JointStateSerializer:
         tail = self._tails.get(sizes)
         if tail is None:
             tail = self._tails[sizes] = self._tail(sizes)
-        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        sec, nanosec = sec_nanosec(stamp_ns)
         return (_HEAD(HEADER_LE, sec, nanosec) + self._names_bytes
                 + tail.pack(sizes[0], *as_floats(position), sizes[1], *as_floats(velocity),
                             sizes[2], *as_floats(effort)))

@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from fara_common.cdr.wire import BIG, LITTLE, NS_PER_S
+from fara_common.cdr.wire import BIG, LITTLE
 from fara_common.mathutil import FloatArray
+from fara_common.units import NS_PER_S
 
 IntArray = np.ndarray
 

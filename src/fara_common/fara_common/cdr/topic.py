@@ -32,6 +32,7 @@ from fara_common.cdr import clock, joint_state, multi_array
 from fara_common.cdr.rows import read_floats, read_times
 from fara_common.cdr.wire import Layout
 from fara_common.mathutil import FloatArray
+from fara_common.units import to_ns
 
 IntArray = np.ndarray
 MAX_TEMPLATES = 8
@@ -100,7 +101,7 @@ def columns(layout: Layout, msgtype: str) -> list[list[int] | None] | str:
 def _stamp_of(msg: Any, path: tuple[str, ...]) -> int:
     for attr in path:
         msg = getattr(msg, attr)
-    return int(msg.sec) * 1_000_000_000 + int(msg.nanosec)
+    return to_ns(msg.sec, msg.nanosec)
 
 
 def check(data: bytes, layout: Layout, msgtype: str, reference: Reference) -> str | None:

@@ -19,6 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fara_common.units import to_ns
+
 ORIGIN = 4
 """Offset of the payload: alignment counts from the byte after the encapsulation header."""
 LITTLE = 1
@@ -36,7 +38,6 @@ TIME: dict[int, Callable[[bytes, int], tuple[int, int]]] = {
 """``builtin_interfaces/Time`` reader (sec int32, nanosec uint32) by byte order."""
 F8: dict[int, np.dtype] = {LITTLE: np.dtype('<f8'), BIG: np.dtype('>f8')}
 """float64 by byte order."""
-NS_PER_S = 1_000_000_000
 
 
 def byte_order(data: bytes) -> int | None:
@@ -69,7 +70,7 @@ def stamp_ns(data: bytes) -> int | None:
     if len(data) < 12 or data[0] != 0 or data[1] > 1:
         return None
     sec, nanosec = TIME[data[1]](data, ORIGIN)
-    return sec * NS_PER_S + nanosec
+    return to_ns(sec, nanosec)
 
 
 def string_bytes(text: str, offset: int) -> tuple[bytes, int]:

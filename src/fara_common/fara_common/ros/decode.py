@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from fara_common.cdr import JointStateFields, multi_array_data, parse_joint_state
+from fara_common.units import to_ns
 
 
 def joint_state_fields(data: bytes) -> JointStateFields | None:
@@ -29,7 +30,7 @@ def joint_state_fields(data: bytes) -> JointStateFields | None:
     except Exception:  # noqa: BLE001 - rclpy's error for bytes of another type
         return None
     stamp = msg.header.stamp
-    return JointStateFields(stamp.sec * 1_000_000_000 + stamp.nanosec, tuple(msg.name),
+    return JointStateFields(to_ns(stamp.sec, stamp.nanosec), tuple(msg.name),
                             *(np.array(a, dtype=np.float64)
                               for a in (msg.position, msg.velocity, msg.effort)))
 

@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-NS_PER_S = 1_000_000_000
+from fara_common.units import sec_nanosec
 
 DIAGNOSTICS_PERIOD_S = 0.1
 """/diagnostics at 10 Hz."""
@@ -27,7 +27,7 @@ def status_name(node_name: str, task: str) -> str:
 
 def set_stamp(stamp: Time, ns: int) -> None:
     """Write integer nanoseconds ``ns`` into ``stamp`` in place."""
-    stamp.sec, stamp.nanosec = divmod(ns, NS_PER_S)
+    stamp.sec, stamp.nanosec = sec_nanosec(ns)
 
 
 def diagnostics(

@@ -18,7 +18,8 @@ from collections.abc import Mapping
 from std_msgs.msg import Header, Int64MultiArray, MultiArrayDimension
 
 from fara_common.contract import PLANT_STATUS_FIELDS
-from fara_common.ros.messages import NS_PER_S, set_stamp
+from fara_common.ros.messages import set_stamp
+from fara_common.units import NS_PER_S, to_ns
 
 
 def plant_status(values: Mapping[str, int]) -> Int64MultiArray:
@@ -49,4 +50,4 @@ def reference_origin(origin_ns: int, node: str) -> Header:
 def origin_ns(msg: Header) -> int | None:
     """t_0 (ns) of a reference-origin message, None if its stamp is not a valid time."""
     sec, nsec = msg.stamp.sec, msg.stamp.nanosec
-    return sec * NS_PER_S + nsec if sec >= 0 and 0 <= nsec < NS_PER_S else None
+    return to_ns(sec, nsec) if sec >= 0 and 0 <= nsec < NS_PER_S else None

@@ -50,6 +50,7 @@ from fara_common.mathutil import FloatArray, as_vector
 from fara_common.model.dynamics import crba, dynamics_dtype, forward_dynamics
 from fara_common.model.robot import N_JOINTS, RobotModel
 from fara_common.parameters import check_fields, param
+from fara_common.units import NS_PER_S
 
 
 @dataclass(frozen=True)
@@ -76,7 +77,6 @@ NEW, GAP_RESET, SUBSTEP_RESET, FIRST = 0, 1, 2, 3
 Euler update, a re-initialisation for a gap or for too many sub-steps, the first sample."""
 BOUND_RESET = 4
 """Added to the result: the estimate broke the bound and the observer re-initialised."""
-_NS_PER_S = 1e9
 
 
 def observer_dtype(n: int) -> np.dtype:
@@ -181,10 +181,10 @@ def take_sample(dyn, observer, dt_ns: int, q, qd, tau) -> int:
     else:
         n = (dt_ns + ob.period_ns - 1) // ob.period_ns
         if n <= 1:
-            euler_step(dyn, ob, q, qd, tau, dt_ns / _NS_PER_S)
+            euler_step(dyn, ob, q, qd, tau, dt_ns / NS_PER_S)
         else:
             ob.substeps += n - 1
-            h = dt_ns / n / _NS_PER_S
+            h = dt_ns / n / NS_PER_S
             m = q.shape[0]
             for j in range(m):  # sample k-1, which each sub-step replaces
                 ob.q0[j], ob.qd0[j] = ob.q[j], ob.qd[j]
@@ -278,7 +278,7 @@ class Usosmdo:
                ) -> FloatArray:
         """Take sample k ``dt`` s after the last one (ignored on the first call) with the torque
         ``tau_prev`` (N m) applied in between; returns ``y3_hat`` at sample k (rad/s^2)."""
-        self.take(int(round(dt * _NS_PER_S)), q, qd, tau_prev)
+        self.take(int(round(dt * NS_PER_S)), q, qd, tau_prev)
         return self.y3_hat
 
     @property

@@ -23,11 +23,10 @@ from fara_common.errors import DomainError
 from fara_common.mathutil import FloatArray, as_vector, require_positive
 from fara_common.model.dynamics import dynamics_dtype
 from fara_common.model.robot import N_JOINTS, RobotModel
+from fara_common.units import NS_PER_S
 from fara_sim.plant import step as kernels
 from fara_sim.plant.sensor import Encoder
 from fara_sim.plant.uncertainty import Disturbance, Friction
-
-NS_PER_S = 1_000_000_000
 
 
 class Plant:

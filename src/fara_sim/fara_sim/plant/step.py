@@ -32,8 +32,7 @@ import numpy as np
 from fara_common.compiled import kernel
 from fara_common.kernel_math import sign
 from fara_common.model.dynamics import forward_dynamics, rnea
-
-_NS_PER_S = 1e9
+from fara_common.units import NS_PER_S
 
 
 def plant_dtype(n: int) -> np.dtype:
@@ -110,7 +109,7 @@ def measure(pl, noise, first: bool) -> None:
         for j in range(pl.q.shape[0]):
             pl.q_meas[j], pl.qd_meas[j] = pl.q[j], pl.qd[j]
         return
-    h = pl.dt_ns / _NS_PER_S
+    h = pl.dt_ns / NS_PER_S
     for j in range(pl.q.shape[0]):
         x = pl.q[j] + noise[j]
         if pl.quantum > 0.0:
@@ -131,8 +130,8 @@ def plant_step(true_dyn, plant, tau, noise) -> bool:
         x, m = tau[j], pl.limits[j]
         pl.tau[j] = m if x > m else -m if x < -m else x
         pl.x[j], pl.u[j] = pl.q[j], pl.qd[j]
-    h = pl.dt_ns / _NS_PER_S / pl.substeps
-    t = pl.step_count * pl.dt_ns / _NS_PER_S
+    h = pl.dt_ns / NS_PER_S / pl.substeps
+    t = pl.step_count * pl.dt_ns / NS_PER_S
     for i in range(pl.substeps):
         _rk4(true_dyn, pl, t + i * h, h)
     for j in range(n):
@@ -152,7 +151,7 @@ def lumped_truth(true_dyn, nominal_dyn, plant, out) -> None:
     ``psi = tau - (M_c qdd + C_c qd + G_c)`` with the true acceleration qdd under the torque
     last applied, into ``out``. The observer's y3 of eq 7 is ``-M_c^-1 psi`` (rad/s^2)."""
     pl = plant[0]
-    t = pl.step_count * pl.dt_ns / _NS_PER_S
+    t = pl.step_count * pl.dt_ns / NS_PER_S
     acceleration(true_dyn, pl, pl.q, pl.qd, t, pl.applied, pl.a1)
     rnea(nominal_dyn, pl.q, pl.qd, pl.a1, True, out)
     for j in range(pl.q.shape[0]):
