@@ -127,6 +127,7 @@ TF_STATIC = Topic('/tf_static', 'tf2_msgs/msg/TFMessage', LATCHED, 'the fixed jo
 TRACKING_ERROR = Topic('/tracking_error', JOINT_STATE_TYPE, STATE,
                        'e = q - q_d (rad), qd - qd_d (rad/s), effort = tau (N m); stamp t_k')
 DERIVED: tuple[Topic, ...] = (TF, TF_STATIC, TRACKING_ERROR)
+DERIVED_BY_NAME: dict[str, Topic] = {t.name: t for t in DERIVED}
 """Topics a recorder derives from what it recorded (for viewers), not published by a node."""
 
 JOINT_STATE_TOPICS: tuple[str, ...] = tuple(

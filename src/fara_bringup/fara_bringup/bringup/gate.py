@@ -105,12 +105,13 @@ def open_gate(context: Any, on_state: Callable[[bytes], None] | None = None) -> 
     """The gate node and its /joint_states subscription (raw: nothing is deserialized;
     ``on_state`` gets the bytes, default: ignored). Returns ``(node, subscription)``."""
     from rclpy.node import Node
-    from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
+
+    from fara_common.ros.qos import GATE_QOS
 
     gate = Node(contract.GATE_NODE, context=context)
     sub = gate.create_subscription(JointState, contract.JOINT_STATES.node_name,
-                                   on_state or (lambda _data: None), qos_profile_sensor_data,
+                                   on_state or (lambda _data: None), GATE_QOS,
                                    raw=True)
     return gate, sub
 

@@ -47,6 +47,8 @@ from rosbags.rosbag2.storage_mcap import (
     write_uint64,
 )
 
+from fara_common.contract import DEPTHS, LATCHED
+
 DEFAULT_ROS_DISTRO = 'jazzy'
 _MESSAGE_HEAD = struct.Struct('<BQHIQQ').pack
 """A Message record (opcode 0x05) up to its data: opcode, record length, channel id, sequence,
@@ -184,9 +186,11 @@ class _McapStorage(McapWriter):
         super().close(version, _with_distro(metadata, self.distro))
 
 
-def offered_qos(latched: bool, depth: int) -> list[Any]:
-    """The ``offered_qos_profiles`` of a connection: reliable, keep last ``depth``, transient
-    local if ``latched`` (what the suite's publishers offer; used by a later replay)."""
+def offered_qos(role: str) -> list[Any]:
+    """The ``offered_qos_profiles`` of a connection of QoS ``role``: what the suite's publishers
+    of that role offer (:mod:`fara_common.ros.qos`: reliable, keep last the role's depth,
+    transient local for a latched topic), written as rosbags describes it, for a replay."""
+    latched, depth = role == LATCHED, DEPTHS[role]
     from rosbags.interfaces import (
         Qos,
         QosDurability,

@@ -25,19 +25,18 @@ from typing import Any
 
 from fara_bringup.nodes.derived_topics import DERIVED_TYPES, DerivedTopics
 from fara_bringup.nodes.derived_topics import SOURCES as DERIVED_SOURCES
-from fara_bringup.recorder.config import LATCHED_TOPICS, RecorderConfig
+from fara_bringup.recorder.config import RecorderConfig
 from fara_common.cdr import read_time
 from fara_common.contract import (
     BACKWARDS_KEY,
     BY_NAME,
     CLOCK,
-    DEPTHS,
+    DERIVED_BY_NAME,
     HEADER_STAMPED_TYPES,
     JOINT_STATE_TYPE,
     LOG_TIME_KEY,
     RECORDER_KEY,
     STATE,
-    TF_STATIC,
 )
 from fara_common.errors import DomainError
 from fara_common.units import to_ns
@@ -106,11 +105,10 @@ class BagSink:
         self._derived_conns: dict[str, Any] = {}
         try:
             for topic, msgtype in types.items():
-                latched = topic in LATCHED_TOPICS  # the profile its publishers offer
-                role = BY_NAME[topic].qos if topic in BY_NAME else STATE
+                role = BY_NAME[topic].qos if topic in BY_NAME else STATE  # what it offers
                 conn = self.conns[topic] = writer.add_connection(
                     topic, msgtype, typestore=self._typestore,
-                    offered_qos_profiles=offered_qos(latched, DEPTHS[role]))
+                    offered_qos_profiles=offered_qos(role))
                 if msgtype in HEADER_STAMPED_TYPES:
                     self._stamped.add(conn.id)
                 if msgtype in ORDERED_TYPES:  # one publisher: stamps only grow
@@ -209,11 +207,10 @@ class BagSink:
         try:
             conns = self._derived_conns
             for topic, log_ns, data, publish_ns in self._derived.take(final):
-                if topic not in conns:
-                    latched = topic == TF_STATIC.name  # as tf2_ros' static broadcaster offers
+                if topic not in conns:  # /tf_static latched, as tf2_ros' broadcaster offers
                     conns[topic] = self._writer.add_connection(
                         topic, DERIVED_TYPES[topic], typestore=self._typestore,
-                        offered_qos_profiles=offered_qos(latched, 1 if latched else 100))
+                        offered_qos_profiles=offered_qos(DERIVED_BY_NAME[topic].qos))
                 self._writer.write(conns[topic], log_ns, data, publish_ns)
         except Exception as exc:  # noqa: BLE001
             self._kept = {}

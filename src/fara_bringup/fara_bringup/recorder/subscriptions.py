@@ -29,12 +29,13 @@ from typing import Any
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSPolicyKind, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSPolicyKind
 
 from fara_bringup.recorder.config import HOLD_SETTLE_S, LATCHED_TOPICS, RecorderConfig
 from fara_common.contract import JOINT_STATES, TOPIC_TYPES
 from fara_common.errors import DomainError
 from fara_common.ros.graph import PublisherLedger, publishers
+from fara_common.ros.qos import recorder_qos
 
 HOLD_CHECK_S = 0.01
 """``joint_states_last``: how often the other subscriptions are checked for a publisher (s)."""
@@ -83,14 +84,7 @@ class Subscriptions:
 
     # --- subscribing --------------------------------------------------------------------
     def _subscribe(self, topic: str, msg_class: type, reliable: bool, transient: bool) -> None:
-        depth = self.config.queue_depth
-        qos = QoSProfile(
-            history=HistoryPolicy.KEEP_ALL if depth == 0 else HistoryPolicy.KEEP_LAST,
-            depth=max(depth, 1),
-            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
-                        else DurabilityPolicy.VOLATILE),
-        )
+        qos = recorder_qos(self.config.queue_depth, reliable, transient)
         events = SubscriptionEventCallbacks(
             incompatible_qos=lambda event: self._on_incompatible_qos(topic, msg_class, event),
             matched=lambda event: self._on_matched(topic, event),

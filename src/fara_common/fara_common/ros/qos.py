@@ -43,6 +43,23 @@ STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STATUS_DEPTH,
 
 _PUBLISHER = {STATE: STATE_QOS, CLOCK_ROLE: STATE_QOS, LATCHED: LATCHED_QOS,
               STATUS: STATUS_QOS}
+CLOCK_READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                              reliability=ReliabilityPolicy.BEST_EFFORT)
+"""/clock as rclpy's own time source reads it: best effort, the newest only."""
+GATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+                      reliability=ReliabilityPolicy.BEST_EFFORT)
+"""``fara run``'s gate subscription of /joint_states (rclpy's ``qos_profile_sensor_data``):
+best effort, so that it never holds the plant's reliable writer back."""
+
+
+def recorder_qos(depth: int, reliable: bool, transient: bool) -> QoSProfile:
+    """A recorder subscription: keep last ``depth`` (0: keep all), reliable or best effort,
+    transient local (a latched topic's) or volatile."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL if depth == 0 else HistoryPolicy.KEEP_LAST,
+        depth=max(depth, 1),
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
 
 
 def publisher_qos(topic: Topic) -> QoSProfile:

@@ -24,12 +24,12 @@ from __future__ import annotations
 
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from rclpy.time_source import CLOCK_TOPIC, TimeSource
 from rosgraph_msgs.msg import Clock
 
 from fara_common.cdr import clock_time
+from fara_common.ros.qos import CLOCK_READER_QOS
 
 
 class RawClockTimeSource(TimeSource):
@@ -40,8 +40,7 @@ class RawClockTimeSource(TimeSource):
             node = self._get_node()
             if node is not None:
                 self._clock_sub = node.create_subscription(
-                    Clock, CLOCK_TOPIC, self._on_clock_bytes,
-                    QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+                    Clock, CLOCK_TOPIC, self._on_clock_bytes, CLOCK_READER_QOS, raw=True)
 
     dropped = 0
     """/clock messages dropped: bytes of no Clock, or a time rclpy refuses (negative)."""
