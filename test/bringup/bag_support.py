@@ -3,11 +3,8 @@ bags written from them (also deliberately damaged ones) and an isolated rclpy co
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-import threading
-import time
 from typing import Any
 
 import bag_writer as bagmod
@@ -79,63 +76,6 @@ def synthetic(duration_s: float = 4.0, scale: float = 1.0) -> Synthetic:
 
 
 # --- ROS -----------------------------------------------------------------------------------
-class Ros:
-    """One rclpy context (own domain id) with the suite's executor spinning in a thread."""
-
-    def __init__(self) -> None:
-        import rclpy
-        from rclpy.context import Context
-
-        from fara_bringup.domains import lease_domain
-        from fara_common.ros.executor import make_executor
-
-        self._lease = lease_domain()
-        self.domain_id = self._lease.domain_id
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=self.domain_id)
-        self.executor = make_executor(self.context)  # the suite's: EventsExecutor by default
-        self.nodes: list[Any] = []
-        self._thread: threading.Thread | None = None
-
-    def add(self, node: Any) -> Any:
-        self.executor.add_node(node)
-        self.nodes.append(node)
-        return node
-
-    def spin_in_thread(self) -> None:
-        def spin() -> None:
-            from rclpy.executors import ExternalShutdownException
-
-            try:
-                while self.context.ok() and not self._stop:
-                    self.executor.spin_once(timeout_sec=0.05)
-            except ExternalShutdownException:
-                pass
-
-        self._stop = False
-        self._thread = threading.Thread(target=spin, name='test-executor', daemon=True)
-        self._thread.start()
-
-    def wait_for(self, predicate: Callable[[], bool], timeout_s: float) -> bool:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            time.sleep(0.01)
-        return predicate()
-
-    def close(self) -> None:
-        """Reverse order: stop spinning, destroy the nodes, shut the executor and context."""
-        if self._thread is not None:
-            self._stop = True
-            self._thread.join(timeout=5.0)
-        for node in reversed(self.nodes):
-            self.executor.remove_node(node)
-            node.destroy_node()
-        self.executor.shutdown()
-        self.context.try_shutdown()
-        self._lease.release()
-
 # --- hand-made bags ------------------------------------------------------------------------
 def _writer(path: Path, topics: list[str]) -> tuple[Any, dict[str, Any]]:
     from rosbags.rosbag2 import StoragePlugin, Writer

@@ -10,7 +10,6 @@ import subprocess
 import sys
 import time
 
-from bag_support import Ros
 import numpy as np
 import pytest
 
@@ -19,6 +18,7 @@ from fara_bringup.nodes.derived_topics import DERIVED_TYPES
 from fara_bringup.recorder.config import HOLD_SETTLE_S
 from fara_common.contract import TOPIC_TYPES
 from fara_common.errors import DomainError
+from ros_harness import RosHarness as Ros
 
 pytestmark = pytest.mark.ros
 
@@ -317,6 +317,7 @@ def _start_recorder(ros: Ros, bag: Path, *extra: str) -> subprocess.Popen:
 
 
 def _publish_joint_states(ros: Ros, n: int) -> None:
+    from rclpy.duration import Duration
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
@@ -325,20 +326,17 @@ def _publish_joint_states(ros: Ros, n: int) -> None:
     node = ros.add(Node('test_js_publisher', context=ros.context))
     pub = node.create_publisher(JointState, '/joint_states', STATE_QOS)
     _wait_matched(ros, [pub], timeout_s=20.0)
-    # the publisher may match the recorder before the recorder matches it; what is published
-    # in between is lost (history depth 10), so give discovery time to finish both ways
-    time.sleep(0.5)
-    for k in range(n):
+    for k in range(n):  # reliable, history 5000: a reader still matching it gets them all
         pub.publish(_joint_state(k, k * 1_000_000, 0.0))
         time.sleep(0.001)
+    assert pub.wait_for_all_acked(Duration(seconds=20.0))  # the recorder has every one
 
 
 def test_sigterm_closes_the_bag_cleanly(ros: Ros, tmp_path: Path) -> None:
     bag = tmp_path / 'term'
     proc = _start_recorder(ros, bag)
     try:
-        _publish_joint_states(ros, 300)
-        time.sleep(0.5)
+        _publish_joint_states(ros, 300)  # every one acknowledged by the recorder
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=15)
     finally:

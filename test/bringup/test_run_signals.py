@@ -151,6 +151,7 @@ def test_all_nodes_signalled_at_once_under_load_exit_0_without_traceback(
     from rclpy.context import Context
 
     from fara_bringup.bringup.gate import open_gate
+    from fara_common.ros.executor import make_executor
 
     lease = lease_domain()
     bag = tmp_path / 'bag'
@@ -165,10 +166,18 @@ def test_all_nodes_signalled_at_once_under_load_exit_0_without_traceback(
             procs[info.stem] = start_node_process(req, info.stem, env, stdout=subprocess.PIPE,
                                                   stderr=subprocess.STDOUT, text=True)
         outputs = {stem: Output(p.stdout) for stem, p in procs.items()}
-        gate, _ = open_gate(context)
+        seen = [0]
+        gate, _ = open_gate(context, lambda _data: seen.__setitem__(0, seen[0] + 1))
         assert outputs['plant'].wait_for('plant running in realtime', 120)
         assert outputs['recorder'].wait_for('recording', 120)
-        time.sleep(3.0)  # the loop under way: commands at 1 kHz
+        executor = make_executor(context)
+        executor.add_node(gate)
+        deadline = time.monotonic() + 60
+        while seen[0] < 2000 and time.monotonic() < deadline:  # the loop under way at 1 kHz
+            executor.spin_once(timeout_sec=0.1)
+        executor.remove_node(gate)
+        executor.shutdown()
+        assert seen[0] >= 2000, 'the realtime loop did not get under way'
         for p in procs.values():
             os.kill(p.pid, sig)
         for stem, p in procs.items():

@@ -1,102 +1,21 @@
-"""Support for the ROS tests: an isolated rclpy context per test, executor, collectors.
-
-Every test gets its own ``rclpy.Context`` on a domain id it holds exclusively on this host
-(:func:`fara_bringup.domains.lease_domain`), one
-executor (``rclpy.experimental.EventsExecutor``, or ``SingleThreadedExecutor`` with
-``FARA_TEST_EXECUTOR=single``) and tears everything down in reverse order.
-"""
+"""Support for the ROS tests: collectors, parameters, diagnostics (the harness itself is
+test/ros_harness.py)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
-import os
+from collections.abc import Iterable
 import time
 from typing import Any
 
 import numpy as np
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
-from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
-from fara_bringup.domains import lease_domain
 from fara_common.ros import qos
 from fara_common.ros.ros_params import to_overrides, to_python
-
-
-def make_executor(context: Context) -> Executor:
-    """EventsExecutor unless ``FARA_TEST_EXECUTOR=single``."""
-    if os.environ.get('FARA_TEST_EXECUTOR', 'events') == 'single':
-        return SingleThreadedExecutor(context=context)
-    from rclpy.experimental import EventsExecutor
-
-    return EventsExecutor(context=context)
-
-
-class RosHarness:
-    """Nodes of one test on one context and executor."""
-
-    def __init__(self) -> None:
-        self._lease = lease_domain()
-        self.domain_id = self._lease.domain_id
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=self.domain_id)
-        self.executor = make_executor(self.context)
-        self.nodes: list[Node] = []
-        self._poller: Node | None = None
-
-    def add(self, node: Node) -> Any:
-        """Spin ``node`` on the executor; destroyed at teardown. Returns ``node``."""
-        self.executor.add_node(node)
-        self.nodes.append(node)
-        return node
-
-    def node(self, name: str, **kwargs: Any) -> Node:
-        """A plain helper node on this context."""
-        return self.add(Node(name, context=self.context, **kwargs))
-
-    def spin_until(
-        self, predicate: Callable[[], bool], timeout_s: float, poll_s: float = 0.005
-    ) -> bool:
-        """Spin until ``predicate()`` holds (True) or ``timeout_s`` wall seconds pass (False).
-
-        The predicate is polled by a wall timer every ``poll_s`` while the executor spins
-        uninterrupted (a Python ``spin_once`` loop would slow the nodes down).
-        """
-        if predicate():
-            return True
-        if self._poller is None:
-            self._poller = self.node('_test_harness')
-        done = Future()
-
-        def poll() -> None:
-            if not done.done() and predicate():
-                done.set_result(True)
-
-        timer = self._poller.create_timer(poll_s, poll)
-        try:
-            self.executor.spin_until_future_complete(done, timeout_sec=timeout_s)
-        finally:
-            self._poller.destroy_timer(timer)
-        return done.done() or predicate()
-
-    def spin_for(self, seconds: float) -> None:
-        """Spin for ``seconds`` wall seconds."""
-        self.spin_until(lambda: False, seconds)
-
-    def close(self) -> None:
-        """Destroy the nodes in reverse order, shut the executor and the context down."""
-        for node in reversed(self.nodes):
-            self.executor.remove_node(node)
-            node.destroy_node()
-        self.nodes.clear()
-        self.executor.shutdown()
-        self.context.try_shutdown()
-        self._lease.release()
+from ros_harness import RosHarness
 
 
 def stamp_ns(stamp: Any) -> int:

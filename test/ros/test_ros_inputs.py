@@ -8,7 +8,7 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 import pytest
-from ros_support import RosHarness, StateCollector
+from ros_support import StateCollector
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -16,6 +16,7 @@ from fara_common.ros import messages as m
 from fara_common.ros import qos
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
+from ros_harness import RosHarness
 
 MS = 1_000_000
 NAMES = ['joint3', 'gripper_joint', 'joint1', 'joint2']  # a joint_state_broadcaster's order

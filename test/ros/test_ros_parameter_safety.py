@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-from ros_support import ParamClient, RosHarness, StateCollector
+from ros_support import ParamClient, StateCollector
 from std_msgs.msg import Float64MultiArray
 
 from fara_bringup.nodes.recorder_node import RecorderConfig, RecorderNode, recorder_config
@@ -32,6 +32,7 @@ from fara_sim.plant.node_config import (
     plant_node_specs,
     plant_specs,
 )
+from ros_harness import RosHarness
 
 HOSTILE = (math.nan, math.inf, -math.inf, 0.0, -1.0, 1e308)
 STEPS_AFTER = 20

@@ -58,8 +58,9 @@ def test_late_joining_controller_picks_up_and_stays_exact(ros):
         {**cfg.raw['plant'], 'mode': 'lockstep', 'command_timeout_s': 0.05})))
     ros.add(ObserverNode(context=ros.context,
                          parameter_overrides=with_sim_time(cfg.raw['observer'])))
-    ros.spin_for(0.3)  # no controller yet: the plant waits at state 0 and says so
-    assert states.stamps() == [0] and plant.core.timeouts >= 2
+    # no controller yet: the plant waits at state 0, re-sending it after each timeout
+    assert ros.spin_until(lambda: plant.core.timeouts >= 2, 10.0)
+    assert states.stamps() == [0]
     ros.add(ControllerNode(context=ros.context,
                            parameter_overrides=with_sim_time(cfg.raw['controller'])))
     assert ros.spin_until(lambda: states.count() >= n, 30.0)

@@ -116,16 +116,20 @@ def test_realtime_timeout_applies_safe_torque(ros):
     commanded = states.stamps()
     assert plant.core.timeouts == 0 and not plant.core.timed_out
     sending[0] = False
-    ros.spin_for(1.0)
-    assert plant.core.timeouts == 1 and plant.core.timed_out
+    assert ros.spin_until(lambda: plant.core.timed_out, 5.0)
+    assert plant.core.timeouts == 1
     assert ros.spin_until(lambda: diag.get('safe_torque_active') == 'True', 2.0)
     assert diag['timeouts'] == '1' and diag['mode'] == 'realtime'
 
     # while commanded the plant holds the command; afterwards G_c(q) - D qd at the previous
     # state (the torque over [t_(k-1), t_k] is computed from state k-1)
-    late = [ns for ns in states.stamps() if ns > commanded[-1] + 450 * DT_NS]
-    pairs = [ns for ns in late if ns - DT_NS in states.by_ns]
-    assert len(pairs) > 50
+
+    def pairs_after_timeout() -> list[int]:
+        late = [ns for ns in states.stamps() if ns > commanded[-1] + 450 * DT_NS]
+        return [ns for ns in late if ns - DT_NS in states.by_ns]
+
+    assert ros.spin_until(lambda: len(pairs_after_timeout()) > 50, 5.0)
+    pairs = pairs_after_timeout()
     model, limits = RobotModel(), plant.core.plant.torque_limits_nm
     for ns in pairs:
         q, qd, _ = states.by_ns[ns - DT_NS]

@@ -13,12 +13,12 @@ import pytest
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ros_support import RosHarness
 from rosgraph_msgs.msg import Clock
 
 from fara_common.ros import messages as m
 from fara_common.ros import qos
 from fara_common.ros.raw_clock import RawClockTimeSource, use_raw_clock
+from ros_harness import RosHarness
 
 pytestmark = pytest.mark.ros
 
