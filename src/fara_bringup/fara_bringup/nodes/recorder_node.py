@@ -96,10 +96,6 @@ class RecorderNode(Node):
         """Publishers each subscription has matched now (see :class:`Subscriptions`)."""
         return self.subs.matched_publishers()
 
-    def publishers_seen(self) -> dict[str, list[dict[str, str]]]:
-        """Every distinct publisher seen per recorded topic so far: ``[{node, gid}]``."""
-        return self.subs.ledger.listing()
-
     def close(self) -> None:
         """Stop recording and finish the bag: every queued message, the MCAP summary and
         ``metadata.yaml``. Idempotent; safe after the context was shut down.
