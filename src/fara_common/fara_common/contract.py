@@ -52,6 +52,23 @@ DEPTHS = {STATE: PUBLISHER_DEPTH, CLOCK_ROLE: PUBLISHER_DEPTH, LATCHED: 1, STATU
 """Publisher history depth of each QoS role."""
 
 
+# --- nodes --------------------------------------------------------------------------------
+PLANT_NODE = 'fara_plant'
+OBSERVER_NODE = 'fara_observer'
+CONTROLLER_NODE = 'fara_controller'
+RECORDER_NODE = 'fara_recorder'
+GATE_NODE = 'fara_run_gate'
+"""``fara run``'s own node: it subscribes /joint_states once this run's recorder, observer and
+controller are connected; the lockstep plant publishes step 0 only once it has (the plant's
+``gate_node``)."""
+MONITOR_NODE = 'fara_run_monitor'
+"""``fara run``'s node that watches the graph and the run (its gate in ``--processes`` runs)."""
+RUN_WATCH_NODE = 'fara_run_watch'
+"""The launch file's counterpart of :data:`MONITOR_NODE`."""
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+"""The node name the ROS graph gives an endpoint whose node it has not discovered yet."""
+
+
 @dataclass(frozen=True)
 class Topic:
     """One topic of the contract."""
@@ -66,6 +83,11 @@ class Topic:
     """What the message carries, with units (docs/interfaces.md says more)."""
     global_name: bool = False
     """True for names that stay absolute under a node namespace (/diagnostics, /clock)."""
+    publisher: str = ''
+    """The node that publishes it (:data:`CONTROLLER_NODE`: the run's controller nodes, the
+    standby ones included; '' for /diagnostics, which every node publishes)."""
+    readers: tuple[str, ...] = ()
+    """The nodes of the loop that subscribe it (a recorder comes on top)."""
 
     @property
     def node_name(self) -> str:
@@ -77,24 +99,27 @@ class Topic:
 JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
 JOINT_STATES = Topic('/joint_states', JOINT_STATE_TYPE, STATE,
                      'measured q (rad), qd (rad/s), effort = torque applied over the last '
-                     'period (N m); stamp t_k')
+                     'period (N m); stamp t_k', publisher=PLANT_NODE,
+                     readers=(OBSERVER_NODE, CONTROLLER_NODE))
 COMMANDS = Topic('/effort_controller/commands', 'std_msgs/msg/Float64MultiArray', STATE,
                  'torque command per joint (N m), ros2_control JointGroupEffortController '
-                 'layout')
+                 'layout', publisher=CONTROLLER_NODE, readers=(PLANT_NODE,))
 ESTIMATE = Topic('/disturbance_estimate', JOINT_STATE_TYPE, STATE,
                  'position = q_k (rad), velocity = y2_hat (rad/s), effort = psi_hat (N m); '
-                 'stamp t_k')
+                 'stamp t_k', publisher=OBSERVER_NODE, readers=(CONTROLLER_NODE,))
 TRUTH = Topic('/disturbance_truth', JOINT_STATE_TYPE, STATE,
-              'true q (rad), qd (rad/s), effort = true lumped uncertainty psi (N m); stamp t_k')
+              'true q (rad), qd (rad/s), effort = true lumped uncertainty psi (N m); stamp t_k',
+              publisher=PLANT_NODE)
 REFERENCE = Topic('/reference', JOINT_STATE_TYPE, STATE,
                   'q_d (rad), qd_d (rad/s), effort = the torque command for state k (N m); '
-                  'stamp t_k')
+                  'stamp t_k', publisher=CONTROLLER_NODE)
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', STATUS,
                     'one status per node at 10 Hz', global_name=True)
 ROBOT_DESCRIPTION = Topic('/robot_description', 'std_msgs/msg/String', LATCHED,
-                          'the URDF, once, transient local')
+                          'the URDF, once, transient local', publisher=PLANT_NODE)
 CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', CLOCK_ROLE,
-              'lockstep: simulated time, every clock_period_s', global_name=True)
+              'lockstep: simulated time, every clock_period_s', global_name=True,
+              publisher=PLANT_NODE)
 
 RECORDED: tuple[Topic, ...] = (JOINT_STATES, COMMANDS, ESTIMATE, TRUTH, REFERENCE,
                                DIAGNOSTICS, ROBOT_DESCRIPTION, CLOCK)
@@ -144,23 +169,6 @@ HEADER_STAMPED_TYPES: frozenset[str] = frozenset({
     JOINT_STATE_TYPE, DIAGNOSTICS.type, CLOCK.type})
 """Types whose CDR starts with a ``builtin_interfaces/Time`` (header.stamp, or Clock's clock)
 right after the 4-byte encapsulation header."""
-
-# --- nodes --------------------------------------------------------------------------------
-PLANT_NODE = 'fara_plant'
-OBSERVER_NODE = 'fara_observer'
-CONTROLLER_NODE = 'fara_controller'
-RECORDER_NODE = 'fara_recorder'
-GATE_NODE = 'fara_run_gate'
-"""``fara run``'s own node: it subscribes /joint_states once this run's recorder, observer and
-controller are connected; the lockstep plant publishes step 0 only once it has (the plant's
-``gate_node``)."""
-MONITOR_NODE = 'fara_run_monitor'
-"""``fara run``'s node that watches the graph and the run (its gate in ``--processes`` runs)."""
-RUN_WATCH_NODE = 'fara_run_watch'
-"""The launch file's counterpart of :data:`MONITOR_NODE`."""
-UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
-"""The node name the ROS graph gives an endpoint whose node it has not discovered yet."""
-
 
 SUITE_NODES: frozenset[str] = frozenset({
     PLANT_NODE, OBSERVER_NODE, RECORDER_NODE, GATE_NODE, MONITOR_NODE, RUN_WATCH_NODE})

@@ -27,8 +27,12 @@ from collections import Counter
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from fara_bringup.bringup.request import RunRequest, gate_readers, published_topics
-from fara_bringup.registry import LAW_NODES
+from fara_bringup.bringup.request import (
+    RunRequest,
+    controller_nodes,
+    gate_readers,
+    published_topics,
+)
 from fara_common import contract
 from fara_common.ros.graph import endpoint_node
 from fara_common.ros.qos import ready_publisher
@@ -64,27 +68,20 @@ def not_connected_in_process(req: RunRequest, nodes: list[Any], recorder: Any | 
 
 
 def _graph_links(req: RunRequest, recorded: Iterable[str]) -> dict[str, tuple[str, list[str]]]:
-    """``{topic: (publisher node, [subscriber nodes])}`` this run needs before step 0."""
-    standby = [LAW_NODES[law].node_name for law in req.standby]
+    """``{topic: (publisher node, [subscriber nodes])}`` this run needs before step 0, from
+    each topic's publisher and readers in the contract (/diagnostics: the plant's is waited
+    for); the run's controller node stands for its standby ones too as a reader."""
     recorder = [contract.RECORDER_NODE] if req.bag is not None else []
-    loop = {
-        contract.JOINT_STATES.name: (contract.PLANT_NODE,
-                                     [contract.OBSERVER_NODE, contract.CONTROLLER_NODE,
-                                      *standby]),
-        contract.ESTIMATE.name: (contract.OBSERVER_NODE, [contract.CONTROLLER_NODE, *standby]),
-        contract.COMMANDS.name: (contract.CONTROLLER_NODE, [contract.PLANT_NODE]),
-    }
-    publisher = {contract.TRUTH.name: contract.PLANT_NODE,
-                 contract.ROBOT_DESCRIPTION.name: contract.PLANT_NODE,
-                 contract.CLOCK.name: contract.PLANT_NODE,
-                 contract.REFERENCE.name: contract.CONTROLLER_NODE,
-                 contract.DIAGNOSTICS.name: contract.PLANT_NODE}
-    topics = published_topics(req, recorded) if recorder else list(loop)
+    loop = [t.name for t in contract.RECORDED if t.readers]
+    topics = published_topics(req, recorded) if recorder else loop
     out = {}
-    for t in topics:
-        pub, subs = loop.get(t, (publisher.get(t, ''), []))
+    for name in topics:
+        topic = contract.BY_NAME[name]
+        pub = topic.publisher or contract.PLANT_NODE
+        readers = [n for r in topic.readers
+                   for n in (controller_nodes(req) if r == contract.CONTROLLER_NODE else [r])]
         # the recorder subscribes /joint_states last (joint_states_last): the gate waits for it
-        out[t] = (pub, subs + recorder)
+        out[name] = (pub, readers + recorder)
     return out
 
 

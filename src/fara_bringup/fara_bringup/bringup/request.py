@@ -176,10 +176,13 @@ def loop_publishers(req: RunRequest) -> dict[str, list[str]]:
     """Names of this run's nodes that may publish on the loop topics (a standby controller
     holds no command publisher until it is switched to; the names, not a count, so that they
     hide no foreign controller)."""
-    return {contract.JOINT_STATES.name: [contract.PLANT_NODE],
-            contract.COMMANDS.name: controller_nodes(req),
-            contract.ESTIMATE.name: [contract.OBSERVER_NODE],
-            contract.CLOCK.name: [contract.PLANT_NODE] if req.lockstep else []}
+    out = {}
+    for name in contract.LOOP_TOPICS:
+        pub = contract.BY_NAME[name].publisher
+        out[name] = controller_nodes(req) if pub == contract.CONTROLLER_NODE else [pub]
+    if not req.lockstep:
+        out[contract.CLOCK.name] = []  # no /clock in realtime
+    return out
 
 
 def controller_nodes(req: RunRequest) -> list[str]:
