@@ -32,7 +32,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'fara_controller = fara_controller.nodes.controller_node:main',
+            'fara_controller = fara_controller.nodes.law_nodes:controller_main',
             'fara_control = fara_controller.nodes.composed:main',
             *(f'{law} = fara_controller.nodes.law_nodes:main' for law in laws),
         ],

@@ -82,7 +82,7 @@ OBSERVER = NodeInfo('observer', 'fara_observer', contract.OBSERVER_NODE, contrac
                     'fara_observer.nodes.observer_node:ObserverNode',
                     'fara_observer.config:observer_specs', 'observer', True)
 CONTROLLER = NodeInfo('controller', 'fara_controller', contract.CONTROLLER_NODE,
-                      contract.CONTROLLER_NODE, 'fara_controller.nodes.controller_node:main',
+                      contract.CONTROLLER_NODE, 'fara_controller.nodes.law_nodes:controller_main',
                       'fara_controller.nodes.controller_node:ControllerNode',
                       'fara_controller.config:controller_specs', 'controller', True)
 PLANT = NodeInfo('plant', 'fara_sim', contract.PLANT_NODE, contract.PLANT_NODE,

@@ -53,7 +53,6 @@ from fara_common.joints import MALFORMED, JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.decode import joint_state_fields
-from fara_common.ros.executor import run_node
 from fara_common.ros.graph import publishers
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.qos import LATCHED_QOS, LATEST_QOS, publisher_qos, ready_publisher
@@ -304,21 +303,3 @@ class ControllerNode(Node):
             crowd = f'foreign publisher(s) on the command topic: {", ".join(self.foreign)}'
             message = crowd if message == 'ok' else f'{crowd}; {message}'
         return values, level, message
-
-
-def main(args: list[str] | None = None) -> None:
-    """Entry point ``fara_controller`` (``--ros-args --params-file config/controller.yaml``);
-    ``fara_controller --law LAW`` runs the node of one law, ``fara_<law>``
-    (:mod:`fara_controller.nodes.law_nodes`)."""
-    from fara_controller.nodes.law_nodes import run_law_node
-    from fara_controller.nodes.options import law_option
-
-    law = law_option(args)
-    if law is not None:
-        run_law_node(law, args, f'{CONTROLLER_NODE} --law {law}')
-        return
-    run_node(ControllerNode, CONTROLLER_NODE, args, __doc__, controller_specs())
-
-
-if __name__ == '__main__':
-    main()

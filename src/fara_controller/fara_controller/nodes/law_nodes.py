@@ -19,13 +19,15 @@ from typing import Any
 
 from rclpy.parameter import Parameter
 
-from fara_common.contract import law_node_name
+from fara_common.contract import CONTROLLER_NODE, law_node_name
 from fara_common.errors import DomainError
 from fara_common.parameters import ParamSpec
 from fara_common.ros.executor import run_node
 from fara_controller.config import GAIN_GROUPS, controller_specs
 from fara_controller.laws import LAWS
 from fara_controller.nodes.controller_node import ControllerNode
+from fara_controller.nodes.controller_node import __doc__ as controller_doc
+from fara_controller.nodes.options import law_option
 
 FIXED = 'controller'
 """The parameter a per-law node fixes (to its law)."""
@@ -75,3 +77,14 @@ def main(args: list[str] | None = None) -> None:
     """Entry point of the per-law executables: the law is the executable's name."""
     law = Path((sys.argv if args is None else args)[0]).name
     run_law_node(law, args, law)
+
+
+def controller_main(args: list[str] | None = None) -> None:
+    """Entry point ``fara_controller`` (``--ros-args --params-file config/controller.yaml``):
+    the controller node, its law the ``controller`` parameter; ``fara_controller --law LAW``
+    runs the node of one law, ``fara_<law>``, instead."""
+    law = law_option(args)
+    if law is not None:
+        run_law_node(law, args, f'{CONTROLLER_NODE} --law {law}')
+        return
+    run_node(ControllerNode, CONTROLLER_NODE, args, controller_doc, controller_specs())
