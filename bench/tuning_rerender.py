@@ -17,8 +17,8 @@ from pathlib import Path
 import sys
 
 from fara_bringup.study.tuning.levels import DEFAULT_CAP_NM
+from fara_bringup.study.tuning.plan import Plan
 from fara_bringup.study.tuning.report import report
-from fara_bringup.study.tuning.study import Plan
 
 
 def main() -> int:

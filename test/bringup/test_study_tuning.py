@@ -25,9 +25,9 @@ from fara_bringup.study.run import RunSpec, execute
 from fara_bringup.study.tuning import conditions as cond
 from fara_bringup.study.tuning import pareto
 from fara_bringup.study.tuning.levels import chattering_levels
+from fara_bringup.study.tuning.plan import annotate, search_front
 from fara_bringup.study.tuning.search import Search, Variant, search_seed, variants
 from fara_bringup.study.tuning.space import LOG_DECADES, OPEN_MARGIN, Dimension, space
-from fara_bringup.study.tuning.study import annotate, search_front
 from fara_bringup.study.tuning.verdict import UNDECIDED
 from fara_common.parameters import ParamSpec, check_spec, param, specs
 from fara_controller.config import GAIN_GROUPS

@@ -28,8 +28,8 @@ import numpy as np
 
 from fara_bringup.study.common import Record
 from fara_bringup.study.tuning import pareto
+from fara_bringup.study.tuning.plan import Plan, search_front
 from fara_bringup.study.tuning.search import Variant
-from fara_bringup.study.tuning.study import Plan, search_front
 
 
 @dataclass

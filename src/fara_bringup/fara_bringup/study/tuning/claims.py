@@ -29,8 +29,8 @@ from fara_bringup.study.tuning import conditions as cond
 from fara_bringup.study.tuning import intervals as iv
 from fara_bringup.study.tuning.analysis import HeldOut, SearchResult
 from fara_bringup.study.tuning.levels import PROPOSED, Level, chattering_levels
+from fara_bringup.study.tuning.plan import Plan
 from fara_bringup.study.tuning.search import Variant
-from fara_bringup.study.tuning.study import Plan
 from fara_bringup.study.tuning.verdict import Verdict, judge, rule_text
 from fara_controller.laws import LAWS, PAPER_LAWS
 

@@ -21,8 +21,8 @@ from fara_bringup.study.tuning import analysis as an
 from fara_bringup.study.tuning import claims as cl
 from fara_bringup.study.tuning import conditions as cond
 from fara_bringup.study.tuning.figures import front_figure, intervals_figure
+from fara_bringup.study.tuning.plan import Plan
 from fara_bringup.study.tuning.search import search_seed
-from fara_bringup.study.tuning.study import Plan
 from fara_bringup.study.tuning.verdict import UNDECIDED, rule_text
 from fara_common.parameters import specs
 from fara_controller.config import GAIN_GROUPS
