@@ -5,10 +5,10 @@ Writes synthetic bags of 10 s, 30 s and 60 s with every topic of docs/interfaces
 /reference; /diagnostics at 10 Hz; /robot_description once) into a temporary directory, then
 times, best of ``--repeat``:
 
-* read: :func:`fara_bringup.analysis.bag.read_bag` (rosbags + vectorised decoding);
-* metrics: :func:`fara_bringup.analysis.report.analyze_run`;
+* read: :func:`fara_analysis.bag.read_bag` (rosbags + vectorised decoding);
+* metrics: :func:`fara_analysis.report.analyze_run`;
 
-and, once per bag, the figures (:func:`fara_bringup.analysis.figures.make_figures`, Figs 4-10).
+and, once per bag, the figures (:func:`fara_analysis.figures.make_figures`, Figs 4-10).
 Goal: reading + metrics of one 30 s bag in under 3 s.
 
     .venv/bin/python bench/analyze_bench.py [--durations 10,30,60] [--repeat 3] [--no-figures]
@@ -29,8 +29,8 @@ import time
 
 import numpy as np
 
-from fara_bringup.analysis.bag import read_bag
-from fara_bringup.analysis.report import analyze_run
+from fara_analysis.bag import read_bag
+from fara_analysis.report import analyze_run
 from fara_common.model.robot import urdf_text
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test' / 'bringup'))
@@ -62,11 +62,13 @@ def other_read_bag(src: Path):  # noqa: ANN201
     with, whatever the two trees' module layouts)."""
     import importlib
 
-    roots = ('fara_bringup', 'fara_common')
+    roots = ('fara_bringup', 'fara_analysis', 'fara_common')
     mine = {k: sys.modules.pop(k) for k in list(sys.modules) if k.split('.')[0] in roots}
     sys.path[:0] = [str(src.parent / root) for root in roots]
     try:
-        return importlib.import_module('fara_bringup.analysis.bag').read_bag
+        if (src.parent / 'fara_analysis').is_dir():
+            return importlib.import_module('fara_analysis.bag').read_bag
+        return importlib.import_module('fara_bringup.analysis.bag').read_bag  # before the split
     finally:
         del sys.path[:len(roots)]
         for k in [k for k in sys.modules if k.split('.')[0] in roots]:
@@ -112,7 +114,7 @@ def main() -> None:
     durations = [float(d) for d in args.durations.split(',')]
     from matplotlib.figure import Figure
 
-    from fara_bringup.analysis.figures import make_figures
+    from fara_analysis.figures import make_figures
 
     Figure().savefig(__import__('io').BytesIO(), format='png')  # warm-up: imports, font cache
     rows = []

@@ -24,9 +24,9 @@ import timeit
 import numpy as np
 import pinocchio as pin
 
-from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.runs import load_run_config, with_controller
 from fara_common.model import RobotModel
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.run_config import load_run_config, with_controller
 
 
 def bare_aba_us(repeat: int) -> float:

@@ -17,12 +17,12 @@ import warnings
 
 import numpy as np
 
-from fara_bringup.closed_loop import ClosedLoop
 from fara_controller.config import controller_setup
 from fara_observer.config import observer_setup
 from fara_observer.observer import ObserverGains
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import plant_config
+from fara_studies.closed_loop import ClosedLoop
 
 T = TypeVar('T')
 

@@ -46,9 +46,9 @@ from typing import Any
 
 import numpy as np
 
-from fara_bringup.analysis.bag import read_bag
-from fara_bringup.analysis.metrics import PAPER_TABLE3_RMSE_RAD
-from fara_bringup.analysis.report import analyze_run
+from fara_analysis.bag import read_bag
+from fara_analysis.metrics import PAPER_TABLE3_RMSE_RAD
+from fara_analysis.report import analyze_run
 from fara_bringup.bringup import RunError, RunRequest, run
 from fara_bringup.domains import lease_domain
 from fara_sim.plant.node_config import PlantNodeConfig

@@ -2,7 +2,7 @@
 
 ``fara run --mode realtime`` without ``--processes`` runs the plant, observer, controller and
 recorder on one executor in this process; what paces the plant's steps is the plant's
-``pacing`` (:mod:`fara_sim.nodes.pacing`; ``fara run`` sets ``executor`` here). Each variant
+``pacing`` (:mod:`fara_sim.pacing`; ``fara run`` sets ``executor`` here). Each variant
 is a 20 s run of the proposed law (``--duration``), alternated ``--rounds`` times, with the
 machine's floor beside it (bench/floor.c: a process that only sleeps to absolute 1 ms
 deadlines, its period p99 over the same time):
@@ -12,7 +12,7 @@ deadlines, its period p99 over the same time):
 * ``thread+await``: the same, but each tick first waits up to 5 ms for a command that came
   after the last state went out (a patch made here: the answer to every state is applied);
 * ``thread+await, 5 ms switch``: the same with CPython's default thread switch interval
-  (5 ms) instead of the plant's 0.2 ms (:data:`fara_sim.nodes.pacing.SWITCH_INTERVAL_S`);
+  (5 ms) instead of the plant's 0.2 ms (:data:`fara_sim.pacing.SWITCH_INTERVAL_S`);
 * ``executor``: ``pacing: executor``, a steady timer on the executor steps the plant every
   1 ms, so the chain and the step share one thread (what ``fara run`` sets in one process);
 * ``executor, 5 ms switch``: the same with CPython's default switch interval.
@@ -38,10 +38,10 @@ from typing import Any
 
 import numpy as np
 
-from fara_bringup.analysis.bag import read_bag
-from fara_bringup.analysis.loop_timing import loop_timing
-from fara_bringup.analysis.metrics import PAPER_TABLE3_RMSE_RAD
-from fara_bringup.analysis.report import analyze_run
+from fara_analysis.bag import read_bag
+from fara_analysis.loop_timing import loop_timing
+from fara_analysis.metrics import PAPER_TABLE3_RMSE_RAD
+from fara_analysis.report import analyze_run
 from fara_bringup.bringup import RunRequest, run
 from fara_bringup.domains import lease_domain
 import floor as floor_mod

@@ -111,8 +111,8 @@ def main() -> None:
             print('                 CPU: ' + ', '.join(
                 f'{k} {100 * v / out.wall_time_s:.0f} %' for k, v in out.cpu_s.items()))
     for recorder_process in (True, False) if args.recorder_realtime > 0 else ():
-        from fara_bringup.analysis import report
-        from fara_bringup.analysis.bag import read_bag
+        from fara_analysis import report
+        from fara_analysis.bag import read_bag
 
         bag = tmp / f'realtime_recorder_{recorder_process}'
         with lease_domain() as lease:

@@ -5,7 +5,7 @@ For each node (``fara_plant``, ``fara_observer``, ``fara_controller``, ``fara_co
 tree, the time from the exec of the node's process until its ``/diagnostics`` publisher shows
 in the ROS graph, as a probe node sees it (best and median of ``--rounds``, each round running
 every node of both trees once, in turn). The kernel cache is warm (``python -m
-fara_bringup.kernels`` runs first in this tree). The other tree is given by the ``.venv`` of its
+fara_studies.kernels`` runs first in this tree). The other tree is given by the ``.venv`` of its
 checkout, e.g. a worktree of the commit before the compiled kernel.
 
     .venv/bin/python bench/startup.py --baseline /work/baseline [--rounds 5]
@@ -60,7 +60,7 @@ def main() -> int:
 
     from fara_bringup.domains import lease_domain
 
-    subprocess.run([sys.executable, '-m', 'fara_bringup.kernels'], check=True)
+    subprocess.run([sys.executable, '-m', 'fara_studies.kernels'], check=True)
     trees = {'this tree': ROOT, 'baseline': args.baseline}
     with lease_domain() as lease:
         domain = lease.domain_id

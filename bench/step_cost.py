@@ -7,7 +7,7 @@ Measured in one run, alternating, ``--rounds`` times:
   on), with the recorder's subscriptions;
 * **the suite**: ``fara run`` in one process, lockstep, recording (``fara_bringup.bringup.run``
   in this process), the proposed law;
-* **the algorithms**: the offline closed loop (``fara_bringup.closed_loop.ClosedLoop``: the
+* **the algorithms**: the offline closed loop (``fara_studies.closed_loop.ClosedLoop``: the
   same plant, observer and law, the nodes' step order, truth computed as the plant node does),
   the part of a step no ROS layer can remove.
 
@@ -47,8 +47,8 @@ def floor_step(steps: int) -> tuple[float, float]:
 
 def algorithms_step(steps: int, law: str) -> tuple[float, float]:
     """(wall s, CPU s) of ``steps`` steps of the offline loop."""
-    from fara_bringup.closed_loop import ClosedLoop
-    from fara_bringup.runs import load_run_config, with_controller
+    from fara_studies.closed_loop import ClosedLoop
+    from fara_studies.run_config import load_run_config, with_controller
 
     cfg = with_controller(load_run_config(), law)
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)

@@ -17,11 +17,11 @@ import itertools
 
 import numpy as np
 
-from fara_bringup.analysis import metrics
-from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.runs import load_run_config
+from fara_analysis import metrics
 from fara_common.model import RobotModel
 from fara_controller.config import controller_setup
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.run_config import load_run_config
 
 
 def run(raw: dict, duration: float, cfg) -> tuple[np.ndarray, np.ndarray, float]:

@@ -17,10 +17,10 @@ from datetime import UTC, datetime
 import statistics
 import time
 
-from fara_bringup.study.common import ALL_LAWS
-from fara_bringup.study.run import RunSpec, execute
-from fara_bringup.study.tuning import conditions as cond
-from fara_bringup.study.tuning.search import variants
+from fara_studies.common import ALL_LAWS
+from fara_studies.run import RunSpec, execute
+from fara_studies.tuning import conditions as cond
+from fara_studies.tuning.search import variants
 
 
 def main() -> None:

@@ -16,9 +16,9 @@ import json
 from pathlib import Path
 import sys
 
-from fara_bringup.study.tuning.levels import DEFAULT_CAP_NM
-from fara_bringup.study.tuning.plan import Plan
-from fara_bringup.study.tuning.report import report
+from fara_studies.tuning.levels import DEFAULT_CAP_NM
+from fara_studies.tuning.plan import Plan
+from fara_studies.tuning.report import report
 
 
 def main() -> int:

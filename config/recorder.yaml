@@ -1,7 +1,7 @@
 # Parameters of fara_recorder: records the suite's topics (docs/interfaces.md) into a rosbag2 bag
 # with MCAP storage. All parameters are read-only (they fix the bag at start-up).
 # Generated: python -m fara_bringup.param_docs --write-config
-# Use: ros2 run fara_bringup fara_recorder --ros-args --params-file config/recorder.yaml \
+# Use: ros2 run fara_recorder fara_recorder --ros-args --params-file config/recorder.yaml \
 #        -p bag_path:=runs/proposed
 /**:
   ros__parameters:

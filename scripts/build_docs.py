@@ -28,12 +28,30 @@ import time
 import xml.etree.ElementTree as ET
 
 ROOT = Path(__file__).resolve().parent.parent
-STAGES: tuple[tuple[str, ...], ...] = (
-    ('fara_common',),
-    ('fara_sim', 'fara_observer', 'fara_controller'),
-    ('fara_bringup',),
-)
-"""The packages in dependency order: each stage depends only on the stages before it."""
+
+
+def _stages() -> tuple[tuple[str, ...], ...]:
+    """The packages of ``src/`` in dependency order (from their package.xml): each stage
+    depends only on the stages before it."""
+    deps = {}
+    for xml in sorted(ROOT.glob('src/*/package.xml')):
+        root = ET.parse(xml).getroot()
+        deps[xml.parent.name] = {e.text.strip() for tag in ('depend', 'exec_depend')
+                                 for e in root.iter(tag) if e.text}
+    stages: list[tuple[str, ...]] = []
+    done: set[str] = set()
+    while len(done) < len(deps):
+        ready = tuple(sorted(p for p, d in deps.items()
+                             if p not in done and not (d & deps.keys()) - done))
+        if not ready:
+            raise SystemExit(f'scripts/docs: the packages depend on each other in a circle: '
+                             f'{sorted(deps.keys() - done)}')
+        stages.append(ready)
+        done.update(ready)
+    return tuple(stages)
+
+
+STAGES = _stages()
 PACKAGES = tuple(p for stage in STAGES for p in stage)
 MARKER = '.fara-docs'
 WARNING = re.compile(r'\b(WARNING|ERROR|CRITICAL|SEVERE)\b')

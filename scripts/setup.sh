@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Create .venv/ in the repository root and install the pinned dependencies and the five
-# packages (editable). Idempotent: a second run with unchanged requirements does nothing.
+# Create .venv/ in the repository root and install the pinned dependencies and the
+# packages of src/ (editable). Idempotent: a second run with unchanged requirements does nothing.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -15,11 +15,11 @@ echo "fara: setting up .venv (pinned dependencies, editable packages)..." >&2
 [ -x .venv/bin/python ] || "$python" -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -r requirements.txt -c requirements.lock
-for pkg in fara_common fara_sim fara_observer fara_controller fara_bringup; do
-  .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e "src/$pkg"
+for xml in src/*/package.xml; do  # every package of src/
+  .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e "$(dirname "$xml")"
 done
 # Compile every kernel into the cache now (fara_common.compiled says where), so no node, run or
 # test compiles (~20 s of CPU once).
-.venv/bin/python -m fara_bringup.kernels
+.venv/bin/python -m fara_studies.kernels
 echo "$want" > "$stamp"
 echo "fara: .venv ready ($(.venv/bin/fara --version 2>/dev/null || echo 'fara CLI installed'))" >&2

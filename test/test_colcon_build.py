@@ -15,7 +15,10 @@ EXECUTABLES = {
     'fara_sim': ['fara_plant'],
     'fara_observer': ['fara_observer'],
     'fara_controller': ['fara_controller'],
-    'fara_bringup': ['fara_recorder', 'fara'],
+    'fara_recorder': ['fara_recorder'],
+    'fara_analysis': ['fara_analyze'],
+    'fara_studies': [],
+    'fara_bringup': ['fara'],
 }
 
 
@@ -29,7 +32,7 @@ def install(tmp_path_factory: pytest.TempPathFactory) -> Path:
         cwd=ws, capture_output=True, text=True, timeout=600,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert 'Summary: 5 packages finished' in proc.stdout
+    assert f'Summary: {len(EXECUTABLES)} packages finished' in proc.stdout
     return ws / 'install'
 
 
@@ -48,8 +51,10 @@ def test_executables_and_ament_index(install: Path, pkg: str) -> None:
 def test_package_data_and_share_files_are_installed(install: Path) -> None:
     site = next((install / 'fara_common' / 'lib').glob('python3*/site-packages'))
     assert (site / 'fara_common' / 'urdf' / 'fara_at2.urdf').is_file()
-    config = install / 'fara_bringup' / 'share' / 'fara_bringup' / 'config'
-    assert {'plant.yaml', 'observer.yaml', 'controller.yaml'} <= {p.name for p in config.iterdir()}
+    for pkg in ('fara_bringup', 'fara_studies'):  # the launch file's, the offline loop's
+        config = install / pkg / 'share' / pkg / 'config'
+        assert {'plant.yaml', 'observer.yaml', 'controller.yaml'} <= {
+            p.name for p in config.iterdir()}
 
 
 @pytest.mark.slow

@@ -7,13 +7,13 @@ from pathlib import Path
 import pytest
 
 from fara_bringup import param_docs
-from fara_bringup.config_files import CONFIG_FILES, config_dir, read_config
-from fara_bringup.nodes.recorder_node import RecorderConfig
 from fara_common.parameters import ROS_BUILTIN, specs
 from fara_controller.config import controller_specs
 from fara_observer.config import observer_specs
+from fara_recorder.nodes.recorder_node import RecorderConfig
 from fara_sim.plant import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
+from fara_studies.config_files import config_dir, read_config
 
 ROOT = Path(__file__).resolve().parents[1]
 DECLARED = {
@@ -25,7 +25,8 @@ DECLARED = {
 
 
 def test_every_config_file_is_generated() -> None:
-    assert set(CONFIG_FILES) == set(DECLARED) == set(param_docs.CONFIG_HEADERS)
+    files = {p.stem for p in config_dir().glob('*.yaml')}
+    assert files == set(DECLARED) == set(param_docs.CONFIG_HEADERS)
 
 
 @pytest.mark.parametrize('node', sorted(DECLARED))

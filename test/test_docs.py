@@ -12,7 +12,7 @@ import sys
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ('fara_common', 'fara_sim', 'fara_observer', 'fara_controller', 'fara_bringup')
+PACKAGES = tuple(sorted(p.parent.name for p in (ROOT / 'src').glob('*/package.xml')))
 
 
 def _builder():

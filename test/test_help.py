@@ -12,8 +12,8 @@ import pytest
 
 from fara_bringup.cli import COMMANDS, main
 from fara_bringup.registry import COMPOSED, LAW_NODES, NODES
-from fara_bringup.study import STUDIES
 from fara_common import contract
+from fara_studies.studies import STUDIES
 
 MARKUP = re.compile(r':[a-z]+:`|``|`[^`\s][^`]*`_?|\.\. [a-z]+::')
 """Sphinx roles, inline literals, interpreted text and directives."""
@@ -76,8 +76,22 @@ def test_fara_study_help_lists_every_study(capsys) -> None:
         assert name in text
 
 
+PROGRAMS = {'fara', 'fara_analyze'}
+"""The console scripts that are programs, not nodes."""
+
+
 def test_every_node_executable_is_covered() -> None:
-    assert _console_scripts() - {'fara'} == set(NODE_NAMES)
+    assert _console_scripts() - PROGRAMS == set(NODE_NAMES)
+
+
+def test_fara_analyze_has_the_help_of_fara_analyze() -> None:
+    path = Path(sys.executable).with_name('fara_analyze')
+    proc = subprocess.run([str(path), '--help'], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stderr == '', proc.stderr
+    assert proc.stdout.startswith('usage: fara_analyze [-h]')
+    _plain(proc.stdout)
+    assert 'fara_analyze runs/smc runs/proposed' in proc.stdout  # its examples name it
+    assert 'fara analyze' not in proc.stdout
 
 
 @pytest.mark.parametrize('exe', sorted(NODE_NAMES))

@@ -53,8 +53,13 @@ OPTIONAL: dict[str, str] = {
 }
 """Modules without a rosdep key, allowed only inside functions (never at module level)."""
 
-INDIRECT: dict[str, str] = {}
-"""Declared run dependencies that no module imports, with the reason."""
+INDIRECT: dict[str, dict[str, str]] = {
+    'fara_bringup': {
+        'fara_sim': 'fara run and the launch file start its plant node (by the registry\'s name)',
+        'fara_observer': 'fara run and the launch file start its observer node (likewise)',
+    },
+}
+"""Declared run dependencies of a package that none of its modules imports, with the reason."""
 
 
 def _run_depends(pkg: str) -> set[str]:
@@ -96,8 +101,8 @@ def _third_party(pkg: str) -> dict[str, bool]:
 
 
 def test_every_package_is_checked() -> None:
-    assert {'fara_common', 'fara_sim', 'fara_observer', 'fara_controller',
-            'fara_bringup'} <= set(PACKAGES)
+    assert {'fara_common', 'fara_sim', 'fara_observer', 'fara_controller', 'fara_recorder',
+            'fara_analysis', 'fara_studies', 'fara_bringup'} <= set(PACKAGES)
 
 
 @pytest.mark.parametrize('pkg', PACKAGES)
@@ -122,7 +127,7 @@ def test_every_import_has_its_rosdep_key(pkg: str) -> None:
 @pytest.mark.parametrize('pkg', PACKAGES)
 def test_every_declared_dependency_is_used(pkg: str) -> None:
     used = {MODULE_KEYS[m] for m in _third_party(pkg) if m in MODULE_KEYS}
-    unused = sorted(_run_depends(pkg) - used - set(INDIRECT))
+    unused = sorted(_run_depends(pkg) - used - set(INDIRECT.get(pkg, {})))
     assert not unused, f'{pkg}/package.xml declares what no module imports: {unused}'
 
 

@@ -18,8 +18,8 @@ import re
 import numpy as np
 import pytest
 
-from fara_bringup.runs import load_run_config
 from fara_controller.config import controller_setup
+from fara_studies.run_config import load_run_config
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = (ROOT / 'docs' / 'paper.md').read_text()

@@ -9,7 +9,7 @@ import re
 import pytest
 
 from fara_bringup.cli import COMMANDS
-from fara_bringup.study import STUDIES
+from fara_studies.studies import STUDIES
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / 'README.md'
@@ -52,4 +52,7 @@ def test_the_readme_names_every_command_study_and_executable() -> None:
         scripts |= set(re.findall(r"'(\w+) = [\w.]+:\w+'", setup.read_text()))
     for exe in scripts - {'fara'}:
         assert f'`{exe}`' in text, exe
-    assert len(list((ROOT / 'src').glob('*/package.xml'))) == 5 and 'five packages' in text
+    packages = sorted(p.parent.name for p in (ROOT / 'src').glob('*/package.xml'))
+    assert len(packages) == 8 and 'eight packages' in text
+    for package in packages:
+        assert f'| `{package}` |' in text, package

@@ -1,5 +1,5 @@
-"""ament_python package fara_bringup: Bringup, recorder, offline loop, bag analysis and the
-fara CLI."""
+"""ament_python package fara_bringup: the fara CLI (fara run, offline, compare, study),
+the launch file and the configuration."""
 
 from glob import glob
 
@@ -22,11 +22,10 @@ setup(
     zip_safe=False,
     maintainer='fara-fxsmc maintainers',
     maintainer_email='maintainers@fara-fxsmc.invalid',
-    description='Bringup, recorder, offline loop, bag analysis and the fara CLI',
+    description='Bringup: the fara command line, the launch file and the configuration',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'fara_recorder = fara_bringup.nodes.recorder_node:main',
             'fara_run_watch = fara_bringup.nodes.run_watch:main',
             'fara = fara_bringup.cli:main',
         ],

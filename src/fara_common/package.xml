@@ -18,6 +18,7 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend version_gte="3.0.0">pinocchio</exec_depend>
+  <exec_depend version_gte="0.11.0">python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

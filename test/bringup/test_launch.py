@@ -29,9 +29,9 @@ from fara_bringup.bringup import (
     run_parameters,
 )
 from fara_bringup.bringup.request import gate_readers
-from fara_bringup.config_files import config_dir
 from fara_bringup.registry import NODES
 from fara_common.contract import GATE_NODE, RUN_WATCH_NODE
+from fara_studies.config_files import config_dir
 
 LAUNCH_FILE = Path(__file__).resolve().parents[2] / 'src/fara_bringup/launch/fara.launch.py'
 

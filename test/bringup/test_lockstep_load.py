@@ -24,11 +24,11 @@ import time
 import numpy as np
 import pytest
 
-from fara_bringup.analysis.bag import read_bag
+from fara_analysis.bag import read_bag
 from fara_bringup.bringup import RunRequest, run
-from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.domains import lease_domain
-from fara_bringup.runs import load_run_config
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.run_config import load_run_config
 
 DURATION_S = 1.0
 

@@ -10,11 +10,11 @@ import sys
 import numpy as np
 import pytest
 
-from fara_bringup.analysis.metrics import PAPER_TABLE3_RMSE_RAD
+from fara_analysis.metrics import PAPER_TABLE3_RMSE_RAD
 from fara_bringup.cli import main
-from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.commands.offline import summarise
-from fara_bringup.runs import load_run_config, with_controller
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.run_config import load_run_config, with_controller
 
 LAWS = ('smc', 'nftsmc', 'proposed')
 

@@ -11,7 +11,6 @@ import pytest
 
 from fara_bringup import param_docs
 from fara_bringup.bringup import RunError, RunRequest, check_request
-from fara_bringup.config_files import CONFIG_FILES, config_dir
 from fara_bringup.registry import (
     BY_STEM,
     COMPOSED_PROC,
@@ -24,9 +23,10 @@ from fara_bringup.registry import (
 )
 from fara_common import contract
 from fara_controller.laws import LAWS
+from fara_studies.config_files import config_dir
 
 ROOT = Path(__file__).resolve().parents[2]
-PACKAGES = ('fara_common', 'fara_sim', 'fara_observer', 'fara_controller', 'fara_bringup')
+PACKAGES = tuple(sorted(p.parent.name for p in (ROOT / 'src').glob('*/package.xml')))
 
 
 def setup_console_scripts(package: str) -> set[str]:
@@ -77,8 +77,7 @@ def test_a_per_law_node_takes_its_name_and_fixes_its_law() -> None:
 
 
 def test_config_files_and_param_docs_follow_the_registry() -> None:
-    assert CONFIG_FILES == {i.stem: i.config_file for i in NODES}
-    for info in NODES:
+    for info in (*NODES, *LAW_NODES.values()):
         assert (config_dir() / info.config_file).is_file()
     assert [node for node, _ in param_docs.node_specs()] == [
         i.node_name for i in PARAMETER_NODES]

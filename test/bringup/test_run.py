@@ -9,14 +9,14 @@ import sys
 import numpy as np
 import pytest
 
-from fara_bringup.analysis.bag import read_bag
+from fara_analysis.bag import read_bag
 from fara_bringup.bringup import RunError, RunRequest, run
 from fara_bringup.cli import main
-from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.config_files import config_dir
 from fara_bringup.domains import lease_domain
-from fara_bringup.runs import load_run_config
 from fara_common.parameters import load_ros_params
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.config_files import config_dir
+from fara_studies.run_config import load_run_config
 
 _LEASE = lease_domain(), lease_domain()  # held for the test session, freed at exit
 DOMAIN = _LEASE[0].domain_id

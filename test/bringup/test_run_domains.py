@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from fara_bringup.analysis.bag import read_bag
+from fara_analysis.bag import read_bag
 from fara_bringup.bringup import RunError, RunRequest, run
 
 FARA = Path(sys.executable).with_name('fara')

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bag_support import _writer
-from bag_writer import command_rows, joint_state_rows
 import numpy as np
 import pytest
 
-from fara_bringup.analysis.integrity import bag_problems, lockstep_gaps
+from bag_support import _writer
+from bag_writer import command_rows, joint_state_rows
+from fara_analysis.integrity import bag_problems, lockstep_gaps
 from fara_bringup.bringup import RunError, RunOutcome, RunRequest, run
 from fara_common.contract import COMMANDS
 from ros_harness import RosHarness as Ros

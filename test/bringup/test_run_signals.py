@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from fara_bringup.analysis.bag import read_bag
+from fara_analysis.bag import read_bag
 from fara_bringup.bringup import RunRequest
 from fara_bringup.bringup.processes import start_node_process
 from fara_bringup.domains import lease_domain

@@ -36,6 +36,8 @@ def test_every_module_that_defines_a_kernel_is_in_the_digest() -> None:
     listed = set(KERNEL_MODULES)
     assert all(m in listed or m.rpartition('.')[0] in listed for m in _modules_with_kernels())
     assert {m.split('.')[0] for m in KERNEL_MODULES} <= OWN_PACKAGES
+    root = Path(__file__).resolve().parents[2] / 'src'
+    assert OWN_PACKAGES == {p.parent.name for p in root.glob('*/package.xml')}
 
 
 def test_a_kernel_outside_the_list_is_refused(tmp_path, monkeypatch) -> None:
@@ -59,7 +61,7 @@ def test_the_digest_changes_with_any_kernel_source(monkeypatch, tmp_path) -> Non
     assert compiled._source_digest() == before  # stable
     real = compiled._module_files
 
-    for name in ('fara_common.model.dynamics', 'fara_controller.laws', 'fara_bringup.loop_kernel'):
+    for name in ('fara_common.model.dynamics', 'fara_controller.laws', 'fara_studies.loop_kernel'):
         files = real(name)
         edited = tmp_path / name / files[-1].name
         edited.parent.mkdir()

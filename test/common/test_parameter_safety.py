@@ -16,19 +16,19 @@ from typing import Any
 import numpy as np
 import pytest
 
-from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.nodes.recorder_node import RecorderConfig, recorder_config
 from fara_common.errors import DomainError
 from fara_common.parameters import ParamSpec, specs
 from fara_controller.config import controller_setup, controller_specs
 from fara_observer.config import observer_setup, observer_specs
-from fara_sim.nodes.plant_core import PlantCore
+from fara_recorder.nodes.recorder_node import RecorderConfig, recorder_config
+from fara_sim.core import PlantCore
 from fara_sim.plant.node_config import (
     plant_config,
     plant_node_config,
     plant_node_specs,
     plant_specs,
 )
+from fara_studies.closed_loop import ClosedLoop
 
 HOSTILE = (math.nan, math.inf, -math.inf, 0.0, -1.0, 1e308)
 STEPS_S = 0.03

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fara_bringup.analysis.metrics import moving_average
+from fara_analysis.metrics import moving_average
 from fara_common.errors import DomainError
 from fara_common.model import RobotModel
 from fara_observer.config import observer_gains

@@ -8,11 +8,11 @@ from typing import Any
 import pytest  # noqa: E402
 from ros_support import with_sim_time  # noqa: E402
 
-from fara_bringup.runs import RunConfig  # noqa: E402
 from fara_common.ros.ros_params import to_overrides  # noqa: E402
 from fara_controller.nodes.controller_node import ControllerNode  # noqa: E402
 from fara_observer.nodes.observer_node import ObserverNode  # noqa: E402
 from fara_sim.nodes.plant_node import PlantNode  # noqa: E402
+from fara_studies.run_config import RunConfig  # noqa: E402
 from ros_harness import RosHarness  # noqa: E402
 
 

@@ -8,7 +8,7 @@ import re
 import pytest
 
 from fara_common.ros.ros_params import to_overrides
-from fara_sim.nodes.plant_status import Counters, LoopState, PlantHealth
+from fara_sim.plant_status import Counters, LoopState, PlantHealth
 
 DOC = (Path(__file__).resolve().parents[2] / 'docs' / 'interfaces.md').read_text()
 DOCUMENTED = set(re.findall(r'`([a-z_]+)`', DOC))

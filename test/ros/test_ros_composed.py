@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 from ros_support import StateCollector
 
-from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.config_files import config_path
-from fara_bringup.runs import load_run_config
 from fara_common.ros.ros_params import to_overrides
 from fara_sim.nodes.plant_node import PlantNode
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.config_files import config_path
+from fara_studies.run_config import load_run_config
 
 FARA_CONTROL = [sys.executable, '-m', 'fara_controller.nodes.composed']
 

@@ -9,7 +9,6 @@ import pytest
 from rclpy.parameter import Parameter
 from ros_support import StateCollector, watch_diagnostics, with_sim_time
 
-from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
 from fara_common.ros import qos
 from fara_common.ros.ros_params import to_overrides
@@ -18,6 +17,7 @@ from fara_controller.config import controller_setup
 from fara_controller.nodes.law_nodes import law_node
 from fara_observer.nodes.observer_node import ObserverNode
 from fara_sim.nodes.plant_node import PlantNode
+from fara_studies.run_config import load_run_config
 
 
 def start(ros, cfg, lockstep: bool) -> tuple[Any, Any, Any]:

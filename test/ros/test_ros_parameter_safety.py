@@ -19,19 +19,19 @@ from rclpy.parameter import Parameter
 from ros_support import ParamClient, StateCollector
 from std_msgs.msg import Float64MultiArray
 
-from fara_bringup.nodes.recorder_node import RecorderConfig, RecorderNode, recorder_config
-from fara_bringup.runs import load_run_config
 from fara_common.errors import DomainError
 from fara_common.parameters import ParamSpec, specs
 from fara_common.ros import qos
 from fara_controller.config import controller_setup, controller_specs
 from fara_observer.config import observer_setup, observer_specs
+from fara_recorder.nodes.recorder_node import RecorderConfig, RecorderNode, recorder_config
 from fara_sim.plant.node_config import (
     plant_config,
     plant_node_config,
     plant_node_specs,
     plant_specs,
 )
+from fara_studies.run_config import load_run_config
 from ros_harness import RosHarness
 
 HOSTILE = (math.nan, math.inf, -math.inf, 0.0, -1.0, 1e308)

@@ -7,7 +7,6 @@ import pytest
 from ros_support import ParamClient, StateCollector, watch_diagnostics
 from std_msgs.msg import Float64MultiArray
 
-from fara_bringup.runs import load_run_config
 from fara_common.model.robot import RobotModel
 from fara_common.ros import qos
 from fara_common.units import NS_PER_S
@@ -15,6 +14,7 @@ from fara_controller.config import controller_setup
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
 from fara_sim.nodes.plant_node import PlantNode
+from fara_studies.run_config import load_run_config
 
 REJECTED = [
     ('proposed.rho1', 0.4, ['proposed.rho1', 'out of range', '0.5']),

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from ros_support import StateCollector, with_sim_time
 
-from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.runs import load_run_config
 from fara_common.ros.ros_params import to_overrides
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
 from fara_sim.nodes.plant_node import PlantNode
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.run_config import load_run_config
 
 
 @pytest.mark.ros
@@ -96,8 +96,8 @@ def test_a_non_default_observer_file_keeps_lockstep_parity(ros, lockstep, tmp_pa
     only its gains); with the default input handling the estimates would differ."""
     import shutil
 
-    from fara_bringup.config_files import config_dir
     from fara_observer.config import ObserverSetup
+    from fara_studies.config_files import config_dir
 
     for name in ('plant', 'controller', 'recorder'):
         shutil.copy(config_dir() / f'{name}.yaml', tmp_path / f'{name}.yaml')

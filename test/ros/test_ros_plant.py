@@ -239,7 +239,7 @@ def test_realtime_stall_stretches_simulated_time_instead_of_jumping(ros):
 
 @pytest.mark.ros
 def test_realtime_loop_fault_ends_the_node_loudly(ros):
-    from fara_sim.nodes.pacing import LoopFault
+    from fara_sim.pacing import LoopFault
 
     probe = ros.node('probe')
     states = StateCollector(probe, 'joint_states')
@@ -267,7 +267,7 @@ def test_realtime_loop_fault_ends_the_process_with_status_1(ros):
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id))
     inject = (
         'import sys\n'
-        'from fara_sim.nodes import plant_core\n'
+        'from fara_sim import core as plant_core\n'
         'real = plant_core.PlantCore.realtime_torque\n'
         'calls = [0]\n'
         'def faulty(self):\n'

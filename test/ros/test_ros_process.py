@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -11,7 +12,8 @@ import numpy as np
 import pytest
 from ros_support import StateCollector
 
-from fara_bringup.config_files import config_path
+from fara_bringup.registry import BY_STEM
+from fara_studies.config_files import config_path
 
 
 @pytest.mark.ros
@@ -56,13 +58,12 @@ def test_killed_controller_and_observer_processes_never_take_the_plant_down(ros)
     plant = ros.add(PlantNode(context=ros.context, parameter_overrides=to_overrides(
         {'mode': 'realtime', 'command_timeout_s': 0.2})))
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id))
-    procs = {
+    procs = {  # the executables ros2 run starts (a module run with -m may have no main)
         name: subprocess.Popen(
-            [sys.executable, '-m', module, '--ros-args', '--params-file',
-             str(config_path(name))],
+            [str(Path(sys.executable).with_name(BY_STEM[name].executable)), '--ros-args',
+             '--params-file', str(config_path(name))],
             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        for name, module in (('observer', 'fara_observer.nodes.observer_node'),
-                             ('controller', 'fara_controller.nodes.controller_node'))
+        for name in ('observer', 'controller')
     }
     try:
         # the loop closes: commands flow and the plant leaves its start-up safe torque

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from ros_support import StateCollector
 
-from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.runs import load_run_config
 from fara_common.ros.ros_params import to_overrides
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_observer.nodes.observer_node import ObserverNode
 from fara_sim.nodes.plant_node import PlantNode
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.run_config import load_run_config
 
 CONTROL_S = 2.0
 WINDOW_S = (1.0, 2.0)

@@ -11,8 +11,8 @@ import sys
 
 import pytest
 
-from fara_bringup.config_files import config_dir
 from fara_bringup.domains import lease_domain
+from fara_studies.config_files import config_dir
 
 BIN = Path(sys.executable).parent
 

@@ -4,7 +4,7 @@ graph; anything but a fara controller contests the topic and counts as foreign."
 from __future__ import annotations
 
 from fara_common.contract import UNKNOWN_NODE
-from fara_sim.nodes.command_sources import CommandSources
+from fara_sim.command_sources import CommandSources
 
 CTL = ('g1', '/fara_controller')
 

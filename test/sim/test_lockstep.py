@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from fara_sim.nodes.command_sources import CommandSources
-from fara_sim.nodes.lockstep import Lockstep
-from fara_sim.nodes.plant_core import PlantCore
+from fara_sim.command_sources import CommandSources
+from fara_sim.core import PlantCore
+from fara_sim.lockstep import Lockstep
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
 

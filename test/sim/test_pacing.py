@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from fara_sim.nodes.pacing import FixedRateThread, LoopFault, TimerTicks, set_switch_interval
+from fara_sim.pacing import FixedRateThread, LoopFault, TimerTicks, set_switch_interval
 
 P = 1_000_000  # period, ns
 
@@ -94,7 +94,7 @@ def test_priority_is_requested_for_the_loop_thread_and_a_refusal_is_reported(
         monkeypatch: pytest.MonkeyPatch) -> None:
     import os
 
-    from fara_sim.nodes import pacing
+    from fara_sim import pacing
 
     calls: list[tuple[int, int, int, int]] = []
 

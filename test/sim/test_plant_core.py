@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from fara_sim.nodes.plant_core import PlantCore
+from fara_sim.core import PlantCore
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import PlantNodeConfig
 from fara_sim.plant.uncertainty import Disturbance

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fara_sim.nodes.plant_status import (
+from fara_sim.plant_status import (
     ERROR,
     OK,
     STALLED_S,

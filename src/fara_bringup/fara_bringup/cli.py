@@ -1,6 +1,6 @@
 """``fara``: the command-line entry point of the suite.
 
-Each sub-command lives in its own module under :mod:`fara_bringup.commands` with
+Each sub-command lives in its own module (:data:`COMMANDS`) with
 ``add_parser(subparsers)`` and ``run(args) -> int``. Errors a user can fix (a bad path, a bad
 value) end with one line on stderr and exit status 2; no traceback. A ROS run cut short by
 SIGINT or SIGTERM stops its nodes in order, closes its bag and exits 128 + the signal number
@@ -12,15 +12,18 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 import importlib
-import os
-import signal
 import sys
 
 from fara_common import __version__
-from fara_common.errors import FaraError
-from fara_common.ros.signals import Interrupted
+from fara_common.cli.entry import run_program
 
-COMMANDS = ('offline', 'run', 'compare', 'analyze', 'study')
+COMMANDS = {
+    'offline': 'fara_bringup.commands.offline',
+    'run': 'fara_bringup.commands.run',
+    'compare': 'fara_bringup.commands.compare',
+    'analyze': 'fara_analysis.command',  # also its own program, fara_analyze (no ROS)
+    'study': 'fara_bringup.commands.study',
+}
 """Sub-command modules, in the order ``fara --help`` lists them."""
 
 
@@ -33,30 +36,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument('--version', action='version', version=f'fara {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
-    for name in COMMANDS:
-        importlib.import_module(f'fara_bringup.commands.{name}').add_parser(sub)
+    for module in COMMANDS.values():
+        importlib.import_module(module).add_parser(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``fara``; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except FaraError as exc:
-        print(f'fara {args.command}: error: {exc}', file=sys.stderr)
-        return 2
-    except Interrupted as exc:  # SIGINT/SIGTERM during a ROS run: stopped in order
-        print(f'fara {args.command}: {exc}', file=sys.stderr)
-        return exc.exit_status
-    except KeyboardInterrupt:
-        print(f'fara {args.command}: interrupted', file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # `fara analyze ... | head`: the reader left; no traceback
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 128 + signal.SIGPIPE
-
+    return run_program(lambda args: f'fara {args.command}', build_parser, argv)
 
 if __name__ == '__main__':
     sys.exit(main())

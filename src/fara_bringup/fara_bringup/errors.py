@@ -1,4 +1,4 @@
-"""Errors of the bringup package (recorder, bag reading, analysis).
+"""Errors of the bringup package (``fara run``, ``fara compare``, the domain leases).
 
 Each derives from :class:`fara_common.errors.FaraError`, so ``fara`` reports it as one line on
 stderr with exit status 2.
@@ -11,12 +11,3 @@ from fara_common.errors import FaraError
 
 class BringupError(FaraError):
     """Base class of the errors :mod:`fara_bringup` raises on purpose."""
-
-
-class BagError(BringupError):
-    """A bag cannot be used: missing path, not a rosbag2/MCAP bag, damaged before its first
-    message, or without a topic the analysis needs."""
-
-
-class AnalysisError(BringupError):
-    """A bag was read but the requested analysis is not defined on it (e.g. an empty window)."""

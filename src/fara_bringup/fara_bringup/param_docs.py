@@ -86,7 +86,7 @@ def markdown() -> str:
 
 def parameters_path() -> Path:
     """docs/parameters.md of the repository (beside config/)."""
-    from fara_bringup.config_files import config_dir
+    from fara_studies.config_files import config_dir
 
     return config_dir().resolve().parent / 'docs' / 'parameters.md'
 
@@ -106,7 +106,7 @@ CONFIG_HEADERS = {
                 ' into a rosbag2 bag\n# with MCAP storage. All parameters are read-only (they'
                 ' fix the bag at start-up).\n# Generated: python -m fara_bringup.param_docs'
                 ' --write-config\n'
-                '# Use: ros2 run fara_bringup fara_recorder --ros-args --params-file'
+                '# Use: ros2 run fara_recorder fara_recorder --ros-args --params-file'
                 ' config/recorder.yaml \\\n#        -p bag_path:=runs/proposed\n',
     'controller': '# Parameters of fara_controller. The gains of each law:\n'
                   + ''.join(f'#   {name}.*: {spec.gains_source}\n' for name, spec in LAWS.items())
@@ -157,7 +157,7 @@ if __name__ == '__main__':
     import sys
 
     if '--write-config' in sys.argv[1:]:
-        from fara_bringup.config_files import config_dir
+        from fara_studies.config_files import config_dir
 
         for name in CONFIG_HEADERS:
             (config_dir() / f'{name}.yaml').write_text(config_yaml(name), encoding='utf-8')

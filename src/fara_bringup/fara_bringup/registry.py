@@ -73,10 +73,10 @@ class NodeInfo:
         return list(specs() if self.law is None else specs(self.law))
 
 
-RECORDER = NodeInfo('recorder', 'fara_bringup', contract.RECORDER_NODE, contract.RECORDER_NODE,
-                    'fara_bringup.nodes.recorder_node:main',
-                    'fara_bringup.nodes.recorder_node:RecorderNode',
-                    'fara_bringup.nodes.recorder_node:recorder_specs', 'recorder', False)
+RECORDER = NodeInfo('recorder', 'fara_recorder', contract.RECORDER_NODE, contract.RECORDER_NODE,
+                    'fara_recorder.nodes.recorder_node:main',
+                    'fara_recorder.nodes.recorder_node:RecorderNode',
+                    'fara_recorder.nodes.recorder_node:recorder_specs', 'recorder', False)
 OBSERVER = NodeInfo('observer', 'fara_observer', contract.OBSERVER_NODE, contract.OBSERVER_NODE,
                     'fara_observer.nodes.observer_node:main',
                     'fara_observer.nodes.observer_node:ObserverNode',
@@ -126,10 +126,12 @@ COMPOSED_STEMS = ('observer', 'controller')
 TOOLS: tuple[tuple[str, str, str], ...] = (
     ('fara_bringup', 'fara', 'fara_bringup.cli:main'),
     ('fara_bringup', contract.RUN_WATCH_NODE, 'fara_bringup.nodes.run_watch:main'),
+    ('fara_analysis', 'fara_analyze', 'fara_analysis.command:main'),
     COMPOSED,
 )
 """``(package, console script, module:function)`` of the executables that are not one node of
-a run: the ``fara`` command, the launch file's run watch and the composed executable."""
+a run: the ``fara`` command, the launch file's run watch, ``fara analyze`` as a program of its
+own (no ROS) and the composed executable."""
 
 PARAMETER_NODES: tuple[NodeInfo, ...] = (PLANT, OBSERVER, CONTROLLER, RECORDER)
 """The nodes whose parameters are documented and have a config file, in the docs' order."""

@@ -49,7 +49,7 @@ KERNEL_MODULES: tuple[str, ...] = (
     'fara_sim.plant.step',
     'fara_observer.observer.usosmdo',
     'fara_controller.laws',
-    'fara_bringup.loop_kernel',
+    'fara_studies.loop_kernel',
 )
 """Every module of this project that defines a kernel, or a package whose every module may (the
 laws: one file each); :func:`kernel` refuses any other module of :data:`OWN_PACKAGES`, so a new
@@ -57,8 +57,9 @@ kernel file cannot be left out of the cache's digest. Modules of other packages 
 are cached by numba's own check of their file."""
 
 OWN_PACKAGES = frozenset({'fara_common', 'fara_sim', 'fara_observer', 'fara_controller',
-                          'fara_bringup'})
-"""This project's packages (a user's package may be called ``fara_...`` too)."""
+                          'fara_recorder', 'fara_analysis', 'fara_studies', 'fara_bringup'})
+"""This project's packages (a user's package may be called ``fara_...`` too; every package
+under ``src/``, test_compiled.py checks)."""
 
 
 def _module_files(name: str) -> list[Path]:

@@ -68,7 +68,7 @@ def test_the_package_and_the_bag_analysis_import_without_ros() -> None:
             "for m in ('rclpy', 'sensor_msgs', 'std_msgs', 'rosgraph_msgs',\n"
             "          'builtin_interfaces'):\n"
             "    sys.modules[m] = None\n"
-            "import fara_common.cdr, fara_bringup.analysis.bag, fara_bringup.analysis.integrity\n"
-            "import fara_bringup.nodes.derived_topics\n")
+            "import fara_common.cdr, fara_analysis.bag, fara_analysis.integrity\n"
+            "import fara_recorder.derived_topics\n")
     done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr

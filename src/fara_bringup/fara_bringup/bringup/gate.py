@@ -1,5 +1,5 @@
 """``fara run``'s half of the lockstep step-0 gate (the plant's half:
-:mod:`fara_sim.nodes.lockstep`).
+:mod:`fara_sim.lockstep`).
 
 The lockstep plant publishes step 0 only once a node named
 :data:`~fara_common.contract.GATE_NODE` subscribes /joint_states (its ``gate_node``), among

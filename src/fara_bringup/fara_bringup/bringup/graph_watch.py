@@ -6,8 +6,8 @@ connect and once a second during the run, and at the end until the graph has bee
 (:data:`fara_common.contract.LOOP_TOPICS`) that are not this run's nodes: a second plant,
 observer or controller would mix its messages into this run. This is a quick early check by
 sampling; the guarantee is event-based: the plant counts every publisher its command
-subscription matched (:mod:`fara_sim.nodes.command_sources`) and the recorder every publisher
-each of its subscriptions matched (:mod:`fara_bringup.recorder.subscriptions`), and the run
+subscription matched (:mod:`fara_sim.command_sources`) and the recorder every publisher
+each of its subscriptions matched (:mod:`fara_recorder.subscriptions`), and the run
 fails on either (:mod:`fara_bringup.bringup.verify`).
 """
 

@@ -15,11 +15,11 @@ import os
 from pathlib import Path
 from typing import Any
 
-from fara_bringup.config_files import config_dir as default_config_dir
 from fara_bringup.errors import BringupError
 from fara_bringup.registry import BY_STEM, COMPOSED_STEMS, LAW_NODES
 from fara_common import contract
 from fara_common.parameters import load_ros_params
+from fara_studies.config_files import config_dir as default_config_dir
 
 MAX_DURATION_S = 600.0
 """Longest run accepted (simulated s in lockstep, wall s in realtime): 20 times the paper's
@@ -161,7 +161,7 @@ def recorder_log_time(req: RunRequest) -> object:
 
 def recorded_topics(req: RunRequest) -> list[str]:
     """Topics the recorder of this run records (its parameter file and overrides)."""
-    from fara_bringup.recorder.config import topic_type
+    from fara_recorder.config import topic_type
 
     return [topic_type(e)[0] for e in req.config_values('recorder').get(
         'topics', list(contract.TOPIC_TYPES))]
@@ -209,7 +209,7 @@ def run_parameters(req: RunRequest, stem: str, one_process: bool = False
     if stem == 'plant':
         params['mode'] = req.mode
         if one_process and not req.lockstep:  # the chain runs between two steps
-            params['pacing'] = 'executor'  # (fara_sim.nodes.pacing; bench/realtime_pacing.py)
+            params['pacing'] = 'executor'  # (fara_sim.pacing; bench/realtime_pacing.py)
         params['min_subscribers'] = len(gate_readers(req))
         params['gate_node'] = contract.GATE_NODE  # step 0 (realtime: the loop) waits for it
         params['command_sources'] = controller_nodes(req)

@@ -1,6 +1,6 @@
 """After a run, before it reports success: is its bag one complete run of this one system?
 
-:func:`verify` applies :func:`fara_bringup.analysis.integrity.bag_problems` (the checks
+:func:`verify` applies :func:`fara_analysis.integrity.bag_problems` (the checks
 ``fara analyze`` flags a bag on) to the bag the run has just closed, with the plant's own
 counters, and raises RunError naming every problem: ``fara run`` exits 2 with that line
 instead of reporting success.
@@ -17,7 +17,7 @@ from fara_bringup.bringup.request import RunError, RunRequest, control_period_s,
 def verify(req: RunRequest, plant: Mapping[str, str] | None = None) -> None:
     """Raise RunError if the bag of ``req`` is not one complete run of one system; ``plant``:
     the plant's last /diagnostics values (foreign command publishers, realtime timeouts)."""
-    from fara_bringup.analysis.integrity import bag_identity_problems, bag_problems
+    from fara_analysis.integrity import bag_identity_problems, bag_problems
 
     if req.bag is None:
         return

@@ -1,20 +1,11 @@
-"""argparse types shared by the ``fara`` sub-commands: a bad value is a usage error (exit 2)."""
+"""argparse types of the ``fara`` sub-commands that know a ROS run's limits (the others are
+:mod:`fara_common.cli.argtypes`): a bad value is a usage error (exit 2)."""
 
 from __future__ import annotations
 
 import argparse
-import math
 
-
-def positive_float(text: str) -> float:
-    """A finite float > 0 (argparse type)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f'expected a number > 0, got {text!r}')
-    return v
+from fara_common.cli.argtypes import positive_float
 
 
 def duration(text: str) -> float:
@@ -28,32 +19,3 @@ def duration(text: str) -> float:
             f'expected at most {MAX_DURATION_S:g} s (a longer run holds too much in memory and '
             f'on disk), got {text!r}')
     return v
-
-
-def parse_triple(text: str) -> list[float]:
-    """``'0.1,0.1,0.1'`` -> three floats (argparse type)."""
-    parts = text.split(',')
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f'expected three numbers like 0.1,0.1,0.1, got {text!r}') from None
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f'expected three finite numbers, got {text!r}')
-    return values
-
-
-def parse_window(text: str) -> tuple[float, float | None]:
-    """``'2'``, ``'2,end'`` or ``'2,30'`` -> (t0, t1 or None) (argparse type)."""
-    parts = [p.strip() for p in text.split(',')]
-    if len(parts) not in (1, 2) or not parts[0]:
-        raise argparse.ArgumentTypeError(f'expected T0,T1 like 2,30 or 2,end, got {text!r}')
-    try:
-        t0 = float(parts[0])
-        t1 = None if len(parts) == 1 or parts[1] in ('', 'end') else float(parts[1])
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f'expected T0,T1 like 2,30 or 2,end, got {text!r}') from None
-    if not math.isfinite(t0) or t0 < 0 or (t1 is not None and (not math.isfinite(t1) or t1 <= t0)):
-        raise argparse.ArgumentTypeError(f'expected 0 <= T0 < T1 (finite), got {text!r}')
-    return t0, t1

@@ -17,23 +17,24 @@ from typing import Any
 
 import numpy as np
 
-from fara_bringup import deviations, files
-from fara_bringup.analysis import metrics, report
-from fara_bringup.analysis.bag import read_bag
+from fara_analysis import metrics, report
+from fara_analysis.bag import read_bag
+from fara_bringup import deviations
 from fara_bringup.bringup import MAX_DURATION_S, RunRequest
 from fara_bringup.bringup import run as run_suite
-from fara_bringup.closed_loop import ClosedLoop
 from fara_bringup.commands.argtypes import duration
 from fara_bringup.domains import lease_domain
 from fara_bringup.errors import BringupError
-from fara_bringup.interrupts import raise_on_signals
-from fara_bringup.progress import ProgressBar
-from fara_bringup.runs import load_run_config, with_controller
+from fara_common.cli import files
+from fara_common.cli.interrupts import raise_on_signals
+from fara_common.cli.progress import ProgressBar
 from fara_common.contract import LOCKSTEP, MODES
 from fara_common.errors import FaraError
 from fara_common.ros.signals import Interrupted, blocked_signals
 from fara_controller.config import GAIN_GROUPS
 from fara_controller.laws import LAWS, PAPER_LAWS
+from fara_studies.closed_loop import ClosedLoop
+from fara_studies.run_config import load_run_config, with_controller
 
 ORDER: tuple[str, ...] = (*PAPER_LAWS, *(law for law in LAWS if law not in PAPER_LAWS))
 """Controllers in the order of Table 3 (its laws, the largest RMSE first), then the others."""
@@ -101,7 +102,7 @@ def _is_ours(out: Path) -> bool:
 
 def _check_out(out: Path, force: bool, given: str) -> None:
     """Refuse an --out that cannot be written or replaced, before any work (``out``: the
-    directory :func:`fara_bringup.files.results_dir` made of ``given``)."""
+    directory :func:`fara_common.cli.files.results_dir` made of ``given``)."""
     if out.exists():
         if not out.is_dir():
             raise BringupError(f'--out {given} is a file, not a directory; choose another --out')
@@ -383,7 +384,7 @@ def _compare(args: argparse.Namespace, laws: list[str], cfg, out: Path, final: P
     print('fara compare: offline check', file=sys.stderr)
     for law, d in zip(laws, data):
         checks[law] = _offline_check(cfg, law, args.duration, d.q)
-    from fara_bringup.analysis.figures import make_figures
+    from fara_analysis.figures import make_figures
 
     start = time.perf_counter()
     figures = make_figures(data, out / 'figures')

@@ -8,14 +8,15 @@ from pathlib import Path
 import sys
 from typing import Any
 
-from fara_bringup.analysis import metrics, report
+from fara_analysis import metrics, report
 from fara_bringup.bringup import MAX_DURATION_S
-from fara_bringup.closed_loop import ClosedLoop, RunRecord
-from fara_bringup.commands.argtypes import duration, parse_triple
-from fara_bringup.files import write_text_atomically
-from fara_bringup.runs import load_run_config
+from fara_bringup.commands.argtypes import duration
+from fara_common.cli.argtypes import parse_triple
+from fara_common.cli.files import write_text_atomically
 from fara_common.errors import DomainError
 from fara_controller.laws import LAWS
+from fara_studies.closed_loop import ClosedLoop, RunRecord
+from fara_studies.run_config import load_run_config
 
 RMSE_WINDOW_START_S = metrics.TABLE3_WINDOW_S[0]
 OBSERVER_WINDOW_START_S = 1.0

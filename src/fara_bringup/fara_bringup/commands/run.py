@@ -12,7 +12,7 @@ from fara_bringup.bringup import MAX_DURATION_S, RunError, RunRequest, check_req
 from fara_bringup.bringup import run as run_suite
 from fara_bringup.commands.argtypes import duration
 from fara_bringup.domains import lease_domain
-from fara_bringup.progress import ProgressBar
+from fara_common.cli.progress import ProgressBar
 from fara_common.contract import MODES
 from fara_common.ros.signals import Interrupted
 from fara_controller.laws import LAWS

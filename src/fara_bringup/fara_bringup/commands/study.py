@@ -2,9 +2,9 @@
 
 Order of work, so that a bad input costs nothing: options, then every run's settings, then the
 scheduler (a bad or unreachable address: one line, exit 2, nothing written), then ``--out``
-(:func:`~fara_bringup.study.output.open_output`), then the runs. The runs' records go to
+(:func:`~fara_studies.output.open_output`), then the runs. The runs' records go to
 OUT/results.json as they finish; SIGINT or SIGTERM stops the study within a second or so
-(:class:`~fara_bringup.study.runner.Runner`), leaves that file (``"partial": true``) and exits
+(:class:`~fara_studies.runner.Runner`), leaves that file (``"partial": true``) and exits
 128 + the signal number with one line.
 """
 
@@ -21,21 +21,21 @@ from typing import Any
 
 from fara_bringup.bringup import MAX_DURATION_S
 from fara_bringup.commands.argtypes import duration
-from fara_bringup.progress import ProgressBar
-from fara_bringup.study import STUDIES
-from fara_bringup.study import report as study_report
-from fara_bringup.study.common import Study
-from fara_bringup.study.metrics import WINDOW_START_S
-from fara_bringup.study.output import ResultsFile, open_output
-from fara_bringup.study.runner import (
+from fara_common.cli.progress import ProgressBar
+from fara_common.ros.signals import Interrupted
+from fara_controller.laws import LAWS
+from fara_studies import report as study_report
+from fara_studies.common import Study
+from fara_studies.metrics import WINDOW_START_S
+from fara_studies.output import ResultsFile, open_output
+from fara_studies.runner import (
     Runner,
     WorkerLostError,
     check_address,
     check_all,
     default_jobs,
 )
-from fara_common.ros.signals import Interrupted
-from fara_controller.laws import LAWS
+from fara_studies.studies import STUDIES
 
 
 def laws_list(text: str) -> tuple[str, ...]:

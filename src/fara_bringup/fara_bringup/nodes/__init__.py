@@ -1,1 +1,1 @@
-"""ROS 2 nodes of the bringup package (``fara_recorder``)."""
+"""ROS 2 node of the bringup package: ``fara_run_watch``, the supervisor of a launched run."""

@@ -86,7 +86,7 @@ class LawSpec:
     """Its gains: a frozen dataclass of :func:`fara_common.parameters.param` fields, each with
     its default, unit, range and description (the ROS parameters ``<name>.<field>``). The
     tuning study searches every field within its declared range (log scale for a quantity with
-    a unit, linear for an exponent; :mod:`fara_bringup.study.tuning.space`)."""
+    a unit, linear for an exponent; :mod:`fara_studies.tuning.space`)."""
     command: Callable[..., int]
     """Its command kernel (:data:`LAW_SIGNATURE`)."""
     guarded: bool = False

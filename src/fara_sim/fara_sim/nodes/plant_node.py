@@ -11,9 +11,9 @@ Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transi
   run's nodes, a rejected command never advances the plant, a command while a publisher other
   than a fara controller is matched on the command topic is dropped and counted, a state left
   unanswered for ``command_timeout_s`` (wall) is re-published (see
-  :mod:`fara_sim.nodes.lockstep` and :mod:`fara_sim.nodes.command_sources`).
+  :mod:`fara_sim.lockstep` and :mod:`fara_sim.command_sources`).
 * ``mode: realtime`` -- a dedicated thread (``pacing: thread``) or a steady timer on the node's
-  executor (``pacing: executor``, :mod:`fara_sim.nodes.pacing`) steps at 1/dt_s against absolute
+  executor (``pacing: executor``, :mod:`fara_sim.pacing`) steps at 1/dt_s against absolute
   monotonic deadlines (no drift) with zero-order hold on the latest valid command, and applies the
   safe torque ``clip(G_c(q) - D qd)`` without a valid command for ``command_timeout_s`` (and before
   the first one). Stamps are ``t_k = t_start + k dt_s``; a
@@ -23,8 +23,8 @@ Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transi
 
 Invalid commands (NaN/Inf, not three values, bytes of no Float64MultiArray) are rejected and
 counted; the last valid torque is kept. No callback raises (a publish during shutdown is
-skipped). What the plant decides is in :class:`fara_sim.nodes.plant_core.PlantCore`, its status
-in :mod:`fara_sim.nodes.plant_status`; this class only moves data.
+skipped). What the plant decides is in :class:`fara_sim.core.PlantCore`, its status
+in :mod:`fara_sim.plant_status`; this class only moves data.
 """
 
 from __future__ import annotations
@@ -63,9 +63,8 @@ from fara_common.ros.graph import endpoint_node, publishers
 from fara_common.ros.qos import LATEST_QOS, matches_our_writer, publisher_qos
 from fara_common.ros.ros_params import ParameterBinding
 from fara_common.ros.typed import plant_status
-from fara_sim.nodes.pacing import FixedRateThread, LoopFault, TimerTicks, set_switch_interval
-from fara_sim.nodes.plant_core import PlantCore
-from fara_sim.nodes.plant_status import HARDWARE_ID, Counters, LoopState, PlantHealth
+from fara_sim.core import PlantCore
+from fara_sim.pacing import FixedRateThread, LoopFault, TimerTicks, set_switch_interval
 from fara_sim.plant.config import PlantConfig
 from fara_sim.plant.node_config import (
     PLANT_READ_ONLY,
@@ -76,6 +75,7 @@ from fara_sim.plant.node_config import (
     plant_node_specs,
     plant_specs,
 )
+from fara_sim.plant_status import HARDWARE_ID, Counters, LoopState, PlantHealth
 
 WATCHDOG_PERIOD_S = 0.01
 """Lockstep: how often (wall) the plant checks its gate, a missing command and unnamed
@@ -314,7 +314,7 @@ class PlantNode(Node):
         core.lockstep.published(time.monotonic_ns())
 
     def _publish_diagnostics(self) -> None:
-        """10 Hz: the status of :mod:`fara_sim.nodes.plant_status`; ends the node (raises
+        """10 Hz: the status of :mod:`fara_sim.plant_status`; ends the node (raises
         :class:`LoopFault`) once the realtime loop has died."""
         if not self.context.ok():
             return

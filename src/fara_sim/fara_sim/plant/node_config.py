@@ -25,8 +25,8 @@ from fara_sim.plant.config import PlantConfig
 
 PACINGS = ('thread', 'executor')
 """Realtime pacing of the plant: a loop thread of its own
-(:class:`fara_sim.nodes.pacing.FixedRateThread`) or a timer on its executor
-(:class:`fara_sim.nodes.pacing.TimerTicks`)."""
+(:class:`fara_sim.pacing.FixedRateThread`) or a timer on its executor
+(:class:`fara_sim.pacing.TimerTicks`)."""
 
 PLANT_READ_ONLY = tuple(s.name for s in specs(PlantConfig) if s.read_only)
 """Plant parameters fixed for the life of the node: the time base and the initial state

@@ -1,5 +1,0 @@
-"""``fara study tuning``: every law tuned with the same budget (see :mod:`.study`)."""
-
-from fara_bringup.study.tuning.study import TuningStudy
-
-__all__ = ['TuningStudy']
