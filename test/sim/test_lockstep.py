@@ -85,3 +85,54 @@ def test_the_core_never_steps_on_a_rejected_or_contested_command() -> None:
     realtime = PlantCore(PlantConfig(), PlantNodeConfig(mode='realtime'))
     realtime.sources.update(2, 2, [CTL, ('g2', '/intruder')])
     assert realtime.command([0.5, 0.5, 0.5], 0) == 'hold'  # a robot drives on; counted
+
+
+def started_core() -> PlantCore:
+    core = PlantCore(PlantConfig(), PlantNodeConfig(mode='lockstep'))
+    core.sources.update(1, 1, [CTL])
+    core.lockstep.gate(core.node_config, 0, [])
+    assert core.command([0.5, 0.5, 0.5], 0) == 'step'
+    return core
+
+
+def test_a_command_while_the_graph_names_a_new_publisher_waits_for_its_name() -> None:
+    """A controller's publisher matched before the graph named it (fara_control starting):
+    its command is kept, not dropped (the controller answers each state once, so a dropped
+    command stalled the run for good), and taken once the graph names a fara controller."""
+    core = started_core()
+    core.sources.update(2, 2, [CTL, ('g2', '/_NODE_NAME_UNKNOWN_')])
+    assert core.command([1.0, 2.0, 3.0], 1) == 'pending'
+    assert core.settle(2) is None  # still unnamed: it waits
+    np.testing.assert_array_equal(core.held_nm, [0.5, 0.5, 0.5])
+    core.sources.update(2, 2, [CTL, ('g2', '/fara_smc')])
+    assert core.settle(3) == 'step' and core.pending_nm is None
+    np.testing.assert_array_equal(core.held_nm, [1.0, 2.0, 3.0])
+    assert core.lockstep.contested_commands == 0 and core.settle(4) is None
+
+
+def test_a_kept_command_is_dropped_when_the_publisher_turns_out_foreign() -> None:
+    core = started_core()
+    core.sources.update(2, 2, [CTL, ('g2', '/_NODE_NAME_UNKNOWN_')])
+    assert core.command([1.0, 2.0, 3.0], 1) == 'pending'
+    core.sources.update(2, 2, [CTL, ('g2', '/teleop')])  # named: not a fara controller
+    assert core.settle(2) == 'contested' and core.lockstep.contested_commands == 1
+    np.testing.assert_array_equal(core.held_nm, [0.5, 0.5, 0.5])  # never held
+    assert core.command([1.0, 2.0, 3.0], 3) == 'contested'  # while it is matched
+
+
+def test_a_kept_command_is_dropped_when_its_possible_sender_left_unnamed() -> None:
+    """A match the graph never showed, gone again: the command may have been its."""
+    core = started_core()
+    core.sources.update(2, 2, [CTL])  # two matched, one shown
+    assert core.command([1.0, 2.0, 3.0], 1) == 'pending'
+    core.sources.update(1, 2, [CTL])  # it left before the graph showed it
+    assert not core.sources.contested and core.sources.foreign == 1
+    assert core.settle(2) == 'contested' and core.lockstep.contested_commands == 1
+    np.testing.assert_array_equal(core.held_nm, [0.5, 0.5, 0.5])
+
+
+def test_a_rejected_command_is_never_kept() -> None:
+    core = started_core()
+    core.sources.update(2, 2, [CTL, ('g2', '/_NODE_NAME_UNKNOWN_')])
+    assert core.command([float('nan'), 0.0, 0.0], 1) == 'rejected'
+    assert core.pending_nm is None and core.rejected_commands == 1

@@ -15,7 +15,9 @@ namespace. A publisher of any other name or namespace, one the graph has not nam
 match the graph never showed at all (the publisher left before the graph named it) are not
 followed. While such a publisher is matched the plant is *contested*: in lockstep it takes no
 command (it could be that publisher's; :class:`~fara_sim.lockstep.Lockstep`), counts them
-(``contested_commands``) and reports ERROR; every publisher that was ever matched and not
+(``contested_commands``) and reports ERROR, except while the graph is only catching up
+(:attr:`CommandSources.catching_up`): then the command waits until the publishers are named
+(:meth:`fara_sim.core.PlantCore.settle`); every publisher that was ever matched and not
 followed counts in :attr:`CommandSources.foreign` (``foreign_command_publishers`` in
 /diagnostics), which ``fara run`` fails on and the bag analysis flags.
 """
@@ -69,6 +71,13 @@ class CommandSources:
     def followed(self) -> list[str]:
         """Node names of the followed controllers publishing on the topic now."""
         return [n for n in self.present.values() if known(n) and self._follows(n)]
+
+    @property
+    def catching_up(self) -> bool:
+        """True while contested only for want of names: no publisher the graph shows now has a
+        foreign name, but one is not named yet, or a match is not shown yet (the graph names an
+        endpoint some time after the match; the controller's own publisher at start-up)."""
+        return self.contested and not any(g in self.foreign_names for g in self.present)
 
     @property
     def unnamed(self) -> bool:

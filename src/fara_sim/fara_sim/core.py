@@ -67,6 +67,11 @@ class PlantCore:
         """Realtime: the safe torque is applied (from the start until the first command)."""
         self.sources = CommandSources(node_config.command_sources, namespace)
         self.lockstep = Lockstep(self.sources)
+        self.pending_nm: FloatArray | None = None
+        """Lockstep: a valid command that came while the graph was catching up (see
+        :meth:`settle`); None when there is none."""
+        self._foreign_before = 0
+        """``sources.foreign`` when the last command was taken uncontested."""
         self._clock_window: tuple[int, int] | None = None
         """(period ns, window index ``stamp // period``) of the last /clock sent."""
 
@@ -110,11 +115,35 @@ class PlantCore:
         contested is held in realtime (the plant drives on, as a robot would: the run fails on
         the foreign publisher), dropped in lockstep."""
         if self.is_lockstep and self.sources.contested:
-            return self.lockstep.on_command(True, self.node_config, self.plant.time_ns)
+            tau = command_vector([] if data is None else data, N_JOINTS)
+            action = self.lockstep.on_command(not isinstance(tau, str), self.node_config,
+                                              self.plant.time_ns)
+            if action == 'pending':
+                self.pending_nm = np.asarray(tau)
+            elif action == 'rejected':
+                self.rejected_commands += 1
+            return action
         valid = self.accept([] if data is None else data, now_ns)
         if not self.is_lockstep:
             return 'hold' if valid else 'rejected'
+        self._foreign_before = self.sources.foreign
         return self.lockstep.on_command(valid, self.node_config, self.plant.time_ns)
+
+    def settle(self, now_ns: int) -> Command | None:
+        """Decide a pending command once the graph has caught up (call after the sources were
+        updated); None while it still waits or when there is none. It is taken (``step`` or
+        ``hold``) only if every publisher matched on the command topic is now a followed
+        controller and none that was not came and went meanwhile (``sources.foreign`` as
+        before the command): then it can only have come from one. Otherwise it is dropped and
+        counted as contested."""
+        if self.pending_nm is None or (self.sources.contested and self.sources.catching_up):
+            return None
+        tau, self.pending_nm = self.pending_nm, None
+        if self.sources.contested or self.sources.foreign != self._foreign_before:
+            self.lockstep.contested_commands += 1
+            return 'contested'
+        self.accept(tau, now_ns)
+        return self.lockstep.on_command(True, self.node_config, self.plant.time_ns)
 
     def safe_torque_nm(self) -> FloatArray:
         """Safe torque at the current measured state (N m)."""

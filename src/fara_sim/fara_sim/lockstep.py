@@ -30,9 +30,11 @@ from typing import Literal
 from fara_sim.command_sources import CommandSources
 from fara_sim.plant.node_config import PlantNodeConfig
 
-Command = Literal['step', 'rejected', 'contested', 'hold']
+Command = Literal['step', 'rejected', 'contested', 'hold', 'pending']
 """What to do with a command: step with it; nothing (rejected: counted by the core; contested:
-counted here); or hold it without stepping (before step 0, after the end)."""
+counted here); hold it without stepping (before step 0, after the end); or keep it until the
+graph names the command topic's publishers (pending: :meth:`fara_sim.core.PlantCore.settle`
+decides)."""
 
 
 class Lockstep:
@@ -87,6 +89,8 @@ class Lockstep:
         if not valid:
             return 'rejected'
         if self.sources.contested:
+            if self.sources.catching_up:
+                return 'pending'
             self.contested_commands += 1
             return 'contested'
         if not self.started or self.finished(config, time_ns):

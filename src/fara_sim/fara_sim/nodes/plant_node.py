@@ -198,6 +198,8 @@ class PlantNode(Node):
                 f'a publisher that is not a fara controller matched {COMMANDS.name}: '
                 f'{sources.describe()}' + ('; lockstep: its commands are not taken, this run '
                                            'is void' if self.core.is_lockstep else ''))
+        if self.core.pending_nm is not None:
+            self._settle()
 
     def _refresh_sources(self, matched: int | None = None, total: int | None = None) -> None:
         sources = self.core.sources
@@ -218,10 +220,24 @@ class PlantNode(Node):
                                    f'({self.core.rejected_commands} rejected)',
                                    throttle_duration_sec=1.0)
         elif action == 'contested':
-            self.get_logger().error(
-                f'command dropped: a publisher that is not a fara controller is on '
-                f'{COMMANDS.name} ({self.core.sources.describe()}; '
-                f'{self.core.lockstep.contested_commands} dropped)', throttle_duration_sec=1.0)
+            self._log_contested()
+
+    def _log_contested(self) -> None:
+        self.get_logger().error(
+            f'command dropped: a publisher that is not a fara controller is on '
+            f'{COMMANDS.name} ({self.core.sources.describe()}; '
+            f'{self.core.lockstep.contested_commands} dropped)', throttle_duration_sec=1.0)
+
+    def _settle(self) -> bool:
+        """A command kept while the graph named the command topic's publishers: take it or
+        drop it now if the graph has caught up. True while one is still kept."""
+        with self._lock:
+            action = self.core.settle(time.monotonic_ns())
+        if action == 'step':
+            self._advance()
+        elif action == 'contested':
+            self._log_contested()
+        return self.core.pending_nm is not None
 
     def _advance(self) -> None:
         with self._lock:
@@ -245,6 +261,8 @@ class PlantNode(Node):
         core, cfg = self.core, self.core.node_config
         if core.sources.unnamed or core.sources.contested:
             self._refresh_sources()  # names arrive after the endpoints
+        if core.pending_nm is not None and self._settle():
+            return  # its command is here: the state is answered, not re-published
         step = core.lockstep
         if not step.started:
             waiting = step.gate(cfg, self._js_pub.get_subscription_count(), self._readers())
