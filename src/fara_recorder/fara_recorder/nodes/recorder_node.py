@@ -3,30 +3,26 @@
     ros2 run fara_recorder fara_recorder --ros-args --params-file config/recorder.yaml \\
         -p bag_path:=runs/proposed
 
-Every topic of docs/interfaces.md is subscribed raw (the serialized CDR bytes are written as
-they come; nothing is deserialized), reliable with a deep history, and written to the bag by
-one thread (:mod:`fara_recorder.sink`, rosbag2 version 9, storage ``mcap``) with what
-rosbag2's own recorder writes (``ros_distro``, the type hash per channel, the header stamp as
-each message's publish time).
+Every topic of docs/interfaces.md is recorded as it arrives, byte for byte (nothing is decoded),
+over reliable subscriptions with a deep history, into a bag that ``ros2 bag`` and Foxglove open:
+rosbag2 version 9, storage ``mcap``, with what rosbag2's own recorder writes (the ROS
+distribution, each topic's type hash, the header stamp as each message's publish time).
 
-Log time: ``log_time: receive`` (default) is the system clock when the recorder's callback
-takes the message; ``log_time: clock`` the node's clock (``/clock`` time with
-``use_sim_time``); stored as ``fara.log_time`` in ``metadata.yaml``.
+Log time: ``log_time: receive`` (default) is the system clock when the recorder takes the
+message; ``log_time: clock`` the node's clock (``/clock`` time with ``use_sim_time``); the
+choice is written into ``metadata.yaml``.
 
-Every publisher each subscription ever matched is written into ``metadata.yaml``
-(``fara.publishers``: node and gid as the graph named them; ``fara.matched_publishers``: how
-many it matched in all, counting publishers gone before the graph named them;
-``fara.lost_messages``: samples the middleware reported lost;
-:mod:`fara_recorder.subscriptions`): ``fara analyze`` flags, and ``fara run`` fails on,
-a bag of more than one system (:mod:`fara_analysis.integrity`).
+Every publisher of every recorded topic is written into ``metadata.yaml`` (its node and gid,
+how many publishers each topic had in all, and the messages the middleware reported lost), so
+``fara analyze`` flags, and ``fara run`` fails on, a bag that holds more than one system.
 
-Derived topics: ``/tf``, ``/tf_static`` and ``/tracking_error``, computed from what was recorded
-(:mod:`fara_recorder.derived_topics`), for viewers.
+For viewers it adds ``/tf``, ``/tf_static`` (the arm's links) and ``/tracking_error``, computed
+from what was recorded.
 
-Shutdown: SIGINT and SIGTERM end the spin; the recorder first takes what its subscriptions
-still hold, then :meth:`RecorderNode.close` writes what is queued, the MCAP summary and
-``metadata.yaml``. The open MCAP chunk is written out every ``flush_period_s``, so a recorder
-killed with SIGKILL loses at most that much; ``fara analyze`` reads such a bag with a warning.
+Ctrl-C, SIGTERM or SIGHUP: the recorder takes what its subscriptions still hold, writes it and
+closes the bag (the MCAP summary and ``metadata.yaml``). The open part of the file is written
+out every ``flush_period_s``, so a recorder killed with SIGKILL loses at most that much;
+``fara analyze`` reads such a bag with a warning.
 """
 
 from __future__ import annotations
