@@ -1,6 +1,6 @@
-"""SIGINT and SIGTERM at any moment: ``fara run`` stops in order, closes its bag, leaves no
-process behind; node processes signalled all at once (as ``ros2 launch`` and systemd do) exit
-0 without a traceback."""
+"""SIGINT, SIGTERM and SIGHUP (a closed terminal) at any moment: ``fara run`` stops in order,
+closes its bag, leaves no process behind; node processes signalled all at once (as ``ros2
+launch`` and systemd do) exit 0 without a traceback."""
 
 from __future__ import annotations
 
@@ -83,7 +83,8 @@ def check_bag_closed(bag: Path) -> None:
 @pytest.mark.ros
 @pytest.mark.parametrize('processes', [False, pytest.param(True, marks=pytest.mark.slow)],
                          ids=['in-process', 'processes'])
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
+                         ids=['SIGINT', 'SIGTERM', 'SIGHUP'])
 def test_fara_run_stops_cleanly_on_a_signal(tmp_path: Path, sig: int, processes: bool) -> None:
     bag = tmp_path / 'bag'
     cmd = [str(FARA), 'run', '--duration', '20', '--bag', str(bag), '--isolated']
@@ -141,7 +142,8 @@ def test_nodes_die_with_a_killed_fara_run(tmp_path: Path) -> None:
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
+                         ids=['SIGINT', 'SIGTERM', 'SIGHUP'])
 def test_all_nodes_signalled_at_once_under_load_exit_0_without_traceback(
         tmp_path: Path, sig: int) -> None:
     """The four executables in realtime (the plant's 1 kHz thread publishing), then the signal

@@ -9,9 +9,13 @@ stop it in order and check its bag before it reports success.
 * :mod:`.in_process`, :mod:`.processes` -- the two ways to run the nodes;
 * :mod:`.verify` -- the bag checks after the run.
 
-SIGINT and SIGTERM only record a stop request (:class:`fara_common.ros.signals.StopRequest`)
-that the supervision loop turns into :class:`~fara_common.ros.signals.Interrupted` between two
-spins; the nodes are then stopped in order and the bag closed with its ``metadata.yaml``.
+SIGINT, SIGTERM and SIGHUP only record a stop request
+(:class:`fara_common.ros.signals.StopRequest`) that the supervision loop turns into
+:class:`~fara_common.ros.signals.Interrupted` between two spins; the nodes are then stopped in
+order and the bag closed with its ``metadata.yaml``. A signal that comes once the loop has
+stopped looking (while the nodes stop) raises Interrupted as soon as they are down, and one
+during the bag check after the run ends that check (:func:`fara_bringup.interrupts
+.raise_on_signals`): a run cut short never reports success.
 A run that fails or is stopped before its first step leaves nothing it created behind (the
 bag directory and the parents it made, if they are still empty), and never removes anything
 else.
@@ -36,6 +40,7 @@ from fara_bringup.bringup.request import (
     run_parameters,
 )
 from fara_bringup.bringup.supervise import Run
+from fara_bringup.interrupts import raise_on_signals
 from fara_common.ros.signals import StopRequest
 
 __all__ = ['MAX_DURATION_S', 'Run', 'RunError', 'RunOutcome', 'RunRequest',
@@ -97,5 +102,7 @@ def run(req: RunRequest, processes: bool = False,
             if not state.started:  # failed or stopped before the first step
                 _remove_created(req.bag, created)
             raise
-    verify(req, out.plant)
+        stop.check()  # a signal after the loop's last look at it is not lost
+    with raise_on_signals():  # the bag check: a signal ends it (fara's own handler, if set)
+        verify(req, out.plant)
     return out

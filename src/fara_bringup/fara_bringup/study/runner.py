@@ -10,7 +10,7 @@ other runs go on; :func:`check_all` checks every spec in this process first (a b
 duration is one :class:`DomainError` before any run starts).
 
 A :class:`Runner` is open for a whole study (one pool or one client for many batches, as the
-tuning study's ask-tell loop needs) and owns SIGINT and SIGTERM meanwhile: a signal only
+tuning study's ask-tell loop needs) and owns SIGINT, SIGTERM and SIGHUP meanwhile: a signal only
 records a stop request (in the in-process mode it also ends the run in progress); the next
 time the runner waits for a run it cancels the queued runs, kills its local workers (a Dask
 cluster's futures are cancelled) and raises :class:`~fara_common.ros.signals.Interrupted`, after
@@ -37,7 +37,7 @@ from fara_bringup.runs import RunConfig, load_run_config
 from fara_bringup.study.run import RunSpec, attempt, check
 from fara_bringup.study.workers import start_pool, stop_pool
 from fara_common.errors import DomainError, FaraError
-from fara_common.ros.signals import SIGNALS, Interrupted
+from fara_common.ros.signals import SIGNALS, Interrupted, restore_handlers
 
 Record = dict[str, Any]
 Progress = Callable[[int], None]
@@ -132,9 +132,8 @@ class Runner:
                 self._client.close()
             self._client = None
         finally:
-            for s, old in self._old.items():
-                signal.signal(s, old)
-            self._old.clear()
+            old, self._old = self._old, {}
+            restore_handlers(old, self.signum)
 
     def __enter__(self) -> Runner:
         return self.open()

@@ -1,13 +1,14 @@
 """Local worker processes of a study that never outlive it and never see the terminal's Ctrl-C.
 
 :func:`start_pool` forks ``jobs`` workers of a :class:`ProcessPoolExecutor` at once, from the
-calling thread, with SIGINT and SIGTERM blocked, so no signal reaches a worker before
+calling thread, with SIGINT, SIGTERM and SIGHUP blocked, so no signal reaches a worker before
 :func:`_init_worker` has set it up:
 
 - SIGINT ignored: Ctrl-C at a terminal signals the whole process group; the study's main
   process alone decides what happens (a worker's KeyboardInterrupt would print a traceback);
-- SIGTERM at its default action (the fork copied the parent's Python handler, which only
-  records a stop request): a worker asked to stop ends at once, it has nothing to save;
+- SIGTERM and SIGHUP at their default action (the fork copied the parent's Python handler,
+  which only records a stop request): a worker asked to stop ends at once, it has nothing to
+  save;
 - ``prctl(PR_SET_PDEATHSIG, SIGKILL)``: the kernel kills the worker when the thread that forked
   it ends, which for the main thread is the study process itself, however it ends (SIGKILL
   included; Linux only, elsewhere a no-op). A worker forked after its parent already died
@@ -25,7 +26,7 @@ import multiprocessing
 import os
 import signal
 
-from fara_common.ros.signals import blocked_signals
+from fara_common.ros.signals import SIGNALS, blocked_signals
 
 _PR_SET_PDEATHSIG = 1
 
@@ -42,11 +43,11 @@ def _die_with(parent: int) -> None:
 
 
 def _init_worker(parent: int) -> None:
-    """Worker initializer (see the module docstring); runs with both signals blocked."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    """Worker initializer (see the module docstring); runs with the signals blocked."""
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_IGN if s == signal.SIGINT else signal.SIG_DFL)
     _die_with(parent)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, (signal.SIGINT, signal.SIGTERM))
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
 
 
 def _ready() -> int:
