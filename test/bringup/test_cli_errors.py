@@ -59,3 +59,45 @@ def test_output_into_a_closed_pipe_gives_no_traceback(command: str, bag4: Path) 
     proc = subprocess.run(['bash', '-c', f'{cmd} | head -c 1 > /dev/null'], capture_output=True,
                           text=True, timeout=120)
     assert 'Traceback' not in proc.stderr and 'BrokenPipe' not in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize('args, needle', [
+    (['--json', '{dir}'], '--json {dir} is a directory; give a file name'),
+    (['--markdown', '{dir}'], '--markdown {dir} is a directory; give a file name'),
+    (['--json', '{file}/m.json'], '--json {file}/m.json: cannot create it: {file} is not a '
+     'directory'),
+    (['--plots', '{file}'], '--plots {file} is not a directory'),
+    (['--plots', '{file}/figs'], '--plots {file}/figs: cannot create it: {file} is not a '
+     'directory'),
+    (['--plots', '{new}/figs', '--json', '{dir}'], '--json {dir} is a directory; give a '
+     'file name'),
+])
+def test_analyze_checks_every_output_path_before_reading_a_bag(
+        tmp_path: Path, bag4: Path, capsys, args: list[str], needle: str) -> None:
+    """It printed the whole report, then "cannot write DIR: Is a directory" without naming
+    the option; and nothing is created by the check (no {new}/)."""
+    paths = {'dir': tmp_path / 'dir', 'file': tmp_path / 'file', 'new': tmp_path / 'new'}
+    paths['dir'].mkdir()
+    paths['file'].write_text('x')
+    argv = ['analyze', str(bag4), *(a.format(**paths) for a in args)]
+    code, out, err = _run(argv, capsys)
+    assert code == 2 and out == '', out
+    assert err == f'fara analyze: error: {needle.format(**paths)}\n', err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['dir', 'file']
+    assert list(paths['dir'].iterdir()) == []
+
+
+def test_an_output_check_creates_nothing(tmp_path: Path, monkeypatch, capsys) -> None:
+    """``fara offline --json /missing/dir/x.json`` made the directories in its check; when the
+    run then failed they stayed."""
+    from fara_bringup.closed_loop import ClosedLoop
+    from fara_common.errors import DomainError
+
+    def fail(*_args, **_kwargs):
+        raise DomainError('the run failed')
+
+    monkeypatch.setattr(ClosedLoop, 'run', fail)
+    target = tmp_path / 'missing' / 'dir' / 'x.json'
+    code, out, err = _run(['offline', '--duration', '3', '--json', str(target)], capsys)
+    assert code == 2 and err == 'fara offline: error: the run failed\n', err
+    assert list(tmp_path.iterdir()) == []

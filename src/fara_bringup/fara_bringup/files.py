@@ -9,7 +9,9 @@ The rules of every ``fara`` command that writes results:
   end (:func:`publish`), with the mode the user's umask gives a new directory (``mkdtemp``
   makes it 0700);
 * nothing this invocation did not create is removed: of the parents it made
-  (:func:`make_parents`) only those still empty are removed again (:func:`remove_empty`).
+  (:func:`make_parents`) only those still empty are removed again (:func:`remove_empty`);
+* every output path is checked before any work (:func:`check_output_file`,
+  :func:`check_output_dir`: the error names the option), and the check creates nothing.
 
 No ROS import here.
 """
@@ -123,6 +125,47 @@ def publish(staging: Path, out: Path) -> None:
         raise OutputError(f'cannot move the results to {out}: {_why(exc)}') from None
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+
+
+def _nearest_existing(path: Path) -> Path:
+    return next((p for p in (path, *path.parents) if p.exists() or p.is_symlink()), Path('.'))
+
+
+def _check_creatable(path: Path, option: str) -> None:
+    """The nearest existing ancestor of ``path`` is a directory this process may create
+    entries in (nothing is created to find out)."""
+    parent = _nearest_existing(path.parent)
+    if not parent.is_dir():
+        raise OutputError(f'{option} {path}: cannot create it: {parent} is not a directory')
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f'{option} {path}: cannot create it: {parent} is not writable')
+
+
+def check_output_file(text: str | Path, option: str) -> None:
+    """Refuse ``option PATH`` before any work unless PATH can be written as a file (written
+    later, with its missing parents made then): not a
+    directory, and the nearest existing ancestor of its parent a writable directory (a file
+    that exists is replaced by a rename, so its own permissions do not matter). Nothing is
+    created or touched."""
+    path = Path(text)
+    if path.is_dir():
+        raise OutputError(f'{option} {path} is a directory; give a file name')
+    if path.exists() and not path.is_file():
+        raise OutputError(f'{option} {path} is not a regular file')
+    _check_creatable(path, option)
+
+
+def check_output_dir(text: str | Path, option: str) -> None:
+    """Refuse ``option DIR`` before any work unless DIR is a writable directory or can be
+    created (its nearest existing ancestor a writable directory). Nothing is created."""
+    path = Path(text)
+    if path.exists() or path.is_symlink():
+        if not path.is_dir():
+            raise OutputError(f'{option} {path} is not a directory')
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise OutputError(f'{option} {path}: the directory is not writable')
+        return
+    _check_creatable(path, option)
 
 
 def results_dir(text: str, option: str = '--out') -> Path:

@@ -12,7 +12,7 @@ from fara_bringup.analysis import report
 from fara_bringup.analysis.bag import read_bag
 from fara_bringup.commands.argtypes import parse_window, positive_float
 from fara_bringup.errors import AnalysisError
-from fara_bringup.files import write_text_atomically
+from fara_bringup.files import check_output_dir, check_output_file, write_text_atomically
 from fara_bringup.interrupts import raise_on_signals
 
 DESCRIPTION = """\
@@ -77,6 +77,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _analyze(args: argparse.Namespace) -> int:
+    for option, path in (('--json', args.json), ('--markdown', args.markdown)):
+        if path:
+            check_output_file(path, option)  # before any bag is read; nothing created
+    if args.plots:
+        check_output_dir(args.plots, '--plots')
     runs = []
     for bag in args.bags:
         r = read_bag(bag)

@@ -12,7 +12,7 @@ from fara_bringup.analysis import metrics, report
 from fara_bringup.bringup import MAX_DURATION_S
 from fara_bringup.closed_loop import ClosedLoop, RunRecord
 from fara_bringup.commands.argtypes import duration, parse_triple
-from fara_bringup.files import write_text_atomically
+from fara_bringup.files import check_output_file, write_text_atomically
 from fara_bringup.runs import load_run_config
 from fara_common.errors import DomainError
 from fara_controller.laws import LAWS
@@ -106,25 +106,6 @@ def format_summary(s: dict[str, Any]) -> str:
     return '\n'.join(lines)
 
 
-def check_json_path(path: Path) -> None:
-    """Refuse a --json path that cannot be written, before the simulation (by opening it for
-    appending; a file made for the test is removed again)."""
-    if path.is_dir():
-        raise DomainError(f'--json {path} is a directory')
-    parent = next((p for p in path.parents if p.exists()), Path('.'))
-    if not parent.is_dir():
-        raise DomainError(f'--json {path}: {parent} is not a directory')
-    existed = path.exists()
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with path.open('a', encoding='utf-8'):
-            pass
-    except OSError as exc:
-        raise DomainError(f'--json {path}: cannot write it: {exc.strerror}') from None
-    if not existed:
-        path.unlink()
-
-
 def run(args: argparse.Namespace) -> int:
     cfg = load_run_config(args.controller, args.q0, args.config_dir, args.encoder_bits)
     dt = cfg.plant.dt_s
@@ -133,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
                           f'({RMSE_WINDOW_START_S:g} s) and one control step ({dt:g} s), got '
                           f'{args.duration:g} s')
     if args.json:
-        check_json_path(Path(args.json))
+        check_output_file(args.json, '--json')  # before the simulation; nothing created
     loop = ClosedLoop(cfg.plant, cfg.observer, cfg.controller)
     record = loop.run(args.duration, final_state=True, truth=True)  # states 0..N, as a bag
     summary = summarise(loop, record, args.duration)
