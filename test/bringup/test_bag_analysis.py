@@ -454,7 +454,7 @@ def test_a_publisher_gone_before_the_graph_named_it_and_a_foreign_commander_are_
     custom['fara.matched_publishers'] = json.dumps({'/effort_controller/commands': 2})
     assert bag_identity_problems(run4.write(tmp_path / 'unnamed', custom_data=custom)) == [
         '/effort_controller/commands: 2 publishers matched the recorder, 1 named (one came '
-        'and went before the graph could name it)']
+        'and went before the graph could name it, or one matched it again)']
     pubs['/effort_controller/commands'].append({'node': '/_ros2cli_1234', 'gid': '02'})
     custom.update({'fara.publishers': json.dumps(pubs)})
     assert bag_identity_problems(run4.write(tmp_path / 'foreign', custom_data=custom)) == [

@@ -3,6 +3,7 @@ a lockstep bag that lost part of the run."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from bag_support import Ros, _writer
@@ -191,3 +192,53 @@ def test_stop_loop_stops_the_realtime_plant_and_does_nothing_in_lockstep(ros: Ro
     stopped_ns = plant.core.plant.time_ns
     assert not ros.wait_for(lambda: plant.core.plant.time_ns != stopped_ns, 0.5)
     plant.stop_loop()  # idempotent
+
+
+def test_a_recorder_that_stood_still_is_named_as_the_cause_not_another_system(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A realtime run whose recorder stood still 20 s: it missed the states of that time, and
+    the publishers it lost meanwhile matched it again (more matched than named). The line
+    said "another system on this ROS domain? use --isolated"; it names the recorder."""
+    from fara_bringup.bringup import processes
+    from fara_common.contract import BACKWARDS_KEY, MATCHED_KEY, PUBLISHERS_KEY
+
+    def stalled(state):
+        state.started = True
+        bag = state.req.bag
+        origin, dt = 1_797_000_000_000_000_000, 1_000_000
+        ks = np.r_[0:5000, 25000:30001]  # the recorder took nothing between 5 s and 25 s
+        stamp = origin + ks.astype(np.int64) * dt
+        z = np.zeros((ks.size, 3))
+        rows = joint_state_rows(stamp, z, z, z)
+        topics = ['/joint_states', '/reference', '/disturbance_estimate']
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        from fara_common.contract import TOPIC_TYPES
+
+        ts = get_typestore(Stores.ROS2_JAZZY)
+        w = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+        node = {'/joint_states': '/fara_plant', '/reference': '/fara_controller',
+                '/disturbance_estimate': '/fara_observer'}
+        w.set_custom_data(PUBLISHERS_KEY, json.dumps(
+            {t: [{'node': node[t], 'gid': f'{i:02x}'}] for i, t in enumerate(topics)}))
+        w.set_custom_data(MATCHED_KEY, json.dumps({t: 2 for t in topics}))
+        w.set_custom_data(BACKWARDS_KEY, json.dumps({}))
+        w.open()
+        conns = {t: w.add_connection(t, TOPIC_TYPES[t], typestore=ts) for t in topics}
+        for i in range(ks.size):
+            for t in topics:
+                w.write(conns[t], int(stamp[i]) + 100_000, rows[i].tobytes())
+        w.close()
+        return RunOutcome(bag, 'realtime', 30.0, 30.0, {})
+
+    monkeypatch.setattr(processes, 'run_processes', stalled)
+    with pytest.raises(RunError) as err:
+        run(RunRequest('proposed', 'realtime', 30.0, tmp_path / 'bag'), processes=True)
+    text = str(err.value)
+    assert 'another system' not in text and '--isolated' not in text, text
+    assert ('/joint_states: nothing recorded for 20.001 s (> 1 s): the recorder stood still (or '
+            'lost its publishers) while the plant went on: 20000 states of that time are not '
+            'in the bag') in text, text
+    assert '/joint_states: 20000 states lost' in text, text
+    assert 'publishers match a recorder again when it goes on after standing still' in text

@@ -81,6 +81,11 @@ COMMAND_TOPICS = frozenset({COMMANDS.name, REFERENCE.name})
 """Topics only a fara controller may publish."""
 LOCKSTEP_STAMPED = (JOINT_STATES.name, ESTIMATE.name, REFERENCE.name)
 """Loop topics that carry the stamp of every lockstep step 0..N (one message per state)."""
+CAME_AND_WENT = 'came and went before the graph could name it'
+"""How :func:`identity_problems` says a subscription matched more publishers than were named."""
+RECORDER_STOOD_STILL = 'the recorder stood still'
+"""How :func:`realtime_gaps` says the recorder took nothing while the plant went on (the
+publishers it lost meanwhile match it again when it goes on: :data:`CAME_AND_WENT` too)."""
 
 
 def identity_problems(publishers: Mapping[str, Iterable[str]] | None,
@@ -111,7 +116,7 @@ def identity_problems(publishers: Mapping[str, Iterable[str]] | None,
         listed = len(named.get(topic, ()))
         if total > listed:
             out.append(f'{topic}: {total} publishers matched the recorder, {listed} named (one '
-                       'came and went before the graph could name it)')
+                       f'{CAME_AND_WENT}, or one matched it again)')
     for topic in (*JOINT_STATE_TOPICS, CLOCK.name):
         if backwards.get(topic):
             out.append(f'{topic}: {backwards[topic]} stamps go backwards in arrival order')
@@ -197,13 +202,21 @@ def realtime_gaps(js_stamp: np.ndarray, js_log: np.ndarray, ref_stamp: np.ndarra
             out.append(f'{JOINT_STATES.name}: {lost} states lost between the first and the last '
                        f'recorded (largest gap {steps[i] / 1e9:.3f} s, after t = '
                        f'{(stamps[i] - stamps[0]) / 1e9:.3f} s)')
-    logs = np.sort(np.asarray(js_log, dtype=np.int64))
+    order = np.argsort(np.asarray(js_log, dtype=np.int64), kind='stable')
+    logs = np.asarray(js_log, dtype=np.int64)[order]
     if logs.size >= 2:
         gaps = np.diff(logs)
         i = int(np.argmax(gaps))
         if gaps[i] > MAX_STALL_S * 1e9:
+            # the stamps across the gap: a plant that stood still went on with the next state
+            # (stamps contiguous), a recorder that stood still missed what the plant published
+            arrived = np.asarray(js_stamp, dtype=np.int64)[order]
+            skipped = int((arrived[i + 1] - arrived[i]) // dt_ns) - 1
+            who = (f'{RECORDER_STOOD_STILL} (or lost its publishers) while the plant went on: '
+                   f'{skipped} states of that time are not in the bag' if skipped > 0 else
+                   'the plant stood still (its next state followed on)')
             out.append(f'{JOINT_STATES.name}: nothing recorded for {gaps[i] / 1e9:.3f} s (> '
-                       f'{MAX_STALL_S:g} s: the plant or the recorder stood still)')
+                       f'{MAX_STALL_S:g} s): {who}')
     for answers, who, what in ((ref_stamp, 'the controller', REFERENCE.name),
                                (est_stamp, 'the observer', ESTIMATE.name)):
         if answers is None or not stamps.size:
@@ -351,6 +364,6 @@ def bag_problems(path: str | Path, mode: str, dt_ns: int, steps: int | None,
     return out
 
 
-__all__ = ['LOCKSTEP_STAMPED', 'MAX_STALL_S', 'MAX_UNANSWERED_S', 'bag_identity_problems',
-           'bag_problems', 'identity_problems', 'lockstep_gaps', 'lost_messages',
-           'plant_problems', 'problems', 'realtime_gaps']
+__all__ = ['CAME_AND_WENT', 'LOCKSTEP_STAMPED', 'MAX_STALL_S', 'MAX_UNANSWERED_S',
+           'RECORDER_STOOD_STILL', 'bag_identity_problems', 'bag_problems', 'identity_problems',
+           'lockstep_gaps', 'lost_messages', 'plant_problems', 'problems', 'realtime_gaps']

@@ -3,7 +3,9 @@
 :func:`verify` applies :func:`fara_bringup.analysis.integrity.bag_problems` (the checks
 ``fara analyze`` flags a bag on) to the bag the run has just closed, with the plant's own
 counters, and raises RunError naming every problem: ``fara run`` exits 2 with that line
-instead of reporting success.
+instead of reporting success. The line names the cause it can tell: a recorder that stood
+still in a realtime run (it missed states; the publishers it lost meanwhile matched it again,
+which alone would look like a publisher that came and went) is not "another system".
 """
 
 from __future__ import annotations
@@ -17,22 +19,34 @@ from fara_bringup.bringup.request import RunError, RunRequest, control_period_s,
 def verify(req: RunRequest, plant: Mapping[str, str] | None = None) -> None:
     """Raise RunError if the bag of ``req`` is not one complete run of one system; ``plant``:
     the plant's last /diagnostics values (foreign command publishers, realtime timeouts)."""
-    from fara_bringup.analysis.integrity import bag_identity_problems, bag_problems
+    from fara_bringup.analysis.integrity import (
+        CAME_AND_WENT,
+        RECORDER_STOOD_STILL,
+        bag_identity_problems,
+        bag_problems,
+    )
 
     if req.bag is None:
         return
     identity = bag_identity_problems(req.bag, plant)
-    if identity:
-        raise RunError(f'the bag {req.bag} is not one run of one system: {"; ".join(identity)} '
-                       '(another system on this ROS domain? use --isolated or another '
-                       'ROS_DOMAIN_ID)')
     dt_ns = round(control_period_s(req) * 1e9)
     steps = -(-round(req.duration_s * 1e9) // dt_ns)  # the lockstep plant stops at t >= duration
     found = bag_problems(req.bag, req.mode, dt_ns, steps if req.lockstep else None,
                          set(recorded_topics(req)), plant)
+    missing = f'the bag {req.bag} misses part of the {req.mode} run: {"; ".join(found)}'
+    if identity and all(CAME_AND_WENT in p for p in identity) and any(
+            RECORDER_STOOD_STILL in p for p in found):
+        # the publishers the recorder lost while it stood still matched it again: the cause
+        # is the recorder, not a second system
+        raise RunError(f'{missing}; and {"; ".join(identity)}: publishers match a recorder '
+                       'again when it goes on after standing still')
+    if identity:
+        also = f'; it also misses part of the run: {"; ".join(found)}' if found else ''
+        raise RunError(f'the bag {req.bag} is not one run of one system: {"; ".join(identity)} '
+                       '(another system on this ROS domain? use --isolated or another '
+                       f'ROS_DOMAIN_ID){also}')
     if found:
-        raise RunError(f'the bag {req.bag} misses part of the {req.mode} run: '
-                       f'{"; ".join(found)}')
+        raise RunError(missing)
 
 
 def bag_message_counts(bag: Path) -> dict[str, int]:
