@@ -88,6 +88,7 @@ def write_run_bag(
     log_time_ns: IntArray | None = None,
     custom_data: Mapping[str, str] | None = None,
     diagnostics_every: int = 100,
+    plant_status: Mapping[str, str] | None = None,
 ) -> Path:
     """Write arrays of one run as a rosbag2 bag (MCAP) in the suite's topic layout.
 
@@ -96,7 +97,8 @@ def write_run_bag(
     (``psi_hat``), ``/effort_controller/commands`` and ``/reference`` (``q_d``, ``qd_d``,
     ``tau``), each written when its array is given; ``/diagnostics`` every
     ``diagnostics_every`` steps when ``controller`` is given, with cumulative counters from
-    ``guard_active``/``saturated`` (K, 3 booleans). Log times: ``log_time_ns`` (K,) for step k
+    ``guard_active``/``saturated`` (K, 3 booleans) and the plant's (a lockstep plant's, or
+    ``plant_status`` over it). Log times: ``log_time_ns`` (K,) for step k
     (default: the stamps), plus 1 us per topic in the step order. Used by the tests and the
     benchmark; a fast vectorised serialisation (the CDR bytes of every message are built as one
     array).
@@ -174,7 +176,8 @@ def write_run_bag(
                        if sat_c is not None else '0,0,0',
                        'non_finite_steps': '0'}
                 plant = {'mode': 'lockstep', 'rejected_commands': '0', 'timeouts': '0',
-                         'steps': str(i)}  # the plant counts its own steps, one fewer
+                         'steps': str(i),  # the plant counts its own steps, one fewer
+                         **(plant_status or {})}
                 write(conns['/diagnostics'], li + 1000 * (len(views) + 1),
                       diagnostics_message(int(stamp[i]), {'fara_controller': ctl,
                                                           'fara_plant': plant}))

@@ -166,8 +166,45 @@ def test_realtime_simulated_time_is_the_plant_s_not_the_wall_s() -> None:
     watch.first_ns, watch.last_ns = 0, 5_000_000
     watch.plant = {'mode': 'lockstep', 'steps': '5'}
     assert watch.sim_ns() == 5_000_000  # lockstep: the state's stamp is simulated time
-    plant = SimpleNamespace(core=SimpleNamespace(plant=SimpleNamespace(time_ns=12_800_000_000)))
+    plant = SimpleNamespace(core=SimpleNamespace(plant=SimpleNamespace(time_ns=12_800_000_000),
+                                                is_lockstep=False), loop_started=True)
     assert InProcess(SimpleNamespace(spin=lambda: None), plant, {}).sim_ns() == 12_800_000_000
+    plant.loop_started = False  # realtime before the gate opened: no simulated time yet
+    assert InProcess(SimpleNamespace(spin=lambda: None), plant, {}).sim_ns() is None
+
+
+def test_a_realtime_run_s_time_starts_with_the_plant_s_first_state() -> None:
+    """The plant's loop starts once the gate opens; the wall time before that is not the run's
+    (it was counted: a 2 s realtime run lasted 2 s from the gate on, and its real-time factor
+    counted the wait as time the plant gave up)."""
+    from types import SimpleNamespace
+
+    from fara_bringup.bringup.supervise import Run, Spinner, supervise
+    from fara_common.ros.signals import StopRequest
+
+    class Plant(Spinner):
+        """No state for the first 0.5 s, then the simulated time keeps up with the wall."""
+
+        def __init__(self) -> None:
+            self.begin = time.monotonic()
+            self.first: float | None = None
+
+        def spin(self) -> None:
+            time.sleep(0.01)
+
+        def sim_ns(self) -> int | None:
+            now = time.monotonic()
+            if now - self.begin < 0.5:
+                return None
+            self.first = self.first or now
+            return round((now - self.first) * 1e9)
+
+    foreign = SimpleNamespace(check=lambda every_s=0.0: None, settle=lambda spin, stop: None)
+    plant = Plant()
+    sim_s, wall_s = supervise(Run(RunRequest('proposed', 'realtime', 0.3, None), StopRequest()),
+                              plant, foreign)
+    assert plant.first is not None and sim_s >= 0.3 - 0.05  # the loop ran its 0.3 s
+    assert 0.3 <= wall_s < time.monotonic() - plant.begin - 0.4  # from its first state on
 
 
 def test_a_run_stopped_before_its_first_step_removes_only_what_it_made(

@@ -84,3 +84,58 @@ def test_killed_controller_and_observer_processes_never_take_the_plant_down(ros)
             if proc.poll() is None:
                 proc.kill()
             proc.wait()
+
+
+@pytest.mark.ros
+def test_flushing_to_a_reader_that_does_not_acknowledge_leaves_other_threads_running(ros):
+    """A stopping node waits up to ACK_TIMEOUT_S for its readers' acknowledgements. rclpy's
+    wait held the interpreter lock all that time: the realtime plant's loop thread stood still
+    for 1 s at the end of every run whose reader did not answer (a 1.0 s stall in the bag)."""
+    import threading
+    import time
+
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from fara_common.ros.executor import ACK_TIMEOUT_S, flush_publishers
+
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    node = ros.node('flusher')
+    pub = node.create_publisher(String, 'acks', reliable)
+    reader = subprocess.Popen(
+        [sys.executable, '-c', 'import rclpy, time\n'
+         'from rclpy.node import Node\nfrom std_msgs.msg import String\n'
+         'from rclpy.qos import QoSProfile, ReliabilityPolicy\n'
+         'rclpy.init()\nn = Node("reader")\n'
+         'n.create_subscription(String, "acks", lambda m: None, '
+         'QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))\n'
+         'rclpy.spin(n)\n'],
+        env=dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id)))
+    ticks = [0]
+    done = threading.Event()
+
+    def count() -> None:
+        while not done.is_set():
+            ticks[0] += 1
+            time.sleep(0.001)
+
+    counter = threading.Thread(target=count)
+    try:
+        assert ros.spin_until(lambda: pub.get_subscription_count() >= 1, 30.0)
+        os.kill(reader.pid, signal.SIGSTOP)  # it acknowledges nothing from now on
+        for _ in range(20):
+            pub.publish(String(data='x' * 100))
+        counter.start()
+        start, before = time.monotonic(), ticks[0]
+        flush_publishers([node])
+        waited, ran = time.monotonic() - start, ticks[0] - before
+    finally:
+        done.set()
+        if counter.is_alive():
+            counter.join()
+        reader.kill()
+        reader.wait()
+    assert waited >= ACK_TIMEOUT_S * 0.9  # it did wait (nothing was acknowledged)
+    # the other thread ran through the wait (1 ms sleeps: ~1000 ticks a second here, a
+    # loaded machine gives it far more than 20); with the lock held it ran once
+    assert ran > 20, (ran, waited)

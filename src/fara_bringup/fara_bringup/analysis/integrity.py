@@ -31,7 +31,10 @@ One complete run
       between its first and last recorded one; its log times have no gap longer than
       :data:`MAX_STALL_S`; the controller answered (a /reference) at least every
       :data:`MAX_UNANSWERED_S` of states once it had started; the plant never fell back to its
-      safe torque for want of a command after the first one.
+      safe torque for want of a command after the first one; ``fara analyze`` also asks for a
+      real-time factor (the span of the stamps over that of the log times) of at least
+      :data:`MIN_REAL_TIME_FACTOR` (:func:`slow_realtime`; ``fara run`` judges its own
+      measured factor against its ``--min-real-time-factor``).
 """
 
 from __future__ import annotations
@@ -74,6 +77,11 @@ MAX_UNANSWERED_S = 0.1
 """Realtime: the longest stretch of consecutive states the controller may leave without a
 /reference once it has started (s; the plant's default ``command_timeout_s``, after which it
 falls back to its safe torque)."""
+MIN_REAL_TIME_FACTOR = 0.9
+"""Realtime: the least real-time factor (simulated s per wall s) of a complete run. A plant that
+cannot keep its deadlines gives them up and simulates less time than the wall clock passes
+(``stretched_s``); below this share the run is no realtime run (``fara run
+--min-real-time-factor`` sets another for a run)."""
 SIMULATED_MAX_NS = 10**15
 """Stamps at or above this (11.6 days) are wall-clock times, never a lockstep run's."""
 PLANT_STATUS = f'{PLANT_NODE}: loop'
@@ -234,6 +242,31 @@ def realtime_gaps(js_stamp: np.ndarray, js_log: np.ndarray, ref_stamp: np.ndarra
     return out
 
 
+def slow_realtime(sim_s: float, wall_s: float, min_factor: float,
+                  stretched_s: float | None = None) -> str | None:
+    """The problem of a realtime run that simulated ``sim_s`` in ``wall_s`` of wall time, if its
+    real-time factor is below ``min_factor`` (None otherwise, or without wall time)."""
+    if not wall_s > 0 or not min_factor > 0:
+        return None
+    factor = sim_s / wall_s
+    if factor >= min_factor:
+        return None
+    gave = f', {stretched_s:.3f} s of deadlines given up' if stretched_s else ''
+    return (f'real-time factor {factor:.2f} < {min_factor:g}: {sim_s:.3f} s simulated in '
+            f'{wall_s:.3f} s of wall time{gave} (the plant could not keep its deadlines: too '
+            'busy a machine for a realtime run)')
+
+
+def bag_real_time_factor(js_stamp: np.ndarray, js_log: np.ndarray) -> tuple[float, float]:
+    """(simulated s, wall s) of a realtime bag's /joint_states: the span of its stamps (the
+    plant's ``t_start + k dt``) and of their log times (the recorder's wall clock)."""
+    stamps = np.asarray(js_stamp, dtype=np.int64)
+    logs = np.asarray(js_log, dtype=np.int64)
+    if stamps.size < 2:
+        return 0.0, 0.0
+    return (float(stamps.max() - stamps.min()) / 1e9, float(logs.max() - logs.min()) / 1e9)
+
+
 def _longest_false(flags: np.ndarray) -> int:
     """Length of the longest run of False in ``flags``."""
     if flags.all():
@@ -267,6 +300,11 @@ def problems(run: Any) -> list[str]:
         out += realtime_gaps(js.stamp_ns, js.log_time_ns,
                              None if run.reference is None else run.reference.stamp_ns, dt_ns,
                              plant, None if run.estimate is None else run.estimate.stamp_ns)
+        if run.log_time_source != 'unknown':  # fara_recorder's: wall clock in realtime
+            slow = slow_realtime(*bag_real_time_factor(js.stamp_ns, js.log_time_ns),
+                                 MIN_REAL_TIME_FACTOR, run.diagnostics.stretched_s)
+            if slow is not None:
+                out.append(slow)
     return out
 
 
@@ -365,5 +403,6 @@ def bag_problems(path: str | Path, mode: str, dt_ns: int, steps: int | None,
 
 
 __all__ = ['CAME_AND_WENT', 'LOCKSTEP_STAMPED', 'MAX_STALL_S', 'MAX_UNANSWERED_S',
-           'RECORDER_STOOD_STILL', 'bag_identity_problems', 'bag_problems', 'identity_problems',
-           'lockstep_gaps', 'lost_messages', 'plant_problems', 'problems', 'realtime_gaps']
+           'MIN_REAL_TIME_FACTOR', 'RECORDER_STOOD_STILL', 'bag_identity_problems',
+           'bag_problems', 'bag_real_time_factor', 'identity_problems', 'lockstep_gaps',
+           'lost_messages', 'plant_problems', 'problems', 'realtime_gaps', 'slow_realtime']

@@ -295,7 +295,7 @@ def format_summary(s: dict[str, Any]) -> str:
     if s.get('loop'):
         lines.append(format_loop_timing(s['loop'], s.get('plant_mode')))
     for problem in s.get('integrity_problems') or ():
-        lines.append(f'  FLAGGED (not one run of one system): {problem}')
+        lines.append(f'  FLAGGED (not one complete run of one system): {problem}')
     if s['non_finite_steps'] or s['rejected_commands'] or s['timeouts']:
         lines.append(f"  non-finite steps {s['non_finite_steps']}, rejected commands "
                      f"{s['rejected_commands']}, timeouts {s['timeouts']}")

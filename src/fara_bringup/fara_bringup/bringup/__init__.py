@@ -104,5 +104,5 @@ def run(req: RunRequest, processes: bool = False,
             raise
         stop.check()  # a signal after the loop's last look at it is not lost
     with raise_on_signals():  # the bag check: a signal ends it (fara's own handler, if set)
-        verify(req, out.plant)
+        verify(req, out.plant, (out.sim_time_s, out.wall_time_s))
     return out

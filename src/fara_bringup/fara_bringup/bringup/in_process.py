@@ -63,7 +63,10 @@ class InProcess(Spinner):
             self.gate = None
 
     def sim_ns(self) -> int | None:
-        return self.plant.core.plant.time_ns
+        plant = self.plant
+        if not plant.core.is_lockstep and not plant.loop_started:
+            return None  # realtime: the loop has not started (its gate is not open yet)
+        return plant.core.plant.time_ns
 
     def waiting(self) -> str | None:
         return self.plant.core.lockstep.waiting
@@ -200,4 +203,5 @@ def plant_counters(plant: Any) -> dict[str, str]:
             'contested_commands': str(core.lockstep.contested_commands),
             'timeouts': str(core.realtime_timeouts if not core.is_lockstep
                             else core.lockstep.timeouts),
-            'steps': str(core.plant.step_count), 'mode': core.node_config.mode}
+            'steps': str(core.plant.step_count), 'mode': core.node_config.mode,
+            'stretched_s': f'{plant.stretched_s:.3f}'}

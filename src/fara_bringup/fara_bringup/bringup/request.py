@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from fara_bringup.analysis.integrity import MIN_REAL_TIME_FACTOR
 from fara_bringup.config_files import config_dir as default_config_dir
 from fara_bringup.errors import BringupError
 from fara_bringup.registry import BY_STEM, COMPOSED_STEMS, LAW_NODES
@@ -54,6 +55,11 @@ class RunRequest:
     ``fara run --recorder-process``). Not the default: on this 2-core machine each message to
     another process costs the loop's thread more than the in-process recorder's raw take
     (docs/benchmarks.md)."""
+
+    min_real_time_factor: float = MIN_REAL_TIME_FACTOR
+    """Realtime: the run fails if it simulated less than this share of its wall time
+    (``fara run --min-real-time-factor``; 0 accepts any; the default is the one ``fara
+    analyze`` flags a bag on)."""
 
     composed: bool = False
     """Runs as processes: the observer and the controller in one process, ``fara_control``
@@ -120,6 +126,9 @@ def check_settings(req: RunRequest) -> None:
             raise RunError(f'standby laws must be distinct laws of {", ".join(LAW_NODES)} '
                            f'other than the active {req.controller}, got '
                            f'{",".join(req.standby)}')
+    if not 0 <= req.min_real_time_factor <= 1:  # also refuses NaN
+        raise RunError('the least real-time factor must lie in [0, 1] (0: accept any), got '
+                       f'{req.min_real_time_factor}')
     if not 0 < req.duration_s <= MAX_DURATION_S:  # also refuses NaN
         raise RunError(f'duration must lie in (0, {MAX_DURATION_S:g}] s, got {req.duration_s}')
     dt_s = control_period_s(req)

@@ -22,7 +22,8 @@ from fara_common.ros.signals import StopRequest
 READY_TIMEOUT_S = 60.0
 """How long the nodes may take to find each other before the run is abandoned (wall s)."""
 STALL_S = 20.0
-"""Lockstep: give up if the simulated time does not advance for this long (wall s)."""
+"""Lockstep: give up if the simulated time does not advance for this long (wall s); realtime:
+if the plant's loop has not started this long after the gate opened."""
 
 Progress = Callable[[float], None]
 
@@ -72,12 +73,14 @@ def wait_until(spin: Callable[[], None], ready: Callable[[], bool], why: Callabl
 
 
 def supervise(run: Run, loop: Spinner, foreign: ForeignWatch) -> tuple[float, float]:
-    """Spin until the run is done; returns (simulated s, wall s from the first step on)."""
+    """Spin until the run is done; returns (simulated s, wall s from the first step on: in
+    realtime from the plant's first state, so that the gate's opening is not counted as time
+    the plant gave up)."""
     req = run.req
     stop_ns = round(req.duration_s * 1e9)
     start = time.monotonic()
-    started = not req.lockstep  # lockstep: discovery is not part of the run, time from step 1
-    run.started = started
+    started = False  # lockstep: discovery is not part of the run, time from step 1
+    run.started = not req.lockstep  # realtime: the plant may start any moment now
     last_ns: int | None = None
     last_change, last_report = start, 0.0
     while True:
@@ -101,8 +104,14 @@ def supervise(run: Run, loop: Spinner, foreign: ForeignWatch) -> tuple[float, fl
             shown = (last_ns or 0) / 1e9
             done = last_ns is not None and last_ns >= stop_ns
         else:
-            shown = now - start
-            done = shown >= req.duration_s
+            if not started and ns is not None:  # the realtime loop's first state
+                start, started = now, True
+            elif not started and now - start > STALL_S:
+                why = loop.waiting()
+                raise RunError(f'the realtime plant did not start within {STALL_S:g} s'
+                               + (f' (its loop waits for {why})' if why else ''))
+            shown = now - start if started else 0.0
+            done = started and shown >= req.duration_s
         if run.progress is not None and (done or now - last_report >= 0.1):
             last_report = now
             run.progress(min(shown, req.duration_s))

@@ -16,14 +16,18 @@ from pathlib import Path
 from fara_bringup.bringup.request import RunError, RunRequest, control_period_s, recorded_topics
 
 
-def verify(req: RunRequest, plant: Mapping[str, str] | None = None) -> None:
+def verify(req: RunRequest, plant: Mapping[str, str] | None = None,
+           times: tuple[float, float] | None = None) -> None:
     """Raise RunError if the bag of ``req`` is not one complete run of one system; ``plant``:
-    the plant's last /diagnostics values (foreign command publishers, realtime timeouts)."""
+    the plant's last /diagnostics values (foreign command publishers, realtime timeouts);
+    ``times``: (simulated s, wall s) the run measured (realtime: its real-time factor must be
+    at least ``req.min_real_time_factor``)."""
     from fara_bringup.analysis.integrity import (
         CAME_AND_WENT,
         RECORDER_STOOD_STILL,
         bag_identity_problems,
         bag_problems,
+        slow_realtime,
     )
 
     if req.bag is None:
@@ -33,6 +37,16 @@ def verify(req: RunRequest, plant: Mapping[str, str] | None = None) -> None:
     steps = -(-round(req.duration_s * 1e9) // dt_ns)  # the lockstep plant stops at t >= duration
     found = bag_problems(req.bag, req.mode, dt_ns, steps if req.lockstep else None,
                          set(recorded_topics(req)), plant)
+    if not req.lockstep and times is not None:
+        stretched = (plant or {}).get('stretched_s')
+        try:
+            given_up = float(stretched) if stretched is not None else None
+        except ValueError:
+            given_up = None
+        slow = slow_realtime(*times, req.min_real_time_factor, given_up)
+        if slow is not None:
+            found.append(slow + ('; choose a lower --min-real-time-factor to accept it' if
+                                 req.min_real_time_factor > 0 else ''))
     missing = f'the bag {req.bag} misses part of the {req.mode} run: {"; ".join(found)}'
     if identity and all(CAME_AND_WENT in p for p in identity) and any(
             RECORDER_STOOD_STILL in p for p in found):

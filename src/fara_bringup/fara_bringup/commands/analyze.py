@@ -54,9 +54,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help='write the metrics as JSON to PATH (a list, one object per bag)')
     p.add_argument('--plots', metavar='DIR', help='write Figs 4-10 as PNG files into DIR')
     p.add_argument('--markdown', metavar='PATH', help='also write the Table-3 table to PATH')
-    p.add_argument('--window', type=parse_window, default=report.DEFAULT_WINDOW_S,
+    p.add_argument('--window', type=parse_window, default=None,
                    metavar='T0,T1', help='RMSE / max |e| window in s, T1 a number or "end" '
-                   '(default: 2,end as in Table 3)')
+                   '(default: 2,end as in Table 3; 0,end, with a note, for a bag that ends '
+                   'before 2 s)')
     p.add_argument('--tolerance', type=positive_float, default=report.DEFAULT_TOLERANCE_RAD,
                    metavar='RAD', help='settling tolerance on |e| in rad (default: %(default)g)')
     p.set_defaults(func=run)
@@ -69,6 +70,21 @@ def _write(path: Path, text: str) -> None:
     except OSError as exc:
         raise AnalysisError(f'cannot write {path}: {exc.strerror}') from exc
     write_text_atomically(path, text)
+
+
+def _default_window(runs: list) -> tuple[float, float | None]:
+    """Table 3's window, [2 s, end], unless a bag ends before it starts: then [0 s, end] for
+    every bag (one window across the table), with a note saying why."""
+    t0 = report.DEFAULT_WINDOW_S[0]
+    short = [r for r in runs if r.t_s[-1] < t0]
+    if not short:
+        return report.DEFAULT_WINDOW_S
+    ends = ', '.join(f'{r.name} ({r.t_s[-1]:.3f} s)' for r in short)
+    print(f'fara analyze: note: {"the bag" if len(short) == 1 else "the bags"} {ends} '
+          f'{"ends" if len(short) == 1 else "end"} before the default window starts (Table '
+          f'3\'s [{t0:g} s, end]): RMSE and max |e| are over [0 s, end], the start-up '
+          'transient included (--window chooses another)', file=sys.stderr)
+    return 0.0, None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -88,7 +104,8 @@ def _analyze(args: argparse.Namespace) -> int:
         for w in r.warnings:
             print(f'fara analyze: warning: {w}', file=sys.stderr)
         runs.append(r)
-    summaries = [report.analyze_run(r, args.window, args.tolerance) for r in runs]
+    window = args.window if args.window is not None else _default_window(runs)
+    summaries = [report.analyze_run(r, window, args.tolerance) for r in runs]
     for s in summaries:
         for problem in s['integrity_problems']:
             print(f"fara analyze: FLAGGED {s['bag']}: {problem}", file=sys.stderr)
@@ -106,7 +123,7 @@ def _analyze(args: argparse.Namespace) -> int:
         from fara_bringup.analysis.figures import make_figures
 
         start = time.perf_counter()
-        drawn = make_figures(runs, args.plots, args.window)
+        drawn = make_figures(runs, args.plots, window)
         print(f'fara analyze: {len(drawn)} figures written to {args.plots} '
               f'({time.perf_counter() - start:.1f} s)', file=sys.stderr)
     return 0

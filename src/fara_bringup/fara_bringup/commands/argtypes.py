@@ -17,6 +17,17 @@ def positive_float(text: str) -> float:
     return v
 
 
+def unit_interval(text: str) -> float:
+    """A number in [0, 1] (argparse type)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
+    if not 0 <= v <= 1:  # also refuses NaN
+        raise argparse.ArgumentTypeError(f'expected a number in [0, 1], got {text!r}')
+    return v
+
+
 def duration(text: str) -> float:
     """A run length in s: finite, > 0 and at most ``bringup.MAX_DURATION_S`` (argparse type;
     the command checks the lower bound of one control step once it knows ``dt_s``)."""

@@ -8,9 +8,10 @@ import os
 from pathlib import Path
 import sys
 
+from fara_bringup.analysis.integrity import MIN_REAL_TIME_FACTOR
 from fara_bringup.bringup import MAX_DURATION_S, RunError, RunRequest, check_request
 from fara_bringup.bringup import run as run_suite
-from fara_bringup.commands.argtypes import duration
+from fara_bringup.commands.argtypes import duration, unit_interval
 from fara_bringup.domains import lease_domain
 from fara_bringup.progress import ProgressBar
 from fara_common.contract import LAWS, MODES
@@ -56,6 +57,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--isolated', action='store_true',
                    help='run in a ROS domain of its own (leased on this host), not '
                    'ROS_DOMAIN_ID')
+    p.add_argument('--min-real-time-factor', type=unit_interval, metavar='RATIO',
+                   default=MIN_REAL_TIME_FACTOR,
+                   help='realtime: the run fails if it simulated less than this share of its '
+                   'wall time (the plant gave up deadlines it could not keep); 0 accepts any '
+                   '(default %(default)g)')
     p.add_argument('--config-dir', metavar='DIR',
                    help="directory with plant/observer/controller/recorder.yaml (default: the "
                    "suite's config/)")
@@ -85,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
     req = RunRequest(args.controller, args.mode, args.duration, Path(args.bag),
                      Path(args.config_dir) if args.config_dir else None,
                      recorder_process=args.recorder_process, composed=args.composed,
+                     min_real_time_factor=args.min_real_time_factor,
                      standby=tuple(x.strip() for x in args.standby.split(',') if x.strip()))
     check_request(req)  # an error is the first and only line (an existing bag, ...)
     if args.composed and not args.processes:
@@ -115,8 +122,10 @@ def run(args: argparse.Namespace) -> int:
             lease.release()
     how = ('as processes (observer and controller composed)' if args.composed else
            'as processes') if args.processes else 'in one process'
+    least = (f', at least {req.min_real_time_factor:g} required' if args.mode == 'realtime'
+             else '')
     print(f'fara run: {args.controller}, {args.mode} {how}: {out.sim_time_s:.3f} s simulated, '
-          f'{out.wall_time_s:.2f} s wall (real-time factor {out.real_time_factor:.2f})')
+          f'{out.wall_time_s:.2f} s wall (real-time factor {out.real_time_factor:.2f}{least})')
     print(f'  bag: {out.bag}')
     for topic, n in sorted(out.recorded.items()):
         print(f'  {topic:<40}{n:>8} messages')

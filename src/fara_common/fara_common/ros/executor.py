@@ -113,25 +113,34 @@ def spin(nodes: Node | Sequence[Node], executor: Executor | None = None, poll_s:
 
 ACK_TIMEOUT_S = 1.0
 """How long a stopping node waits for every reader to acknowledge what it published (s)."""
+ACK_POLL_S = 0.005
+"""How often :func:`flush_publishers` looks whether everything is acknowledged (s)."""
 
 
 def flush_publishers(nodes: Sequence[Node], timeout_s: float = ACK_TIMEOUT_S) -> None:
     """Wait (at most ``timeout_s`` in all) until every reliable reader has acknowledged what
     the publishers of ``nodes`` sent: a node stopped right after its last message (the last
     state, command or reference of a run) does not take it with it, it reaches the recorder's
-    queue. Nothing to do once the context is gone."""
+    queue. Nothing to do once the context is gone.
+
+    rclpy's ``wait_for_all_acked`` holds the interpreter lock while it waits (measured: a
+    thread of the process ran once in a 1 s wait), which froze the realtime plant's loop
+    thread for the whole timeout when a reader did not acknowledge (a 1 s stall at the end of
+    its bag). So each publisher is asked without waiting, every :data:`ACK_POLL_S`, and the
+    lock is free in between."""
     from rclpy.duration import Duration
 
+    now = Duration(nanoseconds=0)
     end = time.monotonic() + timeout_s
     for node in nodes:
         if not node.context.ok():
             return
         for pub in node.publishers:
-            left = end - time.monotonic()
-            if left <= 0:
-                return
             try:
-                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+                while not pub.wait_for_all_acked(now):
+                    if time.monotonic() >= end:
+                        return
+                    time.sleep(ACK_POLL_S)
             except Exception:  # noqa: BLE001 - a publisher of a context going down
                 return
 
@@ -170,7 +179,9 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
     installed, so the context is never shut down under a running callback); a child of
     ``fara run`` also stops when its parent dies (``signals.die_with_parent``);
     ``rclpy.init``, build the node, :func:`spin` until a signal or an external shutdown, then
-    ``destroy_node()`` and ``try_shutdown()`` on this thread, in that order. Exit status 0 after
+    ``stop_loop()`` of a node that has one (:func:`stop_loops`), what was published flushed to
+    its readers (:func:`flush_publishers`), ``destroy_node()`` and ``try_shutdown()`` on this
+    thread, in that order. Exit status 0 after
     a signal; a start-up error (bad parameter, parameters file) or an error while closing
     (e.g. the recorder's bag) ends the process with one line on stderr and status 2.
 
@@ -180,6 +191,15 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
     """
     exit_on_help(args, name, doc or '', specs, node_name or name)
     run_nodes([make_node], name, args, drain)
+
+
+def stop_loops(nodes: Sequence[Node]) -> None:
+    """Stop what publishes on its own (a node's ``stop_loop()``: the realtime plant's loop),
+    so that what is flushed next is the last of it."""
+    for node in nodes:
+        stop = getattr(node, 'stop_loop', None)
+        if callable(stop):
+            stop()
 
 
 def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None,
@@ -230,6 +250,7 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
             if drain is not None and nodes[0].context.ok():
                 spin_until_quiet(nodes[0], lambda: drain(nodes[0]))
         finally:
+            stop_loops(nodes)
             flush_publishers(nodes)
             for node in reversed(nodes):
                 try:

@@ -348,6 +348,17 @@ class PlantNode(Node):
                 self.get_logger().fatal(text)
             raise LoopFault(text)
 
+    @property
+    def loop_started(self) -> bool:
+        """Realtime: its loop has started (state 0 is out); lockstep: False."""
+        return self._loop is not None
+
+    @property
+    def stretched_s(self) -> float:
+        """Realtime: the simulated time its loop gave up so far (deadlines missed, s); 0 in
+        lockstep (``stretched_s`` of its /diagnostics)."""
+        return 0.0 if self._loop is None else self._loop.stretched_ns / 1e9
+
     def stop_loop(self) -> None:
         """Realtime: stop the loop thread or timer (no state is published after this
         returns); idempotent, nothing to do in lockstep. A bringup stops the plant first with
