@@ -273,3 +273,27 @@ def test_a_bad_clock_message_is_dropped_and_the_clock_goes_on(ros) -> None:
     assert obs.get_clock().now().nanoseconds == 5 * MS
     pub.publish(clock_bytes(7 * MS))
     assert ros.spin_until(lambda: obs.get_clock().now().nanoseconds == 7 * MS, 5.0)
+
+
+@pytest.mark.ros
+def test_an_oversized_message_is_dropped_before_it_is_read(ros) -> None:
+    """Three JointStates of 10^6 names stopped the observer and the controller answering for
+    ~5 s while they read them. One over MAX_MESSAGE_BYTES is dropped unread, counted per
+    reason and shown in /diagnostics, and the next valid state is answered."""
+    from fara_common.joints import MAX_MESSAGE_BYTES
+
+    rig = Rig(ros, estimates=True)
+    rig.good(0)
+    names = [f'joint{i}' for i in range(MAX_MESSAGE_BYTES // 8)]  # > MAX_MESSAGE_BYTES
+    huge = state(MS, names=names, position=[0.0] * len(names), velocity=[0.0] * len(names),
+                 effort=[])
+    for n in (1, 2, 3):  # one at a time: the nodes keep the newest only (depth 1)
+        rig.send(rig.states, huge, lambda n=n: rig.ctl.core.dropped.get('state_too_large') == n
+                 and rig.obs.core.dropped.get('state_too_large') == n)
+    rig.send(rig.estimates_pub, huge, lambda: rig.ctl.core.dropped.get('estimate_too_large'))
+    rig.send(rig.commands_pub, Float64MultiArray(data=[0.0] * (MAX_MESSAGE_BYTES // 8 + 1)),
+             lambda: rig.obs.core.dropped.get('command_too_large'))
+    rig.good(2 * MS)
+    assert ros.spin_until(lambda: all(
+        n in rig.status and 'state_too_large=3' in rig.values(n)['dropped_messages']
+        for n in ('fara_controller: law', 'fara_observer: estimate')), 5.0), rig.status

@@ -28,13 +28,14 @@ def plant_diagnostics(node):
 def test_lockstep_rejects_bad_commands_without_stepping_and_reports_timeouts(ros):
     """A fara controller answers every state it receives with the next command of a script:
     a rejected command never advances the lockstep plant, which re-publishes the state after
-    its timeout until a valid command comes."""
+    its timeout until a valid command comes. One of 72 kB (over MAX_MESSAGE_BYTES) is rejected
+    unread."""
     probe = ros.node('fara_controller')  # a fara controller's name: the plant follows it
     states = StateCollector(probe, 'joint_states')
     diag = plant_diagnostics(probe)
     pub = probe.create_publisher(Float64MultiArray, 'effort_controller/commands', qos.STATE_QOS)
     script = [[1.0, 2.0, 3.0], [math.nan, 0.0, 0.0], [0.0, math.inf, 0.0], [1.0, 2.0],
-              [0.0, 0.0, -math.inf, 0.0], [4.0, 5.0, 6.0]]
+              [0.0, 0.0, -math.inf, 0.0], [1.0, 2.0, 3.0] + [0.0] * 9000, [4.0, 5.0, 6.0]]
     answers: list[int] = []
 
     def on_state(msg: JointState) -> None:  # every state received gets the next command
@@ -51,18 +52,18 @@ def test_lockstep_rejects_bad_commands_without_stepping_and_reports_timeouts(ros
         {'mode': 'lockstep', 'command_timeout_s': 0.05})))
 
     assert ros.spin_until(lambda: len(answers) == len(script) and states.count() >= 3
-                          and plant.core.timeouts >= 5, 15.0)
-    # state 0 -> [1, 2, 3] -> state 1; the four rejected ones leave the plant at state 1
+                          and plant.core.timeouts >= 6, 15.0)
+    # state 0 -> [1, 2, 3] -> state 1; the five rejected ones leave the plant at state 1
     # (re-published after each timeout), then [4, 5, 6] -> state 2
-    assert answers == [0, 1, 1, 1, 1, 1]
+    assert answers == [0, 1, 1, 1, 1, 1, 1]
     assert states.stamps()[:3] == [0, DT_NS, 2 * DT_NS] and plant.core.plant.step_count == 2
     np.testing.assert_array_equal(states.field(2, states.stamps()[:3]),
                                   [[0, 0, 0], [1, 2, 3], [4, 5, 6]])
-    assert plant.core.rejected_commands == 4
-    assert ros.spin_until(lambda: diag.get('rejected_commands') == '4'
-                          and int(diag.get('timeouts', '0')) >= 5, 5.0)
+    assert plant.core.rejected_commands == 5
+    assert ros.spin_until(lambda: diag.get('rejected_commands') == '5'
+                          and int(diag.get('timeouts', '0')) >= 6, 5.0)
     assert diag['mode'] == 'lockstep'
-    assert states.received > 3 + 4  # the waiting state re-published, not hung on silently
+    assert states.received > 3 + 5  # the waiting state re-published, not hung on silently
     assert latched and '<robot' in latched[0]
 
 

@@ -10,7 +10,8 @@ positionally (its arrays must then have exactly ``len(joints)`` values).
 Drop reasons (counted per reason by the node cores, shown in /diagnostics):
 ``missing_joint``, ``length`` (an array's length differs from the name list's),
 ``non_finite`` (NaN/Inf in position, velocity or, for estimates, effort), and, set by the
-nodes, ``malformed`` (bytes that are no message of the topic's type at all).
+nodes, ``malformed`` (bytes that are no message of the topic's type at all) and ``too_large``
+(more than :data:`MAX_MESSAGE_BYTES`, dropped before they are read).
 :func:`command_vector` checks a torque command the same way, and :func:`check_joint_names`
 is the one rule for a configured joint list.
 """
@@ -29,6 +30,12 @@ MISSING_JOINT = 'missing_joint'
 LENGTH = 'length'
 NON_FINITE = 'non_finite'
 MALFORMED = 'malformed'
+TOO_LARGE = 'too_large'
+MAX_MESSAGE_BYTES = 65536
+"""Largest serialized JointState or torque command a node reads (bytes); a larger one is
+dropped before it is decoded (:data:`TOO_LARGE`). The arm's messages take under 200 bytes; 64
+KiB holds a JointState of some 1500 joints with 20-character names. Three JointStates of 10^6
+names (about 16 MB each) kept the observer and the controller from answering for ~5 s."""
 
 
 def check_joint_names(joints: Sequence[str], what: str = 'joints') -> None:

@@ -2,7 +2,8 @@
 
 The configured ``joints`` are picked by name from ``joint_states`` and
 ``disturbance_estimate`` (any order, extra joints ignored; a missing joint, a length
-mismatch or a non-finite value drops the message, counted per reason, throttled warning);
+mismatch, a non-finite value or an oversized message drops it, counted per reason, throttled
+warning);
 :class:`fara_controller.core.ControllerCore` decides when to step (stamps, ``pairing``
 exact|newest, estimate staleness, time origin; see there) and the node publishes
 ``effort_controller/commands`` (ros2_control ``JointGroupEffortController`` layout, torques in
@@ -48,7 +49,7 @@ from fara_common.contract import (
     JOINT_STATES,
     REFERENCE,
 )
-from fara_common.joints import MALFORMED, JointSelector
+from fara_common.joints import MALFORMED, MAX_MESSAGE_BYTES, TOO_LARGE, JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.decode import joint_state_fields
@@ -192,6 +193,9 @@ class ControllerNode(Node):
         self.diagnostics.warn(f'message dropped: {reason}', reason)
 
     def _on_state(self, data: bytes) -> None:
+        if len(data) > MAX_MESSAGE_BYTES:  # before any decoding
+            self._drop('state_' + TOO_LARGE)
+            return
         msg = joint_state_fields(data)
         if msg is None:
             self._drop('state_' + MALFORMED)
@@ -208,6 +212,9 @@ class ControllerNode(Node):
             self._publish(self._unpublished)  # the plant still waits for this state's command
 
     def _on_estimate(self, data: bytes) -> None:
+        if len(data) > MAX_MESSAGE_BYTES:  # before any decoding
+            self._drop('estimate_' + TOO_LARGE)
+            return
         msg = joint_state_fields(data)
         if msg is None:
             self._drop('estimate_' + MALFORMED)

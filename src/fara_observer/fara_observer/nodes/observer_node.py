@@ -7,7 +7,8 @@ message, counted per reason, throttled warning), then
 ``disturbance_estimate`` k: position = q_k, velocity = y2_hat and effort = psi_hat =
 -M_c(q_k) y3_hat (N m), names = ``joints``. A duplicate stamp re-sends the last estimate.
 An empty or NaN effort is replaced by the last torque seen on ``effort_controller/commands``
-(so a robot without effort sensing works). The node subscribes the commands from the start and
+(so a robot without effort sensing works). An oversized message is dropped before it is read.
+The node subscribes the commands from the start and
 lets the subscription go once :data:`COMMANDS_RELEASE_STATES` states in a row carried a complete
 effort (the simulated plant's always do: a delivery and a callback per step saved); a state
 without one subscribes them again (WARN; until the next command the fallback is the last one
@@ -25,7 +26,13 @@ from std_msgs.msg import Float64MultiArray
 
 from fara_common.cdr import JointStateSerializer
 from fara_common.contract import COMMANDS, ESTIMATE, JOINT_STATES, OBSERVER_NODE
-from fara_common.joints import MALFORMED, JointSelector, command_vector
+from fara_common.joints import (
+    MALFORMED,
+    MAX_MESSAGE_BYTES,
+    TOO_LARGE,
+    JointSelector,
+    command_vector,
+)
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.decode import command_values, joint_state_fields
@@ -92,6 +99,9 @@ class ObserverNode(Node):
         self.core.restart()  # the failed update may have left the estimate half-done
 
     def _on_command(self, raw: bytes) -> None:
+        if len(raw) > MAX_MESSAGE_BYTES:  # before any decoding
+            self._drop('command_' + TOO_LARGE)
+            return
         data = command_values(raw)  # raw subscription: the values read from the CDR bytes
         if data is None:  # no Float64MultiArray at all
             self._drop('command_' + MALFORMED)
@@ -107,6 +117,9 @@ class ObserverNode(Node):
         self.diagnostics.warn(f'message dropped: {reason}', reason)
 
     def _on_state(self, data: bytes) -> None:
+        if len(data) > MAX_MESSAGE_BYTES:  # before any decoding
+            self._drop('state_' + TOO_LARGE)
+            return
         msg = joint_state_fields(data)
         if msg is None:
             self._drop('state_' + MALFORMED)

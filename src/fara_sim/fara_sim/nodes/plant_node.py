@@ -21,10 +21,11 @@ Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transi
   (``stretches``, ``stretched_s`` in /diagnostics). A fault in the loop thread ends the node
   with status 1 and the reason.
 
-Invalid commands (NaN/Inf, not three values, bytes of no Float64MultiArray) are rejected and
-counted; the last valid torque is kept. No callback raises (a publish during shutdown is
-skipped). What the plant decides is in :class:`fara_sim.nodes.plant_core.PlantCore`, its status
-in :mod:`fara_sim.nodes.plant_status`; this class only moves data.
+Invalid commands (NaN/Inf, not three values, bytes of no Float64MultiArray, an oversized
+message, which is not read) are rejected and counted; the last valid torque is kept. No
+callback raises (a publish during shutdown is skipped). What the plant decides is in
+:class:`fara_sim.nodes.plant_core.PlantCore`, its status in :mod:`fara_sim.nodes.plant_status`;
+this class only moves data.
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ from fara_common.contract import (
     ROBOT_DESCRIPTION,
     TRUTH,
 )
+from fara_common.joints import MAX_MESSAGE_BYTES
 from fara_common.model.robot import urdf_text
 from fara_common.ros import messages as m
 from fara_common.ros.decode import command_values
@@ -202,14 +204,17 @@ class PlantNode(Node):
                        publishers(self, self._command_sub.topic_name))
 
     def _on_command(self, raw: bytes) -> None:
-        data = command_values(raw)  # raw subscription: the values read from the CDR bytes
+        # raw subscription: the values read from the CDR bytes (not at all when too large)
+        data = None if len(raw) > MAX_MESSAGE_BYTES else command_values(raw)
         with self._lock:
             action = self.core.command(data, time.monotonic_ns())
         if action == 'step':
             self._advance()
         elif action == 'rejected':
-            what = 'malformed command (no Float64MultiArray)' if data is None else (
-                f'rejected command {data[:6]} (need 3 finite values)')
+            what = (f'command of {len(raw)} bytes (> {MAX_MESSAGE_BYTES}) dropped unread'
+                    if len(raw) > MAX_MESSAGE_BYTES else
+                    'malformed command (no Float64MultiArray)' if data is None else
+                    f'rejected command {data[:6]} (need 3 finite values)')
             self.get_logger().warn(f'{what}; keeping {self.core.held_nm.tolist()} '
                                    f'({self.core.rejected_commands} rejected)',
                                    throttle_duration_sec=1.0)
