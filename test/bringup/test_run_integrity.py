@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+import re
 
 from bag_support import Ros, _writer
 from bag_writer import command_rows, joint_state_rows
@@ -242,3 +243,62 @@ def test_a_recorder_that_stood_still_is_named_as_the_cause_not_another_system(
             'in the bag') in text, text
     assert '/joint_states: 20000 states lost' in text, text
     assert 'publishers match a recorder again when it goes on after standing still' in text
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('processes', [False, pytest.param(True, marks=pytest.mark.slow)],
+                         ids=['in-process', 'processes'])
+@pytest.mark.parametrize('stays', [True, False], ids=['stays', 'leaves'])
+def test_one_foreign_state_fails_the_run_at_once_naming_its_publisher(
+        ros: Ros, tmp_path: Path, processes: bool, stays: bool) -> None:
+    """2.5 s into a lockstep run an outside node publishes one /joint_states of stamp
+    0 (and stays, or leaves 50 ms later, as ``ros2 topic pub --once`` does, before the graph
+    watch's next look): the observer re-initialised on it, dropped every re-sent real state as
+    "12.7 s ahead", and the run ended 20 s later on "no new state for 20 s" without naming the
+    publisher (one that stayed: "another ROS system already publishes ... /joint_states (1
+    publisher)"). Now the run fails at once (the observer's and controller's subscriptions
+    matched a second publisher), naming it if the graph ever did, as a foreign command is
+    named. (With processes the nodes take some 4 s to stop after that.)"""
+    import time
+
+    from rclpy.node import Node
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+
+    from fara_common.ros import messages as m
+
+    intruder = ros.add(Node('stray_joint_states', context=ros.context))
+    sent: list[float] = []
+    latest = [0]
+    pub: list = []
+
+    def on_state(msg: JointState) -> None:
+        latest[0] = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+    def step() -> None:
+        if not pub and latest[0] >= 2_500_000_000:  # beyond max_stamp_jump_s (1 s) from 0
+            pub.append(intruder.create_publisher(JointState, '/joint_states', 10))
+        elif pub and not sent and pub[0].get_subscription_count() >= 3:  # observer, ctl, rec
+            msg = JointState(name=['joint1', 'joint2', 'joint3'], position=[0.0] * 3,
+                             velocity=[0.0] * 3, effort=[0.0] * 3)
+            m.set_stamp(msg.header.stamp, 0)
+            pub[0].publish(msg)
+            sent.append(time.monotonic())
+        elif sent and not stays and pub[0] is not None and time.monotonic() - sent[0] > 0.05:
+            intruder.destroy_publisher(pub[0])
+            pub[0] = None
+
+    intruder.create_subscription(JointState, '/joint_states', on_state, qos_profile_sensor_data)
+    intruder.create_timer(0.01, step)
+    ros.spin_in_thread()
+    with pytest.raises(RunError) as err:
+        run(RunRequest('proposed', 'lockstep', 60.0, tmp_path / 'bag', domain_id=ros.domain_id),
+            processes=processes)
+    failed = time.monotonic()
+    assert sent, err.value  # the run failed on the state, not before it
+    text = str(err.value)
+    who = '(/stray_joint_states|1 unnamed)' if not stays else '/stray_joint_states'
+    assert re.match(f'another ROS system publishes in ROS domain {ros.domain_id}: {who} on '
+                    '/joint_states beside fara_plant', text), text
+    print(f"failed {failed - sent[0]:.2f} s after the foreign state")
+    assert failed - sent[0] < 10.0, (failed - sent[0], text)  # it was 20 s and more

@@ -133,6 +133,26 @@ def test_one_forward_stamped_sample_is_dropped_a_confirmed_new_timeline_resets(m
     np.testing.assert_array_equal(core.psi_hat_nm, np.zeros(3))  # re-initialised on it
 
 
+def test_after_a_foreign_state_of_stamp_0_the_re_sent_state_recovers_the_observer(
+        model) -> None:
+    """A foreign /joint_states of stamp 0 at t = 12.703 s: the observer re-initialises on it
+    (a stamp far back), then drops the plant's next state as 12.703 s ahead. The lockstep plant
+    re-sends only that one state (nothing answered it), and its repeats confirm the timeline:
+    the observer answered none of them and the run stood still for 20 s."""
+    core = ObserverCore(model, ObserverGains())
+    q, qd, tau = np.full(3, 0.1), np.zeros(3), np.full(3, 5.0)
+    for k in range(12703):
+        assert core.update(k * MS, q, qd, tau) == NEW
+    assert core.update(0, q, qd, tau) == NEW  # the foreign state: re-initialised on it
+    assert core.stamp_restarts == 1
+    real = 12703 * MS
+    for _ in range(STAMP_CONFIRM - 1):  # the plant's state, re-sent after each timeout
+        assert core.update(real, q, qd, tau) == IGNORED
+    assert core.update(real, q, qd, tau) == NEW
+    assert core.last_ns == real and core.stamp_restarts == 2
+    assert core.update(real + MS, q, qd, tau) == NEW  # and on
+
+
 def test_sub_steps_per_sample_are_capped_beyond_it_the_observer_reinitialises(model) -> None:
     cfg = ObserverCoreConfig(period_s=1e-4, max_gap_s=10.0)  # the extremes allowed
     core = ObserverCore(model, ObserverGains(), cfg)

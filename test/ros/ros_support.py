@@ -65,16 +65,19 @@ class RosHarness:
         """Spin until ``predicate()`` holds (True) or ``timeout_s`` wall seconds pass (False).
 
         The predicate is polled by a wall timer every ``poll_s`` while the executor spins
-        uninterrupted (a Python ``spin_once`` loop would slow the nodes down).
+        uninterrupted (a Python ``spin_once`` loop would slow the nodes down). The same timer
+        ends the spin at ``timeout_s``: rclpy's EventsExecutor does not return at the timeout
+        of ``spin_until_future_complete`` while events keep coming (a lockstep loop).
         """
         if predicate():
             return True
         if self._poller is None:
             self._poller = self.node('_test_harness')
         done = Future()
+        deadline = time.monotonic() + timeout_s
 
         def poll() -> None:
-            if not done.done() and predicate():
+            if not done.done() and (predicate() or time.monotonic() > deadline):
                 done.set_result(True)
 
         timer = self._poller.create_timer(poll_s, poll)
@@ -82,7 +85,7 @@ class RosHarness:
             self.executor.spin_until_future_complete(done, timeout_sec=timeout_s)
         finally:
             self._poller.destroy_timer(timer)
-        return done.done() or predicate()
+        return predicate()
 
     def spin_for(self, seconds: float) -> None:
         """Spin for ``seconds`` wall seconds."""

@@ -28,5 +28,6 @@ def test_every_observer_and_controller_status_key_is_documented(ros) -> None:
     obs = ros.add(ObserverNode(context=ros.context, parameter_overrides=to_overrides({})))
     ctl = ros.add(ControllerNode(context=ros.context, parameter_overrides=to_overrides({})))
     keys = set(obs._diagnostic_values()[0]) | set(ctl._report()[0])
-    keys |= {'publishers', 'callback_errors'}  # added by NodeDiagnostics to every status
+    # added by NodeDiagnostics to every status
+    keys |= {'publishers', 'callback_errors', 'matched_publishers', 'extra_publishers'}
     assert keys - DOCUMENTED == set()

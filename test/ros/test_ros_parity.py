@@ -116,3 +116,37 @@ def test_a_non_default_observer_file_keeps_lockstep_parity(ros, lockstep, tmp_pa
     default = ClosedLoop(cfg.plant, ObserverSetup(cfg.observer.gains, type(cfg.observer.core)()),
                          cfg.controller).run(n * cfg.plant.dt_s)
     assert not np.array_equal(default.psi_hat_nm, offline.psi_hat_nm)
+
+
+@pytest.mark.ros
+def test_the_lockstep_loop_goes_on_after_a_foreign_state_of_stamp_0(ros, lockstep):
+    """One foreign /joint_states of stamp 0 at t = 2 s: the observer and the controller
+    re-initialise on it (a stamp far back) and then drop the plant's next state as 2 s ahead.
+    The plant re-sends only that one state; its repeats confirm the timeline and the loop
+    goes on (it stood still until the run gave up). The run is void all the same: fara run
+    fails on the foreign publisher (test_run_integrity)."""
+    from sensor_msgs.msg import JointState
+
+    from fara_common.ros import messages as m
+    from fara_common.ros.qos import STATE_QOS
+
+    cfg = load_run_config('proposed')
+    outside = ros.node('stray_joint_states')
+    stray = outside.create_publisher(JointState, 'joint_states', STATE_QOS)
+    plant, obs, ctl = lockstep(cfg, {'command_timeout_s': 0.05})
+    assert ros.spin_until(lambda: plant.core.plant.time_ns >= 2_000_000_000, 60.0)
+    msg = JointState(name=['joint1', 'joint2', 'joint3'], position=[0.0] * 3,
+                     velocity=[0.0] * 3, effort=[0.0] * 3)
+    m.set_stamp(msg.header.stamp, 0)
+    restarts = obs.core.stamp_restarts
+
+    def again() -> None:  # the observer keeps the newest state only: until it took this one
+        if obs.core.stamp_restarts == restarts:
+            stray.publish(msg)
+
+    outside.create_timer(0.02, again)
+    assert ros.spin_until(lambda: obs.core.stamp_restarts > restarts, 10.0)  # it took it
+    at = plant.core.plant.time_ns
+    assert ros.spin_until(lambda: plant.core.plant.time_ns >= at + 500_000_000, 20.0), (
+        plant.core.plant.time_ns, obs.core.forward_stamps, ctl.core.forward_stamps)
+    assert obs.core.stamp_restarts >= restarts + 2  # stamp 0, then the confirmed timeline

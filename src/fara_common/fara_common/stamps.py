@@ -10,8 +10,11 @@ one classification both apply, with its two parameters declared once (:class:`St
   on it (counted ``stamp_restarts``, WARN notice);
 * ``t_k - t_last > max_stamp_jump_s``: :data:`DROPPED` (counted ``forward_stamps``, WARN): one
   bad stamp must not re-initialise the node; only :data:`STAMP_CONFIRM` consecutive samples on
-  that new timeline, each within ``max_stamp_jump_s`` of the one before, confirm it, the last of
-  them :data:`RESTART`;
+  that new timeline, each within ``max_stamp_jump_s`` of the one before or the same again,
+  confirm it, the last of them :data:`RESTART`. The same stamp again counts: a lockstep plant
+  whose state was dropped re-sends that one state until it is answered (after one foreign
+  state of stamp 0 the node's last stamp is 0 and the plant's next state is "ahead"), so
+  different stamps would never come;
 * otherwise :data:`NEW`.
 """
 
@@ -61,9 +64,10 @@ class ForwardJump:
 
     def confirms(self, ns: int, jump_ns: int) -> bool:
         """Sample ``ns`` jumped forward: True once it is the :data:`STAMP_CONFIRM`-th in a row
-        on the new timeline (then forgotten), False while unconfirmed (drop it)."""
+        on the new timeline, a repeat of the last one included (then forgotten), False while
+        unconfirmed (drop it)."""
         ahead = self._ahead
-        count = ahead[1] + 1 if ahead and 0 < ns - ahead[0] <= jump_ns else 1
+        count = ahead[1] + 1 if ahead and 0 <= ns - ahead[0] <= jump_ns else 1
         if count < STAMP_CONFIRM:
             self._ahead = (ns, count)
             return False

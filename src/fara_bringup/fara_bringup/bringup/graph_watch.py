@@ -19,7 +19,15 @@ import time
 from typing import Any
 
 from fara_bringup.bringup.request import RunError
-from fara_common.contract import COMMANDS, LOOP_TOPICS, known
+from fara_common.contract import (
+    COMMANDS,
+    ESTIMATE,
+    JOINT_STATES,
+    LOOP_TOPICS,
+    OBSERVER_NODE,
+    PLANT_NODE,
+    known,
+)
 from fara_common.ros.signals import StopRequest
 
 PROBE_S = 1.5
@@ -46,6 +54,27 @@ def foreign_commands(who: str, domain: int, lockstep: bool) -> RunError:
     return RunError(f'another ROS system publishes in ROS domain {domain}: {who} on '
                     f'{COMMANDS.name}, not this run\'s controller ({what}: this run is void); '
                     'stop it, or run with --isolated (a domain of its own) or another '
+                    'ROS_DOMAIN_ID')
+
+
+OWN_INPUT_PUBLISHERS = {JOINT_STATES.name: f'/{PLANT_NODE}', ESTIMATE.name: f'/{OBSERVER_NODE}'}
+"""The run's own publisher of each input the observer and the controller watch."""
+
+
+def foreign_inputs(extra: Mapping[str, str], domain: int, seen_by: str) -> RunError:
+    """The error of a run whose observer or controller (``seen_by``) matched more publishers on
+    an input than the run has (``extra``: ``{topic: the names the graph gave, N unnamed}``, the
+    ``extra_publishers`` of its /diagnostics): a foreign /joint_states re-initialised the
+    observer on its stamp and wedged the lockstep loop; the run is void either way."""
+    parts = []
+    for topic, who in sorted(extra.items()):
+        own = OWN_INPUT_PUBLISHERS.get(topic)
+        others = [w for w in who.split(', ') if w and w != own]
+        parts.append(f'{", ".join(others) if others else "a second publisher"} on {topic}'
+                     + ('' if own is None else f' beside {own[1:]}'))
+    return RunError(f'another ROS system publishes in ROS domain {domain}: {"; ".join(parts)} '
+                    f'({seen_by} matched it: its messages mix with this run\'s, this run is '
+                    'void); stop it, or run with --isolated (a domain of its own) or another '
                     'ROS_DOMAIN_ID')
 
 

@@ -10,13 +10,14 @@ stops first), then the executor and the context.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 import os
 import subprocess
 import time
 from typing import Any
 
 from fara_bringup.bringup.gate import not_connected_in_process, open_gate
-from fara_bringup.bringup.graph_watch import ForeignWatch, foreign_commands
+from fara_bringup.bringup.graph_watch import ForeignWatch, foreign_commands, foreign_inputs
 from fara_bringup.bringup.processes import start_node_process, stop_processes
 from fara_bringup.bringup.request import (
     RunError,
@@ -40,8 +41,11 @@ class InProcess(Spinner):
     in-process run."""
 
     def __init__(self, sliced: SlicedSpin, plant: Any,
-                 procs: dict[str, subprocess.Popen]) -> None:
+                 procs: dict[str, subprocess.Popen], watchers: Sequence[Any] = ()) -> None:
         self.sliced, self.plant, self.procs = sliced, plant, procs
+        self.watchers = list(watchers)
+        """Nodes whose inputs' matched publishers are checked (the observer, the controller:
+        :meth:`fara_common.ros.node_diagnostics.NodeDiagnostics.extra_publishers`)."""
         self.gate: tuple[Any, Any] | None = None
         """(node, subscription) that holds the lockstep plant's step 0; dropped once the loop
         has stepped, since it would only cost a callback per state from then on."""
@@ -54,6 +58,10 @@ class InProcess(Spinner):
         if sources.foreign:
             raise foreign_commands(sources.describe(), self.plant.context.get_domain_id(),
                                    self.plant.core.is_lockstep)
+        for node in self.watchers:
+            extra = node.diagnostics.extra_publishers()
+            if extra:
+                raise foreign_inputs(extra, node.context.get_domain_id(), node.get_name())
 
     def spin(self) -> None:
         self.sliced.spin()
@@ -150,7 +158,9 @@ def run_in_process(run: Run) -> RunOutcome:
         plant = by_name[contract.PLANT_NODE]
         if req.lockstep:  # a realtime plant froze it before its loop started: no full
             freeze_heap()  # collection beside the loop (a stall the controller cannot answer)
-        loop = InProcess(SlicedSpin(executor, probe, SPIN_SLICE_S), plant, procs)
+        watchers = [by_name[n] for n in (contract.OBSERVER_NODE, contract.CONTROLLER_NODE)
+                    if n in by_name]
+        loop = InProcess(SlicedSpin(executor, probe, SPIN_SLICE_S), plant, procs, watchers)
         recorded = recorded_topics(req)
 
         def not_ready() -> list[str]:

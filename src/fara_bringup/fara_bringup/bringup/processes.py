@@ -9,8 +9,10 @@ with SIGINT and SIGTERM blocked until its handlers are installed, so a stop sent
 still importing is handled. The nodes are stopped with SIGINT, plant first, recorder last.
 
 :class:`ProcessWatch` is the monitor's view of the run: the stamps of /joint_states (through
-the gate subscription) and the plant's /diagnostics status (its simulated time and its count
-of foreign command publishers, which fails the run at once).
+the gate subscription) and the /diagnostics statuses: the plant's (its simulated time and its
+count of foreign command publishers) and the observer's and controller's inputs that matched
+more publishers than the run has (``extra_publishers``), either of which fails the run at
+once.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import time
 from typing import Any
 
 from fara_bringup.bringup.gate import not_connected_in_graph, open_gate
-from fara_bringup.bringup.graph_watch import ForeignWatch, foreign_commands
+from fara_bringup.bringup.graph_watch import ForeignWatch, foreign_commands, foreign_inputs
 from fara_bringup.bringup.request import (
     RunError,
     RunOutcome,
@@ -159,6 +161,9 @@ class ProcessWatch(Spinner):
         self.count = 0
         self.plant: dict[str, str] = {}
         """The plant's last /diagnostics values."""
+        self.extra: dict[str, dict[str, str]] = {}
+        """``{node: {topic: who}}``: the inputs of the observer and the controller that matched
+        more publishers than the run has (their /diagnostics ``extra_publishers``)."""
         monitor.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.node_name,
                                     self._on_diagnostics, STATUS_QOS)
 
@@ -177,6 +182,12 @@ class ProcessWatch(Spinner):
         for status in msg.status:
             if status.name == PLANT_STATUS:
                 self.plant = {kv.key: kv.value for kv in status.values}
+                continue
+            values = {kv.key: kv.value for kv in status.values}  # an observer's, a controller's
+            text = values.get('extra_publishers', 'none')
+            if text != 'none':
+                self.extra[status.name.split(':', 1)[0]] = dict(
+                    part.split(': ', 1) for part in text.split('; ') if ': ' in part)
 
     def spin(self) -> None:
         self.sliced.spin()
@@ -201,6 +212,8 @@ class ProcessWatch(Spinner):
             raise foreign_commands(self.plant.get('foreign_command_nodes', f'{foreign} node(s)'),
                                    self.monitor.context.get_domain_id(),
                                    self.plant.get('mode') != contract.REALTIME)
+        for node, extra in self.extra.items():
+            raise foreign_inputs(extra, self.monitor.context.get_domain_id(), node)
 
 
 def watch_graph(run: Run, monitor: Any, watch: ProcessWatch, foreign: ForeignWatch

@@ -5,8 +5,12 @@ named ``"<node>: <task>"`` with ``hardware_id`` :data:`~fara_common.ros.messages
 stamped with the node clock (sim time in lockstep). Its level:
 
 * ERROR while a watched input topic has more publishers than allowed (a second plant,
-  observer or controller on the same topics: warned once per episode, key ``publishers``), or
-  when an error counter grew since the last status;
+  observer or controller on the same topics: warned once per episode, key ``publishers``),
+  when its subscription has matched more publishers in all than allowed (the matched event
+  counts every one, however short-lived: one that sent a single message and left, which no
+  look at the graph sees; keys ``matched_publishers`` and ``extra_publishers``, the names the
+  graph gave, or how many it never named), or when an error counter grew since the last
+  status;
 * WARN when a warning counter grew since the last status (e.g. stale estimates, dropped
   messages, saturation bursts);
 * OK otherwise.
@@ -27,10 +31,12 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
-from fara_common.contract import DIAGNOSTICS
+from fara_common.contract import DIAGNOSTICS, known
 from fara_common.ros import messages as m
+from fara_common.ros.graph import PublisherLedger, publishers
 from fara_common.ros.qos import publisher_qos
 
 Values = dict[str, object]
@@ -38,6 +44,8 @@ Report = tuple[Values, bytes, str]
 """``(key/values, level, message)`` of one status."""
 
 WARN_PERIOD_S = 1.0
+NAME_WAIT_S = 1.0
+"""How long an input's extra publisher may stay unnamed before it is reported so (s)."""
 
 
 class NodeDiagnostics:
@@ -65,6 +73,12 @@ class NodeDiagnostics:
         self._last: dict[str, int] = {}
         self._warned_at: dict[str, float] = {}
         self._suppressed: dict[str, int] = {}
+        self.resolved = {t: node.resolve_topic_name(t) for t in self.inputs}
+        """Each watched input's full name (remappings applied)."""
+        self.ledger = PublisherLedger(self.inputs)
+        """Every publisher each watched input's subscription matched (:meth:`matched`)."""
+        self._extra_warned: dict[str, int] = {}
+        self._extra_since: dict[str, float] = {}
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.node_name,
                                           publisher_qos(DIAGNOSTICS))
         # Wall (steady) 10 Hz: a timer on the sim-time clock costs ~0.1 ms per /clock message.
@@ -86,6 +100,46 @@ class NodeDiagnostics:
                         f'{callback.__name__}: {type(exc).__name__}: {exc} (message dropped, '
                         f'{self.callback_errors} so far)')
         return run
+
+    def matched(self, topic: str) -> SubscriptionEventCallbacks:
+        """The event callbacks for the subscription of the watched input ``topic``: each
+        matched event adds the graph's publishers of the topic and the event's total to
+        :attr:`ledger`."""
+        return SubscriptionEventCallbacks(
+            matched=lambda event: self._see(topic, int(event.total_count)))
+
+    def _see(self, topic: str, total: int | None = None) -> list[tuple[str, str]]:
+        """Add the graph's publishers of ``topic`` now (and the matched ``total``) to the
+        ledger; returns them."""
+        if not self.node.context.ok():
+            return []
+        try:
+            found = publishers(self.node, self.resolved[topic])
+        except Exception:  # noqa: BLE001 - the context going down
+            return []
+        self.ledger.see(topic, found, total)
+        return found
+
+    def extra_publishers(self) -> dict[str, str]:
+        """``{full topic name: who}`` of the watched inputs whose subscription matched more
+        publishers in all than allowed: the node names the graph gave each one (and how many
+        it never named). A topic is left out while a publisher the graph shows has no name
+        yet, up to :data:`NAME_WAIT_S` (the name follows the endpoint within milliseconds,
+        and the name is what the user needs)."""
+        out = {}
+        totals = self.ledger.totals()
+        now = time.monotonic()
+        for topic, entry in self.ledger.topics.items():
+            if totals[topic] <= self.inputs[topic]:
+                continue
+            since = self._extra_since.setdefault(topic, now)
+            if any(not known(n) for _, n in self._see(topic)) and now - since < NAME_WAIT_S:
+                continue
+            names = sorted({n for n in entry.seen.values() if known(n)})
+            unnamed = entry.unnamed
+            out[self.resolved[topic]] = ', '.join(
+                names + ([f'{unnamed} unnamed'] if unnamed else []))
+        return out
 
     # --- warnings ---------------------------------------------------------------------
     def warn(self, text: str, key: str | None = None) -> None:
@@ -152,12 +206,38 @@ class NodeDiagnostics:
                 self.publishers.pop(topic, None)
         return counts
 
+    def _check_matched(self) -> dict[str, str]:
+        for topic, entry in self.ledger.topics.items():
+            if entry.unnamed:
+                self._see(topic)  # names arrive after the endpoints
+        extra = self.extra_publishers()
+        totals = {self.resolved[t]: n for t, n in self.ledger.totals().items()}
+        allowed = {self.resolved[t]: n for t, n in self.inputs.items()}
+        for topic, who in extra.items():
+            if self._extra_warned.get(topic) != totals[topic]:
+                self._extra_warned[topic] = totals[topic]
+                self.node.get_logger().error(
+                    f'{totals[topic]} publishers matched {topic} in all (at most '
+                    f'{allowed[topic]} expected): {who}; another system on this ROS '
+                    'domain? Its messages mix with ours.')
+        return extra
+
     def publish(self) -> None:
         """Publish the status now (also called by the timer)."""
         counts = self._check_publishers()
+        extra = self._check_matched()
         values, level, message = self.report()
         values = dict(values)
         values['publishers'] = m.counts(counts)
+        totals = {self.resolved[t]: n for t, n in self.ledger.totals().items()}
+        values['matched_publishers'] = m.counts(totals)
+        values['extra_publishers'] = '; '.join(f'{t}: {w}' for t, w in extra.items()) or 'none'
+        grown = sum(totals[t] for t in extra)
+        if grown > self._last.get('extra_publishers', 0):
+            level = DiagnosticStatus.ERROR
+            shown = ', '.join(f'{totals[t]} publishers matched {t}' for t in extra)
+            message = shown if message == 'ok' else f'{shown}; {message}'
+        self._last['extra_publishers'] = grown
         values['callback_errors'] = self.callback_errors
         new_errors = self.callback_errors - self._last.get('callback_errors', 0)
         if new_errors > 0:

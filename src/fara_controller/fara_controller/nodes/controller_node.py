@@ -109,9 +109,11 @@ class ControllerNode(Node):
             self, 'law', {JOINT_STATES.node_name: 1, ESTIMATE.node_name: 1}, self._report)
         # raw: the fields are read from the CDR bytes (fara_common.cdr; ~20 us a message less)
         self.create_subscription(JointState, JOINT_STATES.node_name, d.guarded(
-            self._on_state, self._on_error), LATEST_QOS, raw=True)
+            self._on_state, self._on_error), LATEST_QOS, raw=True,
+            event_callbacks=d.matched(JOINT_STATES.node_name))
         self.create_subscription(JointState, ESTIMATE.node_name, d.guarded(
-            self._on_estimate, self._on_error), LATEST_QOS, raw=True)
+            self._on_estimate, self._on_error), LATEST_QOS, raw=True,
+            event_callbacks=d.matched(ESTIMATE.node_name))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(ACTIVATION_PERIOD_S, self._check_activation, clock=steady)
         self.create_subscription(DiagnosticArray, DIAGNOSTICS.node_name, d.guarded(

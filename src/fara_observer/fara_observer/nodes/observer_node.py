@@ -68,7 +68,8 @@ class ObserverNode(Node):
             self, 'estimate', {JOINT_STATES.node_name: 1}, self._diagnostic_values)
         # raw: the fields are read from the CDR bytes (fara_common.cdr; ~20 us a state less)
         self.create_subscription(JointState, JOINT_STATES.node_name, d.guarded(
-            self._on_state, self._on_error), LATEST_QOS, raw=True)
+            self._on_state, self._on_error), LATEST_QOS, raw=True,
+            event_callbacks=d.matched(JOINT_STATES.node_name))
         self._commands: Any = None
         self._subscribe_commands()
 
