@@ -24,6 +24,20 @@ def test_realtime_activation_overlaps_instead_of_leaving_a_gap() -> None:
     assert new.tick(2, ['fara_proposed']) is None and new.publishing
 
 
+def test_in_realtime_the_old_controller_yields_only_once_the_new_one_publishes() -> None:
+    """The old one yielded as soon as the new one's publisher existed, before that was ready
+    to publish: half the switches on a loaded machine left 8 to 23 ms without a command."""
+    old = Activation('fara_proposed', True, True)
+    assert old.tick(1) is None  # alone
+    for _ in range(20):  # the new one's publisher is there, it does not publish yet
+        assert old.tick(2, ['fara_smc'], publishing=False) is None and old.publishing
+    line = old.tick(2, ['fara_smc'], publishing=True)
+    assert line is not None and 'going standby' in line and old.state == STANDBY
+    lockstep = Activation('fara_proposed', True, False)  # lockstep: yields on sight (the new
+    lockstep.tick(1)  # one waits until it is alone, the plant waits for a command)
+    assert 'going standby' in lockstep.tick(2, ['fara_smc'], publishing=False)
+
+
 def test_two_started_together_both_stay_and_warn_once() -> None:
     a = Activation('fara_smc', True, False)
     line = a.tick(2, ['outside'])

@@ -27,9 +27,12 @@ other publisher on the command topic (``ros2 topic pub``, rqt, a teleop node) is
 node keeps publishing and reports it as an ERROR (it never yields to it, so no intruder can
 switch the arm's controller off).
 
-In realtime (``newest`` pairing) an activation is ``active`` at once: the old node yields at
-its next tick, so for at most a tick both publish and the plant holds the newest command of
-either, instead of a gap with no command at all.
+In realtime (``newest`` pairing) an activation is ``active`` at once, and the old node yields
+at its first tick after the new one says it publishes (``publishing`` on its /diagnostics
+status, sent the moment it starts): for a tick or so both publish and the plant holds the
+newest command of either, instead of a gap with no command at all. (The old node used to
+yield as soon as the new one's publisher existed, which is before that publisher is ready:
+half the switches on a loaded machine left 8 to 23 ms of states without a command.)
 
 Either way a node that has just created its publishers publishes only once they are *ready*
 (each has matched every reader the graph shows: the recorder's, the plant's), so that nothing
@@ -109,10 +112,11 @@ class Activation:
         return None
 
     def tick(self, publishers: int, others: Sequence[str] = (),
-             ready: bool = True) -> str | None:
+             ready: bool = True, publishing: bool = True) -> str | None:
         """Take the number of controller publishers on the command topic (ours included), the
-        other controllers' node names (foreign publishers excluded: :func:`split_publishers`)
-        and whether this node's publishers are ready; returns a log line if the state
+        other controllers' node names (foreign publishers excluded: :func:`split_publishers`),
+        whether this node's publishers are ready and whether one of the others says it
+        publishes (realtime: the old node yields only then); returns a log line if the state
         changed."""
         self.ready = self.ready or ready
         if self.state == ACTIVATING:
@@ -125,6 +129,8 @@ class Activation:
         if publishers <= 1:
             self._alone, self._conflict = True, 0
             return None
+        if self.overlap and self._alone and not publishing:
+            return None  # the new one is not publishing yet: keep commanding until it is
         self._conflict += 1
         who = ', '.join(others) or f'{publishers - 1} other node(s)'
         if self._alone:

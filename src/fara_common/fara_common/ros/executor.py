@@ -19,6 +19,7 @@ from collections.abc import Callable, Sequence
 import gc
 import sys
 import time
+from typing import Any
 
 import rclpy
 from rclpy.context import Context
@@ -117,30 +118,36 @@ ACK_POLL_S = 0.005
 """How often :func:`flush_publishers` looks whether everything is acknowledged (s)."""
 
 
-def flush_publishers(nodes: Sequence[Node], timeout_s: float = ACK_TIMEOUT_S) -> None:
-    """Wait (at most ``timeout_s`` in all) until every reliable reader has acknowledged what
-    the publishers of ``nodes`` sent: a node stopped right after its last message (the last
-    state, command or reference of a run) does not take it with it, it reaches the recorder's
-    queue. Nothing to do once the context is gone.
-
-    rclpy's ``wait_for_all_acked`` holds the interpreter lock while it waits (measured: a
-    thread of the process ran once in a 1 s wait), which froze the realtime plant's loop
-    thread for the whole timeout when a reader did not acknowledge (a 1 s stall at the end of
-    its bag). So each publisher is asked without waiting, every :data:`ACK_POLL_S`, and the
-    lock is free in between."""
+def wait_acked(pub: Any, timeout_s: float) -> bool:
+    """Wait at most ``timeout_s`` until every reliable reader has acknowledged what ``pub``
+    sent; True if they all did. rclpy's ``wait_for_all_acked`` holds the interpreter lock
+    while it waits (measured: another thread of the process ran once in a 1 s wait), which
+    froze the realtime plant's loop thread for the whole wait; so the publisher is asked
+    without waiting, every :data:`ACK_POLL_S`, and the lock is free in between."""
     from rclpy.duration import Duration
 
     now = Duration(nanoseconds=0)
+    end = time.monotonic() + timeout_s
+    while not pub.wait_for_all_acked(now):
+        if time.monotonic() >= end:
+            return False
+        time.sleep(ACK_POLL_S)
+    return True
+
+
+def flush_publishers(nodes: Sequence[Node], timeout_s: float = ACK_TIMEOUT_S) -> None:
+    """Wait (at most ``timeout_s`` in all) until every reliable reader has acknowledged what
+    the publishers of ``nodes`` sent (:func:`wait_acked`): a node stopped right after its last
+    message (the last state, command or reference of a run) does not take it with it, it
+    reaches the recorder's queue. Nothing to do once the context is gone."""
     end = time.monotonic() + timeout_s
     for node in nodes:
         if not node.context.ok():
             return
         for pub in node.publishers:
             try:
-                while not pub.wait_for_all_acked(now):
-                    if time.monotonic() >= end:
-                        return
-                    time.sleep(ACK_POLL_S)
+                if not wait_acked(pub, end - time.monotonic()):
+                    return
             except Exception:  # noqa: BLE001 - a publisher of a context going down
                 return
 

@@ -33,7 +33,6 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -53,7 +52,7 @@ from fara_common.joints import MALFORMED, MAX_MESSAGE_BYTES, TOO_LARGE, JointSel
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.decode import joint_state_fields
-from fara_common.ros.executor import run_node
+from fara_common.ros.executor import run_node, wait_acked
 from fara_common.ros.graph import publishers
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.qos import LATEST_QOS, STATUS_QOS, publisher_qos, ready_publisher
@@ -98,6 +97,8 @@ class ControllerNode(Node):
         self._unpublished: ControlOutput | None = None
         self._announced: set[str] = set()
         """Nodes that published a ``": law"`` status (fara controllers by announcement)."""
+        self._publishing: dict[str, bool] = {}
+        """Node name -> whether its last ``": law"`` status said it publishes."""
         self.foreign: list[str] = []
         """Foreign (non-controller) publishers on the command topic now: an ERROR."""
         self.foreign_episodes = 0
@@ -140,7 +141,7 @@ class ControllerNode(Node):
         elif not want and self._cmd_pub is not None:
             for pub in (self._cmd_pub, self._ref_pub):  # what it sent reaches every reader
                 if pub is not None:
-                    pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+                    wait_acked(pub, ACK_TIMEOUT_S)  # the interpreter lock free meanwhile
                     self.destroy_publisher(pub)
             self._cmd_pub = self._ref_pub = None
 
@@ -157,10 +158,12 @@ class ControllerNode(Node):
         for status in msg.status:
             if not status.name.endswith(': law') or status.name == self.diagnostics.name:
                 continue
-            self._announced.add(status.name[:-len(': law')])
+            name = status.name[:-len(': law')]
+            self._announced.add(name)
+            values = {kv.key: kv.value for kv in status.values}
+            self._publishing[name] = values.get('publishing') == str(True)
             if self.activation.publishing:
                 continue
-            values = {kv.key: kv.value for kv in status.values}
             origin = values.get('time_origin_ns', '')
             if values.get('activation') == ACTIVE and origin.isdigit():
                 self.core.origin_ns = int(origin)
@@ -182,7 +185,12 @@ class ControllerNode(Node):
         self.foreign = foreign
         ready = act.ready or (ready_publisher(self, self._cmd_pub)
                               and ready_publisher(self, self._ref_pub))
-        line = act.tick(1 + len(controllers), controllers, ready)
+        was = act.publishing
+        publishing = any(self._publishing.get(c.rsplit('/', 1)[-1], False)
+                         for c in controllers)
+        line = act.tick(1 + len(controllers), controllers, ready, publishing)
+        if act.publishing and not was:
+            self.diagnostics.publish()  # "publishing" now: an old node yields on it
         self._log_activation(line)
         if line is not None and not act.has_publisher:
             self.set_parameters([Parameter('active', value=False)])  # says so in its params
@@ -270,6 +278,7 @@ class ControllerNode(Node):
             'non_finite_steps': c.non_finite,
             'pairing': core.pairing,
             'activation': self.activation.state,
+            'publishing': self.activation.publishing,
             'time_origin_ns': 'none' if core.origin_ns is None else core.origin_ns,
             'estimate_age_ms': 'none' if age is None else f'{age / 1e6:.3f}',
             'estimate_age_max_ms': f'{core.take_max_age() / 1e6:.3f}',
