@@ -33,7 +33,9 @@ from fara_bringup.config_files import config_dir
 from fara_bringup.registry import NODES
 from fara_common.contract import GATE_NODE, RUN_WATCH_NODE
 
-LAUNCH_FILE = Path(__file__).resolve().parents[2] / 'src/fara_bringup/launch/fara.launch.py'
+LAUNCH_DIR = Path(__file__).resolve().parents[2] / 'src/fara_bringup/launch'
+LAUNCH_FILE = LAUNCH_DIR / 'fara.launch.py'
+ROBOT_LAUNCH_FILE = LAUNCH_DIR / 'robot.launch.py'
 
 
 class Recorded:
@@ -69,15 +71,14 @@ def _stub_modules(share: Path) -> dict[str, types.ModuleType]:
     return mods
 
 
-@pytest.fixture
-def launch(monkeypatch, tmp_path: Path):
-    """``describe(**arguments)`` -> (declared argument defaults, actions of the run)."""
+def _describer(monkeypatch, tmp_path: Path, launch_file: Path):
     share = tmp_path / 'share'
-    share.mkdir()
-    (share / 'config').symlink_to(config_dir())
+    share.mkdir(exist_ok=True)
+    if not (share / 'config').exists():
+        (share / 'config').symlink_to(config_dir())
     for name, module in _stub_modules(share).items():
         monkeypatch.setitem(sys.modules, name, module)
-    spec = importlib.util.spec_from_file_location('fara_launch', LAUNCH_FILE)
+    spec = importlib.util.spec_from_file_location(f'fara_{launch_file.stem}', launch_file)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
 
@@ -91,6 +92,18 @@ def launch(monkeypatch, tmp_path: Path):
         return declared, opaque.kwargs['function'](context), share / 'config'
 
     return describe
+
+
+@pytest.fixture
+def launch(monkeypatch, tmp_path: Path):
+    """``describe(**arguments)`` -> (declared argument defaults, actions of the run)."""
+    return _describer(monkeypatch, tmp_path, LAUNCH_FILE)
+
+
+@pytest.fixture
+def robot_launch(monkeypatch, tmp_path: Path):
+    """The same for robot.launch.py."""
+    return _describer(monkeypatch, tmp_path, ROBOT_LAUNCH_FILE)
 
 
 def _nodes(actions):
@@ -118,7 +131,8 @@ def _as_text(value: Any) -> str:
 def test_launch_declares_the_arguments_of_fara_run(launch) -> None:
     declared, _, _ = launch()
     assert declared == {'controller': 'proposed', 'mode': 'lockstep', 'duration': '30.0',
-                        'bag': '', 'composed': 'false'}
+                        'bag': '', 'composed': 'false', 'namespace': '', 'params_file': '',
+                        'use_sim_time': ''}
 
 
 @pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
@@ -260,3 +274,158 @@ def test_a_recorder_logging_on_the_node_clock_gets_clock_with_every_state(tmp_pa
                       overrides={**clock, 'plant': {'clock_period_s': '0.005'}})
     _, values = _parse_ros_args(node_arguments(mine, 'plant'))
     assert values['clock_period_s'] == '0.005'
+
+
+USER_PARAMS = '/**:\n  ros__parameters:\n    torque_limits_nm: [100.0, 100.0, 50.0]\n'
+
+
+def test_namespace_params_file_and_use_sim_time(launch, tmp_path: Path) -> None:
+    """Every node and the watch in the namespace; the user's file after each node's own and
+    before the run's values; use_sim_time on the observer and controller; the recorder, whose
+    topics are absolute, remapped to the namespaced ones (the globals stay)."""
+    mine = tmp_path / 'my_arm.yaml'
+    mine.write_text(USER_PARAMS)
+    bag = tmp_path / 'bag'
+    _, actions, config = launch(bag=str(bag), namespace='arm', params_file=str(mine),
+                                use_sim_time='false')
+    nodes = _nodes(actions)
+    assert [n.kwargs['namespace'] for n in nodes] == ['/arm'] * (len(NODES) + 1)
+    req = RunRequest('proposed', 'lockstep', 30.0, bag, config_dir=config)
+    for info, node in zip(NODES, nodes):
+        own, user, values = node.kwargs['parameters']
+        assert (own, user) == (str(config / info.config_file), str(mine))
+        expected = run_parameters(req, info.stem)
+        if info.stem in ('observer', 'controller'):
+            expected['use_sim_time'] = False  # as given (the run's is true in lockstep)
+        assert values == expected
+    recorder = next(n for n in nodes if n.kwargs['executable'] == 'fara_recorder')
+    assert dict(recorder.kwargs['remappings']) == {
+        '/joint_states': '/arm/joint_states',
+        '/effort_controller/commands': '/arm/effort_controller/commands',
+        '/disturbance_estimate': '/arm/disturbance_estimate',
+        '/disturbance_truth': '/arm/disturbance_truth', '/reference': '/arm/reference',
+        '/robot_description': '/arm/robot_description'}  # not /diagnostics, /clock
+    _, plain, _ = launch(bag=str(bag))
+    assert all('namespace' not in n.kwargs and len(n.kwargs.get('parameters', [1, 2])) == 2
+               for n in _nodes(plain))
+
+
+def test_a_composed_launch_takes_the_params_file_and_use_sim_time(launch, tmp_path) -> None:
+    mine = tmp_path / 'my_arm.yaml'
+    mine.write_text(USER_PARAMS)
+    _, actions, config = launch(composed='true', params_file=str(mine), use_sim_time='true',
+                                namespace='/arm/left')
+    composed = _nodes(actions)[0]
+    args = composed.kwargs['arguments']
+    files = [args[i + 1] for i, a in enumerate(args) if a == '--params-file']
+    assert files == [str(config / 'observer.yaml'), str(config / 'controller.yaml'), str(mine)]
+    assert _parse_ros_args(args)[1]['use_sim_time'] == 'true'
+    assert composed.kwargs['namespace'] == '/arm/left'
+
+
+@pytest.mark.parametrize('arguments, message', [
+    ({'namespace': '1arm'}, 'namespace must be a ROS name'),
+    ({'namespace': 'arm//x'}, 'namespace must be a ROS name'),
+    ({'params_file': '/no/such/file.yaml'}, 'params_file /no/such/file.yaml: no such file'),
+    ({'use_sim_time': 'maybe'}, 'use_sim_time must be true, false or empty'),
+])
+def test_the_launch_refuses_a_bad_argument_in_one_line(launch, robot_launch, arguments,
+                                                       message) -> None:
+    for describe in (launch, robot_launch):
+        with pytest.raises(RunError, match=message):
+            describe(**arguments)
+
+
+def test_the_robot_launch_starts_the_observer_and_controller_only(robot_launch,
+                                                                   tmp_path) -> None:
+    declared, actions, config = robot_launch()
+    assert declared == {'controller': 'proposed', 'composed': 'false', 'namespace': '',
+                        'params_file': '', 'use_sim_time': 'false'}
+    nodes = _nodes(actions)
+    assert [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['name']) for n in nodes] == [
+        ('fara_observer', 'fara_observer', 'fara_observer'),
+        ('fara_controller', 'fara_controller', 'fara_controller')]
+    assert [n.kwargs['parameters'] for n in nodes] == [
+        [str(config / 'observer.yaml'), {'use_sim_time': False}],
+        [str(config / 'controller.yaml'), {'use_sim_time': False, 'controller': 'proposed'}]]
+    handlers = [a.args[0] for a in actions if type(a).__name__ == 'RegisterEventHandler']
+    assert [h.kwargs['target_action'] for h in handlers] == nodes  # an exit ends the launch
+    mine = tmp_path / 'arm.yaml'
+    mine.write_text(USER_PARAMS)
+    _, actions, _ = robot_launch(controller='smc', namespace='arm', params_file=str(mine),
+                                 use_sim_time='true')
+    nodes = _nodes(actions)
+    assert [n.kwargs['namespace'] for n in nodes] == ['/arm', '/arm']
+    assert nodes[1].kwargs['parameters'] == [str(config / 'controller.yaml'), str(mine),
+                                             {'use_sim_time': True, 'controller': 'smc'}]
+    _, actions, _ = robot_launch(composed='true', controller='ctc')
+    (composed,) = _nodes(actions)
+    assert (composed.kwargs['package'], composed.kwargs['executable']) == (
+        'fara_controller', 'fara_control')
+    _, values = _parse_ros_args(composed.kwargs['arguments'])
+    assert values == {'use_sim_time': 'false', 'controller': 'ctc'}
+    with pytest.raises(RunError, match='controller must be one of'):
+        robot_launch(controller='pid')
+
+
+def _command(node: Any, tmp: Path) -> list[str]:
+    """The command line launch_ros gives a Node action: the executable, its arguments, then
+    ``--ros-args`` with its name, namespace, parameters (a dict written to a file, as
+    launch_ros does) and remappings."""
+    import yaml
+
+    from fara_bringup.bringup.processes import executable
+
+    kw = node.kwargs
+    cmd = [str(executable(kw['package'], kw['executable'])), *kw.get('arguments', []),
+           '--ros-args']
+    if 'name' in kw:
+        cmd += ['-r', f'__node:={kw["name"]}']
+    if 'namespace' in kw:
+        cmd += ['-r', f'__ns:={kw["namespace"]}']
+    for i, p in enumerate(kw.get('parameters', [])):
+        if isinstance(p, dict):
+            path = tmp / f'{kw["executable"]}_{i}.yaml'
+            path.write_text(yaml.safe_dump({'/**': {'ros__parameters': p}}))
+            p = str(path)
+        cmd += ['--params-file', p]
+    for a, b in kw.get('remappings', []):
+        cmd += ['-r', f'{a}:={b}']
+    return cmd
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_a_namespaced_launch_runs_ends_and_records_like_fara_run(launch, tmp_path) -> None:
+    """The processes the description starts in namespace /arm, as launch_ros would start
+    them: the watch finds every node by its name in /arm, opens the gate there, and exits 0
+    at the duration; the recorder, remapped, records the run under the contract's names."""
+    import os
+    import signal
+    import subprocess
+
+    from test_run import check_bag_matches_offline
+
+    from fara_bringup.domains import lease_domain
+
+    bag = tmp_path / 'bag'
+    _, actions, _ = launch(bag=str(bag), duration='0.5', namespace='arm')
+    nodes = _nodes(actions)
+    with lease_domain() as lease:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id))
+        procs = [subprocess.Popen(_command(n, tmp_path), env=env, stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, text=True) for n in nodes[:-1]]
+        try:
+            watch = subprocess.run(_command(nodes[-1], tmp_path), env=env, capture_output=True,
+                                   text=True, timeout=300)
+            assert watch.returncode == 0, watch.stderr
+            assert 'run done: 0.500 s' in watch.stderr, watch.stderr
+            for p in procs:
+                p.send_signal(signal.SIGINT)
+            assert [p.wait(timeout=60) for p in procs] == [0] * len(procs)
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    p.kill()
+                    p.wait()
+    check_bag_matches_offline(bag, 'proposed', 0.5)

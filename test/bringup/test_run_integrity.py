@@ -121,6 +121,9 @@ class _Graph:
     def get_publishers_info_by_topic(self, topic: str) -> list[_Info]:
         return [_Info(n) for n in self.publishers.get(topic, [])]
 
+    def resolve_topic_name(self, topic: str) -> str:  # the root namespace
+        return topic if topic.startswith('/') else f'/{topic}'
+
 
 def test_standby_controllers_hide_no_foreign_controller() -> None:
     """``--processes --standby smc,nftsmc``: the standby nodes hold no command publisher, so a

@@ -14,8 +14,9 @@ viewer could fill:
   the recorder as a process of its own, the graph shows it on every topic by name and each
   publisher of this process has matched every reader the graph shows;
 * as processes or launched (:func:`not_connected_in_graph`): the graph shows, for every topic,
-  its publisher and every subscriber of this run by full node name (``/fara_recorder``: a
-  ``/mine/fara_recorder`` is not this run's).
+  its publisher and every subscriber of this run by full node name in the run's namespace
+  (``/fara_recorder``: a ``/mine/fara_recorder`` is not this run's, unless the run is
+  launched in ``/mine``).
 
 :func:`open_gate` makes the gate node; in one process it is dropped once the plant has stepped
 (a callback per state otherwise).
@@ -88,16 +89,26 @@ def _graph_links(req: RunRequest, recorded: Iterable[str]) -> dict[str, tuple[st
     return out
 
 
+def run_topic(node: Any, topic: str) -> str:
+    """The full name of the contract's ``topic`` for the run of ``node``: in its namespace
+    (``/arm/joint_states``) unless the topic is global (``/diagnostics``, ``/clock``), remaps
+    applied."""
+    known_topic = contract.BY_NAME.get(topic)
+    return node.resolve_topic_name(known_topic.node_name if known_topic else topic)
+
+
 def not_connected_in_graph(node: Any, req: RunRequest, recorded: Iterable[str]) -> list[str]:
     """What the graph (as ``node`` sees it) does not show yet of this run's links, by full
-    node name in the root namespace (empty: open the gate)."""
+    node name in ``node``'s namespace, the run's (empty: open the gate)."""
+    ns = node.get_namespace().rstrip('/')
     missing = []
     for topic, (pub, subs) in _graph_links(req, recorded).items():
-        pubs = {endpoint_node(i) for i in node.get_publishers_info_by_topic(topic)}
-        readers = {endpoint_node(i) for i in node.get_subscriptions_info_by_topic(topic)}
-        if pub and f'/{pub}' not in pubs:
-            missing.append(f'{pub} publishing {topic}')
-        missing += [f'{s} on {topic}' for s in subs if f'/{s}' not in readers]
+        name = run_topic(node, topic)
+        pubs = {endpoint_node(i) for i in node.get_publishers_info_by_topic(name)}
+        readers = {endpoint_node(i) for i in node.get_subscriptions_info_by_topic(name)}
+        if pub and f'{ns}/{pub}' not in pubs:
+            missing.append(f'{pub} publishing {name}')
+        missing += [f'{s} on {name}' for s in subs if f'{ns}/{s}' not in readers]
     return missing
 
 
@@ -116,4 +127,4 @@ def open_gate(context: Any, on_state: Callable[[bytes], None] | None = None) -> 
 
 
 __all__ = ['gate_readers', 'not_connected_in_graph', 'not_connected_in_process', 'open_gate',
-           'unmatched', 'unready']
+           'run_topic', 'unmatched', 'unready']

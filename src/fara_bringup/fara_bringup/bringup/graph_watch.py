@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterable, Mapping
 import time
 from typing import Any
 
+from fara_bringup.bringup.gate import run_topic
 from fara_bringup.bringup.request import RunError
 from fara_common.contract import (
     COMMANDS,
@@ -87,6 +88,8 @@ class ForeignWatch:
     def __init__(self, node: Any, own: Callable[[], Mapping[str, Iterable[str]]],
                  topics: Iterable[str] = LOOP_TOPICS) -> None:
         self.node, self.own, self.topics = node, own, list(topics)
+        self._names = {t: run_topic(node, t) for t in self.topics}
+        """Each watched topic's name in the run's namespace."""
         self._next = 0.0
         self._since = time.monotonic()
 
@@ -95,8 +98,8 @@ class ForeignWatch:
         own = self.own()
         out = {}
         for t in self.topics:
-            names = Counter(i.node_name for i in self.node.get_publishers_info_by_topic(t)
-                            if known(i.node_name))
+            names = Counter(i.node_name for i in self.node.get_publishers_info_by_topic(
+                self._names[t]) if known(i.node_name))
             names.subtract(Counter(own.get(t, ())))
             if (n := sum(c for c in names.values() if c > 0)) > 0:
                 out[t] = n
@@ -119,7 +122,7 @@ class ForeignWatch:
     def unnamed(self) -> bool:
         """True while a publisher on the loop's topics has no discovered node name yet."""
         return any(not known(i.node_name) for t in self.topics
-                   for i in self.node.get_publishers_info_by_topic(t))
+                   for i in self.node.get_publishers_info_by_topic(self._names[t]))
 
     def settle(self, spin: Callable[[], None], stop: StopRequest,
                watch_s: float = SETTLE_WATCH_S, timeout_s: float = SETTLE_TIMEOUT_S) -> None:

@@ -264,15 +264,18 @@ def node_arguments(req: RunRequest, stem: str, one_process: bool = False) -> lis
     return _arguments(req.configs / BY_STEM[stem].config_file, params)
 
 
-def composed_arguments(req: RunRequest) -> list[str]:
+def composed_arguments(req: RunRequest, extra_files: Iterable[str] = (),
+                       overrides: dict[str, str] | None = None) -> list[str]:
     """``--ros-args`` of the composed process (:data:`fara_bringup.registry.COMPOSED_STEMS`):
-    the parameter files of both nodes (each file names its node) and the run's ``-p`` of both,
-    which reach both nodes (each takes what it declares); a name both are given different
-    values for cannot be set this way (a :class:`RunError`)."""
+    the parameter files of both nodes (each file names its node), then ``extra_files`` (a
+    launch's ``params_file``), and the run's ``-p`` of both, which reach both nodes (each takes
+    what it declares), with ``overrides`` on top; a name both are given different values for
+    cannot be set this way (a :class:`RunError`)."""
     params: dict[str, str] = {}
     for stem in COMPOSED_STEMS:
         mine = {k: _ros_value(v) for k, v in run_parameters(req, stem).items()}
         mine.update(req.overrides.get(stem, {}))
+        mine.update(overrides or {})
         for name, value in mine.items():
             if params.setdefault(name, value) != value:
                 raise RunError(f'the composed process cannot give {name} two values '
@@ -280,6 +283,8 @@ def composed_arguments(req: RunRequest) -> list[str]:
     args = ['--ros-args']
     for stem in COMPOSED_STEMS:
         args += ['--params-file', str(req.configs / BY_STEM[stem].config_file)]
+    for path in extra_files:
+        args += ['--params-file', str(path)]
     for name, value in params.items():
         args += ['-p', f'{name}:={value}']
     return args

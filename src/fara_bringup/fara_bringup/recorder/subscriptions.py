@@ -12,7 +12,9 @@ Each subscription's events feed :class:`~fara_common.ros.graph.PublisherLedger`:
 ``total_count``, so a publisher that came and went between two looks at the graph still
 counts (``fara.matched_publishers``); *message lost* events count samples the middleware
 reports lost (``fara.lost_messages``). While a publisher is still unnamed, its topic is looked
-at again every :data:`NAME_PERIOD_S`.
+at again every :data:`NAME_PERIOD_S`. A topic remapped (``--ros-args -r /joint_states:=/arm/
+joint_states``, as the launch file does in a namespace) is subscribed and looked up under its
+new name and recorded under the name it was given.
 
 ``joint_states_last`` (the lockstep plant's step-0 gate waits for it): /joint_states is
 subscribed only once every other recorded topic of the suite has had a publisher for
@@ -170,11 +172,12 @@ class Subscriptions:
         self.lost[topic] += int(event.total_count_change)
 
     def see(self, topic: str, total: int | None = None) -> None:
-        """Add the graph's publishers of ``topic`` to the ledger."""
+        """Add the graph's publishers of ``topic`` (under its remapped name: a launch file in
+        a namespace remaps the recorder's topics there) to the ledger."""
         if not self.node.context.ok():
             return
         try:
-            found = publishers(self.node, topic)
+            found = publishers(self.node, self.node.resolve_topic_name(topic))
         except Exception:  # noqa: BLE001 - the context going down
             return
         self.ledger.see(topic, found, total)
