@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Create .venv/ in the repository root and install the pinned dependencies and the five
 # packages (editable). Idempotent: a second run with unchanged requirements does nothing.
+# PYTHON=python3.11 scripts/setup.sh picks the interpreter of a new .venv (default python3).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -14,8 +15,16 @@ echo "fara: setting up .venv (pinned dependencies, editable packages)..." >&2
 [ -x .venv/bin/python ] || "$python" -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -r requirements.txt -c requirements.lock
+# setuptools prints an "Editable installation" notice for each package: shown only on failure
+log="$(mktemp -t fara-setup.XXXXXX)"
 for pkg in fara_common fara_sim fara_observer fara_controller fara_bringup; do
-  .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e "src/$pkg"
+  if ! .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e "src/$pkg" \
+      >"$log" 2>&1; then
+    cat "$log" >&2
+    rm -f "$log"
+    exit 1
+  fi
 done
+rm -f "$log"
 echo "$want" > "$stamp"
 echo "fara: .venv ready ($(.venv/bin/fara --version 2>/dev/null || echo 'fara CLI installed'))" >&2
