@@ -68,7 +68,7 @@ def test_a_realtime_run_below_its_least_real_time_factor_fails(
     assert str(err.value).endswith(
         'real-time factor 0.15 < 0.9: 1.500 s simulated in 10.000 s of wall time, 8.500 s of '
         'deadlines given up (the plant could not keep its deadlines: too busy a machine for a '
-        'realtime run); choose a lower --min-real-time-factor to accept it'), err.value
+        'realtime run); a lower --min-real-time-factor accepts it'), err.value
     out = run(RunRequest('proposed', 'realtime', WALL_S, tmp_path / 'accepted',
                          min_real_time_factor=0.1), processes=True)
     assert out.real_time_factor == pytest.approx(0.15)

@@ -45,7 +45,7 @@ def verify(req: RunRequest, plant: Mapping[str, str] | None = None,
             given_up = None
         slow = slow_realtime(*times, req.min_real_time_factor, given_up)
         if slow is not None:
-            found.append(slow + ('; choose a lower --min-real-time-factor to accept it' if
+            found.append(slow + ('; a lower --min-real-time-factor accepts it' if
                                  req.min_real_time_factor > 0 else ''))
     missing = f'the bag {req.bag} misses part of the {req.mode} run: {"; ".join(found)}'
     if identity and all(CAME_AND_WENT in p for p in identity) and any(

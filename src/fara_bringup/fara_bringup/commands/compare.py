@@ -20,10 +20,11 @@ import numpy as np
 from fara_bringup import deviations, files
 from fara_bringup.analysis import metrics, report
 from fara_bringup.analysis.bag import read_bag
+from fara_bringup.analysis.integrity import MIN_REAL_TIME_FACTOR
 from fara_bringup.bringup import MAX_DURATION_S, RunRequest
 from fara_bringup.bringup import run as run_suite
 from fara_bringup.closed_loop import ClosedLoop
-from fara_bringup.commands.argtypes import duration
+from fara_bringup.commands.argtypes import duration, unit_interval
 from fara_bringup.domains import lease_domain
 from fara_bringup.errors import BringupError
 from fara_bringup.interrupts import raise_on_signals
@@ -67,6 +68,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help='comma-separated subset of smc,nftsmc,proposed (default: all three)')
     p.add_argument('--processes', action='store_true',
                    help='start the nodes as separate OS processes (as ros2 run would)')
+    p.add_argument('--min-real-time-factor', type=unit_interval, metavar='RATIO',
+                   default=MIN_REAL_TIME_FACTOR,
+                   help='realtime: a run fails if it simulated less than this share of its '
+                   'wall time (as fara run); 0 accepts any (default %(default)g)')
     p.add_argument('--force', action='store_true',
                    help='replace OUT if it is an earlier output of fara compare')
     p.add_argument('--config-dir', metavar='DIR',
@@ -355,7 +360,8 @@ def _compare(args: argparse.Namespace, laws: list[str], cfg, out: Path, final: P
         try:
             outcome = run_suite(RunRequest(law, args.mode, args.duration, bag,
                                            Path(args.config_dir) if args.config_dir else None,
-                                           domain_id=domain_id),
+                                           domain_id=domain_id,
+                                           min_real_time_factor=args.min_real_time_factor),
                                 processes=args.processes, progress=bar)
         finally:
             bar.finish()
