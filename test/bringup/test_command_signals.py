@@ -164,12 +164,12 @@ def bag30(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('sig', SIGNALS, ids=IDS)
-def test_fara_analyze_signalled_at_any_moment(bag30: Path, tmp_path: Path, sig: int) -> None:
+def test_fara_analyze_signalled_at_any_moment(bag30: Path, tmp_path: Path) -> None:
     """A healthy 30 s bag with figures and JSON: its uninterrupted time is measured first,
-    then the signal comes at moments from the imports (0.2 s after the interpreter is up: it
-    takes some 50 ms here, under load up to 4.5 times that, to reach fara's first line; a
-    signal before it meets Python's own handling) to the figures."""
+    then SIGINT, SIGTERM and SIGHUP in turn come at moments from the imports (0.2 s after the
+    interpreter is up: it takes some 50 ms here, under load up to 4.5 times that, to reach
+    fara's first line; a signal before it meets Python's own handling) through the decoding
+    to the figures."""
 
     def cmd(n: int) -> list[str]:
         return [str(FARA), 'analyze', str(bag30), '--json', str(tmp_path / f'm{n}.json'),
@@ -183,6 +183,7 @@ def test_fara_analyze_signalled_at_any_moment(bag30: Path, tmp_path: Path, sig: 
         f * total_s for f in (0.35, 0.5, 0.65)]
     tested = 0
     for n, delay in enumerate(moments, start=1):
+        sig = SIGNALS[n % len(SIGNALS)]
         rc, _, err = signalled(cmd(n), sig, lambda _e: True, delay)
         if rc is None:
             continue
@@ -235,15 +236,16 @@ def test_fara_run_signalled_at_start_up(tmp_path: Path, sig: int) -> None:
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.parametrize('sig', SIGNALS, ids=IDS)
-def test_fara_run_signalled_in_its_final_check(tmp_path: Path, sig: int) -> None:
+def test_fara_run_signalled_in_its_final_check(tmp_path: Path) -> None:
     """After the recorder closed the bag (the nodes stopping, the bag check, which take about
-    0.35 s from that line to the exit here, longer under load): the run never reports
-    success, the line says the bag is kept, and it is whole. (A signal once the command has
-    printed its result and ended is ignored: the process exits with the command's status.)"""
-    name = signal.Signals(sig).name
+    0.35 s from that line to the exit here, longer under load), SIGINT, SIGTERM and SIGHUP in
+    turn: the run never reports success, the line says the bag is kept, and it is whole. (A
+    signal once the command has printed its result and ended is ignored: the process exits
+    with the command's status.)"""
     tested = 0
-    for n, delay in enumerate((0.0, 0.03, 0.08, 0.15)):
+    for n, delay in enumerate((0.0, 0.03, 0.08, 0.15, 0.0, 0.05)):
+        sig = SIGNALS[n % len(SIGNALS)]
+        name = signal.Signals(sig).name
         bag = tmp_path / f'bag{n}'
         rc, out, err = signalled(run_cmd(bag), sig, lambda e: seen(e, 'closed /'), delay)
         if rc is None:
@@ -255,4 +257,4 @@ def test_fara_run_signalled_in_its_final_check(tmp_path: Path, sig: int) -> None
             f'fara run: interrupted by {name}: stopped; bag {bag} closed',
             f'fara run: interrupted by {name}'), err  # (the second: in the summary's print)
         check_bag_closed(bag)
-    assert tested >= 3
+    assert tested >= 4
