@@ -6,7 +6,8 @@ plant's 1 kHz loop thread publishing), opens the run's gate from here, lets the 
 ``--hold`` s, then sends ``--signal`` to every node at the same moment, as a launch file's
 Ctrl-C or systemd does. A node must exit 0 within ``--timeout`` s with no traceback, and the
 bag must be closed (``metadata.yaml``). A node that has not stopped is asked for its threads'
-stacks (SIGUSR1: faulthandler), then killed; its output is kept under ``--keep``. At the end:
+stacks (SIGUSR1: faulthandler; and the native ones with gdb, where installed), then killed; its
+output is kept under ``--keep``. At the end:
 rounds, failures by kind, the rate, and the time a node took to stop (largest per node).
 
     .venv/bin/python bench/sigterm_soak.py [--rounds 100] [--signal TERM] [--hold 3]
@@ -53,6 +54,19 @@ class Output:
         return ''.join(self.lines)
 
 
+def native_stacks(pid: int) -> str:
+    """Every thread's native stack of a live process (gdb, if installed; the DDS threads a
+    Python stack does not show)."""
+    gdb = shutil.which('gdb')
+    if gdb is None:
+        return '(no gdb)'
+    try:
+        return subprocess.run([gdb, '-p', str(pid), '-batch', '-ex', 'thread apply all bt'],
+                              capture_output=True, text=True, timeout=60).stdout
+    except subprocess.TimeoutExpired:
+        return '(gdb timed out)'
+
+
 def one_round(sig: int, hold_s: float, timeout_s: float, work: Path) -> tuple[str | None, dict,
                                                                             dict[str, str]]:
     """(failure kind or None, seconds each node took to stop, each node's output)."""
@@ -72,6 +86,7 @@ def one_round(sig: int, hold_s: float, timeout_s: float, work: Path) -> tuple[st
     procs: dict[str, subprocess.Popen] = {}
     outputs: dict[str, Output] = {}
     stopped: dict[str, float] = {}
+    native: dict[str, str] = {}
     failure = None
     context = Context()
     rclpy.init(context=context, domain_id=lease.domain_id)
@@ -101,8 +116,9 @@ def one_round(sig: int, hold_s: float, timeout_s: float, work: Path) -> tuple[st
                 time.sleep(0.01)
             for stem, p in procs.items():
                 if stem not in stopped:
-                    os.kill(p.pid, signal.SIGUSR1)  # its threads' stacks
+                    os.kill(p.pid, signal.SIGUSR1)  # its Python threads' stacks
                     time.sleep(1.0)
+                    native[stem] = native_stacks(p.pid)
                     failure = failure or f'{stem} did not stop within {timeout_s:g} s'
     finally:
         for p in procs.values():
@@ -113,7 +129,8 @@ def one_round(sig: int, hold_s: float, timeout_s: float, work: Path) -> tuple[st
             gate.destroy_node()
         context.try_shutdown()
         lease.release()
-    texts = {stem: o.text() for stem, o in outputs.items()}
+    texts = {stem: o.text() + (f'\n--- native stacks (gdb) ---\n{native[stem]}'
+                               if stem in native else '') for stem, o in outputs.items()}
     if failure is None:
         for stem, p in procs.items():
             if p.returncode != 0:
