@@ -103,6 +103,31 @@ def test_an_interrupt_a_library_took_for_its_own_error_comes_again() -> None:
     assert time.monotonic() - start < RESEND_S + 5.0
 
 
+def test_an_interrupt_a_library_took_reaches_a_ros_run_started_meanwhile() -> None:
+    """The interrupt was taken for an import error while the command started; a ROS run's
+    handlers were in place by the time it was sent again, and it was not sent (the run went
+    on to exit 0)."""
+    import os
+
+    from fara_bringup.interrupts import RESEND_S, raise_on_signals
+    from fara_common.ros.signals import StopRequest
+
+    with raise_on_signals():
+        try:
+            try:
+                os.kill(os.getpid(), signal.SIGHUP)
+                time.sleep(10)
+            except Interrupted as exc:
+                raise ImportError('initialization failed') from exc
+        except ImportError:
+            pass
+        with StopRequest() as stop:  # a ROS run: its loop looks at the request
+            end = time.monotonic() + RESEND_S + 5.0
+            while not stop.requested and time.monotonic() < end:
+                time.sleep(0.01)
+        assert stop.signum == signal.SIGHUP
+
+
 def python_started(pid: int) -> bool:
     """The interpreter of ``pid`` has installed its SIGINT handler (``SigCgt`` in /proc): from
     here on a signal reaches Python code, not the interpreter's start."""

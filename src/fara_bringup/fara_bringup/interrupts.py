@@ -104,12 +104,12 @@ class Signals:
         library took it for an error of its own, e.g. an extension module's import that it
         cut short raised ImportError "initialization failed", which a fallback took), send
         the signal to this process again. Sent from this thread a moment later, its handler
-        runs when the main thread is back in the code the finalizer interrupted."""
+        runs when the main thread is back in the code the finalizer interrupted; if a ROS run
+        has started meanwhile, its own handler takes it as the stop request it is."""
         self._dropped.wait(RESEND_S)
         self._dropped.clear()
         time.sleep(RESEND_DELAY_S)
-        if not self.armed or self.exit_status is not None or signal.getsignal(
-                signal.SIGINT) is not self:
+        if not self.armed or self.exit_status is not None:
             return
         self.signum = None  # the next one raises again (and watches again)
         os.kill(os.getpid(), signum)
@@ -143,7 +143,8 @@ def raise_on_signals() -> Iterator[Signals]:
     try:
         yield handler
     finally:
+        if old:  # ours: nothing is raised or sent again once the caller's handlers are back
+            handler.disarm()
+            sys.unraisablehook = handler.previous_hook
         for s, h in old.items():
             signal.signal(s, h)
-        if old:
-            sys.unraisablehook = handler.previous_hook
