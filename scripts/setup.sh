@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Create .venv/ in the repository root and install the pinned dependencies and the
 # packages of src/ (editable). Idempotent: a second run with unchanged requirements does nothing.
+# PYTHON=python3.11 scripts/setup.sh picks the interpreter of a new .venv (default python3).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -15,9 +16,17 @@ echo "fara: setting up .venv (pinned dependencies, editable packages)..." >&2
 [ -x .venv/bin/python ] || "$python" -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -r requirements.txt -c requirements.lock
+# setuptools prints an "Editable installation" notice for each package: shown only on failure
+log="$(mktemp -t fara-setup.XXXXXX)"
 for xml in src/*/package.xml; do  # every package of src/
-  .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e "$(dirname "$xml")"
+  if ! .venv/bin/python -m pip install --quiet --no-deps --no-build-isolation \
+      -e "$(dirname "$xml")" >"$log" 2>&1; then
+    cat "$log" >&2
+    rm -f "$log"
+    exit 1
+  fi
 done
+rm -f "$log"
 # Compile every kernel into the cache now (fara_common.compiled says where), so no node, run or
 # test compiles (~20 s of CPU once).
 .venv/bin/python -m fara_studies.kernels

@@ -65,7 +65,9 @@ class RosHarness:
         self, predicate: Callable[[], bool], timeout_s: float, poll_s: float = 0.005
     ) -> bool:
         """Spin in this thread until ``predicate()`` holds (True) or ``timeout_s`` wall seconds
-        pass (False); the predicate is polled by a wall timer every ``poll_s``."""
+        pass (False); the predicate is polled by a wall timer every ``poll_s``. The same timer
+        ends the spin at ``timeout_s``: rclpy's EventsExecutor does not return at the timeout
+        of ``spin_until_future_complete`` while events keep coming (a lockstep loop)."""
         if self._thread is not None:
             return self.wait_for(predicate, timeout_s)
         if predicate():
@@ -73,9 +75,10 @@ class RosHarness:
         if self._poller is None:
             self._poller = self.node('_test_harness')
         done = Future()
+        deadline = time.monotonic() + timeout_s
 
         def poll() -> None:
-            if not done.done() and predicate():
+            if not done.done() and (predicate() or time.monotonic() > deadline):
                 done.set_result(True)
 
         timer = self._poller.create_timer(poll_s, poll)
@@ -83,7 +86,7 @@ class RosHarness:
             self.executor.spin_until_future_complete(done, timeout_sec=timeout_s)
         finally:
             self._poller.destroy_timer(timer)
-        return done.done() or predicate()
+        return predicate()
 
     def spin_for(self, seconds: float) -> None:
         """Spin for ``seconds`` wall seconds."""

@@ -3,7 +3,9 @@ a lockstep bag that lost part of the run."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+import re
 
 import numpy as np
 import pytest
@@ -120,6 +122,9 @@ class _Graph:
     def get_publishers_info_by_topic(self, topic: str) -> list[_Info]:
         return [_Info(n) for n in self.publishers.get(topic, [])]
 
+    def resolve_topic_name(self, topic: str) -> str:  # the root namespace
+        return topic if topic.startswith('/') else f'/{topic}'
+
 
 def test_standby_controllers_hide_no_foreign_controller() -> None:
     """``--processes --standby smc,nftsmc``: the standby nodes hold no command publisher, so a
@@ -192,3 +197,112 @@ def test_stop_loop_stops_the_realtime_plant_and_does_nothing_in_lockstep(ros: Ro
     stopped_ns = plant.core.plant.time_ns
     assert not ros.wait_for(lambda: plant.core.plant.time_ns != stopped_ns, 0.5)
     plant.stop_loop()  # idempotent
+
+
+def test_a_recorder_that_stood_still_is_named_as_the_cause_not_another_system(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A realtime run whose recorder stood still 20 s: it missed the states of that time, and
+    the publishers it lost meanwhile matched it again (more matched than named). The line
+    said "another system on this ROS domain? use --isolated"; it names the recorder."""
+    from fara_bringup.bringup import processes
+    from fara_common.contract import BACKWARDS_KEY, MATCHED_KEY, PUBLISHERS_KEY
+
+    def stalled(state):
+        state.started = True
+        bag = state.req.bag
+        origin, dt = 1_797_000_000_000_000_000, 1_000_000
+        ks = np.r_[0:5000, 25000:30001]  # the recorder took nothing between 5 s and 25 s
+        stamp = origin + ks.astype(np.int64) * dt
+        z = np.zeros((ks.size, 3))
+        rows = joint_state_rows(stamp, z, z, z)
+        topics = ['/joint_states', '/reference', '/disturbance_estimate']
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        from fara_common.contract import TOPIC_TYPES
+
+        ts = get_typestore(Stores.ROS2_JAZZY)
+        w = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+        node = {'/joint_states': '/fara_plant', '/reference': '/fara_controller',
+                '/disturbance_estimate': '/fara_observer'}
+        w.set_custom_data(PUBLISHERS_KEY, json.dumps(
+            {t: [{'node': node[t], 'gid': f'{i:02x}'}] for i, t in enumerate(topics)}))
+        w.set_custom_data(MATCHED_KEY, json.dumps({t: 2 for t in topics}))
+        w.set_custom_data(BACKWARDS_KEY, json.dumps({}))
+        w.open()
+        conns = {t: w.add_connection(t, TOPIC_TYPES[t], typestore=ts) for t in topics}
+        for i in range(ks.size):
+            for t in topics:
+                w.write(conns[t], int(stamp[i]) + 100_000, rows[i].tobytes())
+        w.close()
+        return RunOutcome(bag, 'realtime', 30.0, 30.0, {})
+
+    monkeypatch.setattr(processes, 'run_processes', stalled)
+    with pytest.raises(RunError) as err:
+        run(RunRequest('proposed', 'realtime', 30.0, tmp_path / 'bag'), processes=True)
+    text = str(err.value)
+    assert 'another system' not in text and '--isolated' not in text, text
+    assert ('/joint_states: nothing recorded for 20.001 s (> 1 s): the recorder stood still (or '
+            'lost its publishers) while the plant went on: 20000 states of that time are not '
+            'in the bag') in text, text
+    assert '/joint_states: 20000 states lost' in text, text
+    assert 'publishers match a recorder again when it goes on after standing still' in text
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('processes', [False, pytest.param(True, marks=pytest.mark.slow)],
+                         ids=['in-process', 'processes'])
+@pytest.mark.parametrize('stays', [True, False], ids=['stays', 'leaves'])
+def test_one_foreign_state_fails_the_run_at_once_naming_its_publisher(
+        ros: Ros, tmp_path: Path, processes: bool, stays: bool) -> None:
+    """2.5 s into a lockstep run an outside node publishes one /joint_states of stamp
+    0 (and stays, or leaves 50 ms later, as ``ros2 topic pub --once`` does, before the graph
+    watch's next look): the observer re-initialised on it, dropped every re-sent real state as
+    "12.7 s ahead", and the run ended 20 s later on "no new state for 20 s" without naming the
+    publisher (one that stayed: "another ROS system already publishes ... /joint_states (1
+    publisher)"). Now the run fails at once (the observer's and controller's subscriptions
+    matched a second publisher), naming it if the graph ever did, as a foreign command is
+    named. (With processes the nodes take some 4 s to stop after that.)"""
+    import time
+
+    from rclpy.node import Node
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+
+    from fara_common.ros import messages as m
+
+    intruder = ros.add(Node('stray_joint_states', context=ros.context))
+    sent: list[float] = []
+    latest = [0]
+    pub: list = []
+
+    def on_state(msg: JointState) -> None:
+        latest[0] = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+    def step() -> None:
+        if not pub and latest[0] >= 2_500_000_000:  # beyond max_stamp_jump_s (1 s) from 0
+            pub.append(intruder.create_publisher(JointState, '/joint_states', 10))
+        elif pub and not sent and pub[0].get_subscription_count() >= 3:  # observer, ctl, rec
+            msg = JointState(name=['joint1', 'joint2', 'joint3'], position=[0.0] * 3,
+                             velocity=[0.0] * 3, effort=[0.0] * 3)
+            m.set_stamp(msg.header.stamp, 0)
+            pub[0].publish(msg)
+            sent.append(time.monotonic())
+        elif sent and not stays and pub[0] is not None and time.monotonic() - sent[0] > 0.05:
+            intruder.destroy_publisher(pub[0])
+            pub[0] = None
+
+    intruder.create_subscription(JointState, '/joint_states', on_state, qos_profile_sensor_data)
+    intruder.create_timer(0.01, step)
+    ros.spin_in_thread()
+    with pytest.raises(RunError) as err:
+        run(RunRequest('proposed', 'lockstep', 60.0, tmp_path / 'bag', domain_id=ros.domain_id),
+            processes=processes)
+    failed = time.monotonic()
+    assert sent, err.value  # the run failed on the state, not before it
+    text = str(err.value)
+    who = '(/stray_joint_states|1 unnamed)' if not stays else '/stray_joint_states'
+    assert re.match(f'another ROS system publishes in ROS domain {ros.domain_id}: {who} on '
+                    '/joint_states beside fara_plant', text), text
+    print(f"failed {failed - sent[0]:.2f} s after the foreign state")
+    assert failed - sent[0] < 10.0, (failed - sent[0], text)  # it was 20 s and more

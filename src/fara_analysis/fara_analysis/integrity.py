@@ -31,7 +31,10 @@ One complete run
       between its first and last recorded one; its log times have no gap longer than
       :data:`MAX_STALL_S`; the controller answered (a /reference) at least every
       :data:`MAX_UNANSWERED_S` of states once it had started; the plant never fell back to its
-      safe torque for want of a command after the first one.
+      safe torque for want of a command after the first one; ``fara analyze`` also asks for a
+      real-time factor (the span of the stamps over that of the log times) of at least
+      :data:`MIN_REAL_TIME_FACTOR` (:func:`slow_realtime`; ``fara run`` judges its own
+      measured factor against its ``--min-real-time-factor``).
 """
 
 from __future__ import annotations
@@ -75,11 +78,21 @@ MAX_UNANSWERED_S = 0.1
 """Realtime: the longest stretch of consecutive states the controller may leave without a
 /reference once it has started (s; the plant's default ``command_timeout_s``, after which it
 falls back to its safe torque)."""
+MIN_REAL_TIME_FACTOR = 0.9
+"""Realtime: the least real-time factor (simulated s per wall s) of a complete run. A plant that
+cannot keep its deadlines gives them up and simulates less time than the wall clock passes
+(``stretched_s``); below this share the run is no realtime run (``fara run
+--min-real-time-factor`` sets another for a run)."""
 PLANT_STATUS = f'{PLANT_NODE}: loop'
 COMMAND_TOPICS = frozenset({COMMANDS.name, REFERENCE.name})
 """Topics only a fara controller may publish."""
 LOCKSTEP_STAMPED = (JOINT_STATES.name, ESTIMATE.name, REFERENCE.name)
 """Loop topics that carry the stamp of every lockstep step 0..N (one message per state)."""
+CAME_AND_WENT = 'came and went before the graph could name it'
+"""How :func:`identity_problems` says a subscription matched more publishers than were named."""
+RECORDER_STOOD_STILL = 'the recorder stood still'
+"""How :func:`realtime_gaps` says the recorder took nothing while the plant went on (the
+publishers it lost meanwhile match it again when it goes on: :data:`CAME_AND_WENT` too)."""
 
 
 def identity_problems(publishers: Mapping[str, Iterable[str]] | None,
@@ -110,7 +123,7 @@ def identity_problems(publishers: Mapping[str, Iterable[str]] | None,
         listed = len(named.get(topic, ()))
         if total > listed:
             out.append(f'{topic}: {total} publishers matched the recorder, {listed} named (one '
-                       'came and went before the graph could name it)')
+                       f'{CAME_AND_WENT}, or one matched it again)')
     for topic in (*JOINT_STATE_TOPICS, CLOCK.name):
         if backwards.get(topic):
             out.append(f'{topic}: {backwards[topic]} stamps go backwards in arrival order')
@@ -196,13 +209,21 @@ def realtime_gaps(js_stamp: np.ndarray, js_log: np.ndarray, ref_stamp: np.ndarra
             out.append(f'{JOINT_STATES.name}: {lost} states lost between the first and the last '
                        f'recorded (largest gap {steps[i] / 1e9:.3f} s, after t = '
                        f'{(stamps[i] - stamps[0]) / 1e9:.3f} s)')
-    logs = np.sort(np.asarray(js_log, dtype=np.int64))
+    order = np.argsort(np.asarray(js_log, dtype=np.int64), kind='stable')
+    logs = np.asarray(js_log, dtype=np.int64)[order]
     if logs.size >= 2:
         gaps = np.diff(logs)
         i = int(np.argmax(gaps))
         if gaps[i] > MAX_STALL_S * 1e9:
+            # the stamps across the gap: a plant that stood still went on with the next state
+            # (stamps contiguous), a recorder that stood still missed what the plant published
+            arrived = np.asarray(js_stamp, dtype=np.int64)[order]
+            skipped = int((arrived[i + 1] - arrived[i]) // dt_ns) - 1
+            who = (f'{RECORDER_STOOD_STILL} (or lost its publishers) while the plant went on: '
+                   f'{skipped} states of that time are not in the bag' if skipped > 0 else
+                   'the plant stood still (its next state followed on)')
             out.append(f'{JOINT_STATES.name}: nothing recorded for {gaps[i] / 1e9:.3f} s (> '
-                       f'{MAX_STALL_S:g} s: the plant or the recorder stood still)')
+                       f'{MAX_STALL_S:g} s): {who}')
     for answers, who, what in ((ref_stamp, 'the controller', REFERENCE.name),
                                (est_stamp, 'the observer', ESTIMATE.name)):
         if answers is None or not stamps.size:
@@ -218,6 +239,31 @@ def realtime_gaps(js_stamp: np.ndarray, js_log: np.ndarray, ref_stamp: np.ndarra
         out.append(f'the plant fell back to its safe torque {plant["timeouts"]} time(s): no '
                    'valid command for command_timeout_s')
     return out
+
+
+def slow_realtime(sim_s: float, wall_s: float, min_factor: float,
+                  stretched_s: float | None = None) -> str | None:
+    """The problem of a realtime run that simulated ``sim_s`` in ``wall_s`` of wall time, if its
+    real-time factor is below ``min_factor`` (None otherwise, or without wall time)."""
+    if not wall_s > 0 or not min_factor > 0:
+        return None
+    factor = sim_s / wall_s
+    if factor >= min_factor:
+        return None
+    gave = f', {stretched_s:.3f} s of deadlines given up' if stretched_s else ''
+    return (f'real-time factor {factor:.2f} < {min_factor:g}: {sim_s:.3f} s simulated in '
+            f'{wall_s:.3f} s of wall time{gave} (the plant could not keep its deadlines: too '
+            'busy a machine for a realtime run)')
+
+
+def bag_real_time_factor(js_stamp: np.ndarray, js_log: np.ndarray) -> tuple[float, float]:
+    """(simulated s, wall s) of a realtime bag's /joint_states: the span of its stamps (the
+    plant's ``t_start + k dt``) and of their log times (the recorder's wall clock)."""
+    stamps = np.asarray(js_stamp, dtype=np.int64)
+    logs = np.asarray(js_log, dtype=np.int64)
+    if stamps.size < 2:
+        return 0.0, 0.0
+    return (float(stamps.max() - stamps.min()) / 1e9, float(logs.max() - logs.min()) / 1e9)
 
 
 def _longest_false(flags: np.ndarray) -> int:
@@ -253,6 +299,11 @@ def problems(run: Any) -> list[str]:
         out += realtime_gaps(js.stamp_ns, js.log_time_ns,
                              None if run.reference is None else run.reference.stamp_ns, dt_ns,
                              plant, None if run.estimate is None else run.estimate.stamp_ns)
+        if run.log_time_source != 'unknown':  # fara_recorder's: wall clock in realtime
+            slow = slow_realtime(*bag_real_time_factor(js.stamp_ns, js.log_time_ns),
+                                 MIN_REAL_TIME_FACTOR, run.diagnostics.stretched_s)
+            if slow is not None:
+                out.append(slow)
     return out
 
 
@@ -350,6 +401,7 @@ def bag_problems(path: str | Path, mode: str, dt_ns: int, steps: int | None,
     return out
 
 
-__all__ = ['LOCKSTEP_STAMPED', 'MAX_STALL_S', 'MAX_UNANSWERED_S', 'bag_identity_problems',
-           'bag_problems', 'identity_problems', 'lockstep_gaps', 'lost_messages',
-           'plant_problems', 'problems', 'realtime_gaps']
+__all__ = ['CAME_AND_WENT', 'LOCKSTEP_STAMPED', 'MAX_STALL_S', 'MAX_UNANSWERED_S',
+           'MIN_REAL_TIME_FACTOR', 'RECORDER_STOOD_STILL', 'bag_identity_problems',
+           'bag_problems', 'bag_real_time_factor', 'identity_problems', 'lockstep_gaps',
+           'lost_messages', 'plant_problems', 'problems', 'realtime_gaps', 'slow_realtime']

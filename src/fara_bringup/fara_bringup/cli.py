@@ -2,9 +2,10 @@
 
 Each sub-command lives in its own module (:data:`COMMANDS`) with
 ``add_parser(subparsers)`` and ``run(args) -> int``. Errors a user can fix (a bad path, a bad
-value) end with one line on stderr and exit status 2; no traceback. A ROS run cut short by
-SIGINT or SIGTERM stops its nodes in order, closes its bag and exits 128 + the signal number
-(130, 143).
+value) end with one line on stderr and exit status 2; no traceback. SIGINT, SIGTERM or SIGHUP
+at any moment end a command with one line and 128 + the signal number (130, 143, 129); a ROS
+run cut short stops its nodes in order and closes its bag first
+(:mod:`fara_common.cli.entry`, :mod:`fara_common.cli.interrupts`).
 """
 
 from __future__ import annotations
@@ -42,8 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``fara``; returns the exit status."""
-    return run_program(lambda args: f'fara {args.command}', build_parser, argv)
+    """Run ``fara``; returns the exit status (:func:`fara_common.cli.entry.run_program`)."""
+    return run_program('fara', build_parser, argv, COMMANDS)
+
 
 if __name__ == '__main__':
     sys.exit(main())

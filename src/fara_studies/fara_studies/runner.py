@@ -12,7 +12,7 @@ other runs go on; :func:`check_all` checks every spec in this process first (a b
 duration is one :class:`DomainError` before any run starts).
 
 A :class:`Runner` is open for a whole study (one pool or one client for many batches, as the
-tuning study's ask-tell loop needs) and owns SIGINT and SIGTERM meanwhile: a signal only
+tuning study's ask-tell loop needs) and owns SIGINT, SIGTERM and SIGHUP meanwhile: a signal only
 records a stop request (in the in-process mode it also ends the run in progress); the next
 time the runner waits for a run it cancels the queued runs, kills its local workers (a Dask
 cluster's futures are cancelled) and raises :class:`~fara_common.ros.signals.Interrupted`, after
@@ -36,7 +36,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from fara_common.errors import DomainError, FaraError
-from fara_common.ros.signals import SIGNALS, Interrupted
+from fara_common.ros.signals import SIGNALS, Interrupted, restore_handlers
 from fara_studies.run import RunSpec, attempt, attempt_many, check
 from fara_studies.run_config import RunConfig, load_run_config
 from fara_studies.workers import start_pool, stop_pool
@@ -147,9 +147,8 @@ class Runner:
                 self._client.close()
             self._client = None
         finally:
-            for s, old in self._old.items():
-                signal.signal(s, old)
-            self._old.clear()
+            old, self._old = self._old, {}
+            restore_handlers(old, self.signum)
 
     def __enter__(self) -> Runner:
         return self.open()

@@ -18,8 +18,17 @@ from collections.abc import Callable, Iterable, Mapping
 import time
 from typing import Any
 
+from fara_bringup.bringup.gate import run_topic
 from fara_bringup.bringup.request import RunError
-from fara_common.contract import COMMANDS, LOOP_TOPICS, known
+from fara_common.contract import (
+    COMMANDS,
+    ESTIMATE,
+    JOINT_STATES,
+    LOOP_TOPICS,
+    OBSERVER_NODE,
+    PLANT_NODE,
+    known,
+)
 from fara_common.ros.signals import StopRequest
 
 PROBE_S = 1.5
@@ -49,6 +58,28 @@ def foreign_commands(who: str, domain: int, lockstep: bool) -> RunError:
                     'ROS_DOMAIN_ID')
 
 
+OWN_INPUT_PUBLISHERS = {JOINT_STATES.name: f'/{PLANT_NODE}', ESTIMATE.name: f'/{OBSERVER_NODE}'}
+"""The run's own publisher of each input the observer and the controller watch."""
+
+
+def foreign_inputs(extra: Mapping[str, str], domain: int, seen_by: str) -> RunError:
+    """The error of a run whose observer, controller or monitor (``seen_by``) matched more
+    publishers on an input than the run has (``extra``: ``{topic: the names the graph gave, N
+    unnamed}``: :meth:`fara_common.ros.graph.InputWatch.extra`): a foreign /joint_states
+    re-initialised the observer on its stamp and wedged the lockstep loop; the run is void
+    either way."""
+    parts = []
+    for topic, who in sorted(extra.items()):
+        own = OWN_INPUT_PUBLISHERS.get(topic)
+        others = [w for w in who.split(', ') if w and w != own]
+        parts.append(f'{", ".join(others) if others else "a second publisher"} on {topic}'
+                     + ('' if own is None else f' beside {own[1:]}'))
+    return RunError(f'another ROS system publishes in ROS domain {domain}: {"; ".join(parts)} '
+                    f'({seen_by} matched it: its messages mix with this run\'s, this run is '
+                    'void); stop it, or run with --isolated (a domain of its own) or another '
+                    'ROS_DOMAIN_ID')
+
+
 class ForeignWatch:
     """Publishers on the loop's topics that are not this run's: ``own()`` gives, per topic, the
     names of this run's nodes that may publish there (each once; a name twice: two of that
@@ -58,6 +89,8 @@ class ForeignWatch:
     def __init__(self, node: Any, own: Callable[[], Mapping[str, Iterable[str]]],
                  topics: Iterable[str] = LOOP_TOPICS) -> None:
         self.node, self.own, self.topics = node, own, list(topics)
+        self._names = {t: run_topic(node, t) for t in self.topics}
+        """Each watched topic's name in the run's namespace."""
         self._next = 0.0
         self._since = time.monotonic()
 
@@ -66,8 +99,8 @@ class ForeignWatch:
         own = self.own()
         out = {}
         for t in self.topics:
-            names = Counter(i.node_name for i in self.node.get_publishers_info_by_topic(t)
-                            if known(i.node_name))
+            names = Counter(i.node_name for i in self.node.get_publishers_info_by_topic(
+                self._names[t]) if known(i.node_name))
             names.subtract(Counter(own.get(t, ())))
             if (n := sum(c for c in names.values() if c > 0)) > 0:
                 out[t] = n
@@ -90,7 +123,7 @@ class ForeignWatch:
     def unnamed(self) -> bool:
         """True while a publisher on the loop's topics has no discovered node name yet."""
         return any(not known(i.node_name) for t in self.topics
-                   for i in self.node.get_publishers_info_by_topic(t))
+                   for i in self.node.get_publishers_info_by_topic(self._names[t]))
 
     def settle(self, spin: Callable[[], None], stop: StopRequest,
                watch_s: float = SETTLE_WATCH_S, timeout_s: float = SETTLE_TIMEOUT_S) -> None:

@@ -8,9 +8,11 @@ to die with this process (``$FARA_PARENT_PID``: the node sets ``PR_SET_PDEATHSIG
 with SIGINT and SIGTERM blocked until its handlers are installed, so a stop sent while it is
 still importing is handled. The nodes are stopped with SIGINT, plant first, recorder last.
 
-:class:`ProcessWatch` is the monitor's view of the run: the stamps of /joint_states (through
-the gate subscription) and the plant's /diagnostics status (its simulated time and its count
-of foreign command publishers, which fails the run at once).
+:class:`ProcessWatch` is the monitor's view of the run: the stamps of /joint_states and the
+publishers its subscription matched (the gate's: one beside the plant, however short-lived),
+and the plant's status topic (its simulated time and its count of foreign command
+publishers); a foreign publisher of either fails the run at once. (A foreign
+/disturbance_estimate is not watched here; the controller's /diagnostics shows it.)
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import time
 from typing import Any
 
 from fara_bringup.bringup.gate import not_connected_in_graph, open_gate
-from fara_bringup.bringup.graph_watch import ForeignWatch, foreign_commands
+from fara_bringup.bringup.graph_watch import ForeignWatch, foreign_commands, foreign_inputs
 from fara_bringup.bringup.request import (
     RunError,
     RunOutcome,
@@ -160,6 +162,10 @@ class ProcessWatch(Spinner):
         """The plant's last status (contract.PLANT_STATUS)."""
         monitor.create_subscription(Int64MultiArray, contract.PLANT_STATUS.node_name,
                                     self._on_plant_status, STATUS_QOS)
+        self.inputs_seen: Any = None
+        """The publishers the gate's /joint_states subscription matched in all (an
+        :class:`~fara_common.ros.graph.InputWatch`, once the gate is open): one beside the
+        plant fails the run at once, however short-lived."""
 
     def on_state(self, data: bytes) -> None:
         from fara_common.cdr import stamp_ns
@@ -178,6 +184,13 @@ class ProcessWatch(Spinner):
         values = plant_status_values(msg)
         if values is not None:
             self.plant = values
+
+    def see_publishers(self, gate: Any) -> Any:
+        """The event callbacks of the gate's /joint_states subscription (:func:`open_gate`)."""
+        from fara_common.ros.graph import InputWatch
+
+        self.inputs_seen = InputWatch(gate, {contract.JOINT_STATES.node_name: 1})
+        return self.inputs_seen.matched(contract.JOINT_STATES.node_name)
 
     def spin(self) -> None:
         self.sliced.spin()
@@ -202,6 +215,9 @@ class ProcessWatch(Spinner):
             raise foreign_commands(self._foreign_names(foreign),
                                    self.monitor.context.get_domain_id(),
                                    self.mode != contract.REALTIME)
+        extra = {} if self.inputs_seen is None else self.inputs_seen.extra()
+        if extra:
+            raise foreign_inputs(extra, self.monitor.context.get_domain_id(), 'fara run')
 
     def _foreign_names(self, count: int) -> str:
         """The command topic's publishers the graph shows that are not fara controllers (the
@@ -228,7 +244,7 @@ def watch_graph(run: Run, monitor: Any, watch: ProcessWatch, foreign: ForeignWat
     wait_until(watch.spin, ready,
                lambda: 'not on the graph yet: ' + ', '.join(
                    not_connected_in_graph(monitor, req, recorded)), run.stop, foreign)
-    gate, _ = open_gate(monitor.context, watch.on_state)
+    gate, _ = open_gate(monitor.context, watch.on_state, watch.see_publishers)
     watch.executor.add_node(gate)
     try:
         return supervise(run, watch, foreign)

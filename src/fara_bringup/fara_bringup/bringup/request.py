@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from fara_analysis.integrity import MIN_REAL_TIME_FACTOR
 from fara_bringup.errors import BringupError
 from fara_bringup.registry import BY_STEM, COMPOSED_STEMS, LAW_NODES
 from fara_common import contract
@@ -54,6 +55,11 @@ class RunRequest:
     ``fara run --recorder-process``). Not the default: on this 2-core machine each message to
     another process costs the loop's thread more than the in-process recorder's raw take
     (docs/benchmarks.md)."""
+
+    min_real_time_factor: float = MIN_REAL_TIME_FACTOR
+    """Realtime: the run fails if it simulated less than this share of its wall time
+    (``fara run --min-real-time-factor``; 0 accepts any; the default is the one ``fara
+    analyze`` flags a bag on)."""
 
     composed: bool = False
     """Runs as processes: the observer and the controller in one process, ``fara_control``
@@ -120,6 +126,9 @@ def check_settings(req: RunRequest) -> None:
             raise RunError(f'standby laws must be distinct laws of {", ".join(LAW_NODES)} '
                            f'other than the active {req.controller}, got '
                            f'{",".join(req.standby)}')
+    if not 0 <= req.min_real_time_factor <= 1:  # also refuses NaN
+        raise RunError('the least real-time factor must lie in [0, 1] (0: accept any), got '
+                       f'{req.min_real_time_factor}')
     if not 0 < req.duration_s <= MAX_DURATION_S:  # also refuses NaN
         raise RunError(f'duration must lie in (0, {MAX_DURATION_S:g}] s, got {req.duration_s}')
     dt_s = control_period_s(req)
@@ -258,15 +267,18 @@ def node_arguments(req: RunRequest, stem: str, one_process: bool = False) -> lis
     return _arguments(req.configs / BY_STEM[stem].config_file, params)
 
 
-def composed_arguments(req: RunRequest) -> list[str]:
+def composed_arguments(req: RunRequest, extra_files: Iterable[str] = (),
+                       overrides: dict[str, str] | None = None) -> list[str]:
     """``--ros-args`` of the composed process (:data:`fara_bringup.registry.COMPOSED_STEMS`):
-    the parameter files of both nodes (each file names its node) and the run's ``-p`` of both,
-    which reach both nodes (each takes what it declares); a name both are given different
-    values for cannot be set this way (a :class:`RunError`)."""
+    the parameter files of both nodes (each file names its node), then ``extra_files`` (a
+    launch's ``params_file``), and the run's ``-p`` of both, which reach both nodes (each takes
+    what it declares), with ``overrides`` on top; a name both are given different values for
+    cannot be set this way (a :class:`RunError`)."""
     params: dict[str, str] = {}
     for stem in COMPOSED_STEMS:
         mine = {k: _ros_value(v) for k, v in run_parameters(req, stem).items()}
         mine.update(req.overrides.get(stem, {}))
+        mine.update(overrides or {})
         for name, value in mine.items():
             if params.setdefault(name, value) != value:
                 raise RunError(f'the composed process cannot give {name} two values '
@@ -274,6 +286,8 @@ def composed_arguments(req: RunRequest) -> list[str]:
     args = ['--ros-args']
     for stem in COMPOSED_STEMS:
         args += ['--params-file', str(req.configs / BY_STEM[stem].config_file)]
+    for path in extra_files:
+        args += ['--params-file', str(path)]
     for name, value in params.items():
         args += ['-p', f'{name}:={value}']
     return args

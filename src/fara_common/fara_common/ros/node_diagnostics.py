@@ -5,8 +5,12 @@ named ``"<node>: <task>"`` with ``hardware_id`` :data:`~fara_common.ros.messages
 stamped with the node clock (sim time in lockstep). Its level:
 
 * ERROR while a watched input topic has more publishers than allowed (a second plant,
-  observer or controller on the same topics: warned once per episode, key ``publishers``), or
-  when an error counter grew since the last status;
+  observer or controller on the same topics: warned once per episode, key ``publishers``),
+  when its subscription has matched more publishers in all than allowed (the matched event
+  counts every one, however short-lived: one that sent a single message and left, which no
+  look at the graph sees; keys ``matched_publishers`` and ``extra_publishers``, the names the
+  graph gave, or how many it never named), or when an error counter grew since the last
+  status;
 * WARN when a warning counter grew since the last status (e.g. stale estimates, dropped
   messages, saturation bursts);
 * OK otherwise.
@@ -27,10 +31,12 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from fara_common.contract import DIAGNOSTICS
 from fara_common.ros import messages as m
+from fara_common.ros.graph import InputWatch
 from fara_common.ros.qos import publisher_qos
 
 Values = dict[str, object]
@@ -65,6 +71,9 @@ class NodeDiagnostics:
         self._last: dict[str, int] = {}
         self._warned_at: dict[str, float] = {}
         self._suppressed: dict[str, int] = {}
+        self.inputs_seen = InputWatch(node, self.inputs)
+        """Every publisher each watched input's subscription matched (:meth:`matched`)."""
+        self._extra_warned: dict[str, int] = {}
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.node_name,
                                           publisher_qos(DIAGNOSTICS))
         # Wall (steady) 10 Hz: a timer on the sim-time clock costs ~0.1 ms per /clock message.
@@ -86,6 +95,16 @@ class NodeDiagnostics:
                         f'{callback.__name__}: {type(exc).__name__}: {exc} (message dropped, '
                         f'{self.callback_errors} so far)')
         return run
+
+    def matched(self, topic: str) -> SubscriptionEventCallbacks:
+        """The event callbacks for the subscription of the watched input ``topic``
+        (:meth:`fara_common.ros.graph.InputWatch.matched`)."""
+        return self.inputs_seen.matched(topic)
+
+    def extra_publishers(self) -> dict[str, str]:
+        """``{full topic name: who}`` of the watched inputs whose subscription matched more
+        publishers in all than allowed (:meth:`fara_common.ros.graph.InputWatch.extra`)."""
+        return self.inputs_seen.extra()
 
     # --- warnings ---------------------------------------------------------------------
     def warn(self, text: str, key: str | None = None) -> None:
@@ -152,12 +171,36 @@ class NodeDiagnostics:
                 self.publishers.pop(topic, None)
         return counts
 
+    def _check_matched(self) -> dict[str, str]:
+        seen = self.inputs_seen
+        extra = seen.extra()
+        totals = seen.totals()
+        allowed = {seen.resolved[t]: n for t, n in self.inputs.items()}
+        for topic, who in extra.items():
+            if self._extra_warned.get(topic) != totals[topic]:
+                self._extra_warned[topic] = totals[topic]
+                self.node.get_logger().error(
+                    f'{totals[topic]} publishers matched {topic} in all (at most '
+                    f'{allowed[topic]} expected): {who}; another system on this ROS '
+                    'domain? Its messages mix with ours.')
+        return extra
+
     def publish(self) -> None:
         """Publish the status now (also called by the timer)."""
         counts = self._check_publishers()
+        extra = self._check_matched()
         values, level, message = self.report()
         values = dict(values)
         values['publishers'] = m.counts(counts)
+        totals = self.inputs_seen.totals()
+        values['matched_publishers'] = m.counts(totals)
+        values['extra_publishers'] = '; '.join(f'{t}: {w}' for t, w in extra.items()) or 'none'
+        grown = sum(totals[t] for t in extra)
+        if grown > self._last.get('extra_publishers', 0):
+            level = DiagnosticStatus.ERROR
+            shown = ', '.join(f'{totals[t]} publishers matched {t}' for t in extra)
+            message = shown if message == 'ok' else f'{shown}; {message}'
+        self._last['extra_publishers'] = grown
         values['callback_errors'] = self.callback_errors
         new_errors = self.callback_errors - self._last.get('callback_errors', 0)
         if new_errors > 0:

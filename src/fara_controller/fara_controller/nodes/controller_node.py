@@ -2,7 +2,8 @@
 
 The configured ``joints`` are picked by name from ``joint_states`` and
 ``disturbance_estimate`` (any order, extra joints ignored; a missing joint, a length
-mismatch or a non-finite value drops the message, counted per reason, throttled warning);
+mismatch, a non-finite value or an oversized message drops it, counted per reason, throttled
+warning);
 :class:`fara_controller.core.ControllerCore` decides when to step (stamps, ``pairing``
 exact|newest, estimate staleness, time origin; see there) and the node publishes
 ``effort_controller/commands`` (ros2_control ``JointGroupEffortController`` layout, torques in
@@ -32,7 +33,6 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -49,10 +49,11 @@ from fara_common.contract import (
     REFERENCE_ORIGIN,
     split_name,
 )
-from fara_common.joints import MALFORMED, JointSelector
+from fara_common.joints import MALFORMED, MAX_MESSAGE_BYTES, TOO_LARGE, JointSelector
 from fara_common.model.robot import RobotModel
 from fara_common.ros import messages as m
 from fara_common.ros.decode import joint_state_fields
+from fara_common.ros.executor import wait_acked
 from fara_common.ros.graph import publishers
 from fara_common.ros.node_diagnostics import NodeDiagnostics
 from fara_common.ros.qos import LATCHED_QOS, LATEST_QOS, publisher_qos, ready_publisher
@@ -99,6 +100,9 @@ class ControllerNode(Node):
         self._origin_sent: int | None = None
         """The time origin last published on the reference-origin topic (ns)."""
         self._unpublished: ControlOutput | None = None
+        self._publishing_others: set[str] = set()
+        """Controllers that sent their time origin (they publish) since this node took its
+        publishers: in realtime the old node yields only to one of them."""
         self.foreign: list[str] = []
         """Foreign (non-controller) publishers on the command topic now: an ERROR."""
         self.foreign_episodes = 0
@@ -110,9 +114,11 @@ class ControllerNode(Node):
             self, 'law', {JOINT_STATES.node_name: 1, ESTIMATE.node_name: 1}, self._report)
         # raw: the fields are read from the CDR bytes (fara_common.cdr; ~20 us a message less)
         self.create_subscription(JointState, JOINT_STATES.node_name, d.guarded(
-            self._on_state, self._on_error), LATEST_QOS, raw=True)
+            self._on_state, self._on_error), LATEST_QOS, raw=True,
+            event_callbacks=d.matched(JOINT_STATES.node_name))
         self.create_subscription(JointState, ESTIMATE.node_name, d.guarded(
-            self._on_estimate, self._on_error), LATEST_QOS, raw=True)
+            self._on_estimate, self._on_error), LATEST_QOS, raw=True,
+            event_callbacks=d.matched(ESTIMATE.node_name))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(ACTIVATION_PERIOD_S, self._check_activation, clock=steady)
         self.create_subscription(Header, REFERENCE_ORIGIN.node_name, d.guarded(
@@ -139,10 +145,11 @@ class ControllerNode(Node):
             self._origin_pub = self.create_publisher(Header, REFERENCE_ORIGIN.node_name,
                                                      publisher_qos(REFERENCE_ORIGIN))
             self._origin_sent = None
+            self._publishing_others.clear()
         elif not want and self._cmd_pub is not None:
             for pub in (self._cmd_pub, self._ref_pub):  # what it sent reaches every reader
                 if pub is not None:
-                    pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+                    wait_acked(pub, ACK_TIMEOUT_S)  # the interpreter lock free meanwhile
                     self.destroy_publisher(pub)
             if self._origin_pub is not None:
                 self.destroy_publisher(self._origin_pub)
@@ -156,9 +163,14 @@ class ControllerNode(Node):
             self.get_logger().info(line)
 
     def _on_origin(self, msg: Header) -> None:
-        """Not publishing: adopt the active controller's time origin (so a switch does not
-        jump the reference when the nodes saw their first states at different times)."""
-        if self.activation.publishing or msg.frame_id == self.get_fully_qualified_name():
+        """Another controller publishes (it sends its time origin with its first command).
+        Not publishing: adopt its time origin (so a switch does not jump the reference when
+        the nodes saw their first states at different times); publishing: a node it may yield
+        to."""
+        if msg.frame_id == self.get_fully_qualified_name():
+            return
+        if self.activation.publishing:
+            self._publishing_others.add(msg.frame_id)
             return
         ns = origin_ns(msg)
         if ns is not None:
@@ -191,7 +203,8 @@ class ControllerNode(Node):
         self.foreign = foreign
         ready = act.ready or (ready_publisher(self, self._cmd_pub)
                               and ready_publisher(self, self._ref_pub))
-        line = act.tick(1 + len(controllers), controllers, ready)
+        publishing = any(c in self._publishing_others for c in controllers)
+        line = act.tick(1 + len(controllers), controllers, ready, publishing)
         self._log_activation(line)
         if line is not None and not act.has_publisher:
             self.set_parameters([Parameter('active', value=False)])  # says so in its params
@@ -204,6 +217,9 @@ class ControllerNode(Node):
         self.diagnostics.warn(f'message dropped: {reason}', reason)
 
     def _on_state(self, data: bytes) -> None:
+        if len(data) > MAX_MESSAGE_BYTES:  # before any decoding
+            self._drop('state_' + TOO_LARGE)
+            return
         msg = joint_state_fields(data)
         if msg is None:
             self._drop('state_' + MALFORMED)
@@ -220,6 +236,9 @@ class ControllerNode(Node):
             self._publish(self._unpublished)  # the plant still waits for this state's command
 
     def _on_estimate(self, data: bytes) -> None:
+        if len(data) > MAX_MESSAGE_BYTES:  # before any decoding
+            self._drop('estimate_' + TOO_LARGE)
+            return
         msg = joint_state_fields(data)
         if msg is None:
             self._drop('estimate_' + MALFORMED)
@@ -275,6 +294,7 @@ class ControllerNode(Node):
             'non_finite_steps': c.non_finite,
             'pairing': core.pairing,
             'activation': self.activation.state,
+            'publishing': self.activation.publishing,
             'time_origin_ns': 'none' if core.origin_ns is None else core.origin_ns,
             'estimate_age_ms': 'none' if age is None else f'{age / 1e6:.3f}',
             'estimate_age_max_ms': f'{core.take_max_age() / 1e6:.3f}',
