@@ -103,9 +103,10 @@ def test_every_node_executable_has_a_plain_help_naming_its_node(exe: str) -> Non
     assert text.startswith(f'usage: {exe} ')
     _plain(text + proc.stderr)
     nodes = NODE_NAMES[exe]
-    named = set(re.findall(r'/(\w+) NAME', text)) | set(re.findall(r'node (fara_\w+)', text))
+    flat = ' '.join(text.split())  # a long heading is wrapped
+    named = set(re.findall(r'/(\w+) NAME', flat)) | set(re.findall(r'node (fara_\w+)', flat))
     if exe in PARAMETER:  # a node with parameters: their list names the node to describe
-        assert all(f'/{node} NAME' in text for node in nodes)
+        assert all(f'/{node} NAME' in flat for node in nodes)
         assert PARAMETER[exe] in text
     assert named <= nodes, f'{exe} --help names node(s) {named}, but its nodes are {nodes}'
 
@@ -121,3 +122,95 @@ def test_a_law_executable_does_not_offer_to_change_its_law(law: str) -> None:
     # its own gains, none of another law's (the node declares them all for one config file)
     gains = set(re.findall(r'^\s+(\w+)\.\w+\s+default', params, re.MULTILINE))
     assert gains == {law}
+
+
+def _internal_names() -> re.Pattern[str]:
+    """Our own CamelCase class names, CONSTANT_NAMES and dotted module paths (``fara_sim.core``):
+    words of the code, not of a user (a help names topics, parameters, commands and files)."""
+    import ast
+
+    root = Path(__file__).resolve().parents[1] / 'src'
+    names: set[str] = set()
+    for path in root.rglob('*.py'):
+        for node in ast.parse(path.read_text(encoding='utf-8')).body:
+            if isinstance(node, ast.ClassDef) and re.search(r'[a-z][A-Z]', node.name):
+                names.add(node.name)
+            targets = (node.targets if isinstance(node, ast.Assign) else
+                       [node.target] if isinstance(node, ast.AnnAssign) else [])
+            names |= {t.id for t in targets if isinstance(t, ast.Name)
+                      and re.fullmatch(r'[A-Z][A-Z0-9]*_[A-Z0-9_]+', t.id)}
+    packages = sorted(p.parent.name for p in root.glob('*/package.xml'))
+    words = '|'.join(sorted(map(re.escape, names), key=len, reverse=True))
+    return re.compile(rf'\b(?:{"|".join(packages)})\.[a-z_]\w*|\b(?:{words})\b')
+
+
+HELPS = [*(['fara', *argv] for argv in CLI), ['fara_analyze'], *([exe] for exe in NODE_NAMES),
+         ['fara_controller', '--controller', 'smc']]
+
+
+@pytest.mark.parametrize('argv', HELPS, ids=' '.join)
+def test_no_help_names_a_class_constant_or_module_of_the_code(argv: list[str]) -> None:
+    """A user reads what a node does, not "fara_sim.core.PlantCore ... this class only moves
+    data" or "COMMANDS_RELEASE_STATES states in a row" (18 such names were in the helps)."""
+    path = Path(sys.executable).with_name(argv[0])
+    proc = subprocess.run([str(path), *argv[1:], '--help'], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    found = sorted(set(_internal_names().findall(proc.stdout)))
+    assert not found, f'{" ".join(argv)} --help names {found}'
+
+
+def _parameters(text: str) -> list[str]:
+    params = text[text.index('parameters of node'):]
+    return re.findall(r'^  (\S+)\s+default ', params, re.MULTILINE)
+
+
+@pytest.mark.parametrize('exe', sorted(set(NODE_NAMES) - {contract.RUN_WATCH_NODE}))
+def test_a_node_help_lists_each_parameter_once(exe: str) -> None:
+    """fara_control runs two nodes that both declare joints, stamp_reset_s and
+    max_stamp_jump_s: its help listed them twice (each node takes the same value)."""
+    path = Path(sys.executable).with_name(exe)
+    names = _parameters(subprocess.run([str(path), '--help'], capture_output=True, text=True,
+                                       timeout=60).stdout)
+    assert names and len(names) == len(set(names)), names
+
+
+@pytest.mark.parametrize('exe', ['fara_controller', COMPOSED[1]])
+def test_the_controller_option_is_in_the_usage_and_explained(exe: str) -> None:
+    path = Path(sys.executable).with_name(exe)
+    text = subprocess.run([str(path), '--help'], capture_output=True, text=True,
+                          timeout=60).stdout
+    assert text.startswith(f'usage: {exe} [--controller LAW] [--ros-args')
+    explained = re.search(r'^  --controller LAW  (.+)$', text, re.MULTILINE)
+    assert explained and 'fara_LAW' in explained.group(1), text[:600]
+
+
+def test_every_option_of_every_command_has_a_help_and_a_default_shown(capsys) -> None:
+    """An option with a value and a default says the default in its help (``--noise``,
+    ``--velocity-bits``, ``--epsilons``, ``--periods``, ``--controller`` did not); every
+    option says what it does (``fara_run_watch --mode`` and ``--duration`` did not)."""
+    import argparse
+
+    from fara_bringup.cli import build_parser
+    from fara_bringup.nodes import run_watch
+
+    def parsers(p: argparse.ArgumentParser):
+        yield p
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sub in action.choices.values():
+                    yield from parsers(sub)
+
+    missing = []
+    for p in [*parsers(build_parser()), run_watch.build_parser()]:
+        for a in p._actions:
+            if not a.option_strings or a.help == argparse.SUPPRESS or isinstance(
+                    a, argparse._HelpAction | argparse._VersionAction):
+                continue
+            where = f'{p.prog} {a.option_strings[0]}'
+            if not a.help:
+                missing.append(f'{where}: no help')
+            elif (a.nargs != 0 and a.default not in (None, False, '') and not a.required
+                  and 'default' not in a.help):
+                missing.append(f'{where}: default {a.default!r} not shown')
+    assert not missing, missing

@@ -49,7 +49,7 @@ CASES = [
     ('fara_recorder', [], ['bag_path is required']),
     ('fara_observer', ['--params-file', '{broken}'], ['{broken}', 'not valid YAML', 'line 4']),
     ('fara_observer', ['--params-file', '{list}'], ['{list}', 'must map node names']),
-    ('fara_plant', ['--params-file', '{missing}'], ['{missing}', 'not found']),
+    ('fara_plant', ['--params-file', '{missing}'], ['{missing}', 'no such file or directory']),
 ]
 
 

@@ -189,6 +189,15 @@ def _merge(sources: Iterable[Source]) -> Source:
     return Source(out, custom)
 
 
+def _reason(exc: Exception) -> str:
+    """Why a bag could not be read, in one line: an OS error as ``PATH: no such file or
+    directory`` (not Python's ``[Errno 2] ...``)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        why = exc.strerror[:1].lower() + exc.strerror[1:]
+        return f'{exc.filename}: {why}' if exc.filename else why
+    return str(exc)
+
+
 def open_bag(path: Path, warns: list[str]) -> Source:
     if not path.exists():
         raise BagError(f'{path}: no such file or directory')
@@ -202,8 +211,8 @@ def open_bag(path: Path, warns: list[str]) -> Source:
             return _read_with_rosbags(path, warns)
         except (ReaderError, FileNotFoundError, ValueError, KeyError) as exc:
             if not mcaps:
-                raise BagError(f'{path}: cannot read the bag: {exc}') from exc
-            warns.append(f'{path.name}: rosbags cannot read the bag ({exc}); reading '
+                raise BagError(f'{path}: cannot read the bag: {_reason(exc)}') from exc
+            warns.append(f'{path.name}: rosbags cannot read the bag ({_reason(exc)}); reading '
                          f'{", ".join(p.name for p in mcaps)} directly')
     elif mcaps:
         warns.append(f'{path.name}: no metadata.yaml (the recorder did not close the bag: '

@@ -135,6 +135,8 @@ def _analyze(args: argparse.Namespace) -> int:
     for s in summaries:
         print(report.format_summary(s))
         print()
+    if window == report.DEFAULT_WINDOW_S:  # the default windows: what they are and why
+        print('\n'.join(report.note_lines()).lstrip() + '\n')
     table = report.table3_markdown(summaries)
     print(table)
     if args.json:

@@ -13,7 +13,7 @@ from fara_controller.laws import LAWS
 
 PAPER_TABLE3_RMSE_RAD: dict[str, tuple[float, float, float]] = {
     name: spec.paper_rmse_rad for name, spec in LAWS.items() if spec.paper_rmse_rad}
-"""Table 3 of the paper: RMSE (rad) per joint over t in [2, 30] s, of each law that declares
+"""Table 3 of the paper: RMSE (rad) per joint over t in [2 s, 30 s], of each law that declares
 its row."""
 
 
@@ -28,7 +28,8 @@ def window_mask(t: FloatArray, t0: float, t1: float | None = None) -> FloatArray
     if t1 is not None:
         mask &= t <= t1 + 1e-12
     if not mask.any():
-        raise DomainError(f'no samples in the window [{t0}, {t1 if t1 is not None else "end"}] s')
+        end = 'end' if t1 is None else f'{t1:g} s'
+        raise DomainError(f'no samples in the window [{t0:g} s, {end}]')
     return mask
 
 

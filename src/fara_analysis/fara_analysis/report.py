@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 import math
+import textwrap
 from typing import Any
 
 import numpy as np
@@ -165,7 +166,7 @@ def analyze_run(
         rmse = metrics.rmse(t, err, t0, t1)
         max_e = metrics.max_abs_after(t, err, t0, t1)
     except DomainError as exc:
-        raise AnalysisError(f'{run.path}: {exc} (samples span [{t[0]:g}, {t[-1]:g}] s)') from exc
+        raise AnalysisError(f'{run.path}: {exc} (samples span {metrics.window_text((t[0], t[-1]))})') from exc
     ctl = run.controller
     paper = metrics.PAPER_TABLE3_RMSE_RAD.get(ctl or '')
     out: dict[str, Any] = {
@@ -241,6 +242,17 @@ def _fmt(v: Any, fmt: str = '{:.3e}') -> str:
 LABEL_WIDTH = 52
 """Width of the label column of the per-joint printouts (offline and analyze)."""
 
+WINDOWS_NOTE = ('windows: the error over [2 s, end] as the paper\'s Table 3 (the transient '
+                'left out); chattering (mean |tau_k - tau_(k-1)|, N m per step) and the largest '
+                'torque over the whole run, as Fig 10 shows it; the observer from 1 s '
+                '(its own transient left out)')
+"""What the printouts' and the comparison report's three windows are and why."""
+
+
+def note_lines() -> list[str]:
+    """:data:`WINDOWS_NOTE`, wrapped and indented as the printouts' lines."""
+    return textwrap.wrap(WINDOWS_NOTE, 100, initial_indent='  ', subsequent_indent='    ')
+
 
 def joint_rows(rows: Sequence[tuple[str, Any, str]]) -> list[str]:
     """Per-joint printout lines under a ``joint1 joint2 joint3`` header: ``(label, three
@@ -265,7 +277,7 @@ def metric_rows(s: dict[str, Any], window: str, run_window: str,
         (f"paper's Table 3, over {metrics.PAPER_WINDOW_TEXT} (rad)", paper, '.3e'),
         ('ours / paper', ratio, '.3g'),
         (f'max |e| over {window} (rad)', s['max_abs_error_rad'], '.3e'),
-        (f'mean |dtau| per step over {run_window} (N m)', s['mean_abs_dtau_nm'], '.3e'),
+        (f'chattering over {run_window} (N m per step)', s['mean_abs_dtau_nm'], '.3e'),
         (f'max |tau| over {run_window} (N m)', s['max_abs_tau_nm'], '.3e'),
         (f'observer RMS error over {observer_window} (N m)', s['observer_rms_error'], '.3e'),
         ('  same, 10 ms mean of the estimate (N m)', s['observer_rms_error_smoothed'], '.3e'),

@@ -51,7 +51,7 @@ class NodeInfo:
     """A per-law controller node's law: ``node`` and ``specs`` take it as their argument."""
     arguments: tuple[str, ...] = ()
     """Arguments the executable needs before ``--ros-args`` (a plug-in law's node is
-    ``fara_controller --law LAW``)."""
+    ``fara_controller --controller LAW``)."""
 
     @property
     def config_file(self) -> str:
@@ -100,13 +100,13 @@ def _law_node(law: str) -> NodeInfo:
                     'fara_controller.nodes.law_nodes:main' if own else CONTROLLER.main,
                     'fara_controller.nodes.law_nodes:law_node',
                     'fara_controller.nodes.law_nodes:law_node_specs', 'controller', True,
-                    law=law, arguments=() if own else ('--law', law))
+                    law=law, arguments=() if own else ('--controller', law))
 
 
 LAW_NODES: dict[str, NodeInfo] = {law: _law_node(law) for law in LAWS}
-"""One controller node per law (``ros2 run fara_controller <law>``, or ``fara_controller --law
-<law>`` for a law of another package: node ``fara_<law>``, its law fixed): the laws ``fara run
---standby`` accepts."""
+"""One controller node per law (``ros2 run fara_controller <law>``, or ``fara_controller
+--controller <law>`` for a law of another package: node ``fara_<law>``, its law fixed): the laws
+``fara run --standby`` accepts."""
 
 COMPOSED_PROC = 'control'
 """The key of the composed process (:data:`COMPOSED`) among a process run's processes."""

@@ -47,5 +47,5 @@ def read_config(stem: str, path: str | Path | None = None) -> dict[str, Any]:
     """Flat parameters of ``stem``'s node from ``path`` (default: the suite's config file)."""
     p = Path(path) if path is not None else config_path(stem)
     if not p.is_file():
-        raise DomainError(f'parameters file not found: {p}')
+        raise DomainError(f'parameters file {p}: no such file or directory')
     return load_ros_params(p)

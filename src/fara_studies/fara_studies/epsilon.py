@@ -3,7 +3,7 @@
 In steady state ``|Y| < epsilon`` on every step, so the guarded term of eq 17 is the velocity
 gain ``K = rho1 kappa1^(1/rho1) epsilon^(1-1/rho1)`` (1/s) on e_dot; explicit sampling at
 period h is stable only for about ``K h < 2``. Neither epsilon nor h is a paper parameter.
-Runs: the proposed law over ``--epsilons`` at h = 1 ms, and every law of ``--laws`` over
+Runs: the proposed law over ``--epsilons`` at h = 1 ms, and every law of ``--controllers`` over
 ``--periods`` at the configured epsilon.
 """
 
@@ -40,10 +40,12 @@ class EpsilonStudy:
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument('--epsilons', type=q0_grid, metavar='E1,E2,...',
                        default=[2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3],
-                       help='guard values (rad/s) for the proposed law at h = 1 ms')
+                       help='guard values (rad/s) for the proposed law at h = 1 ms (default '
+                       '2e-5,5e-5,1e-4,2e-4,5e-4,1e-3,2e-3,5e-3)')
         p.add_argument('--periods', type=q0_grid, metavar='H1,H2,...',
                        default=[2e-3, 1e-3, 5e-4, 2.5e-4],
-                       help='control periods (s) for every law at the configured epsilon')
+                       help='control periods (s) for every law at the configured epsilon (default '
+                       '2e-3,1e-3,5e-4,2.5e-4)')
 
     def specs(self, args: argparse.Namespace) -> list[RunSpec]:
         out: list[RunSpec] = []

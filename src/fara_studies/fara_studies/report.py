@@ -77,5 +77,5 @@ def write(study: Study, records: Sequence[Record], args: argparse.Namespace, out
         path = out / 'report.md'
         write_text(path, '\n'.join(header) + body + '\n')
     except OSError as exc:
-        raise DomainError(f'cannot write {out}: {exc}') from exc
+        raise DomainError(f'cannot write {out}: {exc.strerror or exc}') from exc
     return path

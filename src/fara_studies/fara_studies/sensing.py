@@ -52,9 +52,11 @@ class SensingStudy:
         p.add_argument('--bits', type=int_list, default=[14, 16, 18, 20, 22, 24],
                        metavar='B1,B2,...', help='encoder resolutions (default 14..24 by 2)')
         p.add_argument('--noise', type=q0_grid, default=[1e-7, 1e-6, 1e-5],
-                       metavar='S1,S2,...', help='position noise std devs in rad')
+                       metavar='S1,S2,...',
+                       help='position noise std devs in rad (default 1e-7,1e-6,1e-5)')
         p.add_argument('--velocity-bits', type=int_list, default=[16, 20, 24],
-                       metavar='B1,B2,...', help='resolutions of the velocity-source sweep')
+                       metavar='B1,B2,...',
+                       help='resolutions of the velocity-source sweep (default 16,20,24)')
         p.add_argument('--seed', type=int_in(0), default=0,
                        help='base seed of the noise, an integer >= 0 (default 0)')
 

@@ -102,7 +102,7 @@ def params_file_of(text: str) -> str | None:
         return None
     path = Path(text).expanduser()
     if not path.is_file():
-        raise RunError(f'params_file {text}: no such file')
+        raise RunError(f'params_file {text}: no such file or directory')
     return str(path)
 
 

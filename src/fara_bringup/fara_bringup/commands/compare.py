@@ -224,7 +224,9 @@ def _report(args, summaries, checks, cfg, figures, runs_info, out: Path) -> str:
         *_realtime_sections(args.mode, summaries, checks),
         '## Chattering, saturation, observer and timing',
         '',
-        f'| controller | mean \\|dtau\\| per step over {run_w} (N m) | max \\|tau\\| (N m) '
+        report.WINDOWS_NOTE[0].upper() + report.WINDOWS_NOTE[1:] + '.',
+        '',
+        f'| controller | chattering over {run_w} (N m per step) | max \\|tau\\| (N m) '
         '| guard active (fraction of steps) | saturated (fraction of steps) '
         f'| observer RMS error over {obs_w}, raw / 10 ms mean (N m) | /joint_states rate (Hz) '
         '| largest gap (ms) |',

@@ -31,7 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         f'over [{RMSE_WINDOW_START_S:g} s, end]) beside Table 3, chattering, saturation and '
         'observer figures.',
     )
-    p.add_argument('--controller', choices=sorted(LAWS), default='proposed', help='control law')
+    p.add_argument('--controller', choices=sorted(LAWS), default='proposed',
+                   help='control law (default: %(default)s)')
     p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS',
                    help=f'simulated time, more than the RMSE window start '
                    f'({RMSE_WINDOW_START_S:g} s), at most {MAX_DURATION_S:g} s (default 30 s, '
@@ -102,6 +103,7 @@ def format_summary(s: dict[str, Any]) -> str:
         f"of {s['dt_s'] * 1e3:g} ms, q0 = {s['q0_rad']} rad, "
         + (f"{s['encoder_bits']}-bit encoders" if s['encoder_bits'] else 'ideal sensing'),
         *report.joint_rows(rows),
+        *report.note_lines(),
         f"  wall time {s['wall_time_s']:.2f} s ({s['us_per_step']:.1f} us per step)",
     ]
     return '\n'.join(lines)

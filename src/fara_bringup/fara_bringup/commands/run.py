@@ -33,7 +33,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         'other fara run on this host holds. SIGINT or SIGTERM stop the run in order and close '
         'the bag; the exit status is then 130 or 143.',
     )
-    p.add_argument('--controller', choices=LAWS, default='proposed', help='control law')
+    p.add_argument('--controller', choices=LAWS, default='proposed',
+                   help='control law (default: %(default)s)')
     p.add_argument('--mode', choices=MODES, default=MODES[0],
                    help='lockstep: deterministic, /clock from the plant, as fast as possible; '
                    'realtime: 1 kHz wall clock (default: lockstep)')

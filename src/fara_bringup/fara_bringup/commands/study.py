@@ -89,8 +89,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        help=f'simulated time per run: more than the RMSE window start '
                        f'({WINDOW_START_S:g} s) plus one control step, at most {MAX_DURATION_S:g} '
                        f's (default {study.default_duration_s:g} s)')
-        q.add_argument('--laws', type=laws_list, default=study.default_laws, metavar='LIST',
-                       help=f'laws to run (default {",".join(study.default_laws)})')
+        q.add_argument('--controllers', dest='laws', type=laws_list,
+                       default=study.default_laws, metavar='LIST',
+                       help=f'comma-separated laws to run (default: '
+                       f'{",".join(study.default_laws)})')
+        q.add_argument('--laws', dest='laws', type=laws_list, default=argparse.SUPPRESS,
+                       help=argparse.SUPPRESS)  # the name it had: --controllers, as fara compare
+
         q.add_argument('--scheduler', metavar='ADDRESS',
                        help='send the runs to this Dask distributed scheduler (tcp://HOST:PORT) '
                        'instead of local processes')

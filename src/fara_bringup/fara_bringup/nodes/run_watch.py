@@ -26,16 +26,25 @@ from fara_common.contract import MODES
 from fara_common.contract import RUN_WATCH_NODE as NODE_NAME
 
 
-def parse(argv: Sequence[str] | None) -> argparse.Namespace:
+def build_parser() -> argparse.ArgumentParser:
+    """The watch's options (the launch file gives them)."""
     from fara_bringup.commands.argtypes import duration
-    from fara_common.ros.usage import user_args
 
     p = argparse.ArgumentParser(prog=NODE_NAME, description=__doc__.split('\n\n')[0])
-    p.add_argument('--mode', choices=MODES, default=MODES[0])
-    p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS')
+    p.add_argument('--mode', choices=MODES, default=MODES[0],
+                   help='the run\'s plant mode, as the launch gives it (default: %(default)s)')
+    p.add_argument('--duration', type=duration, default=30.0, metavar='SECONDS',
+                   help='the run ends after this many simulated seconds (lockstep) or wall '
+                   'seconds (realtime) (default: %(default)s)')
     p.add_argument('--no-recorder', action='store_true',
                    help='the launch records no bag (bag:=\'\')')
-    return p.parse_args(user_args(argv))
+    return p
+
+
+def parse(argv: Sequence[str] | None) -> argparse.Namespace:
+    from fara_common.ros.usage import user_args
+
+    return build_parser().parse_args(user_args(argv))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

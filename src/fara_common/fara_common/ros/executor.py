@@ -177,11 +177,13 @@ def spin_until_quiet(node: Node, progress: Callable[[], int], quiet_s: float = 1
 
 def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, doc: str | None,
              specs: Sequence[ParamSpec],
-             drain: Callable[[Node], int] | None = None, node_name: str | None = None) -> None:
+             drain: Callable[[Node], int] | None = None, node_name: str | None = None,
+             options: Sequence[tuple[str, str]] = ()) -> None:
     """The ``main()`` of a node executable ``name``, as in ros2/examples, written once.
 
-    ``--help`` prints the node's docstring and parameters (``node_name``: the node's name
-    where it differs from the executable's). Otherwise: SIGINT and SIGTERM only
+    ``--help`` prints the node's docstring, its ``options`` (``(option, what it does)``
+    pairs) and parameters (``node_name``: the node's name where it differs from the
+    executable's). Otherwise: SIGINT and SIGTERM only
     request a stop (:class:`~fara_common.ros.signals.StopRequest`; rclpy's own handlers are not
     installed, so the context is never shut down under a running callback); a child of
     ``fara run`` also stops when its parent dies (``signals.die_with_parent``);
@@ -196,7 +198,7 @@ def run_node(make_node: Callable[[], Node], name: str, args: list[str] | None, d
     first take what its subscriptions already hold (:func:`spin_until_quiet`): a recorder a
     little behind a fast lockstep loop still records its last states.
     """
-    exit_on_help(args, name, doc or '', specs, node_name or name)
+    exit_on_help(args, name, doc or '', specs, node_name or name, options)
     run_nodes([make_node], name, args, drain)
 
 

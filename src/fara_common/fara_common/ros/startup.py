@@ -104,7 +104,7 @@ def check_ros_args(args: Sequence[str] | None) -> None:
     for name in ros_args_values(args, '--params-file'):
         path = Path(name)
         if not path.is_file():
-            raise RosArgsError(f'parameters file {name} not found')
+            raise RosArgsError(f'parameters file {name}: no such file or directory')
         try:
             doc = yaml.safe_load(path.read_text(encoding='utf-8'))
         except OSError as exc:

@@ -27,34 +27,49 @@ def user_args(argv: Sequence[str] | None) -> list[str]:
 
 
 def help_text(name: str, doc: str, specs: Sequence[ParamSpec],
-              node_name: str | None = None) -> str:
+              node_name: str | None = None, options: Sequence[tuple[str, str]] = ()) -> str:
     """The ``--help`` of executable ``name`` whose node is named ``node_name`` (default
-    ``name``; ``'a or /b'`` for an executable that runs several): the docstring as plain text,
-    then every parameter, wrapped."""
+    ``name``; ``'a or /b'`` for an executable that runs several): the usage line with
+    ``options`` (``(option, what it does)`` pairs), the docstring as plain text, the options,
+    then every parameter, wrapped; a parameter that several nodes declare is listed once (its
+    last declaration: each node takes the same value)."""
     nodes = [n.strip().lstrip('/') for n in (node_name or name).split(' or ')]
     if len(nodes) == 1:
         heading = f'parameters of node {nodes[0]} (ranges: ros2 param describe /{nodes[0]} NAME):'
     else:  # an executable with several nodes (fara_control): "a or /b"
         heading = (f'parameters of nodes {", ".join(nodes[:-1])} and {nodes[-1]} (ranges: ros2 '
                    f'param describe {" or ".join(f"/{n} NAME" for n in nodes)}):')
-    lines = [f'usage: {name} [--ros-args --params-file FILE -p NAME:=VALUE ...]', '',
-             plain_text((doc or '').strip(), WIDTH), '', heading]
-    width = max((len(s.name) for s in specs), default=0)
+    shown = ''.join(f' [{option}]' for option, _ in options)
+    lines = [f'usage: {name}{shown} [--ros-args --params-file FILE -p NAME:=VALUE ...]', '',
+             plain_text((doc or '').strip(), WIDTH), '']
+    if options:
+        width = max(len(option) for option, _ in options)
+        lines.append('options:')
+        for option, what in options:
+            lines += textwrap.wrap(f'  {option:<{width}}  {what}', WIDTH,
+                                   subsequent_indent=' ' * (width + 4))
+        lines.append('')
+    lines += textwrap.wrap(heading, WIDTH, break_long_words=False, break_on_hyphens=False)
+    by_name = {s.name: s for s in specs}  # the last declaration of each name, in first order
+    width = max((len(n) for n in by_name), default=0)
     indent = ' ' * (width + 4)
-    for s in specs:
-        text = f'  {s.name:<{width}}  default {s.default!r}: {plain_text(s.full_description)}'
+    for s in by_name.values():
+        fixed = ' (read-only: fixed once the node runs)' if s.read_only else ''
+        text = (f'  {s.name:<{width}}  default {s.default!r}: {plain_text(s.full_description)}'
+                + fixed)
         lines += textwrap.wrap(text, WIDTH, subsequent_indent=indent,
                                break_long_words=False, break_on_hyphens=False)
     return '\n'.join(lines)
 
 
 def exit_on_help(argv: Sequence[str] | None, name: str, doc: str,
-                 specs: Sequence[ParamSpec], node_name: str | None = None) -> None:
+                 specs: Sequence[ParamSpec], node_name: str | None = None,
+                 options: Sequence[tuple[str, str]] = ()) -> None:
     """Print :func:`help_text` and exit 0 if ``-h``/``--help`` was asked for."""
     if not {'-h', '--help'} & set(user_args(argv)):
         return
     try:
-        print(help_text(name, doc, specs, node_name), flush=True)
+        print(help_text(name, doc, specs, node_name, options), flush=True)
     except BrokenPipeError:  # `fara_plant --help | head`: the reader left, not an error
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     raise SystemExit(0)

@@ -9,7 +9,7 @@ CPU here, with two context switches), and the state, the estimate and the comman
 one after the other on one thread, in the order they arrive.
 
 The nodes are the separate executables' (``fara_observer`` and ``fara_controller``, or with
-``--law LAW`` the per-law node ``fara_<law>``) with the same parameters, topics and
+``--controller LAW`` the per-law node ``fara_<law>``) with the same parameters, topics and
 /diagnostics. Both take the command line's ``--ros-args``: every ``--params-file`` and ``-p``
 reaches both nodes and each takes the parameters it declares (the suite's files can be given
 together; a name both declare, such as ``joints``, gets one value for both).
@@ -30,11 +30,11 @@ NAME = 'fara_control'
 
 
 def main(args: list[str] | None = None) -> None:
-    """Entry point ``fara_control`` (``--law LAW`` for a per-law controller node)."""
+    """Entry point ``fara_control`` (``--controller LAW`` for a per-law controller node)."""
     from fara_controller.config import controller_specs
     from fara_controller.nodes.controller_node import ControllerNode
     from fara_controller.nodes.law_nodes import law_node, law_node_specs
-    from fara_controller.nodes.options import law_option
+    from fara_controller.nodes.options import law_help, law_option
     from fara_observer.config import observer_specs
     from fara_observer.nodes.observer_node import ObserverNode
 
@@ -42,8 +42,9 @@ def main(args: list[str] | None = None) -> None:
     law = law_option(argv)
     specs = [*observer_specs(), *(law_node_specs(law) if law else controller_specs())]
     controller = law_node_name(law) if law else CONTROLLER_NODE
-    exit_on_help(argv, NAME, __doc__ or '', specs, f'{OBSERVER_NODE} or /{controller}')
-    # rclpy reads only what follows --ros-args: --law stays ours
+    exit_on_help(argv, NAME, __doc__ or '', specs, f'{OBSERVER_NODE} or /{controller}',
+                 [] if law else [law_help()])
+    # rclpy reads only what follows --ros-args: --controller stays ours
     run_nodes([ObserverNode, (lambda: law_node(law)) if law else ControllerNode], NAME, argv)
 
 

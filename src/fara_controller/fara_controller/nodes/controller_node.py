@@ -1,29 +1,26 @@
-"""ROS 2 node ``fara_controller``: the tracking controller (docs/interfaces.md, step 3).
+"""ROS 2 node ``fara_controller``: the tracking controller of the paper (the proposed fixed-time
+law, SMC or NFTSMC, or a computed-torque baseline) with the observer's disturbance estimate;
+docs/interfaces.md has every topic and /diagnostics key.
 
-The configured ``joints`` are picked by name from ``joint_states`` and
-``disturbance_estimate`` (any order, extra joints ignored; a missing joint, a length
-mismatch, a non-finite value or an oversized message drops it, counted per reason, throttled
-warning);
-:class:`fara_controller.core.ControllerCore` decides when to step (stamps, ``pairing``
-exact|newest, estimate staleness, time origin; see there) and the node publishes
-``effort_controller/commands`` (ros2_control ``JointGroupEffortController`` layout, torques in
-``joints`` order) and ``reference`` k. ``pairing: auto`` (default) is ``exact`` with
-``use_sim_time`` (the lockstep suite) and ``newest`` without (realtime, a real robot).
+On each state on ``joint_states`` (with the estimate of the same stamp on
+``disturbance_estimate``) it computes the joint torques (N m, saturated at
+``torque_limits_nm``) and publishes them on ``effort_controller/commands``, in ``joints``
+order, as ros2_control's JointGroupEffortController takes them, and the reference it tracked
+on ``reference`` (eq 28: rad, rad/s). The joints are picked by name (any order, extra joints
+ignored); a bad message is dropped and counted.
 
-``/diagnostics`` at 10 Hz of wall (steady) time, stamped with the node clock: status
-"fara_controller: law".
+``pairing``: ``exact`` controls each state with the estimate of the same stamp (the lockstep
+simulation: the same numbers as the offline loop); ``newest`` acts on each state at once with
+the newest estimate at most ``max_estimate_age_s`` old, and without the observer term
+otherwise (realtime, a real robot); ``auto`` picks ``exact`` with use_sim_time, else
+``newest``.
 
-Every parameter of :func:`fara_controller.config.controller_specs` is declared; a candidate set
-is validated as a whole by :func:`controller_setup` and applied on the next control step
-(``controller`` swaps the law, gains/limits/reference likewise).
-
-A step is only taken while some node subscribes to the commands, so that a command is never
-lost to a not-yet-matched plant; the lockstep plant re-publishes the state until it is taken.
-
-``active`` (see :mod:`fara_controller.activation`): a standby node steps on every state but
-holds no publisher and publishes nothing; ``ros2 run fara_controller <law>`` (or
-``fara_controller --law <law>``) starts a node of that law named ``fara_<law>`` for switching
-laws this way (:mod:`fara_controller.nodes.law_nodes`).
+``controller`` picks the law, and it and every gain may be changed while the node runs (ros2
+param set); a set of values is checked as a whole, an invalid one refused with the reason, a
+valid one applied from the next step. To switch laws without a bump, run several controller
+nodes on the same topics: ``active`` picks the one that publishes (the others follow every
+state in standby, publishing nothing). ``fara_controller --controller LAW`` (or ``ros2 run
+fara_controller LAW``) runs the node of one law, named ``fara_LAW``, for that.
 """
 
 from __future__ import annotations
@@ -75,7 +72,14 @@ SATURATION_BURST = 0.1
 
 
 class ControllerNode(Node):
-    """The controller node (see module docstring). ``kwargs`` go to :class:`rclpy.node.Node`."""
+    """The controller node (see module docstring): it only moves data.
+    :class:`fara_controller.core.ControllerCore` decides when to step (stamps, pairing,
+    estimate staleness, time origin), :class:`fara_controller.activation.Activation` who
+    publishes; parameters are those of :func:`fara_controller.config.controller_specs`. A step
+    is taken only while some node subscribes the commands, so no command is lost to a plant
+    not matched yet (the lockstep plant re-publishes the state until it is taken). The
+    per-law nodes are this class with its law fixed (:mod:`fara_controller.nodes.law_nodes`).
+    ``kwargs`` go to :class:`rclpy.node.Node`."""
 
     def __init__(self, node_name: str = CONTROLLER_NODE, *, fixed_law: bool = False,
                  **kwargs: Any) -> None:

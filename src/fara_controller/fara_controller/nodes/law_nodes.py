@@ -8,7 +8,7 @@ parameter picks the one that publishes: ``-p active:=false`` starts one in stand
 
 Every law of :data:`fara_controller.laws.LAWS` has one: a law of this package through its own
 executable (named after the law; ``setup.py`` makes one per law module), any law, a plug-in's
-included, through ``fara_controller --law <law>``.
+included, through ``fara_controller --controller <law>``.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from fara_controller.config import GAIN_GROUPS, controller_specs
 from fara_controller.laws import LAWS
 from fara_controller.nodes.controller_node import ControllerNode
 from fara_controller.nodes.controller_node import __doc__ as controller_doc
-from fara_controller.nodes.options import law_option
+from fara_controller.nodes.options import law_help, law_option
 
 FIXED = 'controller'
 """The parameter a per-law node fixes (to its law)."""
@@ -81,10 +81,11 @@ def main(args: list[str] | None = None) -> None:
 
 def controller_main(args: list[str] | None = None) -> None:
     """Entry point ``fara_controller`` (``--ros-args --params-file config/controller.yaml``):
-    the controller node, its law the ``controller`` parameter; ``fara_controller --law LAW``
+    the controller node, its law the ``controller`` parameter; ``fara_controller --controller LAW``
     runs the node of one law, ``fara_<law>``, instead."""
     law = law_option(args)
     if law is not None:
-        run_law_node(law, args, f'{CONTROLLER_NODE} --law {law}')
+        run_law_node(law, args, f'{CONTROLLER_NODE} --controller {law}')
         return
-    run_node(ControllerNode, CONTROLLER_NODE, args, controller_doc, controller_specs())
+    run_node(ControllerNode, CONTROLLER_NODE, args, controller_doc, controller_specs(),
+             options=[law_help()])

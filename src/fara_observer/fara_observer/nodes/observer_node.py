@@ -1,19 +1,21 @@
-"""ROS 2 node ``fara_observer``: the USOSMDO of eq 9 on ``joint_states`` (docs/interfaces.md).
+"""ROS 2 node ``fara_observer``: the disturbance observer of the paper (USOSMDO, eq 9); docs/
+interfaces.md has every topic and /diagnostics key.
 
-On ``joint_states`` k the configured ``joints`` are picked by name (any order, extra joints
-ignored; a missing joint, a length mismatch or a non-finite position/velocity drops the
-message, counted per reason, throttled warning), then
-:meth:`fara_observer.core.ObserverCore.update` (stamps, gaps, resets; see there) and
-``disturbance_estimate`` k: position = q_k, velocity = y2_hat and effort = psi_hat =
--M_c(q_k) y3_hat (N m), names = ``joints``. A duplicate stamp re-sends the last estimate.
-An empty or NaN effort is replaced by the last torque seen on ``effort_controller/commands``
-(so a robot without effort sensing works). An oversized message is dropped before it is read.
-The node subscribes the commands from the start and
-lets the subscription go once :data:`COMMANDS_RELEASE_STATES` states in a row carried a complete
-effort (the simulated plant's always do: a delivery and a callback per step saved); a state
-without one subscribes them again (WARN; until the next command the fallback is the last one
-seen). ``/diagnostics`` at 10 Hz: status
-"fara_observer: estimate". The gains ``xi1``, ``xi2``, ``gamma`` are live-reconfigurable.
+On each state on ``joint_states`` it updates its estimate of the lumped disturbance and
+publishes it on ``disturbance_estimate`` with the state's stamp: position = q (rad), velocity =
+the observer's velocity estimate (rad/s), effort = psi_hat (N m), one entry per joint of
+``joints``. The joints are picked by name (any order, extra joints ignored); a state with a
+joint missing, lengths that do not match or a non-finite value is dropped and counted. A state
+of the same stamp again gets the same estimate again; a gap longer than ``max_gap_s`` or a
+stamp that goes back starts the observer over (counted in /diagnostics).
+
+The observer needs the applied torque: it takes the effort of ``joint_states``, and where a
+robot sends none (empty or NaN), the last command on ``effort_controller/commands``. It
+listens to the commands until 1 s of states in a row carried their effort (the simulated
+arm's always do), and again as soon as one does not.
+
+The gains ``xi1``, ``xi2`` and ``gamma`` may be changed while it runs (ros2 param set); an
+invalid value is refused with the reason.
 """
 
 from __future__ import annotations
@@ -50,7 +52,10 @@ COMMANDS_RELEASE_STATES = 1000
 
 
 class ObserverNode(Node):
-    """The observer node (see module docstring). ``kwargs`` go to :class:`rclpy.node.Node`."""
+    """The observer node (see module docstring): it only moves data; stamps, gaps and resets
+    are decided by :class:`fara_observer.core.ObserverCore`. The command subscription goes once
+    :data:`COMMANDS_RELEASE_STATES` states in a row carried a complete effort. ``kwargs`` go to
+    :class:`rclpy.node.Node`."""
 
     def __init__(self, node_name: str = OBSERVER_NODE, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)

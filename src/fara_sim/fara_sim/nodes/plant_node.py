@@ -1,31 +1,29 @@
-"""ROS 2 node ``fara_plant``: the simulated FARA-AT2 (docs/interfaces.md).
+"""ROS 2 node ``fara_plant``: the simulated Samsung FARA-AT2 arm of the paper (Table 1), with its
+friction and external disturbance (Section 4.1); docs/interfaces.md has every topic and
+/diagnostics key.
 
-Publishes ``joint_states``, ``disturbance_truth``, ``robot_description`` (transient local),
-``/diagnostics`` (10 Hz) and, in lockstep, ``/clock``; subscribes
-``effort_controller/commands``.
+It publishes the arm's state on ``joint_states`` (rad, rad/s, N m), the true lumped
+disturbance on ``disturbance_truth`` (N m; ``publish_truth``), the URDF on
+``robot_description`` and its status on /diagnostics (10 Hz); it takes joint torques (N m) on
+``effort_controller/commands``, as ros2_control's JointGroupEffortController does.
 
-* ``mode: lockstep`` -- the plant is the clock source (it never uses sim time itself): it
-  publishes ``joint_states`` k and ``disturbance_truth`` k (and ``/clock`` t_k with the first
-  state of every ``clock_period_s``, 100 Hz by default) and integrates k -> k+1 when a valid
-  command for k arrives from a fara controller, as fast as the loop runs: step 0 waits for the
-  run's nodes, a rejected command never advances the plant, a command while a publisher other
-  than a fara controller is matched on the command topic is dropped and counted, a state left
-  unanswered for ``command_timeout_s`` (wall) is re-published (see
-  :mod:`fara_sim.lockstep` and :mod:`fara_sim.command_sources`).
-* ``mode: realtime`` -- a dedicated thread (``pacing: thread``) or a steady timer on the node's
-  executor (``pacing: executor``, :mod:`fara_sim.pacing`) steps at 1/dt_s against absolute
-  monotonic deadlines (no drift) with zero-order hold on the latest valid command, and applies the
-  safe torque ``clip(G_c(q) - D qd)`` without a valid command for ``command_timeout_s`` (and before
-  the first one). Stamps are ``t_k = t_start + k dt_s``; a
-  plant that falls behind gives the missed deadlines up and stretches the simulated time
-  (``stretches``, ``stretched_s`` in /diagnostics). A fault in the loop thread ends the node
-  with status 1 and the reason.
+* ``mode: lockstep`` (the paper's fixed-step simulation): the plant is the clock. It publishes
+  state k (and ``/clock``, 100 Hz by default: ``clock_period_s``) and steps to k+1 only once a
+  fara controller has answered state k, as fast as the loop runs, so every run gives the same
+  numbers. The first state waits for the run's nodes; a state left unanswered for
+  ``command_timeout_s`` is sent again; a command while some other node publishes on the command
+  topic is dropped and counted.
+* ``mode: realtime``: the plant steps every ``dt_s`` of wall time against fixed deadlines (no
+  drift), holding the latest valid command. Without one for ``command_timeout_s`` (and before
+  the first) it applies a safe torque (gravity compensation with damping). A plant that falls
+  behind skips the missed deadlines and says so in /diagnostics (``stretches``,
+  ``stretched_s``).
 
-Invalid commands (NaN/Inf, not three values, bytes of no Float64MultiArray, an oversized
-message, which is not read) are rejected and counted; the last valid torque is kept. No
-callback raises (a publish during shutdown is skipped). What the plant decides is in
-:class:`fara_sim.core.PlantCore`, its status in :mod:`fara_sim.plant_status`; this class only
-moves data.
+A bad command (NaN or Inf, not three values, not a Float64MultiArray, over 64 KiB) is dropped
+and counted; the arm keeps the last valid torque. Parameters come from a file
+(config/plant.yaml) or -p; those marked read-only below (the time base, the initial state, the
+mode) are fixed for the life of the node, the others may be changed while it runs (ros2 param
+set) and apply from the next step.
 """
 
 from __future__ import annotations
@@ -85,7 +83,10 @@ command publishers."""
 
 
 class PlantNode(Node):
-    """The plant node (see module docstring). ``kwargs`` go to :class:`rclpy.node.Node`."""
+    """The plant node (see module docstring): it only moves data; what the plant decides is in
+    :class:`fara_sim.core.PlantCore` (:mod:`fara_sim.lockstep`, :mod:`fara_sim.command_sources`,
+    :mod:`fara_sim.pacing`), its status in :mod:`fara_sim.plant_status`. No callback raises (a
+    publish during shutdown is skipped). ``kwargs`` go to :class:`rclpy.node.Node`."""
 
     def __init__(self, node_name: str = PLANT_NODE, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)

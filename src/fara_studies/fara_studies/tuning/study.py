@@ -2,7 +2,7 @@
 chattering, under ideal and realistic sensing, what generalises to held-out samples, and how
 much of it survives another sampler seed.
 
-For each law of ``--laws`` with and without the observer term (:func:`search.variants`) and
+For each law of ``--controllers`` with and without the observer term (:func:`search.variants`) and
 each condition of ``--conditions`` (:mod:`.conditions`), ``--seeds`` independent searches
 (:class:`search.Search`) of ``--budget`` closed-loop evaluations over the law's declared gains
 (:mod:`.space`). Two objectives per run, both minimised: the worst-joint RMSE of eq 31 over
