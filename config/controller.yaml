@@ -17,7 +17,7 @@
     reference_amplitude_rad: [0.5, 0.3, 0.2]
     # reference of eq 28: w in q_d = A (cos(w t) - 1) [rad/s] (3 values, each in [0, 1000])
     reference_omega_rad_s: [0.5, 1.0, 1.0]
-    # publish commands; false: standby (steps on every state, so a switch is bumpless, publishes nothing). At most one controller on a command topic is active: one that sees a newer active one goes standby
+    # publish commands; false: standby (steps on every state, so a switch is bumpless, publishes nothing). At most one controller on a command topic stays active: one that sees a newer active one goes standby (in realtime once the new one has published)
     active: true
     # joint names, in model order (joint i of the model is joints[i]); joint_states may list them in any order, with extra joints; commands are sent in this order (3 values)
     joints: [joint1, joint2, joint3]

@@ -73,14 +73,14 @@ def test_a_failed_rewrite_keeps_the_old_file(tiny_disk: Path) -> None:
 
 SIGTERM_WHILE_READING = '''
 import os, signal, sys, time
-from fara_analysis import command as analyze
+from fara_analysis import bag
 
 def read_bag(path):  # SIGTERM arrives while the bags are read
     os.kill(os.getpid(), signal.SIGTERM)
     time.sleep(30)
     raise AssertionError('not interrupted')
 
-analyze.read_bag = read_bag
+bag.read_bag = read_bag
 from fara_bringup.cli import main
 sys.exit(main(sys.argv[1:]))
 '''

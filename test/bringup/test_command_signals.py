@@ -219,6 +219,24 @@ def test_fara_analyze_signalled_at_any_moment(bag30: Path, tmp_path: Path) -> No
     assert tested >= len(moments) - 2
 
 
+def test_fara_analyze_signalled_while_it_imports(bag30: Path, tmp_path: Path) -> None:
+    """fara_analyze, the program without ROS, is signalled in its first second (its
+    imports: NumPy, Pinocchio, the figures): it printed a KeyboardInterrupt traceback for
+    SIGINT and died silently of SIGTERM, because its module imported the analysis before the
+    handlers were installed."""
+    program = Path(sys.executable).with_name('fara_analyze')
+    tested = 0
+    for n, delay in enumerate([0.2, 0.3, 0.4, 0.5, 0.65, 0.8]):  # its first line: ~50 ms
+        sig = SIGNALS[n % len(SIGNALS)]
+        rc, _, err = signalled([str(program), str(bag30), '--json', str(tmp_path / 'm.json')],
+                               sig, lambda _e: True, delay)
+        if rc is None:
+            continue
+        tested += 1
+        assert_one_line(rc, err, sig, 'fara_analyze')
+    assert tested >= 4
+
+
 @pytest.mark.ros
 @pytest.mark.slow
 def test_fara_compare_signalled_while_it_analyses(tmp_path: Path) -> None:

@@ -6,10 +6,17 @@ from __future__ import annotations
 from pathlib import Path
 import re
 
-from std_msgs.msg import Header, Int64MultiArray, MultiArrayDimension
+from std_msgs.msg import Header, Int64MultiArray, MultiArrayDimension, String
 
 from fara_common.contract import PLANT_STATUS_FIELDS
-from fara_common.ros.typed import origin_ns, plant_status, plant_status_values, reference_origin
+from fara_common.ros.typed import (
+    input_publishers,
+    input_publishers_values,
+    origin_ns,
+    plant_status,
+    plant_status_values,
+    reference_origin,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -34,6 +41,16 @@ def test_the_reference_origin_round_trips_to_the_nanosecond() -> None:
     bad = Header()
     bad.stamp.sec, bad.stamp.nanosec = -1, 0
     assert origin_ns(bad) is None
+
+
+def test_the_input_publishers_round_trip_and_a_stranger_is_ignored() -> None:
+    extra = {'/arm/joint_states': '/stray_joint_states, 1 unnamed'}
+    assert input_publishers_values(input_publishers('/arm/fara_observer', extra)) == (
+        '/arm/fara_observer', extra)
+    assert input_publishers_values(input_publishers('/fara_smc', {})) == ('/fara_smc', {})
+    for text in ('hello', '[1, 2]', '{"node": 3, "extra": {}}', '{"node": "/a"}',
+                 '{"node": "/a", "extra": {"/t": 1}}'):
+        assert input_publishers_values(String(data=text)) is None, text
 
 
 def test_no_node_or_fara_run_subscribes_to_diagnostics_for_data() -> None:

@@ -132,6 +132,44 @@ def test_realtime_switch_through_active_keeps_commanding(ros) -> None:
     assert gaps[near].max() < max(10 * gaps[~near].max(), 200.0), (gaps[near].max(),
                                                                    gaps[~near].max())
     assert known[-50:] == ['smc'] * 50  # overlap over: only the new law
+    # and back: the node that yielded comes back; the other must wait for its first command
+    # again (the origin it sent the first time does not count: it left the topic since)
+    back = len(published['old'])
+    old.set_parameters([Parameter('active', value=True)])
+    assert ros.spin_until(lambda: new.activation.state == 'standby', 10.0)
+    assert ros.spin_until(lambda: old.activation.publishing, 10.0)
+    assert published['old'][back:] and published['old'][back] <= published['new'][-1], (
+        published['old'][back:back + 1], published['new'][-1:])
+
+
+@pytest.mark.ros
+def test_a_controller_started_active_yields_when_the_old_one_comes_back_publishing(ros) -> None:
+    """A node started active beside an active one takes over; set active again, the first one
+    comes back, and the second yields only once it has published again: the time origin the
+    first one sent before it left the topic (delivered again, transient local, to the new
+    node's subscription) must not count (it yielded at once: states without a command)."""
+    cfg = load_run_config('proposed')
+    probe = ros.node('probe')
+    references = StateCollector(probe, 'reference')
+    _, first, standby = start(ros, cfg, lockstep=False)
+    ros.executor.remove_node(standby)
+    assert ros.spin_until(lambda: references.count() >= 300, 30.0)
+    second = ros.add(law_node('nftsmc', context=ros.context,
+                              parameter_overrides=to_overrides(cfg.raw['controller'])))
+    published: dict[str, list[int]] = {'first': [], 'second': []}
+    for key, node in (('first', first), ('second', second)):
+        def record(out, inner=node._publish, key=key) -> None:
+            published[key].append(out.ns)
+            inner(out)
+
+        node._publish = record
+    assert ros.spin_until(lambda: first.activation.state == 'standby', 10.0)
+    assert ros.spin_until(lambda: len(published['second']) >= 200, 30.0)
+    back = len(published['first'])
+    first.set_parameters([Parameter('active', value=True)])
+    assert ros.spin_until(lambda: second.activation.state == 'standby', 10.0)
+    assert published['first'][back:] and published['first'][back] <= published['second'][-1], (
+        published['first'][back:back + 1], published['second'][-1:])
 
 
 @pytest.mark.ros

@@ -10,8 +10,6 @@ from pathlib import Path
 import sys
 import time
 
-from fara_analysis import report
-from fara_analysis.bag import read_bag
 from fara_analysis.errors import AnalysisError
 from fara_common import __version__
 from fara_common.cli.argtypes import parse_window, positive_float
@@ -22,9 +20,10 @@ from fara_common.cli.interrupts import raise_on_signals
 DESCRIPTION = """\
 Read one or more rosbag2 bags (MCAP storage) of the suite, one per controller, and print per
 bag: RMSE of eq 31 over the window beside Table 3 of the paper, max |e| in the window,
-settling time to the tolerance, mean |delta tau| and max |tau|, the observer's error against
-the plant's ground truth (raw and 10 ms mean), guard/saturation fractions from /diagnostics,
-and the /joint_states rate and largest gap (from the header stamps; also from the log times).
+settling time to the tolerance, the chattering (mean |tau_k - tau_(k-1)|) and max |tau|, the
+observer's error against the plant's ground truth (raw and 10 ms mean), guard/saturation
+fractions from /diagnostics, and the /joint_states rate and largest gap (from the header
+stamps; also from the log times).
 A bag that is not one run of one system is FLAGGED: a topic with more than one publisher (as
 the recorder saw them), stamps going backwards, /robot_description received twice.
 Then a Table-3 style Markdown table across the bags.
@@ -51,7 +50,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description=DESCRIPTION,
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-    ))
+    ), 'fara analyze')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,16 +59,22 @@ def build_parser() -> argparse.ArgumentParser:
                                 epilog=EPILOG.replace('fara analyze', 'fara_analyze'),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument('--version', action='version', version=f'fara_analyze {__version__}')
-    _arguments(p)
+    _arguments(p, 'fara_analyze')
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``fara_analyze``; returns the exit status."""
+    """Run ``fara_analyze``; returns the exit status. This module imports no NumPy: the
+    handlers of SIGINT, SIGTERM and SIGHUP are installed before the analysis is imported."""
     return run_program('fara_analyze', build_parser, argv)
 
 
-def _arguments(p: argparse.ArgumentParser) -> None:
+def _arguments(p: argparse.ArgumentParser, prog: str) -> None:
+    """The options of ``fara analyze`` and ``fara_analyze`` (``prog``: how its lines name
+    it)."""
+    from fara_analysis import report
+
+    p.set_defaults(prog_name=prog)
     p.add_argument('bags', nargs='+', metavar='BAG',
                    help='bag directory or .mcap file; several bags are compared '
                    '(one per controller)')
@@ -95,15 +100,17 @@ def _write(path: Path, text: str) -> None:
     write_text_atomically(path, text)
 
 
-def _default_window(runs: list) -> tuple[float, float | None]:
+def _default_window(runs: list, prog: str) -> tuple[float, float | None]:
     """Table 3's window, [2 s, end], unless a bag ends before it starts: then [0 s, end] for
     every bag (one window across the table), with a note saying why."""
+    from fara_analysis import report
+
     t0 = report.DEFAULT_WINDOW_S[0]
     short = [r for r in runs if r.t_s[-1] < t0]
     if not short:
         return report.DEFAULT_WINDOW_S
     ends = ', '.join(f'{r.name} ({r.t_s[-1]:.3f} s)' for r in short)
-    print(f'fara analyze: note: {"the bag" if len(short) == 1 else "the bags"} {ends} '
+    print(f'{prog}: note: {"the bag" if len(short) == 1 else "the bags"} {ends} '
           f'{"ends" if len(short) == 1 else "end"} before the default window starts (Table '
           f'3\'s [{t0:g} s, end]): RMSE and max |e| are over [0 s, end], the start-up '
           'transient included (--window chooses another)', file=sys.stderr)
@@ -116,6 +123,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _analyze(args: argparse.Namespace) -> int:
+    from fara_analysis import report
+    from fara_analysis.bag import read_bag
+
+    prog = args.prog_name
     for option, path in (('--json', args.json), ('--markdown', args.markdown)):
         if path:
             check_output_file(path, option)  # before any bag is read; nothing created
@@ -125,13 +136,13 @@ def _analyze(args: argparse.Namespace) -> int:
     for bag in args.bags:
         r = read_bag(bag)
         for w in r.warnings:
-            print(f'fara analyze: warning: {w}', file=sys.stderr)
+            print(f'{prog}: warning: {w}', file=sys.stderr)
         runs.append(r)
-    window = args.window if args.window is not None else _default_window(runs)
+    window = args.window if args.window is not None else _default_window(runs, prog)
     summaries = [report.analyze_run(r, window, args.tolerance) for r in runs]
     for s in summaries:
         for problem in s['integrity_problems']:
-            print(f"fara analyze: FLAGGED {s['bag']}: {problem}", file=sys.stderr)
+            print(f"{prog}: FLAGGED {s['bag']}: {problem}", file=sys.stderr)
     for s in summaries:
         print(report.format_summary(s))
         print()
@@ -141,7 +152,7 @@ def _analyze(args: argparse.Namespace) -> int:
     print(table)
     if args.json:
         _write(Path(args.json), json.dumps(summaries, indent=2) + '\n')
-        print(f'fara analyze: metrics written to {args.json}', file=sys.stderr)
+        print(f'{prog}: metrics written to {args.json}', file=sys.stderr)
     if args.markdown:
         _write(Path(args.markdown), table + '\n')
     if args.plots:
@@ -149,6 +160,6 @@ def _analyze(args: argparse.Namespace) -> int:
 
         start = time.perf_counter()
         drawn = make_figures(runs, args.plots, window)
-        print(f'fara analyze: {len(drawn)} figures written to {args.plots} '
+        print(f'{prog}: {len(drawn)} figures written to {args.plots} '
               f'({time.perf_counter() - start:.1f} s)', file=sys.stderr)
     return 0

@@ -141,7 +141,7 @@ def lost_messages(lost: Mapping[str, int] | None) -> list[str]:
 
 
 def plant_problems(plant: Mapping[str, str]) -> list[str]:
-    """What the plant's last /diagnostics values say about who commanded it."""
+    """What the plant's last status values (its counters) say about who commanded it."""
     out = []
     foreign = _int(plant.get('foreign_command_publishers'))
     if foreign:

@@ -166,7 +166,8 @@ def analyze_run(
         rmse = metrics.rmse(t, err, t0, t1)
         max_e = metrics.max_abs_after(t, err, t0, t1)
     except DomainError as exc:
-        raise AnalysisError(f'{run.path}: {exc} (samples span {metrics.window_text((t[0], t[-1]))})') from exc
+        span = metrics.window_text((t[0], t[-1]))
+        raise AnalysisError(f'{run.path}: {exc} (samples span {span})') from exc
     ctl = run.controller
     paper = metrics.PAPER_TABLE3_RMSE_RAD.get(ctl or '')
     out: dict[str, Any] = {

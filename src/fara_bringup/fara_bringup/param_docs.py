@@ -161,7 +161,7 @@ if __name__ == '__main__':
 
         for name in CONFIG_HEADERS:
             (config_dir() / f'{name}.yaml').write_text(config_yaml(name), encoding='utf-8')
-    elif '--write' in sys.argv[1:]:
+    if '--write' in sys.argv[1:]:
         parameters_path().write_text(markdown(), encoding='utf-8')
-    else:
+    if not {'--write', '--write-config'} & set(sys.argv[1:]):
         print(markdown(), end='')

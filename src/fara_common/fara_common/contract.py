@@ -143,7 +143,13 @@ PLANT_STATUS_FIELDS: tuple[str, ...] = (
 """The values of :data:`PLANT_STATUS`: steps taken, publishers ever matched on the command topic
 that were not followed controllers, commands dropped while the topic was contested, invalid
 commands, refused steps, command timeouts."""
-INTERNAL: tuple[Topic, ...] = (REFERENCE_ORIGIN, PLANT_STATUS)
+INPUT_PUBLISHERS = Topic(
+    '/fara/input_publishers', 'std_msgs/msg/String', LATCHED,
+    "an observer's or controller's inputs that matched more publishers in all than the run has "
+    '(JSON: {"node": its full name, "extra": {topic: the publishers the graph named, "N '
+    'unnamed"}}), sent when that changes; transient local: fara run --processes and '
+    'fara_run_watch fail the run on it')
+INTERNAL: tuple[Topic, ...] = (REFERENCE_ORIGIN, PLANT_STATUS, INPUT_PUBLISHERS)
 """Typed topics the suite's nodes exchange besides the loop's (not recorded): what
 ``/diagnostics``, which is for people, must not carry as data."""
 

@@ -30,10 +30,7 @@ switch the arm's controller off).
 In realtime (``newest`` pairing) an activation is ``active`` at once, and the old node yields
 at its first tick after the new one has published (its time origin on
 ``/fara/reference_origin``, sent with its first command): for a tick or so both publish and
-the plant holds the newest command of either, instead of a gap with no command at all. (The
-old node used to yield as soon as the new one's publisher existed, which is before that
-publisher is ready: half the switches on a loaded machine left 8 to 23 ms of states without a
-command.)
+the plant holds the newest command of either, instead of a gap with no command at all.
 
 Either way a node that has just created its publishers publishes only once they are *ready*
 (each has matched every reader the graph shows: the recorder's, the plant's), so that nothing
@@ -132,6 +129,8 @@ class Activation:
             return None
         if self.overlap and self._alone and not publishing:
             return None  # the new one is not publishing yet: keep commanding until it is
+        if not self.ready:
+            return None  # not publishing yet itself: the old one waits for it, no conflict
         self._conflict += 1
         who = ', '.join(others) or f'{publishers - 1} other node(s)'
         if self._alone:

@@ -60,8 +60,9 @@ class ControllerConfig:
     )
     active: bool = param(
         True, 'publish commands; false: standby (steps on every state, so a switch is '
-        'bumpless, publishes nothing). At most one controller on a command topic is active: '
-        'one that sees a newer active one goes standby',
+        'bumpless, publishes nothing). At most one controller on a command topic stays '
+        'active: one that sees a newer active one goes standby (in realtime once the new one '
+        'has published)',
     )
     joints: list[str] = param(
         list(JOINT_NAMES), 'joint names, in model order (joint i of the model is joints[i]); '

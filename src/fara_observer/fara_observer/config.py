@@ -31,7 +31,7 @@ class ObserverCoreConfig:
 
     joints: list[str] = param(
         list(JOINT_NAMES), 'joint names, in model order (joint i of the model is joints[i]); '
-        'joint_states may list them in any order, with extra joints',
+        'joint_states may list them in any order, with extra joints', read_only=True,
     )
     period_s: float = param(
         0.001, 'nominal sample period: a longer interval is integrated in sub-steps no longer '

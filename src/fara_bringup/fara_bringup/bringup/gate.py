@@ -109,11 +109,9 @@ def not_connected_in_graph(node: Any, req: RunRequest, recorded: Iterable[str]) 
     return missing
 
 
-def open_gate(context: Any, on_state: Callable[[bytes], None] | None = None,
-              events: Callable[[Any], Any] | None = None) -> tuple[Any, Any]:
+def open_gate(context: Any, on_state: Callable[[bytes], None] | None = None) -> tuple[Any, Any]:
     """The gate node and its /joint_states subscription (raw: nothing is deserialized;
-    ``on_state`` gets the bytes, default: ignored; ``events(gate)``, if given, the
-    subscription's event callbacks). Returns ``(node, subscription)``."""
+    ``on_state`` gets the bytes, default: ignored). Returns ``(node, subscription)``."""
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
@@ -122,7 +120,6 @@ def open_gate(context: Any, on_state: Callable[[bytes], None] | None = None,
     gate = Node(contract.GATE_NODE, context=context)
     sub = gate.create_subscription(JointState, contract.JOINT_STATES.node_name,
                                    on_state or (lambda _data: None), GATE_QOS,
-                                   event_callbacks=None if events is None else events(gate),
                                    raw=True)
     return gate, sub
 

@@ -58,22 +58,23 @@ def foreign_commands(who: str, domain: int, lockstep: bool) -> RunError:
                     'ROS_DOMAIN_ID')
 
 
-OWN_INPUT_PUBLISHERS = {JOINT_STATES.name: f'/{PLANT_NODE}', ESTIMATE.name: f'/{OBSERVER_NODE}'}
-"""The run's own publisher of each input the observer and the controller watch."""
+OWN_INPUT_PUBLISHERS = {JOINT_STATES.node_name: PLANT_NODE, ESTIMATE.node_name: OBSERVER_NODE}
+"""The run's own publisher of each input the observer and the controller watch (relative names:
+the run's namespace, if any, in front of both)."""
 
 
 def foreign_inputs(extra: Mapping[str, str], domain: int, seen_by: str) -> RunError:
-    """The error of a run whose observer, controller or monitor (``seen_by``) matched more
-    publishers on an input than the run has (``extra``: ``{topic: the names the graph gave, N
-    unnamed}``: :meth:`fara_common.ros.graph.InputWatch.extra`): a foreign /joint_states
+    """The error of a run whose observer or controller (``seen_by``) matched more publishers on
+    an input than the run has (``extra``: ``{topic: the names the graph gave, N unnamed}``:
+    :meth:`fara_common.ros.graph.InputWatch.extra`): a foreign /joint_states
     re-initialised the observer on its stamp and wedged the lockstep loop; the run is void
     either way."""
     parts = []
     for topic, who in sorted(extra.items()):
-        own = OWN_INPUT_PUBLISHERS.get(topic)
-        others = [w for w in who.split(', ') if w and w != own]
+        own = OWN_INPUT_PUBLISHERS.get(topic.rsplit('/', 1)[-1])
+        others = [w for w in who.split(', ') if w and w.rsplit('/', 1)[-1] != own]
         parts.append(f'{", ".join(others) if others else "a second publisher"} on {topic}'
-                     + ('' if own is None else f' beside {own[1:]}'))
+                     + ('' if own is None else f' beside {own}'))
     return RunError(f'another ROS system publishes in ROS domain {domain}: {"; ".join(parts)} '
                     f'({seen_by} matched it: its messages mix with this run\'s, this run is '
                     'void); stop it, or run with --isolated (a domain of its own) or another '

@@ -8,11 +8,11 @@ to die with this process (``$FARA_PARENT_PID``: the node sets ``PR_SET_PDEATHSIG
 with SIGINT and SIGTERM blocked until its handlers are installed, so a stop sent while it is
 still importing is handled. The nodes are stopped with SIGINT, plant first, recorder last.
 
-:class:`ProcessWatch` is the monitor's view of the run: the stamps of /joint_states and the
-publishers its subscription matched (the gate's: one beside the plant, however short-lived),
-and the plant's status topic (its simulated time and its count of foreign command
-publishers); a foreign publisher of either fails the run at once. (A foreign
-/disturbance_estimate is not watched here; the controller's /diagnostics shows it.)
+:class:`ProcessWatch` is the monitor's view of the run: the stamps of /joint_states (through
+the gate subscription), the plant's status topic (its simulated time and its count of foreign
+command publishers) and the observer's and controller's input-publishers topic (their inputs
+that matched more publishers than the run has, however short-lived); a foreign publisher of
+either fails the run at once.
 """
 
 from __future__ import annotations
@@ -146,10 +146,10 @@ class ProcessWatch(Spinner):
 
     def __init__(self, executor: Any, monitor: Any, procs: dict[str, subprocess.Popen],
                  dt_s: float, mode: str) -> None:
-        from std_msgs.msg import Int64MultiArray
+        from std_msgs.msg import Int64MultiArray, String
 
         from fara_common.ros.executor import SlicedSpin
-        from fara_common.ros.qos import STATUS_QOS
+        from fara_common.ros.qos import LATCHED_QOS, STATUS_QOS
 
         self.executor, self.monitor, self.procs, self.dt_ns = executor, monitor, procs, \
             round(dt_s * 1e9)
@@ -162,10 +162,11 @@ class ProcessWatch(Spinner):
         """The plant's last status (contract.PLANT_STATUS)."""
         monitor.create_subscription(Int64MultiArray, contract.PLANT_STATUS.node_name,
                                     self._on_plant_status, STATUS_QOS)
-        self.inputs_seen: Any = None
-        """The publishers the gate's /joint_states subscription matched in all (an
-        :class:`~fara_common.ros.graph.InputWatch`, once the gate is open): one beside the
-        plant fails the run at once, however short-lived."""
+        self.extra: dict[str, dict[str, str]] = {}
+        """``{node: {topic: who}}``: the inputs of the observer and the controller that matched
+        more publishers than the run has (their contract.INPUT_PUBLISHERS messages)."""
+        monitor.create_subscription(String, contract.INPUT_PUBLISHERS.node_name,
+                                    self._on_input_publishers, LATCHED_QOS)
 
     def on_state(self, data: bytes) -> None:
         from fara_common.cdr import stamp_ns
@@ -185,12 +186,16 @@ class ProcessWatch(Spinner):
         if values is not None:
             self.plant = values
 
-    def see_publishers(self, gate: Any) -> Any:
-        """The event callbacks of the gate's /joint_states subscription (:func:`open_gate`)."""
-        from fara_common.ros.graph import InputWatch
+    def _on_input_publishers(self, msg: Any) -> None:
+        from fara_common.ros.typed import input_publishers_values
 
-        self.inputs_seen = InputWatch(gate, {contract.JOINT_STATES.node_name: 1})
-        return self.inputs_seen.matched(contract.JOINT_STATES.node_name)
+        values = input_publishers_values(msg)
+        if values is not None:
+            node, extra = values
+            if extra:
+                self.extra[node] = extra
+            else:
+                self.extra.pop(node, None)
 
     def spin(self) -> None:
         self.sliced.spin()
@@ -215,9 +220,8 @@ class ProcessWatch(Spinner):
             raise foreign_commands(self._foreign_names(foreign),
                                    self.monitor.context.get_domain_id(),
                                    self.mode != contract.REALTIME)
-        extra = {} if self.inputs_seen is None else self.inputs_seen.extra()
-        if extra:
-            raise foreign_inputs(extra, self.monitor.context.get_domain_id(), 'fara run')
+        for node, extra in self.extra.items():
+            raise foreign_inputs(extra, self.monitor.context.get_domain_id(), node.lstrip('/'))
 
     def _foreign_names(self, count: int) -> str:
         """The command topic's publishers the graph shows that are not fara controllers (the
@@ -244,7 +248,7 @@ def watch_graph(run: Run, monitor: Any, watch: ProcessWatch, foreign: ForeignWat
     wait_until(watch.spin, ready,
                lambda: 'not on the graph yet: ' + ', '.join(
                    not_connected_in_graph(monitor, req, recorded)), run.stop, foreign)
-    gate, _ = open_gate(monitor.context, watch.on_state, watch.see_publishers)
+    gate, _ = open_gate(monitor.context, watch.on_state)
     watch.executor.add_node(gate)
     try:
         return supervise(run, watch, foreign)

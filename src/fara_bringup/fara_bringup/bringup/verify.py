@@ -19,7 +19,8 @@ from fara_bringup.bringup.request import RunError, RunRequest, control_period_s,
 def verify(req: RunRequest, plant: Mapping[str, str] | None = None,
            times: tuple[float, float] | None = None) -> None:
     """Raise RunError if the bag of ``req`` is not one complete run of one system; ``plant``:
-    the plant's last /diagnostics values (foreign command publishers, realtime timeouts);
+    the plant's last status (its counters: foreign command publishers, timeouts; in one
+    process also its stretched time);
     ``times``: (simulated s, wall s) the run measured (realtime: its real-time factor must be
     at least ``req.min_real_time_factor``)."""
     from fara_analysis.integrity import (

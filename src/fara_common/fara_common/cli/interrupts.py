@@ -10,7 +10,8 @@ the process with no message and leave its temporary files, SIGINT print a ``Keyb
 traceback); later signals are ignored, so the cleanup that follows runs to its end. An
 Interrupted that Python or a library drops (raised inside a finalizer, or taken for an error of
 the library's own) is raised again (:meth:`Signals.unraisable`, :meth:`Signals._until_caught`).
-``fara``'s entry point (:func:`fara_bringup.cli.main`) installs it on its first line, before
+The entry point of ``fara`` and ``fara_analyze`` (:func:`fara_common.cli.entry.run_program`)
+installs it on its first line, before
 the sub-commands are imported, and keeps it to the end of the process (:meth:`Signals.finish`);
 a command that uses it again gets the same handler. A ROS run
 (or a study's runner) started meanwhile installs its own handlers and puts these back when it

@@ -33,11 +33,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from std_msgs.msg import String
 
-from fara_common.contract import DIAGNOSTICS
+from fara_common.contract import DIAGNOSTICS, INPUT_PUBLISHERS
 from fara_common.ros import messages as m
 from fara_common.ros.graph import InputWatch
 from fara_common.ros.qos import publisher_qos
+from fara_common.ros.typed import input_publishers
 
 Values = dict[str, object]
 Report = tuple[Values, bytes, str]
@@ -74,6 +76,10 @@ class NodeDiagnostics:
         self.inputs_seen = InputWatch(node, self.inputs)
         """Every publisher each watched input's subscription matched (:meth:`matched`)."""
         self._extra_warned: dict[str, int] = {}
+        self._extra_sent: dict[str, str] = {}
+        self._extra_pub = node.create_publisher(
+            String, INPUT_PUBLISHERS.node_name,
+            publisher_qos(INPUT_PUBLISHERS)) if self.inputs else None
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS.node_name,
                                           publisher_qos(DIAGNOSTICS))
         # Wall (steady) 10 Hz: a timer on the sim-time clock costs ~0.1 ms per /clock message.
@@ -183,6 +189,9 @@ class NodeDiagnostics:
                     f'{totals[topic]} publishers matched {topic} in all (at most '
                     f'{allowed[topic]} expected): {who}; another system on this ROS '
                     'domain? Its messages mix with ours.')
+        if extra != self._extra_sent and self._extra_pub is not None:
+            self._extra_pub.publish(input_publishers(self.node.get_fully_qualified_name(), extra))
+            self._extra_sent = dict(extra)
         return extra
 
     def publish(self) -> None:

@@ -8,14 +8,18 @@ people and aggregators.
   rosidl toolchain, which this suite does without; the labels make the message
   self-describing and are checked on reading);
 - :data:`~fara_common.contract.REFERENCE_ORIGIN`: the active controller's reference time origin,
-  ``std_msgs/Header`` (stamp: t_0; frame_id: the controller's full node name).
+  ``std_msgs/Header`` (stamp: t_0; frame_id: the controller's full node name);
+- :data:`~fara_common.contract.INPUT_PUBLISHERS`: the inputs of a node that matched more
+  publishers in all than allowed, ``std_msgs/String`` holding a JSON object (names and counts
+  of publishers do not fit a standard message's fields).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+import json
 
-from std_msgs.msg import Header, Int64MultiArray, MultiArrayDimension
+from std_msgs.msg import Header, Int64MultiArray, MultiArrayDimension, String
 
 from fara_common.contract import PLANT_STATUS_FIELDS
 from fara_common.ros.messages import set_stamp
@@ -51,3 +55,25 @@ def origin_ns(msg: Header) -> int | None:
     """t_0 (ns) of a reference-origin message, None if its stamp is not a valid time."""
     sec, nsec = msg.stamp.sec, msg.stamp.nanosec
     return to_ns(sec, nsec) if sec >= 0 and 0 <= nsec < NS_PER_S else None
+
+
+def input_publishers(node: str, extra: Mapping[str, str]) -> String:
+    """The input-publishers message of node ``node``: ``extra`` is ``{full topic name: who}``
+    (:meth:`fara_common.ros.graph.InputWatch.extra`; empty once nothing is extra)."""
+    return String(data=json.dumps({'node': node, 'extra': dict(extra)}, sort_keys=True))
+
+
+def input_publishers_values(msg: String) -> tuple[str, dict[str, str]] | None:
+    """``(node, extra)`` of an input-publishers message, or None if it is not one (a message
+    from something else on the topic is ignored)."""
+    try:
+        data = json.loads(msg.data)
+    except ValueError:
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get('node'), str):
+        return None
+    extra = data.get('extra')
+    if not isinstance(extra, dict) or not all(
+            isinstance(k, str) and isinstance(v, str) for k, v in extra.items()):
+        return None
+    return data['node'], extra

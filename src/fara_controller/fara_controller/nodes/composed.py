@@ -5,11 +5,12 @@ On a robot the state comes from ros2_control's joint_state_broadcaster and the c
 its JointGroupEffortController (remap ``joint_states`` and ``effort_controller/commands`` as
 for the separate nodes). In one process each message between the two nodes is a delivery in
 the process (tens of microseconds) instead of one between processes (about 100 microseconds of
-CPU here, with two context switches), and the state, the estimate and the command are handled
-one after the other on one thread, in the order they arrive.
+CPU on the project's 2-core VM, with two context switches: bench/dds_floor.py), and the
+state, the estimate and the command are handled one after the other on one thread, in the
+order they arrive.
 
 The nodes are the separate executables' (``fara_observer`` and ``fara_controller``, or with
-``--controller LAW`` the per-law node ``fara_<law>``) with the same parameters, topics and
+``--controller LAW`` the node of that law, named ``fara_LAW``) with the same parameters, topics and
 /diagnostics. Both take the command line's ``--ros-args``: every ``--params-file`` and ``-p``
 reaches both nodes and each takes the parameters it declares (the suite's files can be given
 together; a name both declare, such as ``joints``, gets one value for both).
@@ -42,7 +43,8 @@ def main(args: list[str] | None = None) -> None:
     law = law_option(argv)
     specs = [*observer_specs(), *(law_node_specs(law) if law else controller_specs())]
     controller = law_node_name(law) if law else CONTROLLER_NODE
-    exit_on_help(argv, NAME, __doc__ or '', specs, f'{OBSERVER_NODE} or /{controller}',
+    shown = f'{NAME} --controller {law}' if law else NAME
+    exit_on_help(argv, shown, __doc__ or '', specs, f'{OBSERVER_NODE} or /{controller}',
                  [] if law else [law_help()])
     # rclpy reads only what follows --ros-args: --controller stays ours
     run_nodes([ObserverNode, (lambda: law_node(law)) if law else ControllerNode], NAME, argv)

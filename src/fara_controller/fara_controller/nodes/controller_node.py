@@ -105,8 +105,11 @@ class ControllerNode(Node):
         """The time origin last published on the reference-origin topic (ns)."""
         self._unpublished: ControlOutput | None = None
         self._publishing_others: set[str] = set()
-        """Controllers that sent their time origin (they publish) since this node took its
-        publishers: in realtime the old node yields only to one of them."""
+        """Controllers that sent their time origin (they publish) while this node held its
+        publishers, and have been on the command topic since: in realtime the old node yields
+        only to one of them."""
+        self._controllers_seen: set[str] = set()
+        """The other controllers on the command topic at the last activation check."""
         self.foreign: list[str] = []
         """Foreign (non-controller) publishers on the command topic now: an ERROR."""
         self.foreign_episodes = 0
@@ -173,8 +176,9 @@ class ControllerNode(Node):
         to."""
         if msg.frame_id == self.get_fully_qualified_name():
             return
-        if self.activation.publishing:
+        if self.activation.has_publisher:  # it publishes beside us (ours not ready yet, too)
             self._publishing_others.add(msg.frame_id)
+        if self.activation.publishing:
             return
         ns = origin_ns(msg)
         if ns is not None:
@@ -207,6 +211,9 @@ class ControllerNode(Node):
         self.foreign = foreign
         ready = act.ready or (ready_publisher(self, self._cmd_pub)
                               and ready_publisher(self, self._ref_pub))
+        # a controller that left the topic must send its origin again when it comes back
+        self._publishing_others -= self._controllers_seen - set(controllers)
+        self._controllers_seen = set(controllers)
         publishing = any(c in self._publishing_others for c in controllers)
         line = act.tick(1 + len(controllers), controllers, ready, publishing)
         self._log_activation(line)

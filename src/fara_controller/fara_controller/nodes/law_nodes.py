@@ -55,9 +55,9 @@ HELP = """ROS 2 node {node}: the controller node with its law fixed to {label}: 
 
 It takes the controller's parameters, but not controller, and this law's gains
 ({law}.*): config/controller.yaml serves every controller node. Several controller nodes may run
-on the same topics; the active parameter picks the one that publishes: -p active:=false starts
-one in standby, and "ros2 param set /{node} active true" switches to it (the active one goes
-standby by itself, without a bump: a standby node steps on every state).
+on the same topics; the active parameter picks the one that publishes: --ros-args -p
+active:=false starts one in standby, and "ros2 param set /{node} active true" switches to it
+(the active one goes standby by itself, without a bump: a standby node steps on every state).
 """
 
 

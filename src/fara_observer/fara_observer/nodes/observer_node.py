@@ -1,21 +1,22 @@
-"""ROS 2 node ``fara_observer``: the disturbance observer of the paper (USOSMDO, eq 9); docs/
-interfaces.md has every topic and /diagnostics key.
+"""ROS 2 node ``fara_observer``: the disturbance observer of the paper (USOSMDO, eq 9);
+docs/interfaces.md has every topic and /diagnostics key.
 
 On each state on ``joint_states`` it updates its estimate of the lumped disturbance and
 publishes it on ``disturbance_estimate`` with the state's stamp: position = q (rad), velocity =
 the observer's velocity estimate (rad/s), effort = psi_hat (N m), one entry per joint of
 ``joints``. The joints are picked by name (any order, extra joints ignored); a state with a
 joint missing, lengths that do not match or a non-finite value is dropped and counted. A state
-of the same stamp again gets the same estimate again; a gap longer than ``max_gap_s`` or a
-stamp that goes back starts the observer over (counted in /diagnostics).
+of the same stamp again gets the same estimate again; a gap longer than ``max_gap_s``, or a
+stamp more than ``stamp_reset_s`` back (a replayed bag, a restarted plant), starts the observer
+over (counted in /diagnostics); a stamp less far back is ignored and counted.
 
 The observer needs the applied torque: it takes the effort of ``joint_states``, and where a
 robot sends none (empty or NaN), the last command on ``effort_controller/commands``. It
-listens to the commands until 1 s of states in a row carried their effort (the simulated
-arm's always do), and again as soon as one does not.
+listens to the commands until 1000 states in a row (1 s at 1 kHz) carried their effort (the
+simulated arm's always do), and again as soon as one does not.
 
-The gains ``xi1``, ``xi2`` and ``gamma`` may be changed while it runs (ros2 param set); an
-invalid value is refused with the reason.
+Every parameter but ``joints`` may be changed while it runs (ros2 param set), the gains
+``xi1``, ``xi2`` and ``gamma`` included; an invalid value is refused with the reason.
 """
 
 from __future__ import annotations
