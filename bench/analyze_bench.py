@@ -33,7 +33,7 @@ from fara_analysis.bag import read_bag
 from fara_analysis.report import analyze_run
 from fara_common.model.robot import urdf_text
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test' / 'bringup'))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
 from bag_writer import write_run_bag  # noqa: E402 - the tests' bag writer
 
 

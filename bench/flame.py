@@ -46,7 +46,7 @@ import time
 
 RUNS = {
     'lockstep': ['--mode', 'lockstep', '--duration', '10'],
-    'realtime': ['--mode', 'realtime', '--duration', '10'],
+    'realtime': ['--mode', 'realtime', '--duration', '10', '--min-real-time-factor', '0'],
     'processes': ['--mode', 'lockstep', '--duration', '20', '--processes'],
 }
 NODE_EXES = ('fara_plant', 'fara_observer', 'fara_controller', 'fara_recorder')
