@@ -27,31 +27,10 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
-FAILURE_SIGNS = ('Traceback', 'RCLError', 'context is invalid', 'Unable to convert',
-                 'KeyboardInterrupt')
-
-
-class Output:
-    """A process's output, read in a thread."""
-
-    def __init__(self, stream) -> None:
-        self.lines: list[str] = []
-        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
-        self._thread.start()
-
-    def _read(self, stream) -> None:
-        for line in stream:
-            self.lines.append(line)
-
-    def has(self, text: str) -> bool:
-        return any(text in line for line in list(self.lines))
-
-    def text(self) -> str:
-        self._thread.join(timeout=10)
-        return ''.join(self.lines)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
+from process_output import FAILURE_SIGNS, Output  # noqa: E402 - the signal tests' reader
 
 
 def native_stacks(pid: int) -> str:

@@ -15,11 +15,12 @@ import time
 
 import numpy as np
 import pytest
-from test_run_signals import FAILURE_SIGNS, Output, check_bag_closed
+from test_run_signals import check_bag_closed
 
 from fara_common.cdr import decode_topic
 from fara_common.cdr.joint_state import JointStateSerializer
 from fara_common.ros.signals import Interrupted
+from process_output import FAILURE_SIGNS, Output
 
 FARA = Path(sys.executable).with_name('fara')
 SIGNALS = [signal.SIGINT, signal.SIGTERM, signal.SIGHUP]

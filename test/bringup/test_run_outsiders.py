@@ -14,9 +14,10 @@ import time
 
 import pytest
 from test_run import check_bag_matches_offline
-from test_run_signals import Output, children_of
+from test_run_signals import children_of
 
 from fara_bringup.bringup import RunError, RunRequest, run
+from process_output import Output
 
 FARA = Path(sys.executable).with_name('fara')
 

@@ -6,11 +6,9 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
@@ -20,38 +18,9 @@ from fara_bringup.bringup import RunRequest
 from fara_bringup.bringup.processes import start_node_process
 from fara_bringup.domains import lease_domain
 from fara_bringup.registry import NODES
+from process_output import FAILURE_SIGNS, Output
 
 FARA = Path(sys.executable).with_name('fara')
-FAILURE_SIGNS = ('Traceback', 'RCLError', 'context is invalid', 'Unable to convert',
-                 'KeyboardInterrupt')
-
-
-class Output:
-    """Collects a process's stderr in a thread; ``wait_for(pattern)`` until a line matches."""
-
-    def __init__(self, stream) -> None:
-        self.lines: list[str] = []
-        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
-        self._thread.start()
-
-    def _read(self, stream) -> None:
-        for line in stream:
-            self.lines.append(line)
-
-    def wait_for(self, pattern: str, timeout_s: float) -> bool:
-        rx = re.compile(pattern)
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            if any(rx.search(line) for line in list(self.lines)):
-                return True
-            time.sleep(0.05)
-        return False
-
-    def text(self) -> str:
-        self._thread.join(timeout=10)
-        return ''.join(self.lines)
-
-
 def children_of(pid: int) -> list[int]:
     """Live processes whose parent is ``pid`` (from /proc)."""
     out = []
